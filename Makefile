@@ -14,6 +14,9 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test,ray]'
+	# bytecode for the in-tree sources: a start-up cost of every command otherwise (and
+	# PYTHONDONTWRITEBYTECODE machines would pay it on every run)
+	$(BIN)/python -m compileall -q kb tabletop learner feedback
 	touch $(STAMP)
 
 bench: $(STAMP)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from functools import cache
-from importlib import resources
+from pathlib import Path
 
 from clingo import ast
 
@@ -22,6 +22,10 @@ from kb.types import Block, Rule
 
 STEP_PARAM = "kb_t"
 ENCODINGS = ("domain", "sizes", "planning", "legal", "prune", "goal_prune")
+# Package data beside this module. A plain path, not importlib.resources: that module pulls in
+# zipfile and tempfile, about 8 ms of the start-up of every `tabletop plan` (the package is
+# always installed as files: a wheel, or an editable install).
+_ENCODINGS_DIR = Path(__file__).with_name("encodings")
 
 
 @cache
@@ -29,7 +33,7 @@ def encoding(name: str) -> str:
     """The text of ``kb/encodings/<name>.lp`` (shipped as package data)."""
     if name not in ENCODINGS:
         raise KeyError(name)
-    return (resources.files("kb.encodings") / f"{name}.lp").read_text(encoding="utf-8")
+    return (_ENCODINGS_DIR / f"{name}.lp").read_text(encoding="utf-8")
 
 
 def scene_facts(blocks: Iterable[Block]) -> str:

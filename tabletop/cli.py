@@ -1,16 +1,15 @@
 """The ``tabletop`` command line (CONTRACT section 3). The one module that owns typer.
 
 Each command only parses options and calls the Python API; heavy imports
-(MuJoCo, Rerun, the learner) happen inside the commands that need them, so
-``tabletop plan`` starts fast.
+(MuJoCo, Rerun, the learner) happen inside the commands that need them.
+``tabletop plan`` does not come here at all: ``tabletop.__main__`` sends it to the
+typer-free ``tabletop.plan_command``; the ``plan`` entry below only lists it and forwards.
 
 Exit codes: 0 done, 2 bad input (one ``error:`` line on stderr), 1 internal failure.
 """
 
 from __future__ import annotations
 
-import json
-import os
 import sys
 from pathlib import Path
 from typing import Optional
@@ -18,8 +17,11 @@ from typing import Optional
 import typer
 
 from kb.errors import InputError, SolveTimeout
+from tabletop.exits import fail, interrupted
 
+# rich_markup_mode=None: help texts are plain (a "[space]" table name is no markup tag)
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  rich_markup_mode=None,
                   help="A tabletop benchmark: ASP knowledge, MuJoCo physics, Q-learning and rule discovery.")
 
 RERUN_HELP = "Rerun telemetry: off, save (DIR/run.rrd), spawn a viewer, or connect to one."
@@ -131,40 +133,13 @@ def probe(
     typer.echo(f"{forbidden} of {len(truth['cells'])} cells forbidden; wrote {out / 'truth.json'}")
 
 
-@app.command()
-def plan(
-    scenario: str = typer.Argument(...),
-    kb: Optional[list[Path]] = typer.Option(None, "--kb", help="Extra rule file(s) to load."),
-    as_json: bool = typer.Option(False, "--json", help="Print JSON."),
-    max_horizon: Optional[int] = typer.Option(None, "--max-horizon", min=0),
-) -> None:
-    """Plan with the scenario's known rules plus any --kb files (no physics)."""
-    from kb.knowledge_base import KnowledgeBase
-    from kb.rules import load_rule_file
+@app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
+             add_help_option=False)
+def plan(ctx: typer.Context) -> None:
+    """Plan with the scenario's known rules plus any --kb files (no physics). See: tabletop plan --help."""
+    from tabletop.plan_command import run as plan_run
 
-    scene = _scene(scenario)
-    rules = list(scene.known_rules)
-    for path in kb or []:
-        rules.extend(load_rule_file(path))
-    knowledge = KnowledgeBase(scene.blocks, rules)
-    result = knowledge.plan(scene.initial, scene.goal, max_horizon=max_horizon)
-    # reachable: true (a plan), false (the KB proves there is none), null (none found within a bound
-    # that is no proof: a --max-horizon cap, or rules that read the state or the step)
-    reachable = True if result.reachable else (False if result.complete else None)
-    payload = {"scenario": scene.name, "plan": [str(a) for a in result.actions] if result.reachable else None,
-               "reachable": reachable, "horizon": result.horizon,
-               "solve_time_s": round(result.solve_time_s, 6)}
-    if as_json:
-        typer.echo(json.dumps(payload))
-        return
-    if result.reachable:
-        typer.echo(f"plan ({result.horizon} steps): {' '.join(payload['plan']) or '(already at the goal)'}")
-    elif result.complete:
-        typer.echo(f"no plan within {result.horizon} steps: the goal is unreachable under this KB")
-    else:
-        typer.echo(f"no plan within {result.horizon} steps (not a proof that none exists)")
-    typer.echo(f"reachable: {json.dumps(reachable)}")
-    typer.echo(f"solve time: {result.solve_time_s * 1000:.1f} ms")
+    raise typer.Exit(plan_run(ctx.args))
 
 
 @app.command()
@@ -206,11 +181,11 @@ def main() -> None:
     try:
         code = app(standalone_mode=False)  # typer returns 130 here for a Ctrl-C inside a command
     except InputError as exc:
-        _fail(exc.line(), 2)
+        fail(exc.line(), 2)
     except SolveTimeout as exc:
-        _fail(str(exc), 1)
+        fail(str(exc), 1)
     except (typer.Abort, KeyboardInterrupt):
-        _interrupted()
+        interrupted()
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
     except typer.TyperException as exc:  # typer's own click: usage errors (exit 2) and the like
@@ -218,28 +193,12 @@ def main() -> None:
             exc.show()
             sys.exit(2)
         message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
-        _fail(message, getattr(exc, "exit_code", 1) or 1)
+        fail(message, getattr(exc, "exit_code", 1) or 1)
     if isinstance(code, int) and code:
         if code == 130:
-            _interrupted()
+            interrupted()
         sys.exit(code)
     sys.exit(0)
-
-
-def _interrupted() -> None:
-    """Ctrl-C: say so and leave at once (exit 130). Finished results are already on disk (fsynced);
-    skipping the interpreter's exit hooks avoids concurrent.futures' atexit hook writing to the
-    wake-up pipe of a process pool that the interrupt already tore down (a stray traceback)."""
-    print("aborted", file=sys.stderr)
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(130)
-
-
-def _fail(message: str, code: int) -> None:
-    """One ``error:`` line on stderr (newlines folded), then exit."""
-    print("error: " + " ".join(message.split()), file=sys.stderr)
-    sys.exit(code)
 
 
 if __name__ == "__main__":

@@ -6,11 +6,13 @@ Shared by scenario files (``tabletop/scenarios/``) and suite files (``tabletop/s
 from __future__ import annotations
 
 import tomllib
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from kb.errors import InputError
+
+# Package data beside this module, as a plain path (as kb/program.py finds its encodings).
+_PACKAGE_DIR = Path(__file__).parent
 
 
 def read_toml(path: Path) -> dict[str, Any]:
@@ -30,8 +32,8 @@ def read_toml(path: Path) -> dict[str, Any]:
 
 def bundled(folder: str) -> dict[str, Path]:
     """Name -> path of every ``.toml`` shipped in ``tabletop/<folder>``."""
-    root = resources.files("tabletop") / folder
-    return {Path(str(p)).stem: Path(str(p)) for p in root.iterdir() if str(p).endswith(".toml")}
+    root = _PACKAGE_DIR / folder
+    return {p.stem: p for p in sorted(root.glob("*.toml"))}
 
 
 def resolve(name_or_path: str, folder: str, *, what: str, option: str | None = None) -> Path:

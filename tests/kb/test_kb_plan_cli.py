@@ -95,3 +95,52 @@ def test_unsafe_rule_in_a_scenario_is_refused(tmp_path):
     assert out.returncode == 2
     assert out.stderr.strip() == (f"error: {scenario}: rules.known[0]: unsafe variable Y: every variable must "
                                   "occur in a positive body atom, e.g. block(X), loc(Y), step(I)")
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--max-horizon", "-1", "seed-triangle"], "argument --max-horizon: -1 is not >= 0"),
+    (["--max-horizon", "x", "seed-triangle"], "argument --max-horizon: 'x' is not an integer"),
+    (["seed-triangle", "--frobnicate"], "unrecognized arguments: --frobnicate"),
+    ([], "the following arguments are required: SCENARIO"),
+])
+def test_bad_plan_options_exit_2_with_one_error_line(args, fragment):
+    out = tabletop("plan", *args)
+    assert out.returncode == 2 and out.stdout == ""
+    assert out.stderr.strip() == f"error: tabletop plan: {fragment}"
+
+
+def test_plan_help_lists_its_options_and_the_app_lists_plan():
+    out = tabletop("plan", "--help")
+    assert out.returncode == 0
+    assert all(option in out.stdout for option in ("SCENARIO", "--kb FILE", "--json", "--max-horizon N"))
+    app_help = tabletop("--help")
+    assert app_help.returncode == 0 and "plan" in app_help.stdout
+
+
+def test_plan_starts_without_the_cli_framework_or_the_simulator():
+    """`tabletop plan` must start fast (issue 3): no typer/pydantic/click, MuJoCo, Rerun or numpy."""
+    probe = ("import sys\n"
+             "from tabletop.__main__ import main\n"
+             "sys.argv = ['tabletop', 'plan', 'seed-triangle', '--json']\n"
+             "try:\n    main()\nexcept SystemExit as exc:\n    assert exc.code == 0, exc.code\n"
+             "heavy = sorted(m for m in ('typer', 'click', 'pydantic', 'rich', 'mujoco', 'dm_control', 'rerun',"
+             " 'numpy', 'learner', 'feedback', 'zipfile', 'tempfile') if m in sys.modules)\n"
+             "print(heavy, file=sys.stderr)\n")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stderr.strip() == "[]"
+    assert json.loads(out.stdout)["reachable"] is True
+
+
+def test_python_m_tabletop_and_the_typer_app_both_reach_plan(monkeypatch, capsys):
+    out = subprocess.run([sys.executable, "-m", "tabletop", "plan", "seed-triangle", "--json"],
+                         capture_output=True, text=True, timeout=120, check=False)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["horizon"] == 2
+    from tabletop import cli
+
+    monkeypatch.setattr(sys, "argv", ["tabletop", "plan", "seed-triangle", "--json"])
+    with pytest.raises(SystemExit) as exc:
+        cli.main()  # the typer app's `plan` forwards its words to tabletop.plan_command
+    assert exc.value.code == 0
+    assert json.loads(capsys.readouterr().out)["horizon"] == 2

@@ -1,0 +1,95 @@
+"""``tabletop plan SCENARIO [--kb FILE ...] [--json] [--max-horizon N]`` (CONTRACT section 3).
+
+The one command that answers in well under a second, so it starts without typer: typer
+and the pydantic it loads take longer to import (about 0.1 s) than clingo needs to plan a
+small scene. ``tabletop.__main__`` sends ``plan`` here directly; the typer app lists it
+and forwards to :func:`run` as well, so there is one definition of its options.
+Imports: the standard library, ``kb`` and ``tabletop.scenario``, nothing else.
+
+Exit codes as every command: 0 done, 2 bad input (one ``error:`` line), 1 solve timeout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NoReturn
+
+from tabletop.exits import fail, interrupted
+
+HELP = "Plan with the scenario's known rules plus any --kb files (no physics)."
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:  # one line and exit 2, as typer's usage errors
+        fail(f"{self.prog}: {message}", 2)
+
+
+def _horizon(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} is not >= 0")
+    return value
+
+
+def parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="tabletop plan", description=HELP)
+    p.add_argument("scenario", metavar="SCENARIO", help="Scenario TOML file or bundled scenario name.")
+    p.add_argument("--kb", action="append", type=Path, default=[], metavar="FILE",
+                   help="Extra rule file to load (repeat for more).")
+    p.add_argument("--json", dest="as_json", action="store_true", help="Print JSON.")
+    p.add_argument("--max-horizon", type=_horizon, default=None, metavar="N",
+                   help="Longest plan to look for (default: 2 x blocks, a complete bound).")
+    return p
+
+
+def plan_payload(scenario: str, kb_files: Sequence[Path] = (), max_horizon: int | None = None) -> dict:
+    """Load, plan, and answer as ``tabletop plan --json`` prints it."""
+    from kb.knowledge_base import KnowledgeBase
+    from kb.rules import load_rule_file
+    from tabletop.scenario import load_scene, resolve_scene_path
+
+    scene = load_scene(resolve_scene_path(scenario))
+    rules = list(scene.known_rules)
+    for path in kb_files:
+        rules.extend(load_rule_file(path))
+    result = KnowledgeBase(scene.blocks, rules).plan(scene.initial, scene.goal, max_horizon=max_horizon)
+    # reachable: true (a plan), false (the KB proves there is none), null (none found within a bound
+    # that is no proof: a --max-horizon cap, or rules that read the state or the step)
+    reachable = True if result.reachable else (False if result.complete else None)
+    return {"scenario": scene.name, "plan": [str(a) for a in result.actions] if result.reachable else None,
+            "reachable": reachable, "horizon": result.horizon, "solve_time_s": round(result.solve_time_s, 6)}
+
+
+def text_lines(payload: dict) -> list[str]:
+    """The human-readable answer."""
+    steps, reachable = payload["horizon"], payload["reachable"]
+    if reachable:
+        first = f"plan ({steps} steps): {' '.join(payload['plan']) or '(already at the goal)'}"
+    elif reachable is False:
+        first = f"no plan within {steps} steps: the goal is unreachable under this KB"
+    else:
+        first = f"no plan within {steps} steps (not a proof that none exists)"
+    return [first, f"reachable: {json.dumps(reachable)}", f"solve time: {payload['solve_time_s'] * 1000:.1f} ms"]
+
+
+def run(argv: Sequence[str]) -> int:
+    """Parse ``argv`` (the words after ``plan``), plan, print; the exit code (errors exit here)."""
+    from kb.errors import InputError, SolveTimeout
+
+    args = parser().parse_args(list(argv))
+    try:
+        payload = plan_payload(args.scenario, args.kb, args.max_horizon)
+    except InputError as exc:
+        fail(exc.line(), 2)
+    except SolveTimeout as exc:
+        fail(str(exc), 1)
+    except KeyboardInterrupt:
+        interrupted()
+    print(json.dumps(payload) if args.as_json else "\n".join(text_lines(payload)))
+    return 0
