@@ -34,6 +34,7 @@ from pathlib import Path
 
 import clingo
 
+from kb.bounds import moves_lower_bound
 from kb.errors import InputError, SolveTimeout
 from kb.program import encoding, rules_part, rules_state_independent, scene_facts
 from kb.rules import load_rule_file, save_rule_file, validate_rules
@@ -428,34 +429,6 @@ class _Planner:
             if result.satisfiable:
                 return tuple(a for _, a in sorted(found)), t
         return None, bound
-
-
-def moves_lower_bound(state: State, relations: Iterable[tuple[str, str]], one_tower: bool) -> int:
-    """How many puts any plan needs at least: the blocks that must move at least once.
-
-    For ``on``/``tower`` goals a block must move when its goal relation does not hold,
-    when it stands on a block that another block must rest on, or when it stands above
-    a block that must move. For ``stack_all`` every block outside the tallest tower
-    must move. Horizons below the bound are skipped without solving.
-    """
-    towers = state.towers()
-    if one_tower:
-        return len(state.on) - max((len(t) for t in towers), default=0)
-    where = state.as_dict()
-    top_of = {loc: b for b, loc in state.on if loc != TABLE}
-    must: set[str] = set()
-    for block, loc in relations:
-        if where[block] != loc:
-            must.add(block)
-        if loc != TABLE and top_of.get(loc, block) != block:
-            must.add(top_of[loc])
-    count = 0
-    for tower in towers:
-        for height, block in enumerate(tower):
-            if block in must:
-                count += len(tower) - height
-                break
-    return count
 
 
 def _check_blocks(blocks: tuple[Block, ...]) -> None:

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from kb.errors import SolveTimeout
-from kb.knowledge_base import KnowledgeBase, moves_lower_bound
+from kb.bounds import moves_lower_bound
+from kb.knowledge_base import KnowledgeBase
 from kb.rules import parse_rules
 from kb.solving import solve_within
 from kb.types import TABLE, Action, Block, Goal, State
