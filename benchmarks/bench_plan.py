@@ -26,6 +26,7 @@ Medians are quoted; timings are wall-clock on whatever machine runs this.
 from __future__ import annotations
 
 import argparse
+import compileall
 import itertools
 import json
 import math
@@ -169,14 +170,19 @@ def fd_driver() -> Path:
     return Path(str(resources.files("up_fast_downward") / "downward" / "fast-downward.py"))
 
 
+def fd_command(domain: Path, task: Path, plan_file: Path) -> list[str]:
+    return [sys.executable, str(fd_driver()), "--plan-file", str(plan_file), "--log-level", "warning",
+            str(domain), str(task), "--search", "astar(lmcut())"]
+
+
 def run_fast_downward(domain: Path, task: Path, folder: Path, timeout: float) -> tuple[float, list[Action] | None]:
     """Wall time of the whole Fast Downward process and its plan (as puts), or None on timeout."""
     plan_file = folder / "fd.plan"
-    cmd = [sys.executable, str(fd_driver()), "--plan-file", str(plan_file), "--log-level", "warning",
-           str(domain), str(task), "--search", "astar(lmcut())"]
+    plan_file.unlink(missing_ok=True)
     start = time.perf_counter()
     try:
-        proc = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=timeout, cwd=folder)
+        proc = subprocess.run(fd_command(domain, task, plan_file), check=False, capture_output=True, text=True,
+                              timeout=timeout, cwd=folder)
     except subprocess.TimeoutExpired:
         return time.perf_counter() - start, None
     elapsed = time.perf_counter() - start
@@ -203,6 +209,16 @@ def run_tabletop(toml: Path) -> tuple[float, dict]:
     return elapsed, json.loads(proc.stdout)
 
 
+def process_time(cmd: list[str], repeats: int) -> float:
+    """Median wall time of ``repeats`` runs of a short command."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
 def replay(inst: Instance, actions: list[Action]) -> bool:
     """Check a plan with the plain semantics of the domain (clear block, clear target)."""
     state = inst.initial
@@ -215,9 +231,34 @@ def replay(inst: Instance, actions: list[Action]) -> bool:
     return Goal("on", relations=inst.goal.on).satisfied(state)
 
 
-def bench_planning(sizes: list[int], instances: int, seed: int, fd_timeout: float) -> None:
+def bench_startup(repeats: int) -> None:
+    """What a process costs before it plans: the interpreter, clingo, and both tools on a 1-block task."""
+    one = Instance((Block("b1", "red", "square"),), State.from_mapping({"b1": TABLE}), State.from_mapping({"b1": TABLE}))
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        toml = folder / "one.toml"
+        toml.write_text(scenario_toml(one, "one-block"))
+        domain, task = pddl_files(one, folder)
+        rows = [
+            ("python -c pass (interpreter + site)", process_time([sys.executable, "-c", "pass"], repeats)),
+            ("python -c 'import clingo'", process_time([sys.executable, "-c", "import clingo"], repeats)),
+            ("tabletop plan, 1 block", process_time([str(TABLETOP), "plan", str(toml), "--json"], repeats)),
+            ("Fast Downward, 1 block", process_time(fd_command(domain, task, folder / "fd.plan"), repeats)),
+        ]
+    print(f"Part 0: start-up floors (median of {repeats} processes)")
+    for label, seconds in rows:
+        print(f"  {label:<38} {seconds * 1000:7.1f} ms")
+    print(f"  floor ratio tabletop/fd on 1 block: {rows[2][1] / rows[3][1]:.2f}")
+    print()
+
+
+def bench_planning(sizes: list[int], instances: int, seed: int, fd_timeout: float, repeats: int,
+                   repeat_budget: float) -> None:
+    """Each instance: ``tabletop plan`` and Fast Downward alternately, ``repeats`` times (a tool
+    whose single run takes longer than ``repeat_budget`` seconds runs once), medians compared."""
     rng = np.random.default_rng(seed)
-    print("Part 1: shortest plans, random instances (random start, random complete goal)")
+    print(f"Part 1: shortest plans, random instances (random start, random complete goal); "
+          f"median of up to {repeats} runs per process")
     print(f"{'n':>3} {'#':>2} {'len kb':>6} {'len fd':>6} {'kb in-proc':>10} {'tabletop':>9} {'fd proc':>9}"
           f" {'ratio':>6}")
     ratios: list[float] = []
@@ -232,20 +273,28 @@ def bench_planning(sizes: list[int], instances: int, seed: int, fd_timeout: floa
                 assert result.reachable and replay(inst, list(result.actions)), "kb plan does not reach the goal"
                 toml = folder / f"inst-{n}-{i}.toml"
                 toml.write_text(scenario_toml(inst, f"random-{n}-{i}"))
-                cli_time, payload = run_tabletop(toml)
-                assert payload["horizon"] == result.horizon, (payload, result)
                 domain, task = pddl_files(inst, folder)
-                fd_time, fd_plan = run_fast_downward(domain, task, folder, fd_timeout)
+                cli_times: list[float] = []
+                fd_times: list[float] = []
+                fd_plan: list[Action] | None = []
+                for _ in range(repeats):
+                    if not cli_times or cli_times[0] < repeat_budget:
+                        cli_time, payload = run_tabletop(toml)
+                        assert payload["horizon"] == result.horizon, (payload, result)
+                        cli_times.append(cli_time)
+                    if fd_plan is not None and (not fd_times or fd_times[0] < repeat_budget):
+                        fd_time, fd_plan = run_fast_downward(domain, task, folder, fd_timeout)
+                        fd_times.append(fd_time)
+                cli_time, fd_time = statistics.median(cli_times), statistics.median(fd_times)
+                ratio = cli_time / fd_time
                 if fd_plan is None:
                     fd_len = "t/o"
-                    ratio = cli_time / fd_time
                     note = f" (fd timed out after {fd_timeout:g} s: ratio is an upper bound)"
                 else:
                     assert replay(inst, fd_plan), "Fast Downward plan does not reach the goal"
                     fd_len = str(len(fd_plan))
                     if len(fd_plan) != len(result.actions):
                         raise AssertionError(f"optimal lengths differ: kb {len(result.actions)}, fd {len(fd_plan)}")
-                    ratio = cli_time / fd_time
                     note = ""
                 ratios.append(ratio)
                 per_size.setdefault(n, []).append((result.solve_time_s, cli_time, fd_time))
@@ -257,7 +306,10 @@ def bench_planning(sizes: list[int], instances: int, seed: int, fd_timeout: floa
         cli_m = statistics.median(r[1] for r in rows)
         fd_m = statistics.median(r[2] for r in rows)
         print(f"  n={n:>2}: {kb_m:.3f} / {cli_m:.3f} / {fd_m:.3f}   ratio {cli_m / fd_m:.2f}")
+    cli_total = sum(r[1] for rows in per_size.values() for r in rows)
+    fd_total = sum(r[2] for rows in per_size.values() for r in rows)
     print(f"median ratio over all instances: {statistics.median(ratios):.2f} (goal <= 0.50)")
+    print(f"whole benchmark: tabletop {cli_total:.2f} s, fd {fd_total:.2f} s, ratio {cli_total / fd_total:.2f}")
     print()
 
 
@@ -303,17 +355,31 @@ def _domain_moves(state: State) -> list[Action]:
             if loc != b and state.location(b) != loc and state.is_clear(b) and state.is_clear(loc)]
 
 
+def bytecode() -> None:
+    """Byte-compile the in-tree packages, as an installed wheel is (``make venv`` does the same):
+    with PYTHONDONTWRITEBYTECODE set, an editable install would otherwise compile on every start."""
+    root = Path(__file__).resolve().parent.parent
+    for package in ("kb", "tabletop"):
+        compileall.compile_dir(root / package, quiet=1)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="6,8,10,12,14")
     parser.add_argument("--instances", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--fd-timeout", type=float, default=300.0)
+    parser.add_argument("--repeats", type=int, default=5, help="process runs per instance and tool (median)")
+    parser.add_argument("--repeat-budget", type=float, default=3.0,
+                        help="a tool whose first run takes longer than this (seconds) runs once")
     parser.add_argument("--legal-sizes", default="6,10,14")
     parser.add_argument("--skip-planning", action="store_true")
     args = parser.parse_args()
     if not args.skip_planning:
-        bench_planning([int(x) for x in args.sizes.split(",")], args.instances, args.seed, args.fd_timeout)
+        bytecode()
+        bench_startup(max(args.repeats, 10))
+        bench_planning([int(x) for x in args.sizes.split(",")], args.instances, args.seed, args.fd_timeout,
+                       args.repeats, args.repeat_budget)
     bench_legal([int(x) for x in args.legal_sizes.split(",")], args.seed)
 
 
