@@ -10,8 +10,11 @@ complete goal configuration) of 6 to 14 blocks, side by side:
   ``up-fast-downward`` wheel's driver, translator and search), on the same instance
   written as PDDL by ``unified-planning``.
 
-Both must report the same optimal length; each plan is also replayed and checked
-against the goal. The goal of issue 3: ``tabletop`` at most 0.5x Fast Downward.
+Each instance runs both processes alternately ``--repeats`` times (a tool whose run takes
+longer than ``--repeat-budget`` seconds runs once) and compares medians. Both must report
+the same optimal length; each plan is also replayed and checked against the goal. The
+goal of issue 3: ``tabletop`` at most 0.5x Fast Downward. Printed: per-instance and
+per-size ratios, the median ratio over all instances, and the ratio of the totals.
 
 Part 2, legal-action latency: ``KnowledgeBase.legal_actions`` on distinct states of a
 random walk (median after a warm-up, per-state cache disabled) against a fresh clingo
@@ -19,7 +22,7 @@ random walk (median after a warm-up, per-state cache disabled) against a fresh c
 <= 1 ms and >= 10x faster.
 
 Run: ``.venv/bin/python benchmarks/bench_plan.py`` (needs the ``bench`` extra:
-``pip install -e '.[bench]'``). Options: ``--sizes 6,8,10,12,14 --instances 3 --seed 0``.
+``pip install -e '.[bench]'``). Options: ``--sizes 6,8,10,12,14 --instances 3 --seed 0 --repeats 5``.
 Medians are quoted; timings are wall-clock on whatever machine runs this.
 """
 
