@@ -22,8 +22,14 @@ import numpy as np
 
 from feedback.events import FeedbackEvent, Signal, Transition
 from feedback.judgment import Judgment, judge
-from feedback.trainer_params import (ALIASES, DEFAULT_PRESET, PRESETS, ParamError, TrainerParams,
-                                     make_trainer_params)
+from feedback.trainer_params import (
+    ALIASES,
+    DEFAULT_PRESET,
+    PRESETS,
+    ParamError,
+    TrainerParams,
+    make_trainer_params,
+)
 from kb.types import Action, Goal, State
 
 __all__ = ["ALIASES", "DEFAULT_PRESET", "PRESETS", "ParamError", "Trainer", "TrainerParams",

@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from kb.types import Action, Block, Goal, State
-
 from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.protocol import Environment, NullObserver, Observer
 

@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from itertools import combinations
 
 from kb.types import SIZES, Rule
-
 from learner.utility import Cell
 
 ATTRS = ("color", "shape", "size")
@@ -95,8 +94,8 @@ class Induced:
         cells = "; ".join(c.label() for c in self.covered[:6]) + (" ..." if len(self.covered) > 6 else "")
         comments = (
             f"learned in round {round_}: {' and '.join(l.describe() for l in self.literals)}",
-            f"utility {self.utility:+.1f} over {len(self.covered)} candidate cells; "
-            f"support {self.failures} observed failures; covers no cell observed to succeed; scenes {scenes}",
+            (f"utility {self.utility:+.1f} over {len(self.covered)} candidate cells; "
+             f"support {self.failures} observed failures; covers no cell observed to succeed; scenes {scenes}"),
             f"covers: {cells}",
         )
         return Rule(asp_rule(self.literals), origin="learned", comments=comments)

@@ -25,7 +25,6 @@ from kb.errors import SolveTimeout
 from kb.knowledge_base import KnowledgeBase
 from kb.rules import format_rules
 from kb.types import TABLE, Action, Block, Rule, State
-
 from learner.config import LearningConfig
 from learner.executor import Executor, FeedbackHooks
 from learner.induction import candidate_literals, induce
@@ -173,7 +172,7 @@ class ClosedLoop:
 
     def _merge(self, rules: list[Rule]) -> list[Rule]:
         """Drop learned rules that forbid nothing the known rules (or another kept rule) do not already."""
-        combos = [dict(color=c, shape=s, size=z) for c, s, z in self._combos]
+        combos = [{"color": c, "shape": s, "size": z} for c, s, z in self._combos]
         known_cells = forbidden_pairs(self.known, combos) if self.known else set()
         cells = {r.text: forbidden_pairs([r], combos) for r in rules}
         kept: list[Rule] = []

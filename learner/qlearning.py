@@ -15,9 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kb.types import Action, Goal, State
-
 from feedback import make_combiner
+from kb.types import Action, Goal, State
 from learner.config import LearningConfig
 from learner.executor import Executor
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -54,13 +53,13 @@ def run(
     scenario: str = typer.Argument(..., help="Scenario TOML file or bundled scenario name."),
     out: Path = typer.Option(..., "--out", help="Output folder."),
     seed: int = typer.Option(0, "--seed", min=0),
-    trainer: Optional[str] = typer.Option(None, "--trainer", help="Trainer preset (feedback/presets)."),
+    trainer: str | None = typer.Option(None, "--trainer", help="Trainer preset (feedback/presets)."),
     combiner: str = typer.Option("env-only", "--combiner", help="Reward combiner name."),
-    physics: Optional[str] = typer.Option(None, "--physics",
+    physics: str | None = typer.Option(None, "--physics",
                                           help="cached | every-step (default: the scenario's [learning], else cached)"),
-    trainer_param: Optional[list[str]] = typer.Option(None, "--trainer-param", help="NAME=VALUE override."),
-    combiner_param: Optional[list[str]] = typer.Option(None, "--combiner-param", help="NAME=VALUE override."),
-    learn: Optional[str] = typer.Option(None, "--learn",
+    trainer_param: list[str] | None = typer.Option(None, "--trainer-param", help="NAME=VALUE override."),
+    combiner_param: list[str] | None = typer.Option(None, "--combiner-param", help="NAME=VALUE override."),
+    learn: str | None = typer.Option(None, "--learn",
                                         help="always | after-failure (default: the scenario's [learning], else always)"),
     rerun: str = typer.Option("save", "--rerun", help=RERUN_HELP),
 ) -> None:
@@ -97,7 +96,7 @@ def execute(
     actions: str = typer.Option(..., "--actions", help='e.g. "put(b3,b2);put(b1,b3)"'),
     out: Path = typer.Option(..., "--out"),
     seed: int = typer.Option(0, "--seed", min=0),
-    jitter: Optional[float] = typer.Option(None, "--jitter", help="Placement jitter in metres (default: scenario or 0)."),
+    jitter: float | None = typer.Option(None, "--jitter", help="Placement jitter in metres (default: scenario or 0)."),
     rerun: str = typer.Option("off", "--rerun", help=RERUN_HELP),
 ) -> None:
     """Execute actions in MuJoCo from the scenario's initial state; write trace.json."""
@@ -145,10 +144,10 @@ def plan(ctx: typer.Context) -> None:
 @app.command()
 def bench(
     suite: str = typer.Option("quick", "--suite", help="Bundled suite name or suite TOML file."),
-    seeds: Optional[int] = typer.Option(None, "--seeds", min=1, help="Seeds per cell (default: the suite's)."),
+    seeds: int | None = typer.Option(None, "--seeds", min=1, help="Seeds per cell (default: the suite's)."),
     jobs: int = typer.Option(1, "--jobs", min=1),
     executor: str = typer.Option("local", "--executor", help="local | ray"),
-    address: Optional[str] = typer.Option(None, "--address", help="Ray cluster address."),
+    address: str | None = typer.Option(None, "--address", help="Ray cluster address."),
     out: Path = typer.Option(..., "--out"),
     resume: bool = typer.Option(False, "--resume", help="Skip runs already in DIR/results.jsonl."),
     rerun: str = typer.Option("save", "--rerun", help=RERUN_HELP),

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from kb.files import atomic_path
 
 # Two-sided 95% quantiles of Student's t for 1..30 degrees of freedom.

@@ -18,8 +18,8 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from tabletop.suite import RunSpec
 from kb.files import atomic_path
+from tabletop.suite import RunSpec
 
 SUMMARY_FIELDS: tuple[str, ...] = (
     "scenario", "seed", "physics", "trainer", "combiner", "first_plan", "first_plan_succeeded", "failures",

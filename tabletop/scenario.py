@@ -99,7 +99,7 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scene:
 
     unknown = set(data) - _TOP_LEVEL
     if unknown:
-        raise fail(sorted(unknown)[0], f"unknown table or key (known: {', '.join(sorted(_TOP_LEVEL))})")
+        raise fail(min(unknown), f"unknown table or key (known: {', '.join(sorted(_TOP_LEVEL))})")
 
     name = data.get("name")
     if not isinstance(name, str) or not name or not set(name) <= _SCENARIO_NAME_CHARS:
@@ -150,7 +150,7 @@ def _blocks(raw: Any, fail) -> list[Block]:
             raise fail(where, "must be a table")
         extra = set(entry) - {"name", "color", "shape", "size"}
         if extra:
-            raise fail(f"{where}.{sorted(extra)[0]}", "unknown key (known: name, color, shape, size)")
+            raise fail(f"{where}.{min(extra)}", "unknown key (known: name, color, shape, size)")
         name = entry.get("name")
         if not isinstance(name, str) or not NAME_RE.fullmatch(name):
             raise fail(f"{where}.name", f"{name!r} must match ^[a-z][a-z0-9_]*$")
@@ -206,7 +206,7 @@ def _goal(raw: Any, names: list[str], fail) -> Goal:
     forms = [k for k in ("stack_all", "tower", "on") if k in raw]
     extra = set(raw) - {"stack_all", "tower", "on"}
     if extra:
-        raise fail(f"goal.{sorted(extra)[0]}", "unknown goal form (known: stack_all, tower, on)")
+        raise fail(f"goal.{min(extra)}", "unknown goal form (known: stack_all, tower, on)")
     if len(forms) != 1:
         raise fail("goal", f"exactly one of stack_all, tower, on is required (found {len(forms)})")
     form = forms[0]
@@ -251,7 +251,7 @@ def _rules(raw: Any, source: str, fail) -> tuple[tuple[Rule, ...], tuple[Rule, .
         raise fail("rules", "must be a table with known and hidden lists")
     extra = set(raw) - {"known", "hidden"}
     if extra:
-        raise fail(f"rules.{sorted(extra)[0]}", "unknown key (known: known, hidden)")
+        raise fail(f"rules.{min(extra)}", "unknown key (known: known, hidden)")
     out = []
     for key in ("known", "hidden"):
         items = raw.get(key, [])
@@ -269,7 +269,7 @@ def _space(raw: Any, blocks: list[Block], fail) -> Space:
         raise fail("space", "must be a table")
     extra = set(raw) - {"colors", "shapes", "sizes"}
     if extra:
-        raise fail(f"space.{sorted(extra)[0]}", "unknown key (known: colors, shapes, sizes)")
+        raise fail(f"space.{min(extra)}", "unknown key (known: colors, shapes, sizes)")
 
     def values(key: str, allowed: tuple[str, ...], used: list[str]) -> tuple[str, ...]:
         if key not in raw:
@@ -306,7 +306,7 @@ def _first_plan(raw: Any, names: list[str], fail) -> tuple[Action, ...] | None:
         raise fail("run", "must be a table")
     extra = set(raw) - {"first_plan"}
     if extra:
-        raise fail(f"run.{sorted(extra)[0]}", "unknown key (known: first_plan)")
+        raise fail(f"run.{min(extra)}", "unknown key (known: first_plan)")
     if "first_plan" not in raw:
         return None
     items = raw["first_plan"]

@@ -26,6 +26,7 @@ import warnings
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
+from typing import Self
 
 import numpy as np
 import rerun as rr
@@ -110,7 +111,7 @@ def default_blueprint(camera_path: str = CAMERA_PATH) -> rrb.Blueprint:
 
 
 def _rgba8(rgba: Sequence[float]) -> list[int]:
-    return [int(round(255 * max(0.0, min(1.0, c)))) for c in rgba]
+    return [round(255 * max(0.0, min(1.0, float(c)))) for c in rgba]
 
 
 def _split_pose(pose: Sequence[float]) -> tuple[list[float], list[float]]:
@@ -252,7 +253,7 @@ class Telemetry:
 
     # ------------------------------------------------------------------ lifecycle
 
-    def __enter__(self) -> Telemetry:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(

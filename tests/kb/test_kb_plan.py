@@ -8,8 +8,8 @@ import clingo
 import numpy as np
 import pytest
 
-from kb.errors import SolveTimeout
 from kb.bounds import moves_lower_bound
+from kb.errors import SolveTimeout
 from kb.knowledge_base import KnowledgeBase
 from kb.rules import parse_rules
 from kb.solving import solve_within

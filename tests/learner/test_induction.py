@@ -1,8 +1,8 @@
 from __future__ import annotations
 
+from kb.types import Action, Block, State
 from learner.induction import Literal, asp_rule, candidate_literals, induce
 from learner.utility import Cell, UtilityTable
-from kb.types import Action, Block, State
 
 COLORS = ("red", "blue")
 SHAPES = ("square", "rectangle", "triangle")

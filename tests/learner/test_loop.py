@@ -7,7 +7,6 @@ import numpy as np
 from kb.types import Action, Block, Goal, State
 from learner.config import LearningConfig
 from learner.loop import ClosedLoop
-
 from tests.learner.symbolic_env import SymbolicEnv
 
 TRIANGLE_RULE = "-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I)."

@@ -20,7 +20,7 @@ TABLETOP = [sys.executable, "-m", "tabletop.cli"]
 
 
 def tabletop(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([*TABLETOP, *args], capture_output=True, text=True, timeout=600)
+    return subprocess.run([*TABLETOP, *args], check=False, capture_output=True, text=True, timeout=600)
 
 
 def run_scenario(tmp_path_factory, name: str, *extra: str) -> tuple[dict, Path]:
