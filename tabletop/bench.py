@@ -32,7 +32,7 @@ from typing import Any, Self
 from kb.errors import InputError
 from kb.files import atomic_write_json, atomic_write_text
 from tabletop.executors import Executor, RunTask, make_executor
-from tabletop.report import summary_markdown, write_plots
+from tabletop.report import run_files, summary_markdown, write_plots
 from tabletop.results import ResultsLog, select, write_parquet
 from tabletop.suite import RunSpec, Suite, load_suite
 
@@ -124,7 +124,7 @@ def _sweep(suite: Suite, specs: list[RunSpec], executor: Executor, log: ResultsL
 
     records = select(log.read(), specs)
     write_parquet(records, out / "results.parquet")
-    summary = summary_markdown(records, suite=suite.name, planned=len(specs), out=out)
+    summary = summary_markdown(records, suite=suite.name, planned=len(specs), out=out, rerun=options.rerun)
     atomic_write_text(out / "summary.md", summary)
     plots = write_plots(records, out / "plots")
     report = _report(suite, out, specs, records, len(specs) - len(todo), counts, wall, plots, options.rerun)
@@ -169,9 +169,7 @@ def _report(suite: Suite, out: Path, specs: list[RunSpec], records: list[dict[st
     lines.append(f"table:      {out / 'summary.md'}")
     lines.append(f"results:    {out / 'results.jsonl'}, {out / 'results.parquet'}")
     lines.append(f"plots:      {out / 'plots'}/ ({', '.join(p.name for p in plots) or 'none'})")
-    files = "summary.json, learned.lp, run.rrd, learning_curve.png" if rerun == "save" else \
-        "summary.json, learned.lp, learning_curve.png"
-    lines.append(f"recordings: {out / 'runs'}/<run id>/ ({files})")
+    lines.append(f"recordings: {out / 'runs'}/<run id>/ ({run_files(rerun)})")
     if failed:
         lines.append(f"failed runs ({failed}): the table's last section; a run that raised has its traceback in "
                      f"{out / 'runs'}/<run id>/error.txt")

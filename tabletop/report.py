@@ -122,7 +122,13 @@ def groups(records: Sequence[dict[str, Any]]) -> dict[tuple[str, str], list[dict
     return out
 
 
-def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: int, out: Path) -> str:
+def run_files(rerun: str) -> str:
+    """The files each run folder holds (its recording only with ``--rerun save``)."""
+    return ", ".join(["summary.json", "learned.lp", *(["run.rrd"] if rerun == "save" else []), "learning_curve.png"])
+
+
+def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: int, out: Path,
+                     rerun: str = "save") -> str:
     """``summary.md``: one row per scenario and condition, one per condition over all scenarios, failures."""
     ok = sum(r["status"] == "ok" for r in records)
     lines = [f"# Benchmark `{suite}`", "",
@@ -143,7 +149,7 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
         lines += ["", "## Failed runs", ""]
         lines += _table(["run id", "error"], [[r["run_id"], (r.get("error") or "").replace("|", "\\|")]
                                               for r in failed])
-    lines += ["", (f"Every run's files (summary.json, learned.lp, run.rrd, learning_curve.png) are in "
+    lines += ["", (f"Every run's files ({run_files(rerun)}) are in "
                    f"`{out / 'runs'}/<run id>/`; every record is in `{out / 'results.jsonl'}` and "
                    f"`{out / 'results.parquet'}`."), ""]
     return "\n".join(lines)
