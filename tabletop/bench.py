@@ -50,6 +50,7 @@ class BenchOptions:
     resume: bool = False
     rerun: str = "save"               # telemetry of each run: off | save (DIR/runs/<id>/run.rrd) | spawn | connect
     progress: bool = True             # the rich progress bar on stderr
+    run_timeout_s: float | None = None  # per-run time limit; None: the suite's run_timeout_s (default none)
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,8 @@ def bench(options: BenchOptions) -> BenchOutcome:
         raise InputError("--rerun", options.rerun, f"must be one of {', '.join(RERUN_MODES)}")
     if options.seeds is not None and options.seeds < 1:
         raise InputError("--seeds", str(options.seeds), "must be at least 1")
+    if options.run_timeout_s is not None and not options.run_timeout_s > 0:
+        raise InputError("--run-timeout", str(options.run_timeout_s), "must be a positive number of seconds")
     executor = make_executor(options.executor, options.jobs, options.address)
     suite = load_suite(options.suite)
     if options.seeds is not None:
@@ -110,7 +113,8 @@ def _sweep(suite: Suite, specs: list[RunSpec], executor: Executor, log: ResultsL
             counts["failed"] += record["status"] != "ok"
             progress.advance(failed=record["status"] != "ok")
 
-        tasks = [RunTask(spec, str(out.resolve()), options.rerun) for spec in todo]
+        limit = _run_timeout(suite, options)
+        tasks = [RunTask(spec, str(out.resolve()), options.rerun, limit) for spec in todo]
         try:
             if tasks:
                 executor.run(tasks, on_record)
@@ -131,6 +135,10 @@ def _sweep(suite: Suite, specs: list[RunSpec], executor: Executor, log: ResultsL
     return BenchOutcome(suite=suite, planned=len(specs), skipped=len(specs) - len(todo),
                         finished=counts["finished"], failed=counts["failed"], wall_time_s=wall,
                         records=tuple(records), plots=tuple(plots), report=report)
+
+
+def _run_timeout(suite: Suite, options: BenchOptions) -> float | None:
+    return options.run_timeout_s if options.run_timeout_s is not None else suite.run_timeout_s
 
 
 @contextmanager
@@ -155,6 +163,7 @@ def _write_manifest(path: Path, suite: Suite, specs: list[RunSpec], options: Ben
                "scenarios": [name for name, _ in suite.scenarios],
                "conditions": [c.as_dict() for c in suite.conditions],
                "executor": options.executor, "jobs": options.jobs, "rerun": options.rerun,
+               "run_timeout_s": _run_timeout(suite, options),
                "runs": [s.run_id for s in specs]}
     atomic_write_json(path, payload)
 

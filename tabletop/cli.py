@@ -151,12 +151,16 @@ def bench(
     out: Path = typer.Option(..., "--out"),
     resume: bool = typer.Option(False, "--resume", help="Skip runs already in DIR/results.jsonl."),
     rerun: str = typer.Option("save", "--rerun", help=RERUN_HELP),
+    run_timeout: float | None = typer.Option(
+        None, "--run-timeout", help="Stop a run after this many seconds and record it failed "
+                                    "(default: the suite's run_timeout_s, else no limit)."),
 ) -> None:
     """Run a suite of scenarios x conditions x seeds; write results and plots."""
     from tabletop.bench import BenchOptions, run_bench
 
     report = run_bench(BenchOptions(suite=suite, seeds=seeds, jobs=jobs, executor=executor,
-                                    address=address, out=_out(out), resume=resume, rerun=rerun))
+                                    address=address, out=_out(out), resume=resume, rerun=rerun,
+                                    run_timeout_s=run_timeout))
     typer.echo(report)
 
 

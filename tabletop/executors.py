@@ -14,26 +14,42 @@ driver's main thread (the only writer of ``results.jsonl``).
   retries, to a running cluster (``--address``) or a local Ray instance of ``jobs``
   CPUs, so a sweep that outgrows one machine runs unchanged.
 
-Test hook: when the environment variable ``TABLETOP_BENCH_CRASH`` holds a
-``fnmatch`` pattern, a worker whose run id matches it kills its own process with
-``os._exit(1)`` before the run starts: a real crash, for testing that the driver
-survives one.
+A run with a time limit (``--run-timeout``, a suite's ``run_timeout_s``) is stopped in
+its worker, so both executors behave alike:
+
+* at the limit, ``SIGALRM`` raises :class:`RunTimeout` in the run (MuJoCo steps and
+  clingo solves return to Python often), which becomes a ``failed`` record with the
+  traceback in the run's ``error.txt``;
+* a run stuck in native code that never returns to Python is ended ``HANG_GRACE_S``
+  later by ``faulthandler``'s watchdog thread (it needs no GIL): it writes every
+  thread's stack to the run's ``hang.txt`` and exits the worker; the driver records
+  that run as :data:`HUNG` and the slot gets a fresh worker.
+
+Test hooks: an environment variable holding an ``fnmatch`` pattern of run ids makes
+the matching runs' workers misbehave for real. ``TABLETOP_BENCH_CRASH``: the worker
+kills its own process with ``os._exit(1)`` before the run starts.
+``TABLETOP_BENCH_HANG``: the run sleeps forever (a hang in Python).
+``TABLETOP_BENCH_HANG_NATIVE``: the run blocks ``SIGALRM`` first, as native code
+that never returns to the interpreter would be deaf to it.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import fnmatch
 import importlib.util
 import multiprocessing
 import os
 import shutil
 import signal
+import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
@@ -46,8 +62,21 @@ if TYPE_CHECKING:
     from tabletop.run import RunOptions
 
 CRASH_ENV = "TABLETOP_BENCH_CRASH"
+HANG_ENV = "TABLETOP_BENCH_HANG"
+HANG_NATIVE_ENV = "TABLETOP_BENCH_HANG_NATIVE"
+TEST_HOOKS = (CRASH_ENV, HANG_ENV, HANG_NATIVE_ENV)
 EXECUTORS: tuple[str, ...] = ("local", "ray")
 WORKER_DIED = "worker process died during the run (killed, crashed in native code, or exited)"
+HUNG = "the run hung past its time limit and did not return to Python; its worker was ended (stacks in hang.txt)"
+HANG_GRACE_S = 10.0
+HANG_FILE = "hang.txt"
+
+
+class RunTimeout(BaseException):
+    """A run went on past its time limit.
+
+    A ``BaseException``, as ``KeyboardInterrupt``: the learner's and the simulator's
+    ``except Exception`` fault handlers must not take it for a physics fault and go on."""
 _THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
@@ -58,10 +87,17 @@ class RunTask:
     spec: RunSpec
     out: str      # the sweep folder DIR; the run writes DIR/runs/<run-id>/
     rerun: str    # telemetry mode for run_to_dir
+    timeout_s: float | None = None  # None: no time limit
 
     @property
     def run_dir(self) -> str:
         return f"runs/{self.spec.run_id}"
+
+    def died_record(self) -> dict[str, Any]:
+        """The record of a run whose worker died: hung past its limit (a stack dump exists) or crashed."""
+        dump = Path(self.out) / self.run_dir / HANG_FILE
+        hung = dump.exists() and dump.stat().st_size > 0
+        return failed_record(self.spec, HUNG if hung else WORKER_DIED, self.run_dir)
 
 
 OnRecord = Callable[[dict[str, Any]], None]
@@ -78,8 +114,7 @@ def execute_run(task: RunTask) -> dict[str, Any]:
     Any exception becomes a ``failed`` record (with the traceback in the run's
     ``error.txt``), so one bad run never stops a sweep.
     """
-    pattern = os.environ.get(CRASH_ENV)
-    if pattern and fnmatch.fnmatchcase(task.spec.run_id, pattern):
+    if _hooked(CRASH_ENV, task):
         os._exit(1)  # the documented test hook: a real worker crash
     start = time.perf_counter()
     out = Path(task.out) / task.run_dir
@@ -90,9 +125,11 @@ def execute_run(task: RunTask) -> dict[str, Any]:
         if out.exists():
             shutil.rmtree(out)  # leftovers of an interrupted attempt
         out.mkdir(parents=True)
-        summary = run_to_dir(load_scene(task.spec.scenario_path), out, run_options(task.spec, task.rerun))
+        with _time_limit(task.timeout_s, out / HANG_FILE):
+            _test_hangs(task)
+            summary = run_to_dir(load_scene(task.spec.scenario_path), out, run_options(task.spec, task.rerun))
         return ok_record(task.spec, summary, task.run_dir)
-    except Exception as exc:  # noqa: BLE001 - every failure of a run is data for the sweep
+    except (Exception, RunTimeout) as exc:  # noqa: BLE001 - every failure of a run is data for the sweep
         message = f"{type(exc).__name__}: {exc}".strip()
         try:
             out.mkdir(parents=True, exist_ok=True)
@@ -100,6 +137,46 @@ def execute_run(task: RunTask) -> dict[str, Any]:
         except OSError:
             pass
         return failed_record(task.spec, message, task.run_dir, round(time.perf_counter() - start, 3))
+
+
+@contextmanager
+def _time_limit(seconds: float | None, dump: Path) -> Iterator[None]:
+    """Raise :class:`RunTimeout` after ``seconds``; end the process ``HANG_GRACE_S`` later if that did not stop it."""
+    if seconds is None:
+        yield
+        return
+
+    def expired(signum: int, frame: object) -> None:
+        raise RunTimeout(f"the run took longer than its time limit of {seconds:g} s")
+
+    alarm = threading.current_thread() is threading.main_thread()  # signal handlers live in the main thread
+    previous = signal.signal(signal.SIGALRM, expired) if alarm else None
+    handle = dump.open("w", encoding="utf-8")
+    try:
+        faulthandler.dump_traceback_later(seconds + (HANG_GRACE_S if alarm else 0.0), exit=True, file=handle)
+        if alarm:
+            signal.setitimer(signal.ITIMER_REAL, seconds)
+        yield
+    finally:
+        if alarm:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
+        faulthandler.cancel_dump_traceback_later()
+        handle.close()
+        dump.unlink(missing_ok=True)  # still alive, so the watchdog did not write it
+
+
+def _hooked(name: str, task: RunTask) -> bool:
+    pattern = os.environ.get(name)
+    return bool(pattern) and fnmatch.fnmatchcase(task.spec.run_id, pattern)
+
+
+def _test_hangs(task: RunTask) -> None:
+    """The documented hang hooks (see the module text)."""
+    if _hooked(HANG_NATIVE_ENV, task):
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGALRM})
+    if _hooked(HANG_ENV, task) or _hooked(HANG_NATIVE_ENV, task):
+        time.sleep(24 * 3600)
 
 
 def run_options(spec: RunSpec, rerun: str) -> RunOptions:
@@ -158,7 +235,7 @@ class LocalExecutor:
                     try:
                         record = future.result()
                     except BrokenProcessPool:
-                        record = failed_record(task.spec, WORKER_DIED, task.run_dir)
+                        record = task.died_record()
                         broken = slots[slot]
                         slots[slot] = None
                         if broken is not None:
@@ -209,7 +286,7 @@ class RayExecutor:
 
         started_here = not ray.is_initialized()
         if started_here:
-            env = {name: os.environ[name] for name in (CRASH_ENV,) if name in os.environ}
+            env = {name: os.environ[name] for name in TEST_HOOKS if name in os.environ}
             options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
                                        "configure_logging": False}
             if env:
@@ -231,7 +308,7 @@ class RayExecutor:
                     except RayTaskError as exc:
                         record = failed_record(task.spec, f"{type(exc.cause).__name__}: {exc.cause}", task.run_dir)
                     except RayError:
-                        record = failed_record(task.spec, WORKER_DIED, task.run_dir)
+                        record = task.died_record()
                     on_record(record)
         except BaseException:
             for ref in refs:

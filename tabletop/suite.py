@@ -17,14 +17,14 @@ import itertools
 import json
 import re
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from kb.errors import InputError
 from tabletop.tomlfiles import bundled, read_toml, resolve
 
-_TOP_LEVEL = {"name", "description", "scenarios", "seeds", "defaults", "grid", "condition"}
+_TOP_LEVEL = {"name", "description", "scenarios", "seeds", "defaults", "grid", "condition", "run_timeout_s"}
 _SCALARS: dict[str, tuple[type, ...]] = {"trainer": (str,), "combiner": (str,), "physics": (str,),
                                          "learn": (str,), "probe_trials": (int,)}
 _TABLES = ("learning", "trainer_params", "combiner_params")
@@ -82,10 +82,11 @@ class Suite:
     conditions: tuple[Condition, ...]
     seeds: tuple[int, ...]
     description: str = ""
+    run_timeout_s: float | None = None       # a run still going after this long is stopped and recorded failed
 
     def with_seed_count(self, count: int) -> Suite:
         """The same suite with seeds 0..count-1 (``--seeds K``)."""
-        return Suite(self.name, self.source, self.scenarios, self.conditions, tuple(range(count)), self.description)
+        return replace(self, seeds=tuple(range(count)))
 
     def runs(self) -> list[RunSpec]:
         """Every run, ordered scenario, condition, seed."""
@@ -161,7 +162,16 @@ def suite_from_dict(data: Mapping[str, Any], source: str, *, base_dir: Path) -> 
         seen[condition.name] = where
         built.append(condition)
     return Suite(name=name, source=source, scenarios=scenarios, conditions=tuple(built), seeds=seeds,
-                 description=description)
+                 description=description, run_timeout_s=run_timeout(data.get("run_timeout_s"), "run_timeout_s", fail))
+
+
+def run_timeout(raw: Any, where: str, fail: Callable[[str, str], InputError]) -> float | None:
+    """A per-run time limit in seconds (a positive number), or None for no limit."""
+    if raw is None:
+        return None
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not raw > 0:
+        raise fail(where, "must be a positive number of seconds")
+    return float(raw)
 
 
 def _check_keys(table: Mapping[str, Any], known: set[str], where: str, fail: Callable[[str, str], InputError]

@@ -21,7 +21,7 @@ from typing import Any
 import pyarrow.parquet as pq
 import pytest
 
-from tabletop.executors import CRASH_ENV, WORKER_DIED
+from tabletop.executors import CRASH_ENV, HANG_ENV, HANG_FILE, HANG_NATIVE_ENV, HUNG, WORKER_DIED
 from tabletop.suite import load_suite
 
 pytestmark = [pytest.mark.physics, pytest.mark.slow]
@@ -148,6 +148,10 @@ def test_a_bad_suite_exits_2_and_writes_nothing(tmp_path: Path):
                                      "of env-only, human-only, reward-shaping, q-augmentation, action-biasing, "
                                      "control-sharing, policy-shaping, adaptive")
     assert not (tmp_path / "out").exists()
+    result = bench("--suite", "quick", "--out", str(tmp_path / "out"), "--run-timeout", "0")
+    assert result.returncode == 2
+    assert result.stderr.strip() == "error: --run-timeout: 0.0: must be a positive number of seconds"
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_second_sweep_into_a_busy_folder_is_refused(baseline: Baseline, tmp_path: Path):
@@ -175,6 +179,31 @@ def test_a_worker_that_crashes_is_recorded_and_the_others_go_on(baseline: Baseli
     expected = comparable(lines(baseline.out))
     assert comparable(survivors) == {rid: expected[rid] for rid in comparable(survivors)}
     assert "1 failed" in result.stdout and victim in (out / "summary.md").read_text(encoding="utf-8")
+
+
+def test_runs_past_the_time_limit_are_stopped_and_recorded(tmp_path: Path):
+    """One run hangs in Python, one as deaf to signals as native code; both are stopped, the third finishes."""
+    suite = tmp_path / "hangs.toml"
+    suite.write_text(TINY_SUITE.replace("seeds = 2", "seeds = 3").replace("episodes = 30", "episodes = 10")
+                     .replace('combiner = ["env-only", "policy-shaping"]', 'combiner = ["env-only"]'), encoding="utf-8")
+    ids = sorted(s.run_id for s in load_suite(str(suite)).runs())
+    python_hang, native_hang, fine = ids
+    out = tmp_path / "sweep"
+    started = time.monotonic()
+    result = bench("--suite", str(suite), "--jobs", "2", "--out", str(out), "--rerun", "off", "--run-timeout", "15",
+                   env={HANG_ENV: python_hang, HANG_NATIVE_ENV: native_hang})
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert time.monotonic() - started < 15 + 10 + 60  # the limit, the grace, and the sweep's own work
+    records = {r["run_id"]: r for r in lines(out)}
+    assert records[fine]["status"] == "ok"
+    assert records[python_hang]["status"] == "failed"
+    assert records[python_hang]["error"] == "RunTimeout: the run took longer than its time limit of 15 s"
+    assert "_test_hangs" in (out / "runs" / python_hang / "error.txt").read_text(encoding="utf-8")
+    assert records[native_hang]["status"] == "failed" and records[native_hang]["error"] == HUNG
+    assert "_test_hangs" in (out / "runs" / native_hang / HANG_FILE).read_text(encoding="utf-8")
+    assert not (out / "runs" / fine / HANG_FILE).exists() and not (out / "runs" / python_hang / HANG_FILE).exists()
+    assert json.loads((out / "bench.json").read_text(encoding="utf-8"))["run_timeout_s"] == 15.0
+    assert "2 failed" in result.stdout
 
 
 def wait_for_lines(out: Path, process: subprocess.Popen[bytes], count: int) -> int:

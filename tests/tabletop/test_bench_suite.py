@@ -115,6 +115,8 @@ def test_scenario_files_are_relative_to_the_suite(tmp_path: Path):
      "grid[combiner=bogus].combiner"),
     ('name = "s"\nscenarios = ["seed-triangle"]\n[grid]\ncombiner = []', "grid.combiner"),
     ('name = "s"\nscenarios = ["seed-triangle"]\nname = "t"', "toml"),
+    ('name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = 0', "run_timeout_s"),
+    ('name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = "1h"', "run_timeout_s"),
 ])
 def test_a_bad_suite_names_the_file_and_the_field(tmp_path: Path, body: str, field: str):
     path = write(tmp_path, body + "\n")
@@ -131,6 +133,12 @@ def test_a_broken_scenario_in_a_suite_names_the_scenario_file(tmp_path: Path):
         load_suite(str(write(tmp_path, 'name = "s"\nscenarios = ["broken.toml"]\n')))
     assert info.value.source == str(tmp_path / "broken.toml")
     assert info.value.where == "block[0].color"
+
+
+def test_a_suite_time_limit_is_read_and_kept_by_seed_overrides(tmp_path: Path):
+    suite = load_suite(str(write(tmp_path, 'name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = 90\n')))
+    assert suite.run_timeout_s == 90.0 and suite.with_seed_count(4).run_timeout_s == 90.0
+    assert load_suite("quick").run_timeout_s is None
 
 
 def test_unknown_suite_name():
