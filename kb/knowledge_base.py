@@ -153,12 +153,15 @@ class KnowledgeBase:
         """A shortest plan from ``state`` to ``goal``, one put per step.
 
         The default bound, twice the number of blocks, is complete for blocks
-        worlds whose rules forbid puts by the blocks' attributes alone (clear the
-        table, then build); without a plan within it the goal is unreachable under
-        this KB (``reachable=False``, ``complete=True``, ``horizon`` = the bound).
-        Rules that read the step get the largest number they mention added to the
-        bound (waiting steps), but neither they nor rules that read the state make
-        the bound a proof (``complete=False``).
+        worlds whose rules forbid puts by the blocks' attributes alone and never a
+        put onto the table: if any plan reaches the goal, one within the bound does
+        (every block that moves goes to the table, then the goal towers are built
+        bottom-up with puts the rules allow everywhere). Without a plan within it the
+        goal is unreachable under this KB (``reachable=False``, ``complete=True``,
+        ``horizon`` = the bound). Rules that read the step get the largest number they
+        mention added to the bound (waiting steps), but neither they, nor rules that
+        read the state, nor rules that forbid a put onto the table make the bound a
+        proof (``complete=False``).
         """
         self._check_state(state)
         relations, one_tower = self._goal_atoms(goal)
@@ -169,7 +172,7 @@ class KnowledgeBase:
         bound = default if max_horizon is None else int(max_horizon)
         if bound < 0:
             raise ValueError("max_horizon must be >= 0")
-        complete = independent and bound >= 2 * len(self._names)
+        complete = independent and bound >= 2 * len(self._names) and not self._table_puts_ruled_out()
         start = time.perf_counter()
         if self._planner is None:
             self._planner = _Planner(self._blocks, self._rules, prune=rules_state_independent(self._rules))
@@ -180,6 +183,12 @@ class KnowledgeBase:
         if actions is None:
             return PlanResult((), False, bound, elapsed, complete)
         return PlanResult(actions, True, horizon, elapsed, complete)
+
+    def _table_puts_ruled_out(self) -> bool:
+        """Whether a rule forbids some block's put onto the table (for state-independent rules:
+        in one state means in every state, so the state with every block on the table decides)."""
+        ruled_out = self._query(State.all_on_table(self._names))[1]
+        return any(action.target == TABLE for action in ruled_out)
 
     # --- internals -------------------------------------------------------------------------
 

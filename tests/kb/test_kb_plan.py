@@ -201,3 +201,16 @@ def test_step_dependent_rules_wait_and_do_not_claim_unreachable():
     assert result.reachable and len(result.actions) == 2 and result.horizon == 7
     capped = KnowledgeBase(blocks).plan(State.all_on_table(["b1", "b2", "b3"]), Goal("stack_all"), max_horizon=1)
     assert not capped.reachable and not capped.complete and not capped.unreachable
+
+
+def test_no_proof_of_unreachability_when_a_rule_forbids_puts_onto_the_table():
+    """Clearing the table is what makes 2 x blocks a complete bound; a rule that forbids a table put
+    leaves plans that need more steps, so an empty search within the bound proves nothing."""
+    blocks = [Block("a", "red", "square"), Block("b", "blue", "square")]
+    no_table = "-occurs(put(X,Y),I) :- block_color(X,red), loc(Y), not block(Y), step(I)."
+    kb = KnowledgeBase(blocks, rules(no_table))
+    start = State.from_mapping({"a": "b", "b": TABLE})
+    result = kb.plan(start, Goal("on", relations=(("b", "a"),)))
+    assert not result.reachable and not result.complete  # a cannot leave b: unreachable, but not proven
+    plain = KnowledgeBase(blocks, rules(TRIANGLE)).plan(start, Goal("on", relations=(("b", "a"),)))
+    assert plain.reachable and plain.complete
