@@ -35,7 +35,7 @@ from clingo import ast
 
 from kb.errors import InputError
 from kb.files import atomic_write_text
-from kb.types import Rule
+from kb.types import Rule, one_line
 
 # Body predicates of the vocabulary (CONTRACT section 2), by name and arity.
 BODY_PREDICATES: frozenset[tuple[str, int]] = frozenset({
@@ -56,6 +56,8 @@ _REFUSED_NODES: dict[ast.ASTType, str] = {
     ast.ASTType.Disjunction: "disjunctive heads",
     ast.ASTType.TheoryAtom: "theory atoms",
     ast.ASTType.BooleanConstant: "#true/#false",
+    ast.ASTType.Interval: "intervals (a..b)",  # they would ground the rule over ranges of numbers
+    ast.ASTType.Pool: "pools (a;b)",
 }
 _STATEMENTS = {
     ast.ASTType.Definition: "#const", ast.ASTType.ShowSignature: "#show", ast.ASTType.ShowTerm: "#show",
@@ -126,7 +128,7 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
         if line not in comment_owner:
             comment_owner.add(line)
             comments = _comments_above(lines, line)
-        shape = RuleShape(" ".join(rule_text.split()), step_term, _state_independent(node, step_term))
+        shape = RuleShape(one_line(rule_text), step_term, _state_independent(node, step_term))
         rule = Rule(rule_text, origin=origin, comments=comments)
         rules.append(rule)
         shapes.append(shape)

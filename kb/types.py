@@ -154,6 +154,41 @@ class Goal:
         return "on " + ", ".join(f"{b}->{loc}" for b, loc in self.relations)
 
 
+def one_line(text: str) -> str:
+    """ASP text on one line: comments (``% ...`` to the line's end, ``%* ... *%``) dropped and
+    whitespace runs folded to one space, both outside string literals (which stay as written)."""
+    out: list[str] = []
+
+    def space() -> None:
+        if out and out[-1] != " ":
+            out.append(" ")
+
+    i, n = 0, len(text)
+    while i < n:
+        c = text[i]
+        if c == '"':  # a string literal, with its backslash escapes, copied as it is
+            j = i + 1
+            while j < n and text[j] != '"':
+                j += 2 if text[j] == "\\" else 1
+            out.append(text[i:j + 1])
+            i = j + 1
+        elif c == "%":
+            if text.startswith("%*", i):
+                close = text.find("*%", i + 2)
+                i = n if close < 0 else close + 2
+            else:
+                newline = text.find("\n", i)
+                i = n if newline < 0 else newline
+            space()
+        elif c.isspace():
+            space()
+            i += 1
+        else:
+            out.append(c)
+            i += 1
+    return "".join(out).strip()
+
+
 @dataclass(frozen=True)
 class Rule:
     """One ASP rule in the vocabulary of CONTRACT section 2.
@@ -168,7 +203,7 @@ class Rule:
     comments: tuple[str, ...] = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
-        text = " ".join(self.text.split())
+        text = one_line(self.text)
         if not text.endswith("."):
             text += "."
         object.__setattr__(self, "text", text)

@@ -144,3 +144,11 @@ def test_python_m_tabletop_and_the_typer_app_both_reach_plan(monkeypatch, capsys
         cli.main()  # the typer app's `plan` forwards its words to tabletop.plan_command
     assert exc.value.code == 0
     assert json.loads(capsys.readouterr().out)["horizon"] == 2
+
+
+def test_a_rule_over_several_lines_with_comments_in_it_is_read(tmp_path):
+    rules = write(tmp_path / "commented.lp", "% provenance\n-occurs(put(X,Y),I) :- block(X),  % the mover\n"
+                                            "    block_shape(Y,triangle), %* the target *% step(I).\n")
+    out = tabletop("plan", "seed-triangle", "--kb", rules, "--json")
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["plan"][-1].startswith("put(b2,")  # the triangle rule took effect

@@ -75,6 +75,9 @@ def test_hash_inside_comments_and_strings_is_fine():
     ("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), @danger(X) = 1.", "external function"),
     ("-occurs(put(X,Y),I) ; -occurs(put(Y,X),I) :- block(X), block(Y), step(I).", "disjunctive"),
     ("{ -occurs(put(X,Y),I) } :- block(X), block(Y), step(I).", "choice"),
+    # an interval binds variables outside the vocabulary and grounds over ranges (this one: 10^9 rules)
+    ("-occurs(put(X,Y),I) :- X = 1..1000, Y = 1..1000, I = 1..1000.", "intervals (a..b) are not allowed"),
+    ("-occurs(put(X,Y),I) :- block(X), block(Y), step(I), block_color(X,(red;blue)).", "pools (a;b)"),
 ])
 def test_rules_outside_the_vocabulary_are_refused(text, fragment):
     assert fragment in refuse(text).message
