@@ -20,6 +20,7 @@ run, prints how to resume and re-raises ``KeyboardInterrupt`` (the CLI exits 130
 from __future__ import annotations
 
 import fcntl
+import math
 import os
 import sys
 import time
@@ -79,8 +80,8 @@ def bench(options: BenchOptions) -> BenchOutcome:
         raise InputError("--rerun", options.rerun, f"must be one of {', '.join(RERUN_MODES)}")
     if options.seeds is not None and options.seeds < 1:
         raise InputError("--seeds", str(options.seeds), "must be at least 1")
-    if options.run_timeout_s is not None and not options.run_timeout_s > 0:
-        raise InputError("--run-timeout", str(options.run_timeout_s), "must be a positive number of seconds")
+    if options.run_timeout_s is not None and not 0 < options.run_timeout_s < math.inf:
+        raise InputError("--run-timeout", str(options.run_timeout_s), "must be a positive, finite number of seconds")
     executor = make_executor(options.executor, options.jobs, options.address)
     suite = load_suite(options.suite)
     if options.seeds is not None:

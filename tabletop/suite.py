@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
@@ -169,8 +170,8 @@ def run_timeout(raw: Any, where: str, fail: Callable[[str, str], InputError]) ->
     """A per-run time limit in seconds (a positive number), or None for no limit."""
     if raw is None:
         return None
-    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not raw > 0:
-        raise fail(where, "must be a positive number of seconds")
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not 0 < raw < math.inf:
+        raise fail(where, "must be a positive, finite number of seconds")
     return float(raw)
 
 

@@ -39,7 +39,7 @@ def bundled(folder: str) -> dict[str, Path]:
 def resolve(name_or_path: str, folder: str, *, what: str, option: str | None = None) -> Path:
     """A path as given, or the bundled file of that name (``what`` names the kind in errors)."""
     path = Path(name_or_path)
-    if path.exists() or path.suffix == ".toml" or "/" in name_or_path:
+    if path.is_file() or path.suffix == ".toml" or "/" in name_or_path:
         return path
     shipped = bundled(folder)
     if name_or_path in shipped:

@@ -3,7 +3,8 @@
 % Provides legal(B,L): put(B,L) is allowed at step 0 by the domain's executability conditions
 %   and every known or learned rule; shows legal/2 and kb_ruled_out/2 (the puts the rules
 %   alone forbid, without the domain's conditions).
-% Needs domain.lp parts base, state(0), valid(0) and the rules part (kb/program.py) at 0.
+% Needs domain.lp parts base and state(0), and the rules part (kb/program.py) at 0. Not valid(0):
+%   the knowledge base checks each state in Python (one place per block, no cycles) instead.
 
 #program legal(t).
 legal(B,L) :- block(B), loc(L), B != L, not -occurs(put(B,L),t).

@@ -117,6 +117,7 @@ def test_scenario_files_are_relative_to_the_suite(tmp_path: Path):
     ('name = "s"\nscenarios = ["seed-triangle"]\nname = "t"', "toml"),
     ('name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = 0', "run_timeout_s"),
     ('name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = "1h"', "run_timeout_s"),
+    ('name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = inf', "run_timeout_s"),
 ])
 def test_a_bad_suite_names_the_file_and_the_field(tmp_path: Path, body: str, field: str):
     path = write(tmp_path, body + "\n")
