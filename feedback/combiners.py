@@ -63,7 +63,8 @@ class Combiner:
     """Base class; its defaults are the environment-only behaviour.
 
     Target reward R, bootstrap over Q, epsilon-greedy on Q; ``observe`` does
-    nothing; ``end_episode`` counts episodes (which drives annealing in subclasses).
+    nothing; ``end_episode`` counts the episodes of the current learning run (which drives
+    annealing in subclasses) and ``start_learning`` sets the count back to zero.
     """
 
     name: ClassVar[str] = "base"
@@ -88,6 +89,12 @@ class Combiner:
 
     def observe(self, env_reward: float, h: float, had_feedback: bool) -> None:
         """Called once per learning step with the step's env reward and H(s, a)."""
+
+    def start_learning(self) -> None:
+        """Called when a Q-learning run starts (one per scene and round): the annealing schedule
+        restarts with it, as the exploration schedule does. What a combiner learned about the
+        trainer (``adaptive``'s agreement counts) is kept: it is the same trainer."""
+        self.episodes = 0
 
     def end_episode(self) -> None:
         """Called after each episode: advances the annealing schedule."""

@@ -49,6 +49,7 @@ def learn_policy(initial: State, goal: Goal, legal: Callable[[State], list[Actio
     ``combiner`` defaults to ``env-only`` (epsilon-greedy on Q, the environment's reward).
     """
     combiner = combiner if combiner is not None else make_combiner("env-only", {})
+    combiner.start_learning()  # beta anneals within this run, as epsilon does
     policy = Policy()
     cap = config.step_cap(n_blocks)
     for episode in range(config.episodes):

@@ -1,0 +1,84 @@
+"""``learn_policy``'s update, pinned on a two-step chain with hand-computed values.
+
+S0 (a on b) --put(a,table), -1--> S1 (both on the table) --put(b,a), +100--> S2 (goal: b on a).
+One legal action per state, so the behaviour policy cannot change the numbers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from feedback import make_combiner
+from kb.types import TABLE, Action, Goal, State
+from learner.config import LearningConfig
+from learner.memory import Observed
+from learner.qlearning import learn_policy
+
+S0 = State.from_mapping({"a": "b", "b": TABLE})
+S1 = State.from_mapping({"a": TABLE, "b": TABLE})
+A1, A2 = Action("a", TABLE), Action("b", "a")
+GOAL = Goal("on", relations=(("b", "a"),))
+REWARD = {A1: -1.0, A2: 100.0}
+
+
+class ChainExecutor:
+    def start_episode(self, initial: State) -> None:
+        pass
+
+    def end_episode(self) -> None:
+        pass
+
+    def step(self, state: State, action: Action) -> Observed:
+        nxt = state.apply(action)
+        return Observed(nxt, REWARD[action], True, GOAL.satisfied(nxt))
+
+
+class OneSignalHuman:
+    """H = +1 for put(a,table) in S0, nothing else."""
+
+    def arrays(self, state, actions):
+        h = np.array([1.0 if (state, a) == (S0, A1) else 0.0 for a in actions])
+        return h, np.zeros(len(actions))
+
+    def h(self, state, action) -> float:
+        return 1.0 if (state, action) == (S0, A1) else 0.0
+
+    def count(self, state, action) -> int:
+        return int((state, action) == (S0, A1))
+
+
+def learn(legal, episodes=2, max_steps=5, combiner=None, human=None):
+    config = LearningConfig(alpha=0.5, gamma=0.8, episodes=episodes, max_steps=max_steps)
+    return learn_policy(S0, GOAL, legal, ChainExecutor(), config, np.random.default_rng(0), n_blocks=2,
+                        combiner=combiner, human=human)
+
+
+def chain(state: State) -> list[Action]:
+    return [A1] if state == S0 else [A2] if state == S1 else []
+
+
+def test_q_values_after_two_episodes():
+    policy = learn(chain)
+    # episode 1: Q(S0,A1) = .5 (-1 + .8 * 0) = -0.5; Q(S1,A2) = .5 * 100 = 50 (the goal: no bootstrap)
+    # episode 2: Q(S0,A1) = -0.5 + .5 (-1 + .8 * 50 + 0.5) = 19.25; Q(S1,A2) = 50 + .5 (100 - 50) = 75
+    assert policy.value(S0, A1) == pytest.approx(19.25)
+    assert policy.value(S1, A2) == pytest.approx(75.0)
+    assert policy.episode_rewards == [99.0, 99.0]
+
+
+def test_a_dead_end_and_the_step_cap_do_not_bootstrap_from_nothing():
+    dead_end = learn(lambda s: [A1] if s == S0 else [])
+    assert dead_end.value(S0, A1) == pytest.approx(-0.75)  # -0.5, then -0.5 + .5 (-1 + 0.5)
+    capped = learn(chain, max_steps=1)  # the episode stops in S1: the update still bootstraps from it
+    assert capped.value(S0, A1) == pytest.approx(-0.75) and capped.value(S1, A2) == 0.0
+
+
+def test_reward_shaping_adds_beta_h_and_beta_restarts_with_each_learning_run():
+    shaping = make_combiner("reward-shaping", {"beta": 1.0, "beta_decay": 0.5})
+    first = learn(chain, combiner=shaping, human=OneSignalHuman())
+    # episode 1 (beta 1): Q(S0,A1) = .5 (-1 + 1 + .8 * 0) = 0; episode 2 (beta .5): .5 (-0.5 + .8 * 50) = 19.75
+    assert first.value(S0, A1) == pytest.approx(19.75)
+    assert shaping.beta_now == pytest.approx(0.25)
+    second = learn(chain, combiner=shaping, human=OneSignalHuman())  # the next scene: beta starts at 1 again
+    assert second.value(S0, A1) == pytest.approx(19.75)
