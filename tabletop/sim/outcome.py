@@ -2,11 +2,13 @@
 
 Reward (the task's ``get_reward``, also ``PutOutcome.reward``), checked in this order:
 
-* ``GOAL_REWARD = +100`` when the scene's goal holds after the put;
 * ``FAILURE_REWARD = -100`` when the put did not produce its intended effect
   (the state after it differs from ``state.apply(action)``: the block slid off,
   a hidden rule made the gripper let go off-centre, the physics faulted, or the
-  action was impossible, e.g. chosen blindly through the dm_env/Gymnasium adapters);
+  action was impossible, e.g. chosen blindly through the dm_env/Gymnasium adapters),
+  even when the blocks happen to end in a goal state (the paper: actions that do not
+  produce the desired effect get a large negative utility; the trainer judges so too);
+* ``GOAL_REWARD = +100`` when the scene's goal holds after the put;
 * ``STEP_REWARD = -1`` otherwise (a step cost, so shorter plans earn more).
 """
 
@@ -23,10 +25,10 @@ STEP_REWARD = -1.0
 
 def reward_for(succeeded: bool, goal_reached: bool) -> float:
     """The environment reward of one put (see the module docstring)."""
-    if goal_reached:
-        return GOAL_REWARD
     if not succeeded:
         return FAILURE_REWARD
+    if goal_reached:
+        return GOAL_REWARD
     return STEP_REWARD
 
 

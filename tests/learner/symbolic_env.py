@@ -46,5 +46,5 @@ class SymbolicEnv:
         after = self.state.apply(Action(action.block, TABLE)) if falls else expected
         self.state = after
         goal = self.goal.satisfied(after)
-        reward = 100.0 if goal else (-100.0 if after != expected else -1.0)
+        reward = -100.0 if after != expected else (100.0 if goal else -1.0)  # as tabletop.sim.outcome
         return FakeOutcome(action, expected, after == expected, after, reward, goal)

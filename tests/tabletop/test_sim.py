@@ -9,7 +9,7 @@ import pytest
 
 from kb.types import TABLE, Action, Block, Goal, State
 from tabletop.scenario import Scene, load_scene, resolve_scene_path
-from tabletop.sim.outcome import FAILURE_REWARD, GOAL_REWARD, STEP_REWARD
+from tabletop.sim.outcome import FAILURE_REWARD, GOAL_REWARD, STEP_REWARD, reward_for
 from tabletop.sim.simulator import Simulator
 
 pytestmark = pytest.mark.physics
@@ -287,3 +287,9 @@ def test_parked_blocks_stand_apart_on_the_floor():
     assert sim.execute(put("put(x,y)")).succeeded
     with pytest.raises(ValueError):
         sim.reset(State.from_mapping({"x": "z", "y": TABLE, "z": TABLE}), parked=["z"])
+
+
+def test_a_failed_put_is_a_failure_even_when_the_blocks_fall_into_the_goal():
+    assert reward_for(succeeded=False, goal_reached=True) == FAILURE_REWARD
+    assert reward_for(succeeded=True, goal_reached=True) == GOAL_REWARD
+    assert reward_for(succeeded=True, goal_reached=False) == STEP_REWARD
