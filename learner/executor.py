@@ -3,7 +3,7 @@
 ``every-step`` runs every put in physics (the paper as written). ``cached``
 runs only transitions the memory has never seen. After each physics-executed
 put the trainer (if any) watches and may give feedback; its events go to the
-human-reward model and are stored with the transition.
+human-reward model.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.protocol import Environment, NullObserver, Observer
 
 FAILURE_REWARD = -100.0  # the environment's reward for a put without its intended effect
+UNATTEMPTED_RETRIES = 1  # cached mode: re-executions of a put whose outcome was no evidence
 
 
 @dataclass
@@ -58,8 +59,10 @@ class Executor:
         state = self._realised.get(state, state)
         if self.mode == "cached":
             record = self.memory.get(self.sig, state, action)
-            if record is not None:
-                return record.observed
+            # replay what physics answered; an outcome that is no evidence (a MuJoCo fault) is
+            # tried again, UNATTEMPTED_RETRIES times at most (an impossible layout stays impossible)
+            if record is not None and (record.count > 0 or record.unattempted > UNATTEMPTED_RETRIES):
+                return record.replayed
         # cached: every memorised transition is observed from the same clean layout of its state
         # (after a failure a block may lie toppled, which the symbolic state does not show);
         # every-step: physics goes on from wherever the last put left the blocks, as in the paper.
@@ -78,14 +81,12 @@ class Executor:
         observed = Observed.from_outcome(outcome)
         if outcome.fault:
             self.faults.append(f"{action} in {state}: {outcome.fault}")
-        record = self.memory.store(self.sig, state, action, observed)
+        self.memory.store(self.sig, state, action, observed)
         if self.feedback is not None:
             transition = self.feedback.transition_type(
                 step=self._step, state=state, action=action, expected=outcome.expected,
                 next_state=outcome.state_after, succeeded=observed.succeeded, goal_reached=observed.goal_reached)
-            events = self.feedback.trainer.observe(transition)
-            record.feedback.extend(e.value for e in events if e.state == state and e.action == action)
-            self._deliver(events)
+            self._deliver(self.feedback.trainer.observe(transition))
         self._step += 1
         return observed
 

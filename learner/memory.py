@@ -2,9 +2,7 @@
 
 In ``cached`` physics mode only transitions never seen are executed in MuJoCo;
 the rest of learning replays this memory (the paper's "combination of
-simulation and real-world trials"). The trainer's feedback on a transition is
-stored with it; the per-scene human-reward model built from it persists across
-learning phases, so replays use it too. The memory is also the evidence that
+simulation and real-world trials"). The memory is also the evidence that
 rule induction must respect: a rule may never forbid a put observed to succeed.
 """
 
@@ -43,14 +41,26 @@ class Observed:
 
 @dataclass
 class Record:
-    observed: Observed                                   # the latest outcome
-    feedback: list[float] = field(default_factory=list)   # the trainer's signals on it, as given
-    successes: int = 0                                   # physics executions that had the intended effect
-    failures: int = 0                                    # ... and that did not
+    observed: Observed                 # the latest outcome
+    successes: int = 0                 # physics executions that had the intended effect
+    failures: int = 0                  # ... and that did not
+    unattempted: int = 0               # outcomes that are no evidence (a MuJoCo fault, an impossible layout)
+    last_success: Observed | None = None
+    last_failure: Observed | None = None
 
     @property
     def count(self) -> int:
         return self.successes + self.failures
+
+    @property
+    def replayed(self) -> Observed:
+        """What a cached replay returns: the outcome physics gave most often (the latest on a tie),
+        so a put verified as succeeding twice out of three is replayed as a success."""
+        if self.successes > self.failures and self.last_success is not None:
+            return self.last_success
+        if self.failures > self.successes and self.last_failure is not None:
+            return self.last_failure
+        return self.observed
 
 
 class TransitionMemory:
@@ -65,14 +75,16 @@ class TransitionMemory:
         record = self._records.get(key)
         if record is None:
             record = self._records[key] = Record(observed)
-        else:  # every-step mode executes again: keep the latest outcome, count every trial
+        else:  # executed again (every-step mode, verification, a retry): keep the latest, count every trial
             record.observed = observed
         if not observed.physical:
-            pass
+            record.unattempted += 1
         elif observed.succeeded:
             record.successes += 1
+            record.last_success = observed
         else:
             record.failures += 1
+            record.last_failure = observed
         return record
 
     def __len__(self) -> int:

@@ -1,0 +1,62 @@
+"""Cached replays: the majority outcome, and a fault is tried again rather than replayed as a failure."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from kb.types import TABLE, Action, Block, Goal, State
+from learner.executor import Executor
+from learner.memory import Observed, TransitionMemory
+
+BLOCKS = (Block("a", "red", "square"), Block("b", "blue", "square"))
+START = State.from_mapping({"a": TABLE, "b": TABLE})
+PUT = Action("a", "b")
+GOAL = Goal("on", relations=(("a", "b"),))
+
+
+@dataclass
+class Outcome:
+    state_after: State
+    expected: State
+    reward: float
+    succeeded: bool
+    goal_reached: bool
+    fault: str | None = None
+
+
+class FaultsOnce:
+    """Physics that faults on its first put and then works."""
+
+    def __init__(self) -> None:
+        self.executions = 0
+
+    def reset(self, state: State) -> State:
+        return state
+
+    def execute(self, action: Action) -> Outcome:
+        self.executions += 1
+        after = START.apply(action)
+        if self.executions == 1:
+            return Outcome(START, after, -100.0, False, False, fault="mjWARN_BADQACC")
+        return Outcome(after, after, 100.0, True, True)
+
+
+def test_a_fault_is_tried_again_in_cached_mode_and_then_replayed_as_physics_answered():
+    env = FaultsOnce()
+    executor = Executor(env, BLOCKS, GOAL, TransitionMemory(), mode="cached")
+    first = executor.step(START, PUT)
+    assert first.fault == "mjWARN_BADQACC" and not first.physical
+    second = executor.step(START, PUT)  # no evidence yet: physics again
+    assert second.succeeded and second.reward == 100.0 and env.executions == 2
+    assert executor.step(START, PUT).succeeded and env.executions == 2  # now a replay
+
+
+def test_a_replay_gives_the_majority_outcome():
+    memory = TransitionMemory()
+    ok = Observed(START.apply(PUT), 100.0, True, True)
+    slid = Observed(START, -100.0, False, False)
+    for observed in (ok, ok, slid):  # verification: two successes, then one failure
+        record = memory.store((), START, PUT, observed)
+    assert record.observed == slid and record.replayed == ok
+    record = memory.store((), START, PUT, slid)  # 2 : 2, a tie: the latest
+    assert record.replayed == slid
