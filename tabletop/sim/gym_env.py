@@ -38,7 +38,7 @@ class TabletopGymEnv(gym.Env):
 
     def __init__(self, scene: Scene, *, jitter: float = 0.0, settle_cap_s: float = SettleConfig().cap_s,
                  early_settle: bool = True, max_puts: int = DEFAULT_MAX_PUTS,
-                 render_mode: str | None = None) -> None:
+                 render_mode: str | None = None, seed: int = 0) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
         self.scene = scene
@@ -52,7 +52,8 @@ class TabletopGymEnv(gym.Env):
             "on": spaces.MultiDiscrete(np.full(n, n + 1, dtype=np.int64)),
             "poses": spaces.Box(-POSE_BOUND, POSE_BOUND, shape=(n, 7), dtype=np.float32),
         })
-        self._sim = Simulator(scene, seed=0, jitter=jitter, settle_cap_s=settle_cap_s, early_settle=early_settle)
+        self._sim = Simulator(scene, seed=seed, jitter=jitter, settle_cap_s=settle_cap_s, early_settle=early_settle)
+        self._seed: int | None = seed  # the first reset without a seed uses this one, not OS entropy
         self._puts = 0
 
     @property
@@ -74,6 +75,8 @@ class TabletopGymEnv(gym.Env):
         return {"action_mask": self.action_mask(), "state": self._sim.state.atoms(), **extra}
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        if seed is None:
+            seed, self._seed = self._seed, None
         super().reset(seed=seed)
         state = (options or {}).get("state")
         if state is not None and not isinstance(state, State):

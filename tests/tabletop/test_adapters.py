@@ -83,3 +83,14 @@ def test_gymnasium_action_mask_and_impossible_actions():
     # the same seed gives the same episode
     first = env.reset(seed=11)[0]
     assert np.array_equal(env.reset(seed=11)[0]["poses"], first["poses"])
+
+
+def test_gymnasium_reset_without_a_seed_is_still_seeded():
+    """Every random choice takes a seed: two fresh environments agree without reset(seed=...)."""
+    seeds = []
+    for _ in range(2):
+        env = TabletopGymEnv(SEED)
+        env.reset()
+        seeds.append(int(env.np_random.integers(2**31 - 1)))
+    assert seeds[0] == seeds[1]
+    assert TabletopGymEnv(SEED, seed=5).reset()[0]["on"].tolist() == TabletopGymEnv(SEED).reset()[0]["on"].tolist()
