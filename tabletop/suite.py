@@ -44,8 +44,8 @@ class Condition:
     name: str
     trainer: str | None = None
     combiner: str = "env-only"
-    physics: str = "cached"
-    learn: str = "always"
+    physics: str | None = None   # None: the scenario's [learning] physics, else cached
+    learn: str | None = None     # None: the scenario's [learning] learn, else always
     probe_trials: int = 2
     learning: tuple[tuple[str, Any], ...] = ()
     trainer_params: tuple[tuple[str, Any], ...] = ()
@@ -304,8 +304,8 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
     check("combiner_params", lambda: make_combiner(combiner, tables["combiner_params"]))
     check("trainer_params", lambda: make_trainer_params(trainer, tables["trainer_params"]))
     check("learning", lambda: learning_config(tables["learning"]))
-    return Condition(name=name, trainer=trainer, combiner=combiner, physics=raw.get("physics", "cached"),
-                     learn=raw.get("learn", "always"), probe_trials=probe_trials,
+    return Condition(name=name, trainer=trainer, combiner=combiner, physics=raw.get("physics"),
+                     learn=raw.get("learn"), probe_trials=probe_trials,
                      learning=_frozen(tables["learning"]), trainer_params=_frozen(tables["trainer_params"]),
                      combiner_params=_frozen(tables["combiner_params"]))
 

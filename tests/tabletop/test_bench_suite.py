@@ -146,3 +146,20 @@ def test_unknown_suite_name():
     with pytest.raises(InputError) as info:
         load_suite("no-such-suite")
     assert info.value.source == "--suite" and "quick" in info.value.message
+
+
+def test_a_condition_that_sets_no_physics_or_learn_mode_leaves_the_scenarios_own(tmp_path: Path):
+    from tabletop.executors import run_options
+    from tabletop.run import _prepare
+    from tabletop.scenario import load_scene
+
+    scene_file = tmp_path / "every.toml"
+    seed = (Path(__file__).parents[2] / "tabletop" / "scenarios" / "seed-triangle.toml").read_text(encoding="utf-8")
+    scene_file.write_text(seed.replace('name = "seed-triangle"', 'name = "every"')
+                          + '\n[learning]\nphysics = "every-step"\nlearn = "after-failure"\n', encoding="utf-8")
+    suite = load_suite(str(write(tmp_path, 'name = "s"\nscenarios = ["every.toml"]\nseeds = 1\n')))
+    (spec,) = suite.runs()
+    options = run_options(spec, "off")
+    assert options.physics is None and options.learn is None
+    prepared = _prepare(load_scene(spec.scenario_path), options)
+    assert (prepared.config.physics, prepared.config.learn) == ("every-step", "after-failure")
