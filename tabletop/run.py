@@ -120,7 +120,7 @@ def run_scene(scene: Scene, options: RunOptions, *, telemetry=None, prepared: _P
         "scenario": scene.name,
         "seed": options.seed,
         "physics": config.physics,
-        "trainer": prepared.trainer,
+        "trainer": prepared.trainer if make_feedback is not None else None,  # the trainer that took part
         "combiner": options.combiner,
         "first_plan": result.first_plan,
         "first_plan_succeeded": result.first_plan_succeeded,

@@ -26,7 +26,8 @@ def test_non_expert_with_every_combiner_learns_the_triangle_rule(seed_scene, com
     s = run.summary
     assert s["learned_rules"] == [TRIANGLE_RULE]
     assert s["final_plan_succeeded"] is True
-    assert s["trainer"] == "non-expert" and s["combiner"] == combiner
+    # env-only ignores feedback, so no trainer takes part and the summary says so
+    assert s["trainer"] == (None if combiner == "env-only" else "non-expert") and s["combiner"] == combiner
     if combiner != "env-only":
         assert s["feedback_signals"] > 0
 
