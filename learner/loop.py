@@ -85,6 +85,9 @@ class ClosedLoop:
         self._executors: list[Executor] = []
         self._unproven = False  # the last planning ended without a proof (timeout or incomplete bound)
         self._combos = [(c, s, z) for c in scene.space.colors for s in scene.space.shapes for z in scene.space.sizes]
+        # what a learned rule must forbid something new among: the space, and the scene's own blocks
+        # (a [space] may leave out the values of the scene's blocks)
+        self._judged = list(dict.fromkeys([*self._combos, *((b.color, b.shape, b.size) for b in scene.blocks)]))
 
     # -- public -----------------------------------------------------------------------------
     def run(self) -> LoopResult:
@@ -171,8 +174,9 @@ class ClosedLoop:
         self.learned = self._merge(rules)
 
     def _merge(self, rules: list[Rule]) -> list[Rule]:
-        """Drop learned rules that forbid nothing the known rules (or another kept rule) do not already."""
-        combos = [{"color": c, "shape": s, "size": z} for c, s, z in self._combos]
+        """Drop learned rules that forbid nothing the known rules (or another kept rule) do not already,
+        among the attribute combinations of ``[space]`` and of the scene's own blocks."""
+        combos = [{"color": c, "shape": s, "size": z} for c, s, z in self._judged]
         known_cells = forbidden_pairs(self.known, combos) if self.known else set()
         cells = {r.text: forbidden_pairs([r], combos) for r in rules}
         kept: list[Rule] = []

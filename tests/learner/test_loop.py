@@ -147,3 +147,12 @@ def test_a_physics_fault_is_no_evidence():
     memory = TransitionMemory()
     record = memory.store((), SEED.initial, Action("b3", "b2"), Observed.from_outcome(Faulty()))
     assert record.count == 0 and record.observed.fault == "mjWARN_BADQACC"
+
+
+def test_a_rule_about_the_scenes_own_values_is_kept_when_space_leaves_them_out():
+    """[space] without red: "nothing on red" still forbids something new, among the scene's own blocks."""
+    scene = Scene(SEED.blocks, Space(["green", "blue"], ["square", "rectangle", "triangle"]),
+                  first_plan=SEED.first_plan)
+    result = run(scene, lambda moved, target: target.color == "red")
+    assert [r.text for r in result.learned_rules] == ["-occurs(put(X,Y),I) :- block(X), block_color(Y,red), step(I)."]
+    assert not result.goal_reachable  # two red blocks and one blue: a tower of three needs a block on red
