@@ -88,7 +88,7 @@ class Combiner:
         return epsilon_greedy(q, epsilon)
 
     def observe(self, env_reward: float, h: float, had_feedback: bool) -> None:
-        """Called once per learning step with the step's env reward and H(s, a)."""
+        """Called once per physics-executed learning step with the step's env reward and H(s, a)."""
 
     def start_learning(self) -> None:
         """Called when a Q-learning run starts (one per scene and round): the annealing schedule
@@ -261,7 +261,8 @@ class PolicyShaping(Combiner):
 class Adaptive(_Annealed):
     """Action biasing whose weight is learned: how often H's sign has agreed with the environment.
 
-    Each step with feedback (``had_feedback``, ``h != 0``) and an informative env
+    Each physics-executed step (the learner does not call ``observe`` for replays from
+    its transition memory) with feedback (``had_feedback``, ``h != 0``) and an informative env
     reward (``env_reward != reward_baseline``) is a comparison; it agrees when
     ``sign(h) == sign(env_reward - reward_baseline)``. With a Beta(prior, prior)
     prior the agreement rate is ``a = (agreements + prior) / (comparisons + 2 prior)``;

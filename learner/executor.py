@@ -46,6 +46,7 @@ class Executor:
         # slides off): laying them out yields another state, used in their place.
         self._realised: dict[State, State] = {}
         self._step = 0
+        self.replayed = False  # whether the last step was a replay from memory (no trainer watched it)
 
     def start_episode(self, initial: State) -> None:
         if self.mode == "every-step":
@@ -62,7 +63,9 @@ class Executor:
             # replay what physics answered; an outcome that is no evidence (a MuJoCo fault) is
             # tried again, UNATTEMPTED_RETRIES times at most (an impossible layout stays impossible)
             if record is not None and (record.count > 0 or record.unattempted > UNATTEMPTED_RETRIES):
+                self.replayed = True
                 return record.replayed
+        self.replayed = False
         # cached: every memorised transition is observed from the same clean layout of its state
         # (after a failure a block may lie toppled, which the symbolic state does not show);
         # every-step: physics goes on from wherever the last put left the blocks, as in the paper.

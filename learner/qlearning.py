@@ -80,7 +80,8 @@ def learn_policy(initial: State, goal: Goal, legal: Callable[[State], list[Actio
                     target += config.gamma * float(np.max(q_next))
             old = policy.value(state, action)
             policy.q[state][action] = old + config.alpha * (target - old)
-            combiner.observe(reward, h_value, human is not None and human.count(state, action) > 0)
+            if not executor.replayed:  # one sample per put physics executed and the trainer could judge
+                combiner.observe(reward, h_value, human is not None and human.count(state, action) > 0)
             total += reward
             state = nxt
         executor.end_episode()

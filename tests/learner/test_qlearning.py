@@ -23,6 +23,8 @@ REWARD = {A1: -1.0, A2: 100.0}
 
 
 class ChainExecutor:
+    replayed = False
+
     def start_episode(self, initial: State) -> None:
         pass
 
@@ -82,3 +84,20 @@ def test_reward_shaping_adds_beta_h_and_beta_restarts_with_each_learning_run():
     assert shaping.beta_now == pytest.approx(0.25)
     second = learn(chain, combiner=shaping, human=OneSignalHuman())  # the next scene: beta starts at 1 again
     assert second.value(S0, A1) == pytest.approx(19.75)
+
+
+def test_adaptive_counts_physics_executed_steps_not_replays():
+    class Replaying(ChainExecutor):
+        replayed = True
+
+    # H = +1 on put(a,table), reward -1: informative against a baseline of -5, so each execution compares
+    human = OneSignalHuman()
+    executed = make_combiner("adaptive", {"reward_baseline": -5.0})
+    config = LearningConfig(alpha=0.5, gamma=0.8, episodes=3, max_steps=5)
+    learn_policy(S0, GOAL, chain, ChainExecutor(), config, np.random.default_rng(0), n_blocks=2,
+                 combiner=executed, human=human)
+    assert executed.comparisons == 3 and executed.agreements == 3  # H +1 and R -1 > -5 agree, once per episode
+    replays = make_combiner("adaptive", {"reward_baseline": -5.0})
+    learn_policy(S0, GOAL, chain, Replaying(), config, np.random.default_rng(0), n_blocks=2,
+                 combiner=replays, human=human)
+    assert replays.comparisons == 0
