@@ -7,7 +7,12 @@ For a table, the least-squares fit is the credit-weighted mean of the signs,
 of a 0 label, shrinking estimates built on little feedback towards 0 (0 = none).
 
 Alongside it the model counts labels for policy shaping: Griffith et al. 2013's
-Delta(s, a) is the number of positive minus the number of negative labels.
+Delta(s, a) is the number of positive minus the number of negative labels. A press the
+trainer's credit window spreads over several steps is one label in all, so each step
+gets its share (``weighted_delta``, the sum of the credit-weighted values; with a window
+of 1 it is the plain count ``delta``). ``arrays`` hands the combiners the weighted one:
+otherwise a press spread over w steps would count w times, and twice for a pair that
+appears twice in the window, making policy shaping over-confident.
 """
 
 from __future__ import annotations
@@ -82,9 +87,9 @@ class HumanModel:
         return state in self._states
 
     def arrays(self, state: State, actions: Sequence[Action]) -> tuple[np.ndarray, np.ndarray]:
-        """``(h, delta)`` aligned with ``actions``, ready for a combiner."""
+        """``(h, delta)`` aligned with ``actions``, ready for a combiner (delta credit-weighted)."""
         h = np.array([self.h(state, a) for a in actions], dtype=float)
-        delta = np.array([self.delta(state, a) for a in actions], dtype=float)
+        delta = np.array([self.weighted_delta(state, a) for a in actions], dtype=float)
         return h, delta
 
     def __len__(self) -> int:

@@ -47,6 +47,6 @@ def test_arrays_align_with_actions() -> None:
     model.update([event(S, DOWN, -1.0), event(S, DOWN, -1.0), event(S, UP, 0.5)])
     h, delta = model.arrays(S, [UP, DOWN])
     np.testing.assert_allclose(h, [1.0, -1.0])
-    np.testing.assert_allclose(delta, [1, -2])
+    np.testing.assert_allclose(delta, [0.5, -2])  # credit-weighted: a half-credited press is half a label
     model.update([event(S, UP, 0.0)])  # carries nothing
     assert model.count(S, UP) == 1
