@@ -32,7 +32,7 @@ from typing import Any, Self
 
 from kb.errors import InputError
 from kb.files import atomic_write_json, atomic_write_text
-from tabletop.executors import Executor, RunTask, make_executor
+from tabletop.executors import Executor, RunTask, make_executor, run_options
 from tabletop.report import run_files, summary_markdown, write_plots
 from tabletop.results import ResultsLog, select, write_parquet
 from tabletop.suite import RunSpec, Suite, load_suite
@@ -87,6 +87,7 @@ def bench(options: BenchOptions) -> BenchOutcome:
     if options.seeds is not None:
         suite = suite.with_seed_count(options.seeds)
     specs = suite.runs()
+    _check_runs(specs, options.rerun)
 
     out = Path(options.out)
     log = ResultsLog(out / "results.jsonl")
@@ -136,6 +137,23 @@ def _sweep(suite: Suite, specs: list[RunSpec], executor: Executor, log: ResultsL
     return BenchOutcome(suite=suite, planned=len(specs), skipped=len(specs) - len(todo),
                         finished=counts["finished"], failed=counts["failed"], wall_time_s=wall,
                         records=tuple(records), plots=tuple(plots), report=report)
+
+
+def _check_runs(specs: list[RunSpec], rerun: str) -> None:
+    """Every scenario x condition as its runs will see them (the scenario's own parameter tables
+    merged with the condition's), before any folder is written: a bad merge fails the sweep now."""
+    from tabletop.run import check_run
+    from tabletop.scenario import load_scene
+
+    scenes: dict[str, Any] = {}
+    checked: set[tuple[str, str]] = set()
+    for spec in specs:
+        key = (spec.scenario_path, spec.condition.name)
+        if key in checked:
+            continue
+        checked.add(key)
+        scene = scenes.setdefault(spec.scenario_path, load_scene(spec.scenario_path))
+        check_run(scene, run_options(spec, rerun))
 
 
 def _run_timeout(suite: Suite, options: BenchOptions) -> float | None:

@@ -76,6 +76,11 @@ def _prepare(scene: Scene, options: RunOptions) -> _Prepared:
     return _Prepared(config, _physics_params(scene), preset)
 
 
+def check_run(scene: Scene, options: RunOptions) -> None:
+    """Raise the ``InputError`` that ``run_scene`` would raise for these options, without running."""
+    _prepare(scene, options)
+
+
 def run_scene(scene: Scene, options: RunOptions, *, telemetry=None, prepared: _Prepared | None = None
               ) -> RunResult:
     """Run the closed loop on ``scene`` and score its rules against the probed truth.

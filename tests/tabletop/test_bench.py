@@ -148,6 +148,13 @@ def test_a_bad_suite_exits_2_and_writes_nothing(tmp_path: Path):
                                      "of env-only, human-only, reward-shaping, q-augmentation, action-biasing, "
                                      "control-sharing, policy-shaping, adaptive")
     assert not (tmp_path / "out").exists()
+    scene = tmp_path / "typo.toml"  # a scenario whose own [learning] table is wrong: found before any run
+    scene.write_text((Path(__file__).parents[2] / "tabletop" / "scenarios" / "seed-triangle.toml").read_text()
+                     .replace('name = "seed-triangle"', 'name = "typo"') + "\n[learning]\nalpah = 0.1\n")
+    suite.write_text('name = "typo"\nscenarios = ["typo.toml"]\n')
+    result = bench("--suite", str(suite), "--out", str(tmp_path / "out"))
+    assert result.returncode == 2 and result.stderr.startswith(f"error: {scene}: learning: alpah: unknown")
+    assert not (tmp_path / "out").exists()
     result = bench("--suite", "quick", "--out", str(tmp_path / "out"), "--run-timeout", "0")
     assert result.returncode == 2
     assert result.stderr.strip() == "error: --run-timeout: 0.0: must be a positive, finite number of seconds"
