@@ -39,7 +39,7 @@ from kb.errors import InputError, SolveTimeout
 from kb.program import encoding, rules_part, rules_state_independent, scene_facts
 from kb.rules import load_rule_file, save_rule_file, validate_rules
 from kb.solving import solve_within
-from kb.types import NAME_RE, RESERVED_NAMES, TABLE, Action, Block, Goal, Rule, State
+from kb.types import NAME_RE, RESERVED_NAMES, RESERVED_PREFIX, TABLE, Action, Block, Goal, Rule, State
 
 _CLINGO_ARGS = ["--warn=none"]
 
@@ -445,8 +445,9 @@ def _check_blocks(blocks: tuple[Block, ...]) -> None:
     for b in blocks:
         if not isinstance(b, Block):
             raise TypeError(f"expected kb.types.Block, got {type(b).__name__}")
-        if not NAME_RE.fullmatch(b.name) or b.name in RESERVED_NAMES:
-            raise ValueError(f"block name {b.name!r} must match ^[a-z][a-z0-9_]*$ and not be 'table'")
+        if not NAME_RE.fullmatch(b.name) or b.name in RESERVED_NAMES or b.name.startswith(RESERVED_PREFIX):
+            raise ValueError(f"block name {b.name!r} must match ^[a-z][a-z0-9_]*$, not be 'table' or 'not' "
+                             f"and not start with {RESERVED_PREFIX!r}")
         if b.name in seen:
             raise ValueError(f"duplicate block name {b.name!r}")
         seen.add(b.name)

@@ -22,6 +22,9 @@ SIZES: tuple[str, ...] = ("small", "medium", "large")  # in the order of smaller
 NAME_RE = re.compile(r"[a-z][a-z0-9_]*")  # use with fullmatch: "$" would let a final newline through
 # Lower-case words clingo reads as keywords, not constants: no block may be called so.
 RESERVED_NAMES = frozenset({"table", "not"})
+# The knowledge base's own names (the rules part's step parameter kb_t, the scoring blocks kb_x and
+# kb_y of kb/cells.py) start so: no block may.
+RESERVED_PREFIX = "kb_"
 _ACTION_RE = re.compile(r"\s*put\(\s*([a-z][a-z0-9_]*)\s*,\s*([a-z][a-z0-9_]*)\s*\)\s*")
 
 

@@ -251,6 +251,8 @@ def _feedback_params(scene: Scene, options: RunOptions):
     combiner = make_combiner(options.combiner, {**combiner_table, **options.combiner_params})
     trainer_table = dict(scene.params.get("trainer", {}))
     file_preset = trainer_table.pop("preset", None)
+    if isinstance(file_preset, str) and file_preset.lower() == "none":  # spelt as --trainer none and suites do
+        file_preset = None
     preset = options.trainer or file_preset
     if preset is None:
         if options.combiner == "env-only" and not trainer_table and not options.trainer_params:

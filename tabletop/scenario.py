@@ -14,7 +14,20 @@ from typing import Any
 
 from kb.errors import InputError
 from kb.rules import parse_rules
-from kb.types import COLORS, NAME_RE, RESERVED_NAMES, SHAPES, SIZES, TABLE, Action, Block, Goal, Rule, State
+from kb.types import (
+    COLORS,
+    NAME_RE,
+    RESERVED_NAMES,
+    RESERVED_PREFIX,
+    SHAPES,
+    SIZES,
+    TABLE,
+    Action,
+    Block,
+    Goal,
+    Rule,
+    State,
+)
 from tabletop.tomlfiles import bundled, read_toml, resolve
 
 # The table arena (mjcf/table.xml) offers this many slots for blocks standing on
@@ -158,6 +171,8 @@ def _blocks(raw: Any, fail) -> list[Block]:
             raise fail(f"{where}.name", "'table' is reserved for the table")
         if name in RESERVED_NAMES:
             raise fail(f"{where}.name", f"{name!r} is a keyword of the ASP language")
+        if name.startswith(RESERVED_PREFIX):
+            raise fail(f"{where}.name", f"names starting with {RESERVED_PREFIX!r} are the knowledge base's own")
         if name in seen:
             raise fail(f"{where}.name", f"duplicate block name {name!r}")
         seen.add(name)

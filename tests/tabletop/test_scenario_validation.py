@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from kb.errors import InputError
 from tabletop import cli
 
 TWO_BLOCKS = """name = "t"
@@ -45,6 +46,7 @@ CASES = {
     "missing-color": ('name = "t"\n[[block]]\nname = "b1"\nshape = "square"\n' + GOAL, "block[0].color"),
     "duplicate-name": (TWO_BLOCKS.replace('"b2"', '"b1"') + GOAL, "block[1].name"),
     "reserved-name": (one_block(name='"table"'), "block[0].name"),
+    "kb-own-name": (one_block(name='"kb_t"'), "block[0].name"),
     "bad-name": (one_block(name='"B-1"'), "block[0].name"),
     "no-blocks": ('name = "t"\n' + GOAL, "block"),
     "missing-goal": (TWO_BLOCKS, "goal"),
@@ -111,3 +113,15 @@ def test_bad_scenario_through_the_executable(tmp_path):
     assert proc.stderr.strip().splitlines() == [
         f"error: {path}: goal: exactly one of stack_all, tower, on is required (found 2)"]
     assert "Traceback" not in proc.stderr and not out.exists()
+
+
+def test_a_scenario_may_say_no_trainer_as_the_cli_and_suites_do(tmp_path):
+    from tabletop.run import RunOptions, check_run
+    from tabletop.scenario import load_scene
+
+    path = tmp_path / "quiet.toml"
+    path.write_text(TWO_BLOCKS + GOAL + '[trainer]\npreset = "none"\n')
+    check_run(load_scene(path), RunOptions())  # no error: "none" is no trainer
+    path.write_text(TWO_BLOCKS + GOAL + '[trainer]\npreset = "nobody"\n')
+    with pytest.raises(InputError):
+        check_run(load_scene(path), RunOptions())
