@@ -204,7 +204,7 @@ class ClosedLoop:
 
         Contact physics can, rarely, balance a block where it normally slides off. When
         a single literal covers several candidates and is blocked only by a few successes
-        (at most a quarter as many), each blocking put is executed again (up to
+        (at most a quarter as many, and at least one), each blocking put is executed again (up to
         ``verify_trials`` trials in all) so the majority of real outcomes decides.
         """
         trials = self.config.verify_trials

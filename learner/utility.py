@@ -7,8 +7,8 @@ incremented (best) or decremented (worst). Tables of several scenes are summed;
 rows with large negative utility are candidate forbidden puts.
 
 A row is a ``Cell``: the attributes of the moved block and of the target (or
-the table). Relations (same or different colour, shape, size; size order) are
-functions of a cell, used by rule induction and shown in the table's labels.
+the table). Its relations (same or different colour, shape, size) are shown in the
+table's labels; rule induction reads the attributes through ``Literal.holds``.
 """
 
 from __future__ import annotations
