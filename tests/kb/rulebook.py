@@ -12,6 +12,7 @@ BIGGER_ON_SMALLER = ("-occurs(put(X,Y),I) :- block(X), block(Y), block_size(X,Z1
                      "smaller(Z2,Z1), step(I).")
 OFF_BLUE = "-occurs(put(X,Y),I) :- block(X), loc(Y), holds(on(X,Z),I), block_color(Z,blue), step(I)."
 EARLY_TABLE = "-occurs(put(X,table),I) :- block(X), step(I), I < 2."
+RED_OFF_TABLE = "-occurs(put(X,Y),I) :- block_color(X,red), loc(Y), not block(Y), step(I)."
 
 
 def rules(*texts: str) -> list[Rule]:
@@ -32,6 +33,8 @@ def python_rule(text: str, blocks: dict[str, Block]):
         return off_blue
     if text == EARLY_TABLE:
         return lambda a, s, t: a.target == TABLE and t < 2
+    if text == RED_OFF_TABLE:
+        return lambda a, s, t: a.target == TABLE and blocks[a.block].color == "red"
     raise KeyError(text)
 
 

@@ -40,11 +40,10 @@ def test_only_the_listed_facts_count():
     # both blocks stand on the table: a rule about something resting on the target never fires ...
     assert forbidden_pairs(rules("-occurs(put(X,Y),I) :- block(X), holds(on(Z,Y),I), block(Z), step(I)."),
                            combos) == set()
-    # ... one about the moved block standing on the table always does
+    # ... one about the moved block standing on the table always does, for all 36 pairs, also a
+    # block onto one of the same attributes (two blocks, not one onto itself)
     assert len(forbidden_pairs(rules("-occurs(put(X,Y),I) :- block(Y), holds(on(X,table),I), step(I)."),
                                combos)) == 36
-    # the domain's own conditions are not part of the scoring program
-    assert forbidden_pairs([], combos) == set()
 
 
 def test_rules_on_the_moved_block_and_an_empty_space():

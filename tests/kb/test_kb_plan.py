@@ -19,6 +19,7 @@ from tests.kb.blocksworld import random_state, replay, shortest_horizon
 from tests.kb.rulebook import (
     BIGGER_ON_SMALLER,
     EARLY_TABLE,
+    RED_OFF_TABLE,
     OFF_BLUE,
     TRIANGLE,
     allowed_by,
@@ -55,8 +56,8 @@ def random_goal(names: list[str], rng: np.random.Generator) -> Goal:
     return Goal("stack_all")
 
 
-@pytest.mark.parametrize("texts", [(), (TRIANGLE,), (TRIANGLE, BIGGER_ON_SMALLER), (OFF_BLUE,)],
-                         ids=["no-rules", "triangle", "triangle+size", "state-dependent"])
+@pytest.mark.parametrize("texts", [(), (TRIANGLE,), (TRIANGLE, BIGGER_ON_SMALLER), (OFF_BLUE,), (RED_OFF_TABLE,)],
+                         ids=["no-rules", "triangle", "triangle+size", "state-dependent", "no-red-to-table"])
 def test_plans_are_optimal_on_random_instances_up_to_six_blocks(texts):
     rng = np.random.default_rng(2024)
     checked = unreachable = 0
@@ -69,9 +70,10 @@ def test_plans_are_optimal_on_random_instances_up_to_six_blocks(texts):
             for _ in range(3):
                 start, goal = random_state(names, rng), random_goal(names, rng)
                 result = kb.plan(start, goal)
-                best = shortest_horizon(start, goal, 2 * n, allowed)
-                if best is None:
+                best = shortest_horizon(start, goal, 4 * n, allowed)  # beyond the KB's bound of 2n
+                if best is None or best > 2 * n:
                     assert not result.reachable and result.horizon == 2 * n and result.actions == ()
+                    assert best is None or not result.complete  # "unreachable" is claimed only when true
                     unreachable += 1
                     continue
                 assert result.reachable and result.horizon == best == len(result.actions), (texts, start, goal)
