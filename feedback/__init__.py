@@ -9,18 +9,18 @@ and ``kb.types`` / ``kb.errors``. The learner feeds each physics-executed put to
 from __future__ import annotations
 
 from feedback.combiners import (
-                                COMBINER_CLASSES,
-                                COMBINERS,
-                                ActionBiasing,
-                                Adaptive,
-                                Combiner,
-                                ControlSharing,
-                                EnvOnly,
-                                HumanOnly,
-                                PolicyShaping,
-                                QAugmentation,
-                                RewardShaping,
-                                make_combiner,
+    COMBINER_CLASSES,
+    COMBINERS,
+    ActionBiasing,
+    Adaptive,
+    Combiner,
+    ControlSharing,
+    EnvOnly,
+    HumanOnly,
+    PolicyShaping,
+    QAugmentation,
+    RewardShaping,
+    make_combiner,
 )
 from feedback.events import FeedbackEvent, Signal, Transition
 from feedback.human_model import HumanModel

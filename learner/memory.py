@@ -9,7 +9,7 @@ rule induction must respect: a rule may never forbid a put observed to succeed.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from kb.types import Action, Block, State
 

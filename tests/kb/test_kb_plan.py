@@ -19,8 +19,8 @@ from tests.kb.blocksworld import random_state, replay, shortest_horizon
 from tests.kb.rulebook import (
     BIGGER_ON_SMALLER,
     EARLY_TABLE,
-    RED_OFF_TABLE,
     OFF_BLUE,
+    RED_OFF_TABLE,
     TRIANGLE,
     allowed_by,
     random_blocks,
