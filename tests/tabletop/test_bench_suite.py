@@ -139,7 +139,7 @@ def test_a_broken_scenario_in_a_suite_names_the_scenario_file(tmp_path: Path):
 def test_a_suite_time_limit_is_read_and_kept_by_seed_overrides(tmp_path: Path):
     suite = load_suite(str(write(tmp_path, 'name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = 90\n')))
     assert suite.run_timeout_s == 90.0 and suite.with_seed_count(4).run_timeout_s == 90.0
-    assert load_suite("quick").run_timeout_s is None
+    assert load_suite("quick").run_timeout_s == 600.0  # the bundled suites stop a hung run
 
 
 def test_unknown_suite_name():
