@@ -35,7 +35,7 @@ from clingo import ast
 
 from kb.errors import InputError
 from kb.files import atomic_write_text
-from kb.types import Rule, one_line
+from kb.types import Rule, block_comment_end
 
 # Body predicates of the vocabulary (CONTRACT section 2), by name and arity.
 BODY_PREDICATES: frozenset[tuple[str, int]] = frozenset({
@@ -128,8 +128,11 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
         if line not in comment_owner:
             comment_owner.add(line)
             comments = _comments_above(lines, line)
-        shape = RuleShape(one_line(rule_text), step_term, _state_independent(node, step_term))
         rule = Rule(rule_text, origin=origin, comments=comments)
+        if _reread(rule.text) != str(node):  # the one-line text is what clingo gets later: it must mean the same
+            raise fail(line, "this rule reads differently on one line (a comment inside it?); "
+                             "write it without comments inside")
+        shape = RuleShape(rule.text, step_term, _state_independent(node, step_term))
         rules.append(rule)
         shapes.append(shape)
     if rules:
@@ -205,11 +208,11 @@ def _scan_directives(text: str, fail) -> None:
             line += 1
         elif ch == "%":
             if text.startswith("%*", i):
-                end = text.find("*%", i + 2)
+                end = block_comment_end(text, i)
                 if end < 0:
                     raise fail(line, "unterminated block comment %* ... *%")
                 line += text.count("\n", i, end)
-                i = end + 2
+                i = end
                 continue
             end = text.find("\n", i)
             i = n if end < 0 else end
@@ -230,6 +233,17 @@ def _scan_directives(text: str, fail) -> None:
             raise fail(line, f"{name} is not allowed in rule files: only rules of the form {_RULE_FORM} "
                              "(no directives, aggregates or scripts)")
         i += 1
+
+
+def _reread(text: str) -> str | None:
+    """The one rule in ``text`` as clingo prints it, or None when ``text`` is not exactly one rule."""
+    statements: list[ast.AST] = []
+    try:
+        ast.parse_string(text, statements.append, logger=lambda code, message: None)
+    except RuntimeError:
+        return None
+    found = [s for s in statements if s.ast_type == ast.ASTType.Rule]
+    return str(found[0]) if len(found) == 1 else None
 
 
 def _parse(text: str, fail) -> list[ast.AST]:

@@ -157,6 +157,24 @@ class Goal:
         return "on " + ", ".join(f"{b}->{loc}" for b, loc in self.relations)
 
 
+def block_comment_end(text: str, start: int) -> int:
+    """The index just past the block comment ``%* ... *%`` that opens at ``start``, or -1 when it is
+    not closed. Block comments nest, as clingo reads them: ``%* a %* b *% c *%`` is one comment."""
+    depth, i, n = 0, start, len(text)
+    while i < n:
+        if text.startswith("%*", i):
+            depth += 1
+            i += 2
+        elif text.startswith("*%", i):
+            depth -= 1
+            i += 2
+            if depth == 0:
+                return i
+        else:
+            i += 1
+    return -1
+
+
 def one_line(text: str) -> str:
     """ASP text on one line: comments (``% ...`` to the line's end, ``%* ... *%``) dropped and
     whitespace runs folded to one space, both outside string literals (which stay as written)."""
@@ -177,8 +195,8 @@ def one_line(text: str) -> str:
             i = j + 1
         elif c == "%":
             if text.startswith("%*", i):
-                close = text.find("*%", i + 2)
-                i = n if close < 0 else close + 2
+                close = block_comment_end(text, i)
+                i = n if close < 0 else close
             else:
                 newline = text.find("\n", i)
                 i = n if newline < 0 else newline

@@ -172,3 +172,10 @@ def test_load_rule_file_errors_name_file_and_line(tmp_path):
     assert info.value.source == str(path) and info.value.where == "line 3"
     with pytest.raises(InputError, match="no such file"):
         load_rule_file(tmp_path / "missing.lp")
+
+
+def test_nested_block_comments_inside_a_rule_are_one_comment_as_clingo_reads_them():
+    (rule,) = parse_rules("-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I) "
+                          "%* a %* nested *% , block_color(X,blue) *%\n.", source="f.lp")
+    assert rule.text == "-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I) ."
+    assert "#include" not in parse_rules('%* %* *% #include "x". *%\n' + TRIANGLE, source="f.lp")[0].text
