@@ -75,8 +75,8 @@ class TabletopGymEnv(gym.Env):
         return {"action_mask": self.action_mask(), "state": self._sim.state.atoms(), **extra}
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        if seed is None:
-            seed, self._seed = self._seed, None
+        seed = self._seed if seed is None else seed  # the first reset is seeded either way; later
+        self._seed = None                            # ones without a seed continue the stream
         super().reset(seed=seed)
         state = (options or {}).get("state")
         if state is not None and not isinstance(state, State):

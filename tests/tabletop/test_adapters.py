@@ -94,3 +94,7 @@ def test_gymnasium_reset_without_a_seed_is_still_seeded():
         seeds.append(int(env.np_random.integers(2**31 - 1)))
     assert seeds[0] == seeds[1]
     assert TabletopGymEnv(SEED, seed=5).reset()[0]["on"].tolist() == TabletopGymEnv(SEED).reset()[0]["on"].tolist()
+    env = TabletopGymEnv(SEED)
+    env.reset(seed=11)
+    env.reset()  # continues seed 11's stream, as Gymnasium does; not the constructor's seed again
+    assert env.np_random_seed == 11
