@@ -20,7 +20,6 @@ run, prints how to resume and re-raises ``KeyboardInterrupt`` (the CLI exits 130
 from __future__ import annotations
 
 import fcntl
-import math
 import os
 import sys
 import time
@@ -35,7 +34,7 @@ from kb.files import atomic_write_json, atomic_write_text
 from tabletop.executors import Executor, RunTask, make_executor, run_options
 from tabletop.report import run_files, summary_markdown, write_plots
 from tabletop.results import ResultsLog, select, write_parquet
-from tabletop.suite import RunSpec, Suite, load_suite
+from tabletop.suite import RunSpec, Suite, load_suite, run_timeout
 
 RERUN_MODES: tuple[str, ...] = ("off", "save", "spawn", "connect")
 
@@ -80,8 +79,9 @@ def bench(options: BenchOptions) -> BenchOutcome:
         raise InputError("--rerun", options.rerun, f"must be one of {', '.join(RERUN_MODES)}")
     if options.seeds is not None and options.seeds < 1:
         raise InputError("--seeds", str(options.seeds), "must be at least 1")
-    if options.run_timeout_s is not None and not 0 < options.run_timeout_s < math.inf:
-        raise InputError("--run-timeout", str(options.run_timeout_s), "must be a positive, finite number of seconds")
+    if options.run_timeout_s is not None:
+        run_timeout(options.run_timeout_s, str(options.run_timeout_s),
+                    lambda where, message: InputError("--run-timeout", where, message))
     executor = make_executor(options.executor, options.jobs, options.address)
     suite = load_suite(options.suite)
     if options.seeds is not None:

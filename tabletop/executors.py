@@ -97,7 +97,7 @@ class RunTask:
         """The record of a run whose worker died: hung past its limit (a stack dump exists) or crashed."""
         dump = Path(self.out) / self.run_dir / HANG_FILE
         hung = dump.exists() and dump.stat().st_size > 0
-        return failed_record(self.spec, HUNG if hung else WORKER_DIED, self.run_dir)
+        return failed_record(self.spec, HUNG if hung else WORKER_DIED, self.run_dir, what_ran=what_ran(self.spec))
 
 
 OnRecord = Callable[[dict[str, Any]], None]
@@ -136,7 +136,8 @@ def execute_run(task: RunTask) -> dict[str, Any]:
             (out / "error.txt").write_text(traceback.format_exc(), encoding="utf-8")
         except OSError:
             pass
-        return failed_record(task.spec, message, task.run_dir, round(time.perf_counter() - start, 3))
+        return failed_record(task.spec, message, task.run_dir, round(time.perf_counter() - start, 3),
+                             what_ran=what_ran(task.spec))
 
 
 @contextmanager
@@ -158,12 +159,16 @@ def _time_limit(seconds: float | None, dump: Path) -> Iterator[None]:
             signal.setitimer(signal.ITIMER_REAL, seconds)
         yield
     finally:
-        if alarm:
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, previous)
-        faulthandler.cancel_dump_traceback_later()
-        handle.close()
-        dump.unlink(missing_ok=True)  # still alive, so the watchdog did not write it
+        try:
+            if alarm:  # from here on a late alarm is ignored (it fires at the limit, the run is done)
+                signal.signal(signal.SIGALRM, signal.SIG_IGN)
+        finally:  # also when that alarm came just before the line above: the cleanup still runs
+            faulthandler.cancel_dump_traceback_later()
+            if alarm:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                signal.signal(signal.SIGALRM, previous)
+            handle.close()
+            dump.unlink(missing_ok=True)  # still alive, so the watchdog did not write it
 
 
 def _hooked(name: str, task: RunTask) -> bool:
@@ -177,6 +182,17 @@ def _test_hangs(task: RunTask) -> None:
         signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGALRM})
     if _hooked(HANG_ENV, task) or _hooked(HANG_NATIVE_ENV, task):
         time.sleep(24 * 3600)
+
+
+def what_ran(spec: RunSpec) -> dict[str, Any]:
+    """The physics mode and trainer the run would have had (for its failed record); {} if unknown."""
+    try:
+        from tabletop.run import check_run
+        from tabletop.scenario import load_scene
+
+        return check_run(load_scene(spec.scenario_path), run_options(spec, "off"))
+    except Exception:  # noqa: BLE001 - the record then keeps the condition's own values
+        return {}
 
 
 def run_options(spec: RunSpec, rerun: str) -> RunOptions:
@@ -241,7 +257,8 @@ class LocalExecutor:
                         if broken is not None:
                             broken.shutdown(wait=True)
                     except Exception as exc:  # noqa: BLE001 - e.g. a result that cannot be unpickled
-                        record = failed_record(task.spec, f"{type(exc).__name__}: {exc}", task.run_dir)
+                        record = failed_record(task.spec, f"{type(exc).__name__}: {exc}", task.run_dir,
+                                               what_ran=what_ran(task.spec))
                     on_record(record)
         except BaseException:
             _stop(slots)
@@ -306,7 +323,8 @@ class RayExecutor:
                     try:
                         record = ray.get(ref)
                     except RayTaskError as exc:
-                        record = failed_record(task.spec, f"{type(exc.cause).__name__}: {exc.cause}", task.run_dir)
+                        record = failed_record(task.spec, f"{type(exc.cause).__name__}: {exc.cause}",
+                                               task.run_dir, what_ran=what_ran(task.spec))
                     except RayError:
                         record = task.died_record()
                     on_record(record)

@@ -36,11 +36,16 @@ def ok_record(spec: RunSpec, summary: dict[str, Any], run_dir: str) -> dict[str,
     return {**_head(spec, OK, None), **summary, "run_dir": run_dir}
 
 
-def failed_record(spec: RunSpec, error: str, run_dir: str, wall_time_s: float | None = None) -> dict[str, Any]:
-    """The results line of a run that raised or whose worker died: null outcomes, the error."""
+def failed_record(spec: RunSpec, error: str, run_dir: str, wall_time_s: float | None = None, *,
+                  what_ran: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The results line of a run that raised or whose worker died: null outcomes, the error.
+
+    ``what_ran`` (``tabletop.run.check_run``'s answer) gives the physics mode and the trainer as an
+    ok run's summary would; without it the condition's own values stand."""
     summary: dict[str, Any] = dict.fromkeys(SUMMARY_FIELDS)
     summary.update(scenario=spec.scenario, seed=spec.seed, physics=spec.condition.physics,
                    trainer=spec.condition.trainer, combiner=spec.condition.combiner, wall_time_s=wall_time_s)
+    summary.update(what_ran or {})
     return {**_head(spec, FAILED, error), **summary, "run_dir": run_dir}
 
 

@@ -70,15 +70,18 @@ def _prepare(scene: Scene, options: RunOptions) -> _Prepared:
     config = learning_config(scene.params.get("learning", {}), source=f"{scene.source}: learning")
     chosen = {k: v for k, v in (("physics", options.physics), ("learn", options.learn)) if v is not None}
     config = learning_config({**options.learning_params, **chosen}, source="learning options", base=config)
-    _, preset, trainer_params = _feedback_params(scene, options)
+    combiner, preset, trainer_params = _feedback_params(scene, options)
     if trainer_params is not None:
         trainer_params.known_rules(len(scene.hidden_rules), source="--trainer-param")
-    return _Prepared(config, _physics_params(scene), preset)
+    # the trainer that takes part: none when the combiner ignores feedback
+    return _Prepared(config, _physics_params(scene), preset if combiner.uses_feedback else None)
 
 
-def check_run(scene: Scene, options: RunOptions) -> None:
-    """Raise the ``InputError`` that ``run_scene`` would raise for these options, without running."""
-    _prepare(scene, options)
+def check_run(scene: Scene, options: RunOptions) -> dict[str, Any]:
+    """Raise the ``InputError`` that ``run_scene`` would raise for these options, without running;
+    else what would run: ``{"physics": mode, "trainer": preset or None}`` as ``summary.json`` says."""
+    prepared = _prepare(scene, options)
+    return {"physics": prepared.config.physics, "trainer": prepared.trainer}
 
 
 def run_scene(scene: Scene, options: RunOptions, *, telemetry=None, prepared: _Prepared | None = None
@@ -125,7 +128,7 @@ def run_scene(scene: Scene, options: RunOptions, *, telemetry=None, prepared: _P
         "scenario": scene.name,
         "seed": options.seed,
         "physics": config.physics,
-        "trainer": prepared.trainer if make_feedback is not None else None,  # the trainer that took part
+        "trainer": prepared.trainer,
         "combiner": options.combiner,
         "first_plan": result.first_plan,
         "first_plan_succeeded": result.first_plan_succeeded,

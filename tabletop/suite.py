@@ -15,7 +15,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
@@ -35,6 +34,7 @@ _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.,=+-]*")
 NO_TRAINER = "none"
 """Spelling of "no trainer" in a suite (TOML has no null)."""
 DEFAULT_SEEDS = 3
+MAX_RUN_TIMEOUT_S = 30 * 24 * 3600.0  # the worker's timers take no more (1e10 s overflows time_t)
 
 
 @dataclass(frozen=True)
@@ -170,8 +170,8 @@ def run_timeout(raw: Any, where: str, fail: Callable[[str, str], InputError]) ->
     """A per-run time limit in seconds (a positive number), or None for no limit."""
     if raw is None:
         return None
-    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not 0 < raw < math.inf:
-        raise fail(where, "must be a positive, finite number of seconds")
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not 0 < raw <= MAX_RUN_TIMEOUT_S:
+        raise fail(where, f"must be a positive number of seconds, at most {MAX_RUN_TIMEOUT_S:.0f} (30 days)")
     return float(raw)
 
 

@@ -157,7 +157,7 @@ def test_a_bad_suite_exits_2_and_writes_nothing(tmp_path: Path):
     assert not (tmp_path / "out").exists()
     result = bench("--suite", "quick", "--out", str(tmp_path / "out"), "--run-timeout", "0")
     assert result.returncode == 2
-    assert result.stderr.strip() == "error: --run-timeout: 0.0: must be a positive, finite number of seconds"
+    assert result.stderr.strip() == "error: --run-timeout: 0.0: must be a positive number of seconds, at most 2592000 (30 days)"
     assert not (tmp_path / "out").exists()
 
 

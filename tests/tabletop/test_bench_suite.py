@@ -118,6 +118,7 @@ def test_scenario_files_are_relative_to_the_suite(tmp_path: Path):
     ('name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = 0', "run_timeout_s"),
     ('name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = "1h"', "run_timeout_s"),
     ('name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = inf', "run_timeout_s"),
+    ('name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = 1e10', "run_timeout_s"),
 ])
 def test_a_bad_suite_names_the_file_and_the_field(tmp_path: Path, body: str, field: str):
     path = write(tmp_path, body + "\n")
@@ -163,3 +164,15 @@ def test_a_condition_that_sets_no_physics_or_learn_mode_leaves_the_scenarios_own
     assert options.physics is None and options.learn is None
     prepared = _prepare(load_scene(spec.scenario_path), options)
     assert (prepared.config.physics, prepared.config.learn) == ("every-step", "after-failure")
+
+
+def test_a_failed_record_says_what_would_have_run_as_an_ok_one_does(tmp_path: Path):
+    from tabletop.executors import what_ran
+    from tabletop.results import failed_record
+
+    suite = load_suite(str(write(tmp_path, 'name = "s"\nscenarios = ["seed-triangle"]\nseeds = 1\n'
+                                           '[[condition]]\nname = "quiet"\ntrainer = "oracle"\n')))
+    (spec,) = suite.runs()
+    assert spec.condition.physics is None and spec.condition.trainer == "oracle"
+    record = failed_record(spec, "RuntimeError: boom", "runs/x", what_ran=what_ran(spec))
+    assert (record["physics"], record["trainer"], record["combiner"]) == ("cached", None, "env-only")
