@@ -2,26 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from kb.types import TABLE, Action, Block, Goal, State
 from learner.executor import Executor
 from learner.memory import Observed, TransitionMemory
+from tests.learner.symbolic_env import FakeOutcome
 
 BLOCKS = (Block("a", "red", "square"), Block("b", "blue", "square"))
 START = State.from_mapping({"a": TABLE, "b": TABLE})
 PUT = Action("a", "b")
 GOAL = Goal("on", relations=(("a", "b"),))
-
-
-@dataclass
-class Outcome:
-    state_after: State
-    expected: State
-    reward: float
-    succeeded: bool
-    goal_reached: bool
-    fault: str | None = None
 
 
 class FaultsOnce:
@@ -33,12 +22,12 @@ class FaultsOnce:
     def reset(self, state: State) -> State:
         return state
 
-    def execute(self, action: Action) -> Outcome:
+    def execute(self, action: Action) -> FakeOutcome:
         self.executions += 1
         after = START.apply(action)
         if self.executions == 1:
-            return Outcome(START, after, -100.0, False, False, fault="mjWARN_BADQACC")
-        return Outcome(after, after, 100.0, True, True)
+            return FakeOutcome(action, after, False, START, -100.0, False, fault="mjWARN_BADQACC")
+        return FakeOutcome(action, after, True, after, 100.0, True)
 
 
 def test_a_fault_is_tried_again_in_cached_mode_and_then_replayed_as_physics_answered():
