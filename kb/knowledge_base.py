@@ -6,21 +6,27 @@ state, whether one put is forbidden, and what a shortest plan to a goal is.
 No clingo object leaves this module: symbols are copied into ``Action`` values
 inside ``on_model``.
 
-Two ground programs are kept per block set and rule set:
+Two kinds of ground program:
 
 * the *step-zero* program (``domain.lp`` part ``state(0)``, the rules,
-  ``legal.lp``) is ground once; a state is switched in by assigning the
-  ``init(B,L)`` externals that changed since the previous query, so a query is
-  one propagation-only solve (the program is stratified: rules derive only
-  ``-occurs``, and their bodies read only domain predicates). States are
-  checked in Python first (one place per block, no cycles), so the reality
-  checks of ``valid(0)`` with their recursive ``above`` are left out here: they
-  tripled the query time. The planner keeps them for its start state;
-* the *planning* program grows by clingo's incremental grounding
-  (``step(t)``/``check(t)`` with ``#external query(t)``); it is kept across
-  ``plan`` calls, with the start state and the goal switched through externals.
+  ``legal.lp``) is ground once per rule set, when first needed; a state is
+  switched in by assigning the ``init(B,L)`` externals that changed since the
+  previous query, so a query is one propagation-only solve (the program is
+  stratified: rules derive only ``-occurs``, and their bodies read only domain
+  predicates). States are checked in Python first (one place per block, no
+  cycles), so the reality checks of ``valid(0)`` with their recursive ``above``
+  are left out here: they tripled the query time. The planner keeps them for its
+  start state;
+* one *planning* program per ``plan`` call, grown by clingo's incremental
+  grounding (``step(t)``/``check(t)`` with ``#external query(t)``) from the
+  start state and the goal given as facts. Facts let clingo ground only the
+  fluents and puts that can occur from that start (and, without rules, only the
+  puts onto the table or onto a goal support): at 10 blocks about a third of
+  the rules that externals for every state and goal needed, and 2-3x faster
+  (``benchmarks/bench_plan.py``). Callers plan once per rule set and goal, so a
+  kept program would rarely be asked twice.
 
-Both are rebuilt when the rules change.
+The step-zero program is rebuilt when the rules change.
 """
 
 from __future__ import annotations
@@ -174,11 +180,8 @@ class KnowledgeBase:
             raise ValueError("max_horizon must be >= 0")
         complete = independent and bound >= 2 * len(self._names) and not self._table_puts_ruled_out()
         start = time.perf_counter()
-        if self._planner is None:
-            self._planner = _Planner(self._blocks, self._rules, prune=rules_state_independent(self._rules))
-        actions, horizon = self._planner.plan(state, relations, one_tower, bound,
-                                              deadline=start + self.time_limit_s,
-                                              limit_s=self.time_limit_s)
+        planner = _Planner(self._blocks, self._rules, state, relations, one_tower, prune=independent)
+        actions, horizon = planner.plan(bound, deadline=start + self.time_limit_s, limit_s=self.time_limit_s)
         elapsed = time.perf_counter() - start
         if actions is None:
             return PlanResult((), False, bound, elapsed, complete)
@@ -187,26 +190,36 @@ class KnowledgeBase:
     def _table_puts_ruled_out(self) -> bool:
         """Whether a rule forbids some block's put onto the table (for state-independent rules:
         in one state means in every state, so the state with every block on the table decides)."""
+        if not self._rules:
+            return False
         ruled_out = self._query(State.all_on_table(self._names))[1]
         return any(action.target == TABLE for action in ruled_out)
 
     # --- internals -------------------------------------------------------------------------
 
     def _install(self, rules: tuple[Rule, ...]) -> None:
-        step_zero = _StepZero(self._blocks, rules)
-        if not step_zero.consistent(self._initial):
-            # name the rule whose addition first leaves the initial state without an answer set
-            culprit = next((r for k, r in enumerate(rules, 1)
-                            if not _StepZero(self._blocks, rules[:k]).consistent(self._initial)), None)
-            source = culprit.origin if culprit else "rules"
-            where = f"rule {culprit.text}" if culprit else ""
-            raise InputError(source, where, f"with the rules before it, this leaves the initial state "
-                                            f"{self._initial} without an answer set (inconsistent)")
+        step_zero = None
+        if rules:  # the domain alone has an answer set in every state _check_state accepts
+            step_zero = _StepZero(self._blocks, rules)
+            if not step_zero.consistent(self._initial):
+                # name the rule whose addition first leaves the initial state without an answer set
+                culprit = next((r for k, r in enumerate(rules, 1)
+                                if not _StepZero(self._blocks, rules[:k]).consistent(self._initial)), None)
+                source = culprit.origin if culprit else "rules"
+                where = f"rule {culprit.text}" if culprit else ""
+                raise InputError(source, where, f"with the rules before it, this leaves the initial state "
+                                                f"{self._initial} without an answer set (inconsistent)")
         self._rules = rules
-        self._step_zero = step_zero
-        self._planner: _Planner | None = None
+        self._step_zero_program = step_zero
         self._cache: OrderedDict[State, tuple[tuple[Action, ...], frozenset[Action], frozenset[Action]]] = \
             OrderedDict()
+
+    @property
+    def _step_zero(self) -> _StepZero:
+        """Ground on the first query (``plan`` alone never needs it without rules)."""
+        if self._step_zero_program is None:
+            self._step_zero_program = _StepZero(self._blocks, self._rules)
+        return self._step_zero_program
 
     def _check_state(self, state: State) -> None:
         if not isinstance(state, State):
@@ -285,7 +298,7 @@ class _StepZero:
         self._ctl = clingo.Control(_CLINGO_ARGS)
         self._ctl.add("base", [], text)
         zero = [clingo.Number(0)]
-        self._ctl.ground([("base", []), ("state", zero), ("rules", zero), ("legal", zero)])
+        self._ctl.ground([("base", []), ("state_externals", []), ("state", zero), ("rules", zero), ("legal", zero)])
         locations = [TABLE, *names]
         self._init = {(b, loc): clingo.Function("init", [clingo.Function(b), clingo.Function(loc)])
                       for b in names for loc in locations if b != loc}
@@ -336,29 +349,26 @@ class _StepZero:
 
 
 class _Planner:
-    """The incremental planning program, kept across ``plan`` calls."""
+    """The incremental planning program for one start state and one goal, given as facts."""
 
-    def __init__(self, blocks: tuple[Block, ...], rules: tuple[Rule, ...], *, prune: bool) -> None:
-        names = [b.name for b in blocks]
-        self._n = len(names)
+    def __init__(self, blocks: tuple[Block, ...], rules: tuple[Rule, ...], state: State,
+                 relations: tuple[tuple[str, str], ...], one_tower: bool, *, prune: bool) -> None:
+        self._n = len(blocks)
+        self._state, self._relations, self._one_tower = state, relations, one_tower
         self._prune = prune
-        text = scene_facts(blocks) + encoding("domain") + encoding("sizes") + encoding("planning") + rules_part(rules)
-        if prune:
-            text += encoding("prune")
         self._goal_prune = not rules
+        text = [scene_facts(blocks), encoding("domain"), encoding("sizes"), encoding("planning"), rules_part(rules)]
+        if prune:
+            text.append(encoding("prune"))
         if self._goal_prune:
-            text += encoding("goal_prune")
+            text.append(encoding("goal_prune"))
+        text.append("#program base.\n")
+        text += [f"init({b},{loc}).\n" for b, loc in state.on]
+        text += [f"goal_on({b},{loc}).\n" for b, loc in relations]
+        if one_tower:
+            text.append("goal_one_tower.\n")
         self._ctl = clingo.Control(_CLINGO_ARGS)
-        self._ctl.add("base", [], text)
-        locations = [TABLE, *names]
-        pairs = [(b, loc) for b in names for loc in locations if b != loc]
-        sym = {(b, loc): [clingo.Function(b), clingo.Function(loc)] for b, loc in pairs}
-        self._init = {key: clingo.Function("init", args) for key, args in sym.items()}
-        self._goal = {key: clingo.Function("goal_on", args) for key, args in sym.items()}
-        self._one_tower = clingo.Function("goal_one_tower")
-        self._true_init: set[tuple[str, str]] = set()
-        self._true_goal: set[tuple[str, str]] = set()
-        self._tower_on = False
+        self._ctl.add("base", [], "".join(text))
         self._grounded = -1
         self._query: int | None = None
 
@@ -388,38 +398,17 @@ class _Planner:
         if time.perf_counter() > deadline:
             raise SolveTimeout(f"{what}: time limit reached while grounding up to step {horizon}")
 
-    def _assign(self, state: State, relations: tuple[tuple[str, str], ...], one_tower: bool) -> None:
-        ctl = self._ctl
-        want = set(state.on)
-        for key in self._true_init - want:
-            ctl.assign_external(self._init[key], False)
-        for key in want - self._true_init:
-            ctl.assign_external(self._init[key], True)
-        self._true_init = want
-        goal = set(relations)
-        for key in self._true_goal - goal:
-            ctl.assign_external(self._goal[key], False)
-        for key in goal - self._true_goal:
-            ctl.assign_external(self._goal[key], True)
-        self._true_goal = goal
-        if one_tower != self._tower_on:
-            ctl.assign_external(self._one_tower, one_tower)
-            self._tower_on = one_tower
-
     def _set_query(self, t: int) -> None:
         if self._query is not None and self._query != t:
             self._ctl.assign_external(clingo.Function("query", [clingo.Number(self._query)]), False)
         self._ctl.assign_external(clingo.Function("query", [clingo.Number(t)]), True)
         self._query = t
 
-    def plan(self, state: State, relations: tuple[tuple[str, str], ...], one_tower: bool, bound: int, *,
-             deadline: float, limit_s: float) -> tuple[tuple[Action, ...] | None, int]:
+    def plan(self, bound: int, *, deadline: float, limit_s: float) -> tuple[tuple[Action, ...] | None, int]:
         what = f"planning for {self._n} blocks (time limit {limit_s:g} s)"
-        first = moves_lower_bound(state, relations, one_tower)
+        first = moves_lower_bound(self._state, self._relations, self._one_tower)
         if first > bound:
             return None, bound
-        self._ground_to(0, deadline, what)
-        self._assign(state, relations, one_tower)
         for t in range(first, bound + 1):
             self._ground_to(t, deadline, what)
             self._set_query(t)

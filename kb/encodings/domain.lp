@@ -10,15 +10,15 @@
 %   -occurs(put(B,L),t)      the domain's executability conditions
 %   holds/2 at step t>0      from the causal law and inertia, given occurs(put(B,L),t-1)
 % Needs
-%   block/1 facts and the statics (written by kb/program.py), #external init(B,L) for the
-%   state at step 0; occurs/2 from a planning module (planning.lp) for steps t > 0.
+%   block/1 facts and the statics (written by kb/program.py); init(B,L), the state at step 0,
+%   as facts (the planner's one start state) or as externals (legal.lp's part state_externals,
+%   for a program ground once and queried on many states); occurs/2 from a planning module
+%   (planning.lp) for steps t > 0.
 % Parts: base, state(t) for every t >= 0, valid(0), step(t) for every t >= 1.
 
 #program base.
 loc(table).
 loc(B) :- block(B).
-% The state at step 0 is switched from Python through these externals.
-#external init(B,L) : block(B), loc(L), B != L.
 holds(on(B,L),0) :- init(B,L).
 
 #program state(t).

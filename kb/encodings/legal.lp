@@ -5,6 +5,11 @@
 %   alone forbid, without the domain's conditions).
 % Needs domain.lp parts base and state(0), and the rules part (kb/program.py) at 0. Not valid(0):
 %   the knowledge base checks each state in Python (one place per block, no cycles) instead.
+%   The state comes as init/2 facts, or as the externals of part state_externals, which the
+%   knowledge base grounds once per scene and then switches from state to state.
+
+#program state_externals.
+#external init(B,L) : block(B), loc(L), B != L.
 
 #program legal(t).
 legal(B,L) :- block(B), loc(L), B != L, not -occurs(put(B,L),t).

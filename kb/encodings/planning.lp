@@ -2,19 +2,23 @@
 % iclingo example: ground base, then step(t)/check(t) for t = 1, 2, ... and solve with
 % query(t) true until an answer set exists; its occurs/2 atoms are the plan.
 %
-% Provides occurs(put(B,L),t-1): at most one put per step (sequential plans), and the goal
+% Provides occurs(put(B,L),t-1): at most one put per step (sequential plans), chosen among
+%   candidate(B,L) (every put but those a pruning module declares pruned/2), and the goal
 %   test at the queried horizon.
-% Needs domain.lp (holds/2, -occurs/2 executability) and the goal as externals set from
-%   Python: goal_on(B,L) for on/tower goals, goal_one_tower for stack_all.
+% Needs domain.lp (holds/2, -occurs/2 executability) with init/2 facts for the start state,
+%   and the goal as facts of part base: goal_on(B,L) for on/tower goals, goal_one_tower for
+%   stack_all. Facts let clingo ground only what can happen from this start to this goal.
 
 #program base.
-#external goal_on(B,L) : block(B), loc(L), B != L.
-#external goal_one_tower.
+#defined goal_on/2.
+#defined goal_one_tower/0.
+#defined pruned/2.
+candidate(B,L) :- block(B), loc(L), B != L, not pruned(B,L).
 #show occurs/2.
 
 #program step(t).
 % Choose at most one action per step; -occurs (executability, rules) excludes a put.
-{ occurs(put(B,L),t-1) : block(B), loc(L), B != L } 1.
+{ occurs(put(B,L),t-1) : candidate(B,L) } 1.
 
 #program check(t).
 #external query(t).

@@ -159,12 +159,12 @@ def test_plans_survive_a_save_and_load_round_trip(tmp_path):
         assert (a.actions, a.reachable, a.horizon) == (b.actions, b.reachable, b.horizon)
 
 
-def test_the_planner_is_reused_across_calls_and_goals():
+def test_consecutive_plans_with_other_goals_are_independent():
     kb = KnowledgeBase(cubes("a", "b", "c", "d"))
     start = State.all_on_table(["a", "b", "c", "d"])
     long = kb.plan(start, Goal("tower", blocks=("a", "b", "c", "d")))
     assert long.horizon == 3
-    # steps beyond the horizon stay ground; a later, shorter query must not be affected
+    # a later, shorter query, and a goal of another form, are not affected by the first
     assert kb.plan(start, Goal("on", relations=(("b", "a"),))).actions == (Action("b", "a"),)
     assert kb.plan(start, Goal("stack_all")).horizon == 3
 
