@@ -300,17 +300,22 @@ class _StepZero:
         zero = [clingo.Number(0)]
         self._ctl.ground([("base", []), ("state_externals", []), ("state", zero), ("rules", zero), ("legal", zero)])
         locations = [TABLE, *names]
-        self._init = {(b, loc): clingo.Function("init", [clingo.Function(b), clingo.Function(loc)])
+        # the init/2 externals by their program literals: assigning by literal skips a symbol lookup
+        atoms = self._ctl.symbolic_atoms
+        self._init = {(b, loc): atoms[clingo.Function("init", [clingo.Function(b), clingo.Function(loc)])].literal
                       for b in names for loc in locations if b != loc}
         self._true: set[tuple[str, str]] = set()  # externals currently assigned true (all start false)
-        self._legal_of: dict[clingo.Symbol, Action] = {}
-        self._ruled_of: dict[clingo.Symbol, Action] = {}
-        for b, loc in self._init:
+        # The shown atoms by the integer behind each clingo Symbol: hashing a Symbol calls into
+        # clingo twice per lookup, a third of a query's time with a hundred shown atoms. Values:
+        # (legal, else ruled out; the action's rank in sorted order; the action).
+        self._shown: dict[int, tuple[bool, int, Action]] = {}
+        for rank, (b, loc) in enumerate(sorted(self._init, key=lambda key: Action(*key))):
             args = [clingo.Function(b), clingo.Function(loc)]
-            self._legal_of[clingo.Function("legal", args)] = Action(b, loc)
-            self._ruled_of[clingo.Function("kb_ruled_out", [clingo.Function("put", args), clingo.Number(0)])] = \
-                Action(b, loc)
-        self._legal: list[Action] = []
+            action = Action(b, loc)
+            self._shown[_symbol_key(clingo.Function("legal", args))] = (True, rank, action)
+            ruled = clingo.Function("kb_ruled_out", [clingo.Function("put", args), clingo.Number(0)])
+            self._shown[_symbol_key(ruled)] = (False, rank, action)
+        self._legal: list[tuple[int, Action]] = []
         self._ruled: list[Action] = []
 
     def _switch(self, state: State) -> None:
@@ -322,15 +327,14 @@ class _StepZero:
         self._true = want
 
     def _on_model(self, model: clingo.Model) -> None:
-        legal_of, ruled_of = self._legal_of, self._ruled_of
+        shown, legal, ruled = self._shown, self._legal, self._ruled
         for sym in model.symbols(shown=True):
-            action = legal_of.get(sym)
-            if action is not None:
-                self._legal.append(action)
-            else:
-                action = ruled_of.get(sym)
-                if action is not None:
-                    self._ruled.append(action)
+            entry = shown.get(_symbol_key(sym))  # None: a rule's put(B,B), never legal anyway
+            if entry is not None:
+                if entry[0]:
+                    legal.append(entry[1:])
+                else:
+                    ruled.append(entry[2])
 
     def _solve(self, state: State) -> bool:
         self._switch(state)
@@ -345,7 +349,7 @@ class _StepZero:
     def query(self, state: State) -> tuple[tuple[Action, ...], frozenset[Action]]:
         if not self._solve(state):
             return (), frozenset()
-        return tuple(sorted(self._legal)), frozenset(self._ruled)
+        return tuple(action for _, action in sorted(self._legal)), frozenset(self._ruled)
 
 
 class _Planner:
@@ -427,6 +431,15 @@ class _Planner:
             if result.satisfiable:
                 return tuple(a for _, a in sorted(found)), t
         return None, bound
+
+
+def _symbol_key(symbol: clingo.Symbol) -> int:
+    """The integer a clingo ``Symbol`` wraps (equal symbols, equal integers, within one process).
+
+    A private attribute of clingo's Python API (``Symbol.__slots__ == ("_rep",)`` since 5.5);
+    the legal-action tests compare every answer with a fresh ``Control``'s, so a change shows.
+    """
+    return symbol._rep
 
 
 def _check_blocks(blocks: tuple[Block, ...]) -> None:
