@@ -11,41 +11,77 @@ Exit codes as every command: 0 done, 2 bad input (one ``error:`` line), 1 solve 
 
 from __future__ import annotations
 
-import argparse
+import getopt
 import json
+import sys
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NoReturn
 
 from tabletop.exits import fail, interrupted
 
 HELP = "Plan with the scenario's known rules plus any --kb files (no physics)."
+# getopt, not argparse: argparse and the shutil it loads for help formatting cost about 5 ms
+# of a `tabletop plan` that takes about 80 ms in all, for four options.
+USAGE = f"""usage: tabletop plan [-h] [--kb FILE] [--json] [--max-horizon N] SCENARIO
+
+{HELP}
+
+arguments:
+  SCENARIO         Scenario TOML file or bundled scenario name.
+
+options:
+  -h, --help       Show this message and exit.
+  --kb FILE        Extra rule file to load (repeat for more).
+  --json           Print JSON.
+  --max-horizon N  Longest plan to look for (default: 2 x blocks, a complete bound).
+"""
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:  # one line and exit 2, as typer's usage errors
-        fail(f"{self.prog}: {message}", 2)
+@dataclass(frozen=True)
+class PlanArgs:
+    scenario: str
+    kb: list[Path] = field(default_factory=list)
+    as_json: bool = False
+    max_horizon: int | None = None
+
+
+def _usage_error(message: str) -> NoReturn:  # one line and exit 2, as typer's usage errors
+    fail(f"tabletop plan: {message}", 2)
 
 
 def _horizon(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        _usage_error(f"--max-horizon: {text!r} is not an integer")
     if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} is not >= 0")
+        _usage_error(f"--max-horizon: {value} is not >= 0")
     return value
 
 
-def parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="tabletop plan", description=HELP)
-    p.add_argument("scenario", metavar="SCENARIO", help="Scenario TOML file or bundled scenario name.")
-    p.add_argument("--kb", action="append", type=Path, default=[], metavar="FILE",
-                   help="Extra rule file to load (repeat for more).")
-    p.add_argument("--json", dest="as_json", action="store_true", help="Print JSON.")
-    p.add_argument("--max-horizon", type=_horizon, default=None, metavar="N",
-                   help="Longest plan to look for (default: 2 x blocks, a complete bound).")
-    return p
+def parse_args(argv: Sequence[str]) -> PlanArgs:
+    """The words after ``plan``; ``--help`` prints the usage and exits 0, a bad word exits 2."""
+    try:
+        options, positional = getopt.gnu_getopt(list(argv), "h", ["help", "kb=", "json", "max-horizon="])
+    except getopt.GetoptError as exc:
+        _usage_error(str(exc))
+    kb: list[Path] = []
+    as_json, max_horizon = False, None
+    for name, value in options:
+        if name in ("-h", "--help"):
+            sys.stdout.write(USAGE)
+            sys.exit(0)
+        if name == "--kb":
+            kb.append(Path(value))
+        elif name == "--json":
+            as_json = True
+        else:
+            max_horizon = _horizon(value)
+    if len(positional) != 1:
+        _usage_error("expected one SCENARIO" + (f", got {' '.join(positional)}" if positional else ""))
+    return PlanArgs(positional[0], kb, as_json, max_horizon)
 
 
 def plan_payload(scenario: str, kb_files: Sequence[Path] = (), max_horizon: int | None = None) -> dict:
@@ -82,7 +118,7 @@ def run(argv: Sequence[str]) -> int:
     """Parse ``argv`` (the words after ``plan``), plan, print; the exit code (errors exit here)."""
     from kb.errors import InputError, SolveTimeout
 
-    args = parser().parse_args(list(argv))
+    args = parse_args(argv)
     try:
         payload = plan_payload(args.scenario, args.kb, args.max_horizon)
     except InputError as exc:

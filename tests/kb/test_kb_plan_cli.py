@@ -98,10 +98,12 @@ def test_unsafe_rule_in_a_scenario_is_refused(tmp_path):
 
 
 @pytest.mark.parametrize("args, fragment", [
-    (["--max-horizon", "-1", "seed-triangle"], "argument --max-horizon: -1 is not >= 0"),
-    (["--max-horizon", "x", "seed-triangle"], "argument --max-horizon: 'x' is not an integer"),
-    (["seed-triangle", "--frobnicate"], "unrecognized arguments: --frobnicate"),
-    ([], "the following arguments are required: SCENARIO"),
+    (["--max-horizon", "-1", "seed-triangle"], "--max-horizon: -1 is not >= 0"),
+    (["--max-horizon", "x", "seed-triangle"], "--max-horizon: 'x' is not an integer"),
+    (["seed-triangle", "--frobnicate"], "option --frobnicate not recognized"),
+    (["seed-triangle", "--kb"], "option --kb requires argument"),
+    (["seed-triangle", "fig3-triangles"], "expected one SCENARIO, got seed-triangle fig3-triangles"),
+    ([], "expected one SCENARIO"),
 ])
 def test_bad_plan_options_exit_2_with_one_error_line(args, fragment):
     out = tabletop("plan", *args)
