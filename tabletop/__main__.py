@@ -8,6 +8,7 @@ and the solve, not the CLI framework. Every other command goes to the typer app 
 
 from __future__ import annotations
 
+import os
 import sys
 
 
@@ -16,7 +17,13 @@ def main() -> None:
     if argv[:1] == ["plan"]:
         from tabletop.plan_command import run
 
-        sys.exit(run(argv[1:]))
+        code = run(argv[1:])  # errors leave inside, through sys.exit
+        # The answer is printed: leave without the interpreter's teardown (freeing clingo's
+        # programs, clearing some hundred modules), about 8 ms of a 70 ms plan. Nothing in
+        # this command registers exit hooks or keeps files open beyond the two flushed here.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
     from tabletop.cli import main as typer_main
 
     typer_main()

@@ -122,9 +122,9 @@ def test_plan_help_lists_its_options_and_the_app_lists_plan():
 def test_plan_starts_without_the_cli_framework_or_the_simulator():
     """`tabletop plan` must start fast (issue 3): no typer/pydantic/click, MuJoCo, Rerun or numpy."""
     probe = ("import sys\n"
-             "from tabletop.__main__ import main\n"
-             "sys.argv = ['tabletop', 'plan', 'seed-triangle', '--json']\n"
-             "try:\n    main()\nexcept SystemExit as exc:\n    assert exc.code == 0, exc.code\n"
+             "import tabletop.__main__\n"
+             "from tabletop.plan_command import run\n"
+             "assert run(['seed-triangle', '--json']) == 0\n"
              "heavy = sorted(m for m in ('typer', 'click', 'pydantic', 'rich', 'mujoco', 'dm_control', 'rerun',"
              " 'numpy', 'learner', 'feedback', 'zipfile', 'tempfile') if m in sys.modules)\n"
              "print(heavy, file=sys.stderr)\n")
