@@ -48,6 +48,9 @@ from kb.solving import solve_within
 from kb.types import NAME_RE, RESERVED_NAMES, RESERVED_PREFIX, TABLE, Action, Block, Goal, Rule, State
 
 _CLINGO_ARGS = ["--warn=none"]
+# A step-zero answer: the legal puts (sorted), then the ranks (in _StepZero.actions) of the
+# legal puts and of the puts the rules alone forbid.
+_Answer = tuple[tuple[Action, ...], frozenset[int], frozenset[int]]
 
 
 @dataclass(frozen=True)
@@ -130,7 +133,8 @@ class KnowledgeBase:
     def forbids(self, action: Action, state: State) -> bool:
         """True when the domain's executability conditions or a rule forbid ``action`` in ``state``."""
         self._check_action(action)
-        return action not in self._query(state)[2]
+        rank = self._step_zero.rank.get(action)  # None: a put onto itself
+        return rank is None or rank not in self._query(state)[1]
 
     def rules_forbid(self, action: Action, state: State) -> bool:
         """True when the rules alone (without the domain's conditions) forbid ``action`` in ``state``.
@@ -138,15 +142,15 @@ class KnowledgeBase:
         This is what a simulator enforcing hidden rules asks: physics decides the rest.
         """
         self._check_action(action)
-        return action in self._query(state)[1]
+        rank = self._step_zero.rank.get(action)
+        return rank is not None and rank in self._query(state)[2]
 
-    def _query(self, state: State) -> tuple[tuple[Action, ...], frozenset[Action], frozenset[Action]]:
+    def _query(self, state: State) -> _Answer:
         cached = self._cache.get(state)  # first in, first out once full
         if cached is not None:
             return cached
         self._check_state(state)
-        legal, ruled_out = self._step_zero.query(state)
-        answer = (legal, ruled_out, frozenset(legal))
+        answer = self._step_zero.query(state)
         if self._cache_size:
             self._cache[state] = answer
             if len(self._cache) > self._cache_size:
@@ -192,8 +196,8 @@ class KnowledgeBase:
         in one state means in every state, so the state with every block on the table decides)."""
         if not self._rules:
             return False
-        ruled_out = self._query(State.all_on_table(self._names))[1]
-        return any(action.target == TABLE for action in ruled_out)
+        ruled_out = self._query(State.all_on_table(self._names))[2]
+        return any(self._step_zero.actions[rank].target == TABLE for rank in ruled_out)
 
     # --- internals -------------------------------------------------------------------------
 
@@ -211,8 +215,7 @@ class KnowledgeBase:
                                                 f"{self._initial} without an answer set (inconsistent)")
         self._rules = rules
         self._step_zero_program = step_zero
-        self._cache: OrderedDict[State, tuple[tuple[Action, ...], frozenset[Action], frozenset[Action]]] = \
-            OrderedDict()
+        self._cache: OrderedDict[State, _Answer] = OrderedDict()
 
     @property
     def _step_zero(self) -> _StepZero:
@@ -305,18 +308,20 @@ class _StepZero:
         self._init = {(b, loc): atoms[clingo.Function("init", [clingo.Function(b), clingo.Function(loc)])].literal
                       for b in names for loc in locations if b != loc}
         self._true: set[tuple[str, str]] = set()  # externals currently assigned true (all start false)
-        # The shown atoms by the integer behind each clingo Symbol: hashing a Symbol calls into
-        # clingo twice per lookup, a third of a query's time with a hundred shown atoms. Values:
-        # (legal, else ruled out; the action's rank in sorted order; the action).
-        self._shown: dict[int, tuple[bool, int, Action]] = {}
-        for rank, (b, loc) in enumerate(sorted(self._init, key=lambda key: Action(*key))):
-            args = [clingo.Function(b), clingo.Function(loc)]
-            action = Action(b, loc)
-            self._shown[_symbol_key(clingo.Function("legal", args))] = (True, rank, action)
+        # Every put B != L, sorted, and its rank there: answers carry ranks (ints hash in C, an
+        # Action's dataclass hash runs Python code, a tenth of a query with a hundred of them).
+        self.actions = sorted(Action(b, loc) for b, loc in self._init)
+        self.rank = {action: rank for rank, action in enumerate(self.actions)}
+        # The shown atoms by the integer behind each clingo Symbol (hashing a Symbol calls into
+        # clingo twice per lookup, a third of a query's time): (legal, else ruled out; rank).
+        self._shown: dict[int, tuple[bool, int]] = {}
+        for rank, action in enumerate(self.actions):
+            args = [clingo.Function(action.block), clingo.Function(action.target)]
+            self._shown[_symbol_key(clingo.Function("legal", args))] = (True, rank)
             ruled = clingo.Function("kb_ruled_out", [clingo.Function("put", args), clingo.Number(0)])
-            self._shown[_symbol_key(ruled)] = (False, rank, action)
-        self._legal: list[tuple[int, Action]] = []
-        self._ruled: list[Action] = []
+            self._shown[_symbol_key(ruled)] = (False, rank)
+        self._legal: list[int] = []
+        self._ruled: list[int] = []
 
     def _switch(self, state: State) -> None:
         want = set(state.on)
@@ -331,10 +336,7 @@ class _StepZero:
         for sym in model.symbols(shown=True):
             entry = shown.get(_symbol_key(sym))  # None: a rule's put(B,B), never legal anyway
             if entry is not None:
-                if entry[0]:
-                    legal.append(entry[1:])
-                else:
-                    ruled.append(entry[2])
+                (legal if entry[0] else ruled).append(entry[1])
 
     def _solve(self, state: State) -> bool:
         self._switch(state)
@@ -346,10 +348,11 @@ class _StepZero:
     def consistent(self, state: State) -> bool:
         return self._solve(state)
 
-    def query(self, state: State) -> tuple[tuple[Action, ...], frozenset[Action]]:
+    def query(self, state: State) -> _Answer:
         if not self._solve(state):
-            return (), frozenset()
-        return tuple(action for _, action in sorted(self._legal)), frozenset(self._ruled)
+            return (), frozenset(), frozenset()
+        legal = frozenset(self._legal)
+        return tuple(self.actions[rank] for rank in sorted(legal)), legal, frozenset(self._ruled)
 
 
 class _Planner:
