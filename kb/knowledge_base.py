@@ -22,9 +22,10 @@ Two kinds of ground program:
   start state and the goal given as facts. Facts let clingo ground only the
   fluents and puts that can occur from that start (and, without rules, only the
   puts onto the table or onto a goal support): at 10 blocks about a third of
-  the rules that externals for every state and goal needed, and 2-3x faster
-  (``benchmarks/bench_plan.py``). Callers plan once per rule set and goal, so a
-  kept program would rarely be asked twice.
+  the rules that externals for every state and goal needed, and about 3x
+  faster (``benchmarks/bench_plan.py`` medians: 45 -> 13 ms at 10 blocks,
+  197 -> 65 ms at 14). Callers plan once per rule set and goal, so a kept
+  program would rarely be asked twice.
 
 The step-zero program is rebuilt when the rules change.
 """
