@@ -17,12 +17,15 @@ def main() -> None:
     if argv[:1] == ["plan"]:
         from tabletop.plan_command import run
 
-        code = run(argv[1:])  # errors leave inside, through sys.exit
+        try:
+            code = run(argv[1:])  # errors leave inside, through sys.exit
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except BrokenPipeError:  # the reader left (`| head`): nothing more to say to it
+            os._exit(1)
         # The answer is printed: leave without the interpreter's teardown (freeing clingo's
         # programs, clearing some hundred modules), about 8 ms of a 70 ms plan. Nothing in
         # this command registers exit hooks or keeps files open beyond the two flushed here.
-        sys.stdout.flush()
-        sys.stderr.flush()
         os._exit(code)
     from tabletop.cli import main as typer_main
 

@@ -154,3 +154,14 @@ def test_a_rule_over_several_lines_with_comments_in_it_is_read(tmp_path):
     out = tabletop("plan", "seed-triangle", "--kb", rules, "--json")
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout)["plan"][-1].startswith("put(b2,")  # the triangle rule took effect
+
+
+def test_a_reader_that_left_gets_exit_1_and_no_traceback():
+    """`tabletop plan ... | head` with the reader gone before the answer: no traceback on stderr."""
+    proc = subprocess.Popen([sys.executable, "-m", "tabletop", "plan", "seed-triangle"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # long before the answer: the interpreter and clingo take tens of ms to start
+    err = proc.stderr.read()
+    proc.stderr.close()
+    assert proc.wait(timeout=120) == 1
+    assert err == b""
