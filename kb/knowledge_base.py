@@ -46,7 +46,18 @@ from kb.errors import InputError, SolveTimeout
 from kb.program import encoding, rules_part, rules_state_independent, scene_facts
 from kb.rules import load_rule_file, save_rule_file, validate_rules
 from kb.solving import solve_within
-from kb.types import NAME_RE, RESERVED_NAMES, RESERVED_PREFIX, TABLE, Action, Block, Goal, Rule, State
+from kb.types import (
+    NAME_RE,
+    RESERVED_NAMES,
+    RESERVED_PREFIX,
+    TABLE,
+    Action,
+    Block,
+    Goal,
+    Rule,
+    State,
+    placement_error,
+)
 
 _CLINGO_ARGS = ["--warn=none"]
 # A step-zero answer: the legal puts (sorted), then the ranks (in _StepZero.actions) of the
@@ -231,24 +242,9 @@ class KnowledgeBase:
         mapping = state.as_dict()
         if len(mapping) != len(state.on) or set(mapping) != set(self._names):
             raise ValueError(f"state {state} does not place exactly the blocks {', '.join(self._names)}")
-        carried: set[str] = set()
-        for block, loc in mapping.items():
-            if loc != TABLE and loc not in mapping:
-                raise ValueError(f"state {state}: unknown location {loc!r}")
-            if loc == block:
-                raise ValueError(f"state {state}: {block} rests on itself")
-            if loc != TABLE:
-                if loc in carried:
-                    raise ValueError(f"state {state}: two blocks rest on {loc}")
-                carried.add(loc)
-        for block in mapping:
-            seen: set[str] = set()
-            current = block
-            while current != TABLE:
-                if current in seen:
-                    raise ValueError(f"state {state}: the blocks {', '.join(sorted(seen))} form a cycle")
-                seen.add(current)
-                current = mapping[current]
+        fault = placement_error(mapping)
+        if fault is not None:
+            raise ValueError(f"state {state}: {fault[0]}: {fault[1]}")
 
     def _check_action(self, action: Action) -> None:
         if action.block not in self._names:
@@ -259,12 +255,7 @@ class KnowledgeBase:
     def _goal_atoms(self, goal: Goal) -> tuple[tuple[tuple[str, str], ...], bool]:
         if goal.kind == "stack_all":
             return (), True
-        if goal.kind == "tower":
-            if not goal.blocks:
-                raise ValueError("a tower goal needs at least one block")
-            relations = ((goal.blocks[0], TABLE),) + tuple(zip(goal.blocks[1:], goal.blocks[:-1]))
-        else:
-            relations = goal.relations
+        relations = goal.on_relations()
         for block, loc in relations:
             if block not in self._names or (loc != TABLE and loc not in self._names) or block == loc:
                 raise ValueError(f"goal {goal.describe()}: on({block},{loc}) is not a relation of these blocks")

@@ -123,6 +123,35 @@ class State:
         return " ".join(self.atoms())
 
 
+def placement_error(mapping: Mapping[str, str]) -> tuple[str, str] | None:
+    """Why ``mapping`` (every block to its location) is no blocks-world state, or None.
+
+    The first fault found, as ``(block, what is wrong)``: a location that is neither the
+    table nor a block of the mapping, a block on itself, two blocks on one, a cycle (the
+    chain below a block never reaches the table). Scenario files and the knowledge base
+    both check states with it and word the message for their reader.
+    """
+    carried: dict[str, str] = {}
+    for block, loc in mapping.items():
+        if loc != TABLE and loc not in mapping:
+            return block, f"{loc!r} is neither {TABLE!r} nor a block"
+        if loc == block:
+            return block, "a block cannot rest on itself"
+        if loc != TABLE:
+            if loc in carried:
+                return block, f"{loc} already carries {carried[loc]}"
+            carried[loc] = block
+    for block in mapping:
+        seen: set[str] = set()
+        current = block
+        while current != TABLE:
+            if current in seen:
+                return block, f"cyclic: {', '.join(sorted(seen))} never reach the table"
+            seen.add(current)
+            current = mapping[current]
+    return None
+
+
 @dataclass(frozen=True)
 class Goal:
     """One of the contract's three goal forms.
@@ -138,16 +167,21 @@ class Goal:
     def __post_init__(self) -> None:
         if self.kind not in ("stack_all", "tower", "on"):
             raise ValueError(f"unknown goal kind {self.kind!r}")
+        if self.kind == "tower" and not self.blocks:
+            raise ValueError("a tower goal needs at least one block")
+
+    def on_relations(self) -> tuple[tuple[str, str], ...]:
+        """The ``on(B,L)`` pairs the goal asks for: a tower's bottom on the table and each block
+        on the one below; none for ``stack_all`` (any order will do)."""
+        if self.kind == "tower":
+            return ((self.blocks[0], TABLE), *zip(self.blocks[1:], self.blocks[:-1]))
+        return self.relations if self.kind == "on" else ()
 
     def satisfied(self, state: State) -> bool:
         if self.kind == "stack_all":
             return len(state.towers()) == 1
-        if self.kind == "tower":
-            want = [(self.blocks[0], TABLE)] + list(zip(self.blocks[1:], self.blocks[:-1]))
-            have = state.as_dict()
-            return all(have.get(b) == loc for b, loc in want)
         have = state.as_dict()
-        return all(have.get(b) == loc for b, loc in self.relations)
+        return all(have.get(b) == loc for b, loc in self.on_relations())
 
     def describe(self) -> str:
         if self.kind == "stack_all":

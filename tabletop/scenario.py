@@ -27,6 +27,7 @@ from kb.types import (
     Goal,
     Rule,
     State,
+    placement_error,
 )
 from tabletop.tomlfiles import bundled, read_toml, resolve
 
@@ -194,24 +195,12 @@ def _initial(raw: Any, names: list[str], fail) -> State:
     for block, loc in raw.items():
         if block not in mapping:
             raise fail(f"initial.{block}", "unknown block")
-        if not isinstance(loc, str) or (loc != TABLE and loc not in mapping):
+        if not isinstance(loc, str):
             raise fail(f"initial.{block}", f"{loc!r} is neither 'table' nor a block")
-        if loc == block:
-            raise fail(f"initial.{block}", "a block cannot rest on itself")
         mapping[block] = loc
-    supporters: dict[str, str] = {}
-    for block, loc in mapping.items():
-        if loc != TABLE:
-            if loc in supporters:
-                raise fail(f"initial.{block}", f"{loc} already carries {supporters[loc]}")
-            supporters[loc] = block
-    for block in names:  # every chain must reach the table
-        seen, cur = set(), block
-        while cur != TABLE:
-            if cur in seen:
-                raise fail(f"initial.{block}", "cyclic: the blocks never reach the table")
-            seen.add(cur)
-            cur = mapping[cur]
+    fault = placement_error(mapping)
+    if fault is not None:
+        raise fail(f"initial.{fault[0]}", fault[1])
     return State.from_mapping(mapping)
 
 

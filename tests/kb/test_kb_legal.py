@@ -88,9 +88,9 @@ def test_bad_states_and_actions_are_refused():
     kb = KnowledgeBase(seed_blocks())
     with pytest.raises(ValueError, match="exactly the blocks"):
         kb.legal_actions(State.all_on_table(["b1", "b2"]))
-    with pytest.raises(ValueError, match="cycle"):
+    with pytest.raises(ValueError, match="cyclic"):
         kb.legal_actions(State.from_mapping({"b1": "b2", "b2": "b1", "b3": "table"}))
-    with pytest.raises(ValueError, match="two blocks rest on"):
+    with pytest.raises(ValueError, match="b3 already carries"):
         kb.legal_actions(State.from_mapping({"b1": "b3", "b2": "b3", "b3": "table"}))
     with pytest.raises(ValueError, match="unknown block"):
         kb.forbids(Action("b9", "b1"), State.all_on_table(["b1", "b2", "b3"]))
