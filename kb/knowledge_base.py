@@ -145,8 +145,9 @@ class KnowledgeBase:
     def forbids(self, action: Action, state: State) -> bool:
         """True when the domain's executability conditions or a rule forbid ``action`` in ``state``."""
         self._check_action(action)
+        answer = self._query(state)  # checks the state first
         rank = self._step_zero.rank.get(action)  # None: a put onto itself
-        return rank is None or rank not in self._query(state)[1]
+        return rank is None or rank not in answer[1]
 
     def rules_forbid(self, action: Action, state: State) -> bool:
         """True when the rules alone (without the domain's conditions) forbid ``action`` in ``state``.
@@ -154,10 +155,13 @@ class KnowledgeBase:
         This is what a simulator enforcing hidden rules asks: physics decides the rest.
         """
         self._check_action(action)
+        answer = self._query(state)
         rank = self._step_zero.rank.get(action)
-        return rank is not None and rank in self._query(state)[2]
+        return rank is not None and rank in answer[2]
 
     def _query(self, state: State) -> _Answer:
+        if not isinstance(state, State):
+            raise TypeError(f"expected kb.types.State, got {type(state).__name__}")
         cached = self._cache.get(state)  # first in, first out once full
         if cached is not None:
             return cached

@@ -61,18 +61,49 @@ def _horizon(text: str) -> int:
     return value
 
 
+_LONG = ["help", "kb=", "json", "max-horizon="]
+
+
+def _options_and_rest(words: list[str]) -> tuple[list[str], list[str]]:
+    """The words before a bare ``--`` (options may be among them) and the positional ones after it."""
+    if "--" in words:
+        cut = words.index("--")
+        return words[:cut], words[cut + 1:]
+    return words, []
+
+
+def _words(head: list[str]) -> tuple[list[tuple[str, str]], list[str]]:
+    """Options and positional words, options anywhere (as GNU tools and argparse take them):
+    ``getopt.getopt`` stops at the first positional word, so it resumes after each one
+    (``gnu_getopt`` would too, but not when ``POSIXLY_CORRECT`` is set)."""
+    options: list[tuple[str, str]] = []
+    positional: list[str] = []
+    while head:
+        found, head = getopt.getopt(head, "h", _LONG)
+        options += found
+        if head:
+            positional.append(head.pop(0))
+    return options, positional
+
+
+def _asks_help(word: str) -> bool:
+    return word == "-h" or (len(word) > 2 and "--help".startswith(word))
+
+
 def parse_args(argv: Sequence[str]) -> PlanArgs:
     """The words after ``plan``; ``--help`` prints the usage and exits 0, a bad word exits 2."""
+    head, tail = _options_and_rest(list(argv))
+    if any(_asks_help(word) for word in head):
+        sys.stdout.write(USAGE)  # before any other word is judged, as argparse does
+        sys.exit(0)
     try:
-        options, positional = getopt.gnu_getopt(list(argv), "h", ["help", "kb=", "json", "max-horizon="])
+        options, positional = _words(head)
     except getopt.GetoptError as exc:
         _usage_error(str(exc))
+    positional += tail
     kb: list[Path] = []
     as_json, max_horizon = False, None
     for name, value in options:
-        if name in ("-h", "--help"):
-            sys.stdout.write(USAGE)
-            sys.exit(0)
         if name == "--kb":
             kb.append(Path(value))
         elif name == "--json":

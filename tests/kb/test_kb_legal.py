@@ -92,6 +92,12 @@ def test_bad_states_and_actions_are_refused():
         kb.legal_actions(State.from_mapping({"b1": "b2", "b2": "b1", "b3": "table"}))
     with pytest.raises(ValueError, match="b3 already carries"):
         kb.legal_actions(State.from_mapping({"b1": "b3", "b2": "b3", "b3": "table"}))
+    cycle = State.from_mapping({"b1": "b2", "b2": "b1", "b3": "table"})
+    for ask in (kb.forbids, kb.rules_forbid):  # a put onto itself too: the state is checked first
+        with pytest.raises(ValueError, match="cyclic"):
+            ask(Action("b1", "b1"), cycle)
+        with pytest.raises(TypeError, match="expected kb.types.State"):
+            ask(Action("b1", "b2"), {"b1": "table"})
     with pytest.raises(ValueError, match="unknown block"):
         kb.forbids(Action("b9", "b1"), State.all_on_table(["b1", "b2", "b3"]))
     with pytest.raises(ValueError, match="duplicate"):

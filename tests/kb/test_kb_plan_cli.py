@@ -165,3 +165,31 @@ def test_a_reader_that_left_gets_exit_1_and_no_traceback():
     proc.stderr.close()
     assert proc.wait(timeout=120) == 1
     assert err == b""
+
+
+def test_options_after_the_scenario_work_under_posixly_correct(monkeypatch):
+    monkeypatch.setenv("POSIXLY_CORRECT", "1")  # getopt's gnu mode would stop at SCENARIO
+    out = tabletop("plan", "seed-triangle", "--json", "--kb", "/dev/null")
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["horizon"] == 2
+
+
+def test_help_wins_over_a_bad_option_and_words_after_dashes_are_positional():
+    out = tabletop("plan", "--frobnicate", "--help")
+    assert out.returncode == 0 and out.stdout.startswith("usage: tabletop plan")
+    out = tabletop("plan", "--", "seed-triangle", "--json")
+    assert out.returncode == 2 and out.stderr.strip() == ("error: tabletop plan: expected one SCENARIO, "
+                                                          "got seed-triangle --json")
+
+
+@pytest.mark.parametrize("redirect, code, stderr", [
+    (">&-", 0, ""),  # no stdout at all: nothing to print to, nothing to complain about
+    ("> /dev/full", 1, "error: [Errno 28] No space left on device"),
+])
+def test_an_answer_that_cannot_be_written_ends_in_one_line_at_most(redirect, code, stderr):
+    if not Path("/dev/full").exists():
+        pytest.skip("needs /dev/full")
+    out = subprocess.run(["sh", "-c", f'exec "$0" -m tabletop plan seed-triangle {redirect}', sys.executable],
+                         capture_output=False, stderr=subprocess.PIPE, text=True, timeout=120, check=False)
+    assert out.returncode == code
+    assert out.stderr.strip() == stderr
