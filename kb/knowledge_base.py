@@ -44,7 +44,6 @@ import clingo
 from kb.bounds import moves_lower_bound
 from kb.errors import InputError, SolveTimeout
 from kb.program import encoding, rules_part, rules_state_independent, scene_facts
-from kb.rules import load_rule_file, save_rule_file, validate_rules
 from kb.solving import solve_within
 from kb.types import (
     NAME_RE,
@@ -109,7 +108,7 @@ class KnowledgeBase:
         self._check_state(self._initial)
         self._cache_size = max(0, int(legal_cache_size))
         self._rules: tuple[Rule, ...] = ()
-        self._install(validate_rules(rules))
+        self._install(_validated(rules))
 
     # --- what it holds ---------------------------------------------------------------------
 
@@ -124,16 +123,20 @@ class KnowledgeBase:
 
     def add_rules(self, rules: Iterable[Rule]) -> None:
         """Add rules (validated again); refuse a set that leaves the initial state inconsistent."""
-        new = validate_rules(rules)
+        new = _validated(rules)
         known = {r.text for r in self._rules}
         self._install(self._rules + tuple(r for r in new if r.text not in known))
 
     def save(self, path: str | Path) -> None:
         """Write the rules to a rule file, atomically."""
+        from kb.rules import save_rule_file
+
         save_rule_file(path, self._rules)
 
     def load(self, path: str | Path) -> None:
         """Add the rules of a rule file."""
+        from kb.rules import load_rule_file
+
         self.add_rules(load_rule_file(path))
 
     # --- legal actions ---------------------------------------------------------------------
@@ -269,7 +272,7 @@ class KnowledgeBase:
 def legal_actions_one_shot(blocks: Iterable[Block], rules: Iterable[Rule], state: State) -> list[Action]:
     """``legal_actions`` with a fresh ``Control`` per call: the baseline the benchmark compares with."""
     blocks = tuple(blocks)
-    rules = validate_rules(rules)
+    rules = _validated(rules)
     text = (scene_facts(blocks) + encoding("domain") + encoding("sizes") + encoding("legal")
             + rules_part(rules) + "#program base.\n"
             + "".join(f"init({b},{loc}).\n" for b, loc in state.on))
@@ -430,6 +433,17 @@ class _Planner:
             if result.satisfiable:
                 return tuple(a for _, a in sorted(found)), t
         return None, bound
+
+
+def _validated(rules: Iterable[Rule]) -> tuple[Rule, ...]:
+    """``kb.rules.validate_rules``, imported only when there are rules: it and clingo.ast take
+    3-5 ms to import, a twentieth of a ``tabletop plan`` on a scene without rules."""
+    rules = tuple(rules)
+    if not rules:
+        return ()
+    from kb.rules import validate_rules
+
+    return validate_rules(rules)
 
 
 def _symbol_key(symbol: clingo.Symbol) -> int:

@@ -1,6 +1,7 @@
 """ASP program text for the knowledge base: scene facts, encodings, and the rules part.
 
-Everything here is plain text; the clingo ``Control`` objects that ground it live in
+Everything here is plain text (``kb.rules`` and ``clingo.ast``, 3-5 ms to import, are loaded
+only for scenes with rules); the clingo ``Control`` objects that ground it live in
 ``kb.knowledge_base`` and ``kb.cells``. Rules are rewritten into a program part
 ``rules(kb_t)`` so that clingo's incremental grounding instantiates them once per
 time step: the head ``-occurs(put(X,Y),I)`` becomes ``kb_ruled_out(put(X,Y),I)``
@@ -15,9 +16,6 @@ from collections.abc import Iterable
 from functools import cache
 from pathlib import Path
 
-from clingo import ast
-
-from kb.rules import rule_shape
 from kb.types import Block, Rule
 
 STEP_PARAM = "kb_t"
@@ -56,6 +54,8 @@ def rules_part(rules: Iterable[Rule]) -> str:
 
 @cache
 def _rewrite_text(text: str) -> str:
+    from clingo import ast
+
     statements: list[ast.AST] = []
     ast.parse_string(text, statements.append)
     (node,) = [s for s in statements if s.ast_type == ast.ASTType.Rule]
@@ -66,10 +66,17 @@ def _rewrite_text(text: str) -> str:
 
 
 def _rewrite(rule: Rule) -> str:
+    from kb.rules import rule_shape
+
     rule_shape(rule)  # validated before any text reaches clingo
     return _rewrite_text(rule.text)
 
 
 def rules_state_independent(rules: Iterable[Rule]) -> bool:
     """True when every rule forbids the same puts in every state and at every step."""
+    rules = tuple(rules)
+    if not rules:
+        return True
+    from kb.rules import rule_shape
+
     return all(rule_shape(rule).state_independent for rule in rules)

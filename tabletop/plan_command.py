@@ -118,13 +118,15 @@ def parse_args(argv: Sequence[str]) -> PlanArgs:
 def plan_payload(scenario: str, kb_files: Sequence[Path] = (), max_horizon: int | None = None) -> dict:
     """Load, plan, and answer as ``tabletop plan --json`` prints it."""
     from kb.knowledge_base import KnowledgeBase
-    from kb.rules import load_rule_file
     from tabletop.scenario import load_scene, resolve_scene_path
 
     scene = load_scene(resolve_scene_path(scenario))
     rules = list(scene.known_rules)
-    for path in kb_files:
-        rules.extend(load_rule_file(path))
+    if kb_files:
+        from kb.rules import load_rule_file  # only with rule files: it and clingo.ast take 3-5 ms
+
+        for path in kb_files:
+            rules.extend(load_rule_file(path))
     result = KnowledgeBase(scene.blocks, rules).plan(scene.initial, scene.goal, max_horizon=max_horizon)
     # reachable: true (a plan), false (the KB proves there is none), null (none found within a bound
     # that is no proof: a --max-horizon cap, or rules that read the state or the step)

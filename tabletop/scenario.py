@@ -13,7 +13,6 @@ from pathlib import Path
 from typing import Any
 
 from kb.errors import InputError
-from kb.rules import parse_rules
 from kb.types import (
     COLORS,
     NAME_RE,
@@ -262,6 +261,8 @@ def _rules(raw: Any, source: str, fail) -> tuple[tuple[Rule, ...], tuple[Rule, .
         if not isinstance(items, list) or not all(isinstance(r, str) for r in items):
             raise fail(f"rules.{key}", "must be a list of strings")
         rules: list[Rule] = []
+        if items:
+            from kb.rules import parse_rules  # 3-5 ms of imports that a scene without rules skips
         for i, text in enumerate(items):
             rules.extend(parse_rules(text, source=source, where=f"rules.{key}[{i}]", origin=key))
         out.append(tuple(rules))

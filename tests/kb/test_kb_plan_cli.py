@@ -134,6 +134,19 @@ def test_plan_starts_without_the_cli_framework_or_the_simulator():
     assert json.loads(out.stdout)["reachable"] is True
 
 
+def test_a_scene_without_rules_plans_without_the_rule_parser(tmp_path):
+    """kb.rules and clingo.ast (3-5 ms of start-up) load only for scenes or --kb files with rules."""
+    scene = write(tmp_path / "plain.toml", THREE_TRIANGLES.split("[rules]")[0])
+    probe = ("import sys\n"
+             "from tabletop.plan_command import run\n"
+             f"assert run([{str(scene)!r}, '--json']) == 0\n"
+             "print(sorted(m for m in ('kb.rules', 'clingo.ast') if m in sys.modules), file=sys.stderr)\n")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stderr.strip() == "[]"
+    assert json.loads(out.stdout)["horizon"] == 2
+
+
 def test_python_m_tabletop_and_the_typer_app_both_reach_plan(monkeypatch, capsys):
     out = subprocess.run([sys.executable, "-m", "tabletop", "plan", "seed-triangle", "--json"],
                          capture_output=True, text=True, timeout=120, check=False)
