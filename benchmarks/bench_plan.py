@@ -18,7 +18,8 @@ per-size ratios, the median ratio over all instances, and the ratio of the total
 
 Part 2, legal-action latency: ``KnowledgeBase.legal_actions`` on distinct states of a
 random walk (median after a warm-up, per-state cache disabled) against a fresh clingo
-``Control`` per query (``legal_actions_one_shot``), and their ratio. Goal: median
+``Control`` per query (``legal_actions_one_shot``, on every 20th state, interleaved), and
+their ratio. Goal: median
 <= 1 ms and >= 10x faster.
 
 Run: ``.venv/bin/python benchmarks/bench_plan.py`` (needs the ``bench`` extra:
@@ -336,17 +337,19 @@ def bench_legal(sizes: list[int], seed: int, warmup: int = 200, queries: int = 2
             state = state.apply(moves[int(rng.integers(0, len(moves)))])
         for s in states[:warmup]:
             kb.legal_actions(s)
-        times = []
-        for s in states[warmup:]:
+        # Interleaved: every (queries // fresh)-th state is also asked of a fresh Control, so a
+        # burst of load on this noisy machine falls on both columns alike.
+        times, fresh_times = [], []
+        every = max(1, queries // fresh)
+        for k, s in enumerate(states[warmup:]):
             t0 = time.perf_counter()
-            kb.legal_actions(s)
+            answer = kb.legal_actions(s)
             times.append(time.perf_counter() - t0)
-        fresh_times = []
-        for s in states[warmup:warmup + fresh]:
-            t0 = time.perf_counter()
-            got = legal_actions_one_shot(blocks, triangle, s)
-            fresh_times.append(time.perf_counter() - t0)
-            assert got == kb.legal_actions(s)
+            if k % every == 0:
+                t0 = time.perf_counter()
+                got = legal_actions_one_shot(blocks, triangle, s)
+                fresh_times.append(time.perf_counter() - t0)
+                assert got == answer
         med, med_fresh = statistics.median(times), statistics.median(fresh_times)
         print(f"{n:>3} {med * 1e3:>10.3f}ms {med_fresh * 1e3:>12.3f}ms {med_fresh / med:>6.1f}x")
     print("goal: ground-once median <= 1 ms and >= 10x faster than a fresh Control")

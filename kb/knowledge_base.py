@@ -15,8 +15,9 @@ Two kinds of ground program:
   stratified: rules derive only ``-occurs``, and their bodies read only domain
   predicates). States are checked in Python first (one place per block, no
   cycles), so the reality checks of ``valid(0)`` with their recursive ``above``
-  are left out here: they tripled the query time. The planner keeps them for its
-  start state;
+  are left out here (they tripled the query time), and so is the state
+  constraint, which only inertia reads (a seventh of the query time at 14
+  blocks). The planner keeps all of them;
 * one *planning* program per ``plan`` call, grown by clingo's incremental
   grounding (``step(t)``/``check(t)`` with ``#external query(t)``) from the
   start state and the goal given as facts. Facts let clingo ground only the
@@ -381,9 +382,10 @@ class _Planner:
     def _parts(self, t: int) -> list[tuple[str, list[clingo.Symbol]]]:
         num = [clingo.Number(t)]
         if t == 0:
-            parts = [("base", []), ("state", num), ("valid", num), ("rules", num), ("check", num)]
+            parts = [("base", []), ("state", num), ("state_constraint", num), ("valid", num), ("rules", num),
+                     ("check", num)]
         else:
-            parts = [("step", num), ("state", num), ("rules", num), ("check", num)]
+            parts = [("step", num), ("state", num), ("state_constraint", num), ("rules", num), ("check", num)]
             if self._prune:
                 parts.append(("prune", num))
         if self._prune:

@@ -5,6 +5,7 @@
 %   loc/1                    the table and every block
 %   holds(on(B,L),t)         the inertial fluent: block B rests on location L at step t
 %   -holds(on(B,L),t)        from the state constraint "a block is in one place"
+%                            (part state_constraint(t))
 %   clear(L,t), covered(L,t) defined fluents, closed world (clear unless something rests on it)
 %   above(B,L,t)             defined fluent, recursive (checked on the given state, step 0)
 %   -occurs(put(B,L),t)      the domain's executability conditions
@@ -14,7 +15,8 @@
 %   as facts (the planner's one start state) or as externals (legal.lp's part state_externals,
 %   for a program ground once and queried on many states); occurs/2 from a planning module
 %   (planning.lp) for steps t > 0.
-% Parts: base, state(t) for every t >= 0, valid(0), step(t) for every t >= 1.
+% Parts: base, state(t) and state_constraint(t) for every t >= 0, valid(0), step(t) for every
+% t >= 1 (inertia at t reads -holds at t, so a planner grounds state_constraint at every step).
 
 #program base.
 loc(table).
@@ -23,8 +25,6 @@ holds(on(B,L),0) :- init(B,L).
 
 #program state(t).
 step(t).
-% State constraint: a block is in one place (this also ends inertia when a block moves).
--holds(on(B,L),t) :- holds(on(B,L2),t), loc(L), L != L2.
 % Defined fluents under the closed world assumption: a block is clear unless something
 % rests on it; the table is always clear.
 covered(L,t) :- holds(on(_,L),t), block(L).
@@ -34,6 +34,11 @@ clear(L,t) :- loc(L), not covered(L,t).
 -occurs(put(B,L),t) :- block(B), block(L), B != L, not clear(L,t). % ... the block L is not clear
 -occurs(put(B,B),t) :- block(B).                                 % ... onto itself
 -occurs(put(B,L),t) :- holds(on(B,L),t).                         % ... where B already is
+
+#program state_constraint(t).
+% State constraint: a block is in one place (this also ends inertia when a block moves).
+% Its own part: a program that only reads one given state (legal.lp) has no use for it.
+-holds(on(B,L),t) :- holds(on(B,L2),t), loc(L), L != L2.
 
 #program valid(t).
 % Reality checks on a given state: every block is somewhere, and no block is above itself
