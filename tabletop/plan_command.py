@@ -15,7 +15,7 @@ import getopt
 import json
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import NoReturn
 
@@ -23,7 +23,7 @@ from tabletop.exits import fail, interrupted
 
 HELP = "Plan with the scenario's known rules plus any --kb files (no physics)."
 # getopt, not argparse: argparse and the shutil it loads for help formatting cost about 5 ms
-# of a `tabletop plan` that takes about 80 ms in all, for four options.
+# of a `tabletop plan` that takes about 60 ms in all, for four options.
 USAGE = f"""usage: tabletop plan [-h] [--kb FILE] [--json] [--max-horizon N] SCENARIO
 
 {HELP}
@@ -42,7 +42,7 @@ options:
 @dataclass(frozen=True)
 class PlanArgs:
     scenario: str
-    kb: list[Path] = field(default_factory=list)
+    kb: tuple[Path, ...] = ()
     as_json: bool = False
     max_horizon: int | None = None
 
@@ -112,7 +112,7 @@ def parse_args(argv: Sequence[str]) -> PlanArgs:
             max_horizon = _horizon(value)
     if len(positional) != 1:
         _usage_error("expected one SCENARIO" + (f", got {' '.join(positional)}" if positional else ""))
-    return PlanArgs(positional[0], kb, as_json, max_horizon)
+    return PlanArgs(positional[0], tuple(kb), as_json, max_horizon)
 
 
 def plan_payload(scenario: str, kb_files: Sequence[Path] = (), max_horizon: int | None = None) -> dict:
