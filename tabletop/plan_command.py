@@ -24,7 +24,7 @@ from tabletop.exits import fail, interrupted
 HELP = "Plan with the scenario's known rules plus any --kb files (no physics)."
 # getopt, not argparse: argparse and the shutil it loads for help formatting cost about 5 ms
 # of a `tabletop plan` that takes about 60 ms in all, for four options.
-USAGE = f"""usage: tabletop plan [-h] [--kb FILE] [--json] [--max-horizon N] SCENARIO
+USAGE = f"""usage: tabletop plan [-h] SCENARIO [--kb FILE ...] [--json] [--max-horizon N]
 
 {HELP}
 
@@ -33,7 +33,7 @@ arguments:
 
 options:
   -h, --help       Show this message and exit.
-  --kb FILE        Extra rule file to load (repeat for more).
+  --kb FILE ...    Extra rule files to load (repeat --kb, or list the files after it).
   --json           Print JSON.
   --max-horizon N  Longest plan to look for (default: 2 x blocks, a complete bound).
 """
@@ -75,14 +75,23 @@ def _options_and_rest(words: list[str]) -> tuple[list[str], list[str]]:
 def _words(head: list[str]) -> tuple[list[tuple[str, str]], list[str]]:
     """Options and positional words, options anywhere (as GNU tools and argparse take them):
     ``getopt.getopt`` stops at the first positional word, so it resumes after each one
-    (``gnu_getopt`` would too, but not when ``POSIXLY_CORRECT`` is set)."""
+    (``gnu_getopt`` would too, but not when ``POSIXLY_CORRECT`` is set). ``--kb FILE ...``:
+    once SCENARIO is given, the words that follow a ``--kb FILE`` up to the next option are
+    rule files too (``plan SCENARIO --kb a.lp b.lp``)."""
     options: list[tuple[str, str]] = []
     positional: list[str] = []
+    listing_kb = False
     while head:
         found, head = getopt.getopt(head, "h", _LONG)
         options += found
+        if found:
+            listing_kb = found[-1][0] == "--kb"
         if head:
-            positional.append(head.pop(0))
+            word = head.pop(0)
+            if listing_kb and positional:
+                options.append(("--kb", word))
+            else:
+                positional.append(word)
     return options, positional
 
 

@@ -206,3 +206,17 @@ def test_an_answer_that_cannot_be_written_ends_in_one_line_at_most(redirect, cod
                          capture_output=False, stderr=subprocess.PIPE, text=True, timeout=120, check=False)
     assert out.returncode == code
     assert out.stderr.strip() == stderr
+
+
+def test_kb_takes_one_or_more_files_as_the_contract_writes_it(tmp_path):
+    """`plan SCENARIO [--kb FILE ...]`: several files after one --kb, --kb repeated, or --kb first."""
+    triangle = write(tmp_path / "triangle.lp", TRIANGLE + "\n")
+    empty = write(tmp_path / "empty.lp", "% nothing yet\n")
+    for args in (["seed-triangle", "--kb", empty, triangle, "--json"],
+                 ["seed-triangle", "--kb", empty, "--kb", triangle, "--json"],
+                 ["--kb", triangle, "seed-triangle", "--json"]):
+        out = tabletop("plan", *args)
+        assert out.returncode == 0, (args, out.stderr)
+        assert json.loads(out.stdout)["plan"] == ["put(b3,b1)", "put(b2,b3)"]  # the paper's new plan
+    out = tabletop("plan", "seed-triangle", "--json", triangle)  # not after --kb: a second SCENARIO
+    assert out.returncode == 2 and "expected one SCENARIO" in out.stderr
