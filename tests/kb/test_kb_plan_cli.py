@@ -120,13 +120,13 @@ def test_plan_help_lists_its_options_and_the_app_lists_plan():
 
 
 def test_plan_starts_without_the_cli_framework_or_the_simulator():
-    """`tabletop plan` must start fast (issue 3): no typer/pydantic/click, MuJoCo, Rerun or numpy."""
+    """`tabletop plan` must start fast (issue 3): no typer/pydantic/click, MuJoCo, Rerun, numpy or argparse."""
     probe = ("import sys\n"
              "import tabletop.__main__\n"
              "from tabletop.plan_command import run\n"
              "assert run(['seed-triangle', '--json']) == 0\n"
              "heavy = sorted(m for m in ('typer', 'click', 'pydantic', 'rich', 'mujoco', 'dm_control', 'rerun',"
-             " 'numpy', 'learner', 'feedback', 'zipfile', 'tempfile') if m in sys.modules)\n"
+             " 'numpy', 'learner', 'feedback', 'zipfile', 'tempfile', 'argparse', 'shutil') if m in sys.modules)\n"
              "print(heavy, file=sys.stderr)\n")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=False)
     assert out.returncode == 0, out.stderr
