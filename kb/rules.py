@@ -102,6 +102,8 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
             place = f"line {line}" if line is not None else ""
         return InputError(source, place, " ".join(message.split()))
 
+    if "\x00" in text:  # clingo reads C strings: the rest of the text would silently vanish
+        raise fail(text[:text.index("\x00")].count("\n") + 1, "a NUL character is not allowed in rule text")
     _scan_directives(text, fail)
     statements = _parse(text, fail)
     lines = text.split("\n")  # clingo counts lines by '\n' only

@@ -10,6 +10,7 @@ Exit codes: 0 done, 2 bad input (one ``error:`` line on stderr), 1 internal fail
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -32,9 +33,19 @@ def _scene(path: str):
 
 
 def _out(path: Path) -> Path:
-    """An output folder: refused (exit 2) when it exists and is not a folder."""
-    if path.exists() and not path.is_dir():
-        raise InputError("--out", str(path), "exists and is not a folder")
+    """An output folder: refused (exit 2) when it exists and is not a folder, or cannot be made
+    (checked, not made: nothing is written before the rest of the input is judged)."""
+    if path.exists():
+        if not path.is_dir():
+            raise InputError("--out", str(path), "exists and is not a folder")
+        return path
+    parent = path.absolute().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError("--out", str(path), f"cannot be created: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError("--out", str(path), f"cannot be created: {parent} is not writable")
     return path
 
 

@@ -167,10 +167,13 @@ def run_to_dir(scene: Scene, out: Path, options: RunOptions) -> dict[str, Any]:
 
     out = Path(out)
     prepared = _prepare(scene, options)  # bad input fails here, before the folder exists
-    out.mkdir(parents=True, exist_ok=True)
     rrd_tmp = out / ".run.rrd.partial"
-    telemetry = Telemetry(options.rerun, rrd_tmp if options.rerun == "save" else None,
-                          recording_id=recording_id_for(scene.name, options.seed))
+    try:  # before the folder too: a viewer that cannot start is bad input (save mode makes the folder)
+        telemetry = Telemetry(options.rerun, rrd_tmp if options.rerun == "save" else None,
+                              recording_id=recording_id_for(scene.name, options.seed))
+    except ValueError as exc:
+        raise InputError("--rerun", options.rerun, str(exc)) from None
+    out.mkdir(parents=True, exist_ok=True)
     try:
         run = run_scene(scene, options, telemetry=telemetry, prepared=prepared)
     except BaseException:  # a fault or Ctrl-C: no half recording left behind

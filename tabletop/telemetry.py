@@ -35,6 +35,8 @@ import rerun.blueprint as rrb
 from tabletop.sim.geometry import BlockGeometry
 
 MODES: tuple[str, ...] = ("off", "save", "spawn", "connect")
+# How long closing waits for a viewer (spawn, connect) to take what is left of the recording.
+VIEWER_FLUSH_TIMEOUT_S = 10.0
 
 POSE_RATE_HZ = 30.0
 """Pose frames kept per second of simulated time within one (episode, step)."""
@@ -245,10 +247,16 @@ class Telemetry:
             assert self.path is not None
             self.path.parent.mkdir(parents=True, exist_ok=True)
             rec.save(self.path, default_blueprint=blueprint)
-        elif mode == "spawn":
-            rec.spawn(default_blueprint=blueprint)
         else:
-            rec.connect_grpc(address, default_blueprint=blueprint)
+            try:
+                if mode == "spawn":
+                    rec.spawn(default_blueprint=blueprint)
+                else:
+                    rec.connect_grpc(address, default_blueprint=blueprint)
+            except RuntimeError as exc:  # e.g. no viewer executable on PATH (rerun adds install advice)
+                first = (str(exc).strip().splitlines() or ["the viewer could not be reached"])[0]
+                raise ValueError(f"{first} (the viewer ships with rerun-sdk in .venv/bin; "
+                                 f"or use --rerun save)") from None
         self._rec = rec
 
     # ------------------------------------------------------------------ lifecycle
@@ -271,11 +279,15 @@ class Telemetry:
         self._flush_poses()
         rec, self._rec = self._rec, None
         try:
-            rec.flush()
+            # a file flushes in full; a viewer gets a bounded wait, since rerun's default waits forever
+            # for a viewer that never answers (no viewer at the address, or a spawned one that has no
+            # display to open)
+            rec.flush() if self.mode == "save" else rec.flush(timeout_sec=VIEWER_FLUSH_TIMEOUT_S)
         except RuntimeError as exc:  # an unreachable viewer must not fail a finished run
             if self.mode == "save":
                 raise
-            warnings.warn(f"telemetry ({self.mode}): {exc}", RuntimeWarning, stacklevel=2)
+            warnings.warn(f"telemetry ({self.mode}): the viewer did not take the recording: "
+                          f"{' '.join(str(exc).split())}", RuntimeWarning, stacklevel=2)
         rec.disconnect()
 
     # ------------------------------------------------------------------ time

@@ -76,6 +76,8 @@ def test_unreachable_goal_exits_zero_with_reachable_false(tmp_path):
     ('#script (python)\nimport os\nos.system("touch pwned")\n#end.\n', "#script is not allowed"),
     (f"{TRIANGLE}\n-occurs(put(X,Y),I) :- block(X), step(I).\n", "line 2: unsafe variable Y"),
     ('#include "/etc/passwd".\n', "#include is not allowed"),
+    # clingo reads C strings: the rule after a NUL used to vanish silently
+    (f"% a\n\x00\n{TRIANGLE}\n", "line 2: a NUL character is not allowed"),
 ])
 def test_bad_rule_files_are_refused_with_one_error_line(tmp_path, content, fragment):
     bad = write(tmp_path / "bad.lp", content)

@@ -162,3 +162,18 @@ def test_rerun_off_writes_no_recording(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert not list(out.glob("*.rrd")) and not list(out.glob(".*rrd*"))
     assert (out / "summary.json").exists()
+
+
+def test_a_viewer_that_cannot_start_and_an_out_that_cannot_be_made_exit_2_with_nothing_written(tmp_path):
+    env = {**os.environ, "PATH": "/nonexistent"}  # no rerun viewer to spawn
+    out = tmp_path / "spawned"
+    proc = subprocess.run([*TABLETOP, "run", "seed-triangle", "--out", str(out), "--rerun", "spawn"],
+                          check=False, capture_output=True, text=True, timeout=600, env=env)
+    assert proc.returncode == 2 and not out.exists()
+    assert proc.stderr.startswith("error: --rerun: spawn: ") and len(proc.stderr.strip().splitlines()) == 1
+    blocker = tmp_path / "afile"
+    blocker.write_text("")
+    for command in (["run", "seed-triangle"], ["demo"], ["probe", "seed-triangle"]):
+        proc = tabletop(*command, "--out", str(blocker / "sub"))
+        assert proc.returncode == 2, (command, proc.stderr)
+        assert proc.stderr.strip() == f"error: --out: {blocker / 'sub'}: cannot be created: {blocker} is not a folder"
