@@ -49,6 +49,16 @@ def _out(path: Path) -> Path:
     return path
 
 
+def _warn_unheard_trainer(trainer: str | None, combiner: str) -> None:
+    """A trainer named with a combiner that ignores feedback takes no part: say so, once."""
+    from feedback.combiners import COMBINER_CLASSES
+
+    cls = COMBINER_CLASSES.get(combiner)
+    if trainer is not None and cls is not None and not cls.uses_feedback:
+        typer.echo(f"warning: --trainer {trainer} takes no part: --combiner {combiner} ignores feedback "
+                   f"(choose one that uses it, e.g. --combiner policy-shaping)", err=True)
+
+
 def _parse_params(items: list[str] | None, option: str) -> dict[str, str]:
     params: dict[str, str] = {}
     for item in items or []:
@@ -80,6 +90,7 @@ def run(
     scene = _scene(scenario)
     if trainer is not None and trainer.lower() == "none":
         trainer = None
+    _warn_unheard_trainer(trainer, combiner)
     options = RunOptions(seed=seed, physics=physics, trainer=trainer, combiner=combiner,
                          trainer_params=_parse_params(trainer_param, "--trainer-param"),
                          combiner_params=_parse_params(combiner_param, "--combiner-param"),

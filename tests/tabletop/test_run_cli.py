@@ -177,3 +177,10 @@ def test_a_viewer_that_cannot_start_and_an_out_that_cannot_be_made_exit_2_with_n
         proc = tabletop(*command, "--out", str(blocker / "sub"))
         assert proc.returncode == 2, (command, proc.stderr)
         assert proc.stderr.strip() == f"error: --out: {blocker / 'sub'}: cannot be created: {blocker} is not a folder"
+
+
+def test_a_trainer_named_with_a_combiner_that_ignores_feedback_is_warned_about(tmp_path):
+    proc = tabletop("run", "seed-triangle", "--out", str(tmp_path / "w"), "--trainer", "noisy", "--rerun", "off")
+    assert proc.returncode == 0, proc.stderr
+    assert "warning: --trainer noisy takes no part: --combiner env-only ignores feedback" in proc.stderr
+    assert json.loads((tmp_path / "w" / "summary.json").read_text())["trainer"] is None
