@@ -268,9 +268,6 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
     from feedback import PRESETS, make_combiner, make_trainer_params
     from learner.config import learning_config
 
-    name = raw.get("name")
-    if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
-        raise fail(f"{where}.name", f"{name!r}: letters, digits and _ . , = + - only (it becomes a folder name)")
     for key, kinds in _SCALARS.items():
         if key in raw and (not isinstance(raw[key], kinds) or isinstance(raw[key], bool)):
             raise fail(f"{where}.{key}", f"must be a {' or '.join(k.__name__ for k in kinds)}")
@@ -304,6 +301,9 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
     check("combiner_params", lambda: make_combiner(combiner, tables["combiner_params"]))
     check("trainer_params", lambda: make_trainer_params(trainer, tables["trainer_params"]))
     check("learning", lambda: learning_config(tables["learning"]))
+    name = raw.get("name")  # last: a grid's name is made of its values, so a bad value is the real fault
+    if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
+        raise fail(f"{where}.name", f"{name!r}: letters, digits and _ . , = + - only (it becomes a folder name)")
     return Condition(name=name, trainer=trainer, combiner=combiner, physics=raw.get("physics"),
                      learn=raw.get("learn"), probe_trials=probe_trials,
                      learning=_frozen(tables["learning"]), trainer_params=_frozen(tables["trainer_params"]),

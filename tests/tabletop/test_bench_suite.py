@@ -114,6 +114,9 @@ def test_scenario_files_are_relative_to_the_suite(tmp_path: Path):
     ('name = "s"\nscenarios = ["seed-triangle"]\n[grid]\ncombiner = ["env-only", "bogus"]',
      "grid[combiner=bogus].combiner"),
     ('name = "s"\nscenarios = ["seed-triangle"]\n[grid]\ncombiner = []', "grid.combiner"),
+    # the value is the fault, not the condition name made of it ("-1" cannot start a folder name)
+    ('name = "s"\nscenarios = ["seed-triangle"]\n[grid]\nlearning = { episodes = [50, -1] }',
+     "grid[episodes=-1].learning.episodes"),
     ('name = "s"\nscenarios = ["seed-triangle"]\nname = "t"', "toml"),
     ('name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = 0', "run_timeout_s"),
     ('name = "s"\nscenarios = ["seed-triangle"]\nrun_timeout_s = "1h"', "run_timeout_s"),
