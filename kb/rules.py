@@ -35,7 +35,7 @@ from clingo import ast
 
 from kb.errors import InputError
 from kb.files import atomic_write_text
-from kb.types import Rule, block_comment_end
+from kb.types import COLORS, SHAPES, SIZES, Rule, block_comment_end
 
 # Body predicates of the vocabulary (CONTRACT section 2), by name and arity.
 BODY_PREDICATES: frozenset[tuple[str, int]] = frozenset({
@@ -46,6 +46,11 @@ BODY_PREDICATES: frozenset[tuple[str, int]] = frozenset({
 _VOCABULARY_TEXT = ("block/1, loc/1, step/1, block_color/2, block_shape/2, block_size/2, "
                     "smaller/2, holds(on(_,_),_)")
 _RULE_FORM = "-occurs(put(X,Y),I) :- <body>."
+# The values an attribute may take, by body predicate (its value arguments: the second, or both of smaller/2).
+_ATTRIBUTE_VALUES: dict[str, tuple[str, tuple[str, ...]]] = {
+    "block_color": ("colour", COLORS), "block_shape": ("shape", SHAPES),
+    "block_size": ("size", SIZES), "smaller": ("size", SIZES),
+}
 
 # AST nodes that never belong in a vocabulary rule.
 _REFUSED_NODES: dict[ast.ASTType, str] = {
@@ -323,6 +328,13 @@ def _check_body_atom(symbol: ast.AST, fail) -> None:
         if symbol.name == "occurs":
             raise fail("occurs/2 may only appear in the head, as -occurs(put(X,Y),I)")
         raise fail(f"{symbol.name}/{len(symbol.arguments)} is not in the vocabulary ({_VOCABULARY_TEXT})")
+    # A constant no scenario can give a block (scenario files accept only these values) makes a
+    # rule that can never fire: a typo such as block_shape(Y,triangel), refused rather than kept.
+    values = _ATTRIBUTE_VALUES.get(symbol.name)
+    if values is not None:
+        for term in symbol.arguments[1 if symbol.name != "smaller" else 0:]:
+            if term.ast_type == ast.ASTType.SymbolicTerm and str(term) not in values[1]:
+                raise fail(f"{symbol}: {term} is not a {values[0]} (known: {', '.join(values[1])})")
     if symbol.name == "holds":
         fluent = symbol.arguments[0]
         if not (fluent.ast_type == ast.ASTType.Function and fluent.name == "on" and len(fluent.arguments) == 2):

@@ -78,6 +78,11 @@ def test_hash_inside_comments_and_strings_is_fine():
     # an interval binds variables outside the vocabulary and grounds over ranges (this one: 10^9 rules)
     ("-occurs(put(X,Y),I) :- X = 1..1000, Y = 1..1000, I = 1..1000.", "intervals (a..b) are not allowed"),
     ("-occurs(put(X,Y),I) :- block(X), block(Y), step(I), block_color(X,(red;blue)).", "pools (a;b)"),
+    # a value no scenario can give a block: the rule could never fire (a typo)
+    ("-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangel), step(I).", "triangel is not a shape (known: square"),
+    ('-occurs(put(X,Y),I) :- block(X), block_color(Y,"red"), step(I).', '"red" is not a colour'),
+    ("-occurs(put(X,Y),I) :- block(X), not block_size(Y,huge), block(Y), step(I).", "huge is not a size"),
+    ("-occurs(put(X,Y),I) :- block(X), block_size(X,Z), smaller(big,Z), block(Y), step(I).", "big is not a size"),
 ])
 def test_rules_outside_the_vocabulary_are_refused(text, fragment):
     assert fragment in refuse(text).message
