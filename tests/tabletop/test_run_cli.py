@@ -184,3 +184,34 @@ def test_a_trainer_named_with_a_combiner_that_ignores_feedback_is_warned_about(t
     assert proc.returncode == 0, proc.stderr
     assert "warning: --trainer noisy takes no part: --combiner env-only ignores feedback" in proc.stderr
     assert json.loads((tmp_path / "w" / "summary.json").read_text())["trainer"] is None
+
+
+def test_a_run_streaming_to_a_viewer_that_is_not_there_still_ends():
+    """rerun's flush waited forever for an absent viewer after a whole run (not after a few rows):
+    closing now gives up after a bounded wait and warns."""
+    import socket
+    import threading
+    import warnings
+
+    from tabletop.run import RunOptions, run_scene
+    from tabletop.telemetry import Telemetry
+
+    with socket.socket() as sock:  # a port that nothing listens on
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    telemetry = Telemetry("connect", address=f"rerun+http://127.0.0.1:{port}/proxy", recording_id="absent")
+    run_scene(load_scene(resolve_scene_path("seed-triangle")), RunOptions(seed=0, rerun="connect"),
+              telemetry=telemetry)
+    caught: list[warnings.WarningMessage] = []
+
+    def close() -> None:
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            telemetry.close()
+        caught.extend(seen)
+
+    closer = threading.Thread(target=close, daemon=True)  # a hang fails this test instead of stalling the suite
+    closer.start()
+    closer.join(timeout=120)
+    assert not closer.is_alive(), "close() hung on an absent viewer"
+    assert any("did not take the recording" in str(w.message) for w in caught)

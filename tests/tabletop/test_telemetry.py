@@ -346,22 +346,6 @@ def test_connect_streams_to_the_given_address() -> None:
         server.disconnect()
 
 
-def test_an_unreachable_viewer_warns_on_close_instead_of_hanging() -> None:
-    """rerun's flush waits forever by default; closing must end (a bounded wait, then a warning)."""
-    import time
-
-    with socket.socket() as sock:  # a port that nothing listens on
-        sock.bind(("127.0.0.1", 0))
-        port = sock.getsockname()[1]
-    start = time.perf_counter()
-    tel = Telemetry("connect", address=f"rerun+http://127.0.0.1:{port}/proxy", recording_id="u")
-    tel.set_time(step=1)
-    tel.log_scalar("learning/curves/reward", 1.0)
-    with pytest.warns(RuntimeWarning, match="did not take the recording"):
-        tel.close()
-    assert time.perf_counter() - start < 60  # the flush limit plus rerun's own 5 s goodbye
-
-
 def test_a_viewer_that_cannot_be_spawned_is_a_clear_value_error(monkeypatch) -> None:
     monkeypatch.setenv("PATH", "/nonexistent")  # no `rerun` executable to spawn
     with pytest.raises(ValueError, match="Rerun Viewer.*--rerun save"):
