@@ -21,6 +21,7 @@ Why it looks the way it does:
 
 from __future__ import annotations
 
+import shutil
 import uuid
 import warnings
 from collections.abc import Mapping, Sequence
@@ -37,6 +38,8 @@ from tabletop.sim.geometry import BlockGeometry
 MODES: tuple[str, ...] = ("off", "save", "spawn", "connect")
 # How long closing waits for a viewer (spawn, connect) to take what is left of the recording.
 VIEWER_FLUSH_TIMEOUT_S = 10.0
+# The viewer ``rec.spawn`` starts, looked up on PATH (rerun-sdk installs it next to python).
+VIEWER_EXECUTABLE = "rerun"
 
 POSE_RATE_HZ = 30.0
 """Pose frames kept per second of simulated time within one (episode, step)."""
@@ -250,6 +253,8 @@ class Telemetry:
         else:
             try:
                 if mode == "spawn":
+                    if shutil.which(VIEWER_EXECUTABLE) is None:  # checked here: rerun would log a warning first
+                        raise RuntimeError("Failed to find Rerun Viewer executable in PATH.")
                     rec.spawn(default_blueprint=blueprint)
                 else:
                     rec.connect_grpc(address, default_blueprint=blueprint)

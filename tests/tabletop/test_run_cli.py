@@ -165,7 +165,8 @@ def test_rerun_off_writes_no_recording(tmp_path):
 
 
 def test_a_viewer_that_cannot_start_and_an_out_that_cannot_be_made_exit_2_with_nothing_written(tmp_path):
-    env = {**os.environ, "PATH": "/nonexistent"}  # no rerun viewer to spawn
+    # No rerun viewer to spawn, on a CI runner: with CI set rerun itself warns before it looks for the viewer.
+    env = {**os.environ, "PATH": "/nonexistent", "CI": "true"}
     out = tmp_path / "spawned"
     proc = subprocess.run([*TABLETOP, "run", "seed-triangle", "--out", str(out), "--rerun", "spawn"],
                           check=False, capture_output=True, text=True, timeout=600, env=env)
