@@ -38,7 +38,7 @@ import time
 from collections import OrderedDict
 from collections.abc import Iterable
 from dataclasses import dataclass
-from pathlib import Path
+from typing import TYPE_CHECKING
 
 import clingo
 
@@ -58,6 +58,9 @@ from kb.types import (
     State,
     placement_error,
 )
+
+if TYPE_CHECKING:
+    from pathlib import Path  # annotations only: pathlib costs about 4 ms of `tabletop plan`
 
 _CLINGO_ARGS = ["--warn=none"]
 # A step-zero answer: the legal puts (sorted), then the ranks (in _StepZero.actions) of the

@@ -12,9 +12,9 @@ apart from what the domain's executability conditions forbid.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable
 from functools import cache
-from pathlib import Path
 
 from kb.types import Block, Rule
 
@@ -22,8 +22,9 @@ STEP_PARAM = "kb_t"
 ENCODINGS = ("domain", "sizes", "planning", "legal", "prune", "goal_prune")
 # Package data beside this module. A plain path, not importlib.resources: that module pulls in
 # zipfile and tempfile, about 8 ms of the start-up of every `tabletop plan` (the package is
-# always installed as files: a wheel, or an editable install).
-_ENCODINGS_DIR = Path(__file__).with_name("encodings")
+# always installed as files: a wheel, or an editable install). os.path, not pathlib, for the
+# same reason: pathlib brings urllib.parse and ipaddress, about 4 ms.
+_ENCODINGS_DIR = os.path.join(os.path.dirname(__file__), "encodings")
 
 
 @cache
@@ -31,7 +32,8 @@ def encoding(name: str) -> str:
     """The text of ``kb/encodings/<name>.lp`` (shipped as package data)."""
     if name not in ENCODINGS:
         raise KeyError(name)
-    return (_ENCODINGS_DIR / f"{name}.lp").read_text(encoding="utf-8")
+    with open(os.path.join(_ENCODINGS_DIR, f"{name}.lp"), encoding="utf-8") as file:
+        return file.read()
 
 
 def scene_facts(blocks: Iterable[Block]) -> str:

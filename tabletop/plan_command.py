@@ -12,11 +12,10 @@ Exit codes as every command: 0 done, 2 bad input (one ``error:`` line), 1 solve 
 from __future__ import annotations
 
 import getopt
-import json
+import os
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import NoReturn
 
 from tabletop.exits import fail, interrupted
@@ -42,7 +41,7 @@ options:
 @dataclass(frozen=True)
 class PlanArgs:
     scenario: str
-    kb: tuple[Path, ...] = ()
+    kb: tuple[str, ...] = ()  # rule files as given
     as_json: bool = False
     max_horizon: int | None = None
 
@@ -110,11 +109,11 @@ def parse_args(argv: Sequence[str]) -> PlanArgs:
     except getopt.GetoptError as exc:
         _usage_error(str(exc))
     positional += tail
-    kb: list[Path] = []
+    kb: list[str] = []
     as_json, max_horizon = False, None
     for name, value in options:
         if name == "--kb":
-            kb.append(Path(value))
+            kb.append(value)
         elif name == "--json":
             as_json = True
         else:
@@ -124,12 +123,12 @@ def parse_args(argv: Sequence[str]) -> PlanArgs:
     return PlanArgs(positional[0], tuple(kb), as_json, max_horizon)
 
 
-def plan_payload(scenario: str, kb_files: Sequence[Path] = (), max_horizon: int | None = None) -> dict:
+def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (), max_horizon: int | None = None) -> dict:
     """Load, plan, and answer as ``tabletop plan --json`` prints it."""
     from kb.knowledge_base import KnowledgeBase
-    from tabletop.scenario import load_scene, resolve_scene_path
+    from tabletop.scenario import load_scene, locate_scene
 
-    scene = load_scene(resolve_scene_path(scenario))
+    scene = load_scene(locate_scene(scenario))
     rules = list(scene.known_rules)
     if kb_files:
         from kb.rules import load_rule_file  # only with rule files: it and clingo.ast take 3-5 ms
@@ -144,6 +143,9 @@ def plan_payload(scenario: str, kb_files: Sequence[Path] = (), max_horizon: int 
             "reachable": reachable, "horizon": result.horizon, "solve_time_s": round(result.solve_time_s, 6)}
 
 
+_JSON_CONSTANTS = {True: "true", False: "false", None: "null"}  # reachable, spelled as --json has it
+
+
 def text_lines(payload: dict) -> list[str]:
     """The human-readable answer."""
     steps, reachable = payload["horizon"], payload["reachable"]
@@ -153,7 +155,7 @@ def text_lines(payload: dict) -> list[str]:
         first = f"no plan within {steps} steps: the goal is unreachable under this KB"
     else:
         first = f"no plan within {steps} steps (not a proof that none exists)"
-    return [first, f"reachable: {json.dumps(reachable)}", f"solve time: {payload['solve_time_s'] * 1000:.1f} ms"]
+    return [first, f"reachable: {_JSON_CONSTANTS[reachable]}", f"solve time: {payload['solve_time_s'] * 1000:.1f} ms"]
 
 
 def run(argv: Sequence[str]) -> int:
@@ -169,5 +171,10 @@ def run(argv: Sequence[str]) -> int:
         fail(str(exc), 1)
     except KeyboardInterrupt:
         interrupted()
-    print(json.dumps(payload) if args.as_json else "\n".join(text_lines(payload)))
+    if args.as_json:
+        import json  # only here: 1 ms of start-up
+
+        print(json.dumps(payload))
+    else:
+        print("\n".join(text_lines(payload)))
     return 0

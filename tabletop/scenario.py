@@ -8,9 +8,9 @@ directives or unsafe rules.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field, replace
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from kb.errors import InputError
 from kb.types import (
@@ -28,7 +28,10 @@ from kb.types import (
     State,
     placement_error,
 )
-from tabletop.tomlfiles import bundled, read_toml, resolve
+from tabletop.tomlfiles import bundled, locate, read_toml, resolve
+
+if TYPE_CHECKING:
+    from pathlib import Path
 
 # The table arena (mjcf/table.xml) offers this many slots for blocks standing on
 # the table at once; a scene with more blocks cannot be laid out.
@@ -90,10 +93,9 @@ class Scene:
         return replace(self, blocks=blocks, name=name or self.name)
 
 
-def load_scene(path: str | Path) -> Scene:
+def load_scene(path: str | os.PathLike[str]) -> Scene:
     """Read and validate a scenario file."""
-    path = Path(path)
-    return scene_from_dict(read_toml(path), str(path))
+    return scene_from_dict(read_toml(path), os.fspath(path))
 
 
 def bundled_scenarios() -> dict[str, Path]:
@@ -104,6 +106,11 @@ def bundled_scenarios() -> dict[str, Path]:
 def resolve_scene_path(name_or_path: str) -> Path:
     """A path as given, or the bundled scenario of that name."""
     return resolve(name_or_path, "scenarios", what="scenario")
+
+
+def locate_scene(name_or_path: str) -> str:
+    """:func:`resolve_scene_path` as a string, without importing pathlib (for ``tabletop plan``)."""
+    return locate(name_or_path, "scenarios", what="scenario")
 
 
 def scene_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scene:

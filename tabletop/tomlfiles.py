@@ -5,21 +5,26 @@ Shared by scenario files (``tabletop/scenarios/``) and suite files (``tabletop/s
 
 from __future__ import annotations
 
+import os
 import tomllib
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from kb.errors import InputError
 
-# Package data beside this module, as a plain path (as kb/program.py finds its encodings).
-_PACKAGE_DIR = Path(__file__).parent
+if TYPE_CHECKING:
+    from pathlib import Path
+
+# Package data beside this module, as a plain path (as kb/program.py finds its encodings). os.path,
+# not pathlib, on the way of `tabletop plan` (locate, read_toml): pathlib costs about 4 ms to import.
+_PACKAGE_DIR = os.path.dirname(__file__)
 
 
-def read_toml(path: Path) -> dict[str, Any]:
+def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
     """The parsed file; ``InputError`` naming the file when it is missing, unreadable or not TOML."""
-    source = str(path)
+    source = os.fspath(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, encoding="utf-8") as file:
+            text = file.read()
     except FileNotFoundError:
         raise InputError(source, "", "no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -30,19 +35,32 @@ def read_toml(path: Path) -> dict[str, Any]:
         raise InputError(source, "toml", str(exc)) from None
 
 
+def _bundled_files(folder: str) -> dict[str, str]:
+    root = os.path.join(_PACKAGE_DIR, folder)
+    names = sorted(n for n in os.listdir(root) if n.endswith(".toml"))
+    return {n.removesuffix(".toml"): os.path.join(root, n) for n in names}
+
+
 def bundled(folder: str) -> dict[str, Path]:
     """Name -> path of every ``.toml`` shipped in ``tabletop/<folder>``."""
-    root = _PACKAGE_DIR / folder
-    return {p.stem: p for p in sorted(root.glob("*.toml"))}
+    from pathlib import Path
+
+    return {name: Path(file) for name, file in _bundled_files(folder).items()}
 
 
-def resolve(name_or_path: str, folder: str, *, what: str, option: str | None = None) -> Path:
+def locate(name_or_path: str, folder: str, *, what: str, option: str | None = None) -> str:
     """A path as given, or the bundled file of that name (``what`` names the kind in errors)."""
-    path = Path(name_or_path)
-    if path.is_file() or path.suffix == ".toml" or "/" in name_or_path:
-        return path
-    shipped = bundled(folder)
+    if os.path.isfile(name_or_path) or name_or_path.endswith(".toml") or "/" in name_or_path:
+        return name_or_path
+    shipped = _bundled_files(folder)
     if name_or_path in shipped:
         return shipped[name_or_path]
     parts = (option, name_or_path) if option else (name_or_path, "")
     raise InputError(*parts, f"no such file or bundled {what} (bundled: {', '.join(sorted(shipped))})")
+
+
+def resolve(name_or_path: str, folder: str, *, what: str, option: str | None = None) -> Path:
+    """:func:`locate` as a ``Path``."""
+    from pathlib import Path
+
+    return Path(locate(name_or_path, folder, what=what, option=option))
