@@ -61,7 +61,7 @@ _CHOICES = {"physics": ("cached", "every-step"), "learn": ("always", "after-fail
 
 def learning_config(params: Mapping[str, Any], *, source: str = "[learning]", base: LearningConfig | None = None
                     ) -> LearningConfig:
-    """A config from a TOML table or ``NAME=VALUE`` strings; ``InputError`` on bad keys or values."""
+    """A config from a TOML table (typed values: ``episodes = "100"`` is refused); ``InputError`` on bad keys or values."""
     base = base or LearningConfig()
     known = {f.name: f for f in fields(LearningConfig)}
     changes: dict[str, Any] = {}
@@ -70,8 +70,8 @@ def learning_config(params: Mapping[str, Any], *, source: str = "[learning]", ba
             raise InputError(source, key, f"unknown learning parameter (known: {', '.join(known)})")
         kind = type(getattr(base, key))
         try:
-            if isinstance(raw, bool):
-                raise ValueError  # true/false is no number
+            if isinstance(raw, bool) or isinstance(raw, str) != (kind is str):
+                raise ValueError  # true/false is no number; TOML values come typed ("100" is text)
             value = kind(raw)
             if kind is int and isinstance(raw, float) and raw != int(raw):
                 raise ValueError

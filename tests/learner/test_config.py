@@ -1,0 +1,29 @@
+"""The ``[learning]`` table: typed TOML values in, one ``InputError`` naming the key for a bad one."""
+
+import pytest
+
+from kb.errors import InputError
+from learner.config import LearningConfig, learning_config
+
+
+def test_typed_values_are_taken():
+    config = learning_config({"episodes": 120, "alpha": 0.1, "gamma": 1, "physics": "every-step",
+                              "max_rounds": 2.0})
+    assert config == LearningConfig(episodes=120, alpha=0.1, gamma=1.0, physics="every-step", max_rounds=2)
+
+
+@pytest.mark.parametrize("key, value", [
+    ("episodes", "100"),        # text where TOML has numbers
+    ("alpha", "0.1"),
+    ("episodes", True),
+    ("episodes", 10.5),
+    ("physics", 5),
+    ("physics", "sometimes"),
+    ("episodes", -3),
+    ("threshold", 1.5),
+    ("alpah", 0.1),
+])
+def test_a_bad_value_names_its_key(key, value):
+    with pytest.raises(InputError) as caught:
+        learning_config({key: value}, source="s.toml: learning")
+    assert caught.value.line().startswith("s.toml: learning") and key in caught.value.line()
