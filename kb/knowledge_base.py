@@ -44,7 +44,7 @@ import clingo
 
 from kb.bounds import moves_lower_bound
 from kb.errors import InputError, SolveTimeout
-from kb.program import encoding, rules_part, rules_state_independent, scene_facts
+from kb.program import encoding, rules_part, rules_read_step, rules_state_independent, scene_facts
 from kb.solving import solve_within
 from kb.types import (
     NAME_RE,
@@ -183,7 +183,11 @@ class KnowledgeBase:
     # --- planning --------------------------------------------------------------------------
 
     def plan(self, state: State, goal: Goal, max_horizon: int | None = None) -> PlanResult:
-        """A shortest plan from ``state`` to ``goal``, one put per step.
+        """A shortest plan from ``state`` to ``goal``, one put per step (or none: a waiting step).
+
+        Only rules that read the step can make a shortest plan wait; with them, the plan is one
+        with the fewest puts among the shortest, so its waiting steps hold no useless puts.
+        ``actions`` lists the puts in order, without the waiting steps.
 
         The default bound, twice the number of blocks, is complete for blocks
         worlds whose rules forbid puts by the blocks' attributes alone and never a
@@ -207,7 +211,8 @@ class KnowledgeBase:
             raise ValueError("max_horizon must be >= 0")
         complete = independent and bound >= 2 * len(self._names) and not self._table_puts_ruled_out()
         start = time.perf_counter()
-        planner = _Planner(self._blocks, self._rules, state, relations, one_tower, prune=independent)
+        planner = _Planner(self._blocks, self._rules, state, relations, one_tower, prune=independent,
+                           fewest_puts=rules_read_step(self._rules))
         actions, horizon = planner.plan(bound, deadline=start + self.time_limit_s, limit_s=self.time_limit_s)
         elapsed = time.perf_counter() - start
         if actions is None:
@@ -362,10 +367,12 @@ class _Planner:
     """The incremental planning program for one start state and one goal, given as facts."""
 
     def __init__(self, blocks: tuple[Block, ...], rules: tuple[Rule, ...], state: State,
-                 relations: tuple[tuple[str, str], ...], one_tower: bool, *, prune: bool) -> None:
+                 relations: tuple[tuple[str, str], ...], one_tower: bool, *, prune: bool,
+                 fewest_puts: bool = False) -> None:
         self._n = len(blocks)
         self._state, self._relations, self._one_tower = state, relations, one_tower
         self._prune = prune
+        self._fewest_puts = fewest_puts
         self._goal_prune = not rules
         text = [scene_facts(blocks), encoding("domain"), encoding("sizes"), encoding("planning"), rules_part(rules)]
         if prune:
@@ -391,6 +398,8 @@ class _Planner:
             parts = [("step", num), ("state", num), ("state_constraint", num), ("rules", num), ("check", num)]
             if self._prune:
                 parts.append(("prune", num))
+            if self._fewest_puts:
+                parts.append(("minimal_puts", num))
         if self._prune:
             parts.append(("prune_check", num))
         if self._goal_prune:

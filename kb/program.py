@@ -74,6 +74,16 @@ def _rewrite(rule: Rule) -> str:
     return _rewrite_text(rule.text)
 
 
+def rules_read_step(rules: Iterable[Rule]) -> bool:
+    """True when some rule may judge a put differently at two steps of one state (plans may wait)."""
+    rules = tuple(rules)
+    if not rules:
+        return False
+    from kb.rules import rule_shape
+
+    return any(rule_shape(rule).reads_step for rule in rules)
+
+
 def rules_state_independent(rules: Iterable[Rule]) -> bool:
     """True when every rule forbids the same puts in every state and at every step."""
     rules = tuple(rules)

@@ -84,12 +84,16 @@ class RuleShape:
     contract's form). ``state_independent`` is true when the body reads no
     fluent and the step only through ``step(I)``: such a rule forbids the same
     puts in every state, which lets the planner add optimal-plan-preserving
-    pruning constraints.
+    pruning constraints. ``reads_step`` is true when the rule may judge one put
+    differently at two steps in the same state (the step appears other than in
+    ``step(I)`` and ``holds(F,I)``, or the head names a fixed step): then a
+    shortest plan may have to wait.
     """
 
     text: str
     step_term: str
     state_independent: bool
+    reads_step: bool
 
 
 # Memo of rule texts that passed every check (pure: the checks depend on the text only).
@@ -139,13 +143,14 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
         if _reread(rule.text) != str(node):  # the one-line text is what clingo gets later: it must mean the same
             raise fail(line, "this rule reads differently on one line (a comment inside it?); "
                              "write it without comments inside")
-        shape = RuleShape(rule.text, step_term, _state_independent(node, step_term))
+        shape = RuleShape(rule.text, step_term, _state_independent(node, step_term),
+                          _reads_step(node, step_term))
         rules.append(rule)
         shapes.append(shape)
     if rules:
         _check_safety(text, fail)
     for rule, shape in zip(rules, shapes):
-        _VALIDATED[rule.text] = RuleShape(rule.text, shape.step_term, shape.state_independent)
+        _VALIDATED[rule.text] = shape
     return rules
 
 
@@ -378,6 +383,21 @@ def _state_independent(node: ast.AST, step_term: str) -> bool:
         if step_term in _variables(atom):
             return False
     return True
+
+
+def _reads_step(node: ast.AST, step_term: str) -> bool:
+    """True unless the head's step is a variable the body uses only as ``step(I)`` or ``holds(F,I)``."""
+    if not re.fullmatch(r"[A-Z][A-Za-z0-9_']*", step_term):
+        return True
+    for literal in node.body:
+        atom = literal.atom
+        if atom.ast_type == ast.ASTType.SymbolicAtom and atom.symbol.name in ("step", "holds"):
+            *others, step = atom.symbol.arguments
+            if str(step) == step_term and not any(step_term in _variables(a) for a in others):
+                continue
+        if step_term in _variables(atom):
+            return True
+    return False
 
 
 def _variables(node: ast.AST) -> set[str]:

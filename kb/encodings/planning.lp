@@ -3,8 +3,8 @@
 % query(t) true until an answer set exists; its occurs/2 atoms are the plan.
 %
 % Provides occurs(put(B,L),t-1): at most one put per step (sequential plans), chosen among
-%   candidate(B,L) (every put but those a pruning module declares pruned/2), and the goal
-%   test at the queried horizon.
+%   candidate(B,L) (every put but those a pruning module declares pruned/2), the goal
+%   test at the queried horizon, and part minimal_puts(t) (fewest puts, for plans that wait).
 % Needs domain.lp (holds/2, -occurs/2 executability) with init/2 facts for the start state,
 %   and the goal as facts of part base: goal_on(B,L) for on/tower goals, goal_one_tower for
 %   stack_all. Facts let clingo ground only what can happen from this start to this goal.
@@ -19,6 +19,12 @@ candidate(B,L) :- block(B), loc(L), B != L, not pruned(B,L).
 #program step(t).
 % Choose at most one action per step; -occurs (executability, rules) excludes a put.
 { occurs(put(B,L),t-1) : candidate(B,L) } 1.
+
+% With rules that read the step (the planner adds this part only then), a shortest plan may have to
+% wait, and puts at waiting steps could be anything harmless: among the shortest, take one with the
+% fewest puts. Without such rules every shortest plan puts at every step, so no optimisation is needed.
+#program minimal_puts(t).
+#minimize { 1,B,L,t : occurs(put(B,L),t-1) }.
 
 #program check(t).
 #external query(t).

@@ -57,6 +57,20 @@ def shortest_horizon(start: State, goal: Goal, bound: int, allowed: Allowed | No
     return None
 
 
+def fewest_puts(start: State, goal: Goal, horizon: int, allowed: Allowed | None = None) -> int | None:
+    """The fewest puts of a plan of ``horizon`` steps (idle steps allowed), or None if there is none."""
+    best = {start: 0}  # state -> fewest puts to be in it after t steps
+    for t in range(horizon):
+        nxt = dict(best)  # idling keeps a state and costs no put
+        for s, puts in best.items():
+            for a, after in _successors(s):
+                if (allowed is None or allowed(a, s, t)) and puts + 1 < nxt.get(after, puts + 2):
+                    nxt[after] = puts + 1
+        best = nxt
+    found = [puts for s, puts in best.items() if goal.satisfied(s)]
+    return min(found) if found else None
+
+
 def replay(start: State, actions: tuple[Action, ...], allowed: Allowed | None = None) -> State | None:
     """The state after ``actions`` (one per step, no idling), or None if one is not allowed."""
     state = start

@@ -15,7 +15,7 @@ from kb.rules import parse_rules
 from kb.solving import solve_within
 from kb.types import TABLE, Action, Block, Goal, State
 from tabletop.scenario import load_scene, resolve_scene_path
-from tests.kb.blocksworld import random_state, replay, shortest_horizon
+from tests.kb.blocksworld import fewest_puts, random_state, replay, shortest_horizon
 from tests.kb.rulebook import (
     BIGGER_ON_SMALLER,
     EARLY_TABLE,
@@ -95,6 +95,26 @@ def test_step_dependent_rule_plans_with_idle_steps():
     result = kb.plan(start, goal)
     assert result.reachable and result.horizon == shortest_horizon(start, goal, 6, allowed) == 3
     assert result.actions == (Action("c", TABLE),)  # two idle steps first: no put onto the table before step 2
+
+
+def test_a_plan_that_must_wait_has_no_idle_puts():
+    """Among the shortest plans under a rule that reads the step, one with the fewest puts: the steps
+    spent waiting for the rule to lift hold no harmless but useless puts (such as c onto a, then back)."""
+    blocks = cubes("a", "b", "c", "d")
+    kb = KnowledgeBase(blocks, rules(EARLY_TABLE))
+    start = State.from_mapping({"a": TABLE, "b": TABLE, "c": "b", "d": TABLE})
+    result = kb.plan(start, Goal("on", relations=(("c", TABLE),)))
+    assert result.reachable and result.horizon == 3 and result.actions == (Action("c", TABLE),)
+    rng = np.random.default_rng(11)
+    names = ["a", "b", "c", "d", "e"]
+    allowed = allowed_by((EARLY_TABLE,), cubes(*names))
+    kb = KnowledgeBase(cubes(*names), rules(EARLY_TABLE))
+    for _ in range(25):
+        start, goal = random_state(names, rng), random_goal(names, rng)
+        result = kb.plan(start, goal)
+        assert result.reachable and result.horizon == shortest_horizon(start, goal, 12, allowed)
+        assert len(result.actions) == fewest_puts(start, goal, result.horizon, allowed), (start, goal)
+        assert goal.satisfied(replay(start, result.actions))
 
 
 def test_seed_scene_with_nothing_on_a_triangle_puts_the_triangle_on_top():

@@ -121,6 +121,17 @@ def test_rule_shape_state_independence():
     assert not rule_shape(Rule("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), I < 2.")).state_independent
 
 
+@pytest.mark.parametrize("text, reads", [
+    (TRIANGLE, False),
+    ("-occurs(put(X,Y),I) :- block(X), loc(Y), holds(on(X,Z),I), block_color(Z,blue), step(I).", False),
+    ("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), I < 2.", True),
+    ("-occurs(put(X,Y),I) :- block(X), loc(Y), holds(on(X,Z),0), block_color(Z,blue), step(I).", False),
+    ("-occurs(put(X,Y),I) :- block(X), loc(Y), holds(on(X,Z),J), step(I), J = I - 1.", True),
+])
+def test_rule_shape_says_which_rules_read_the_step(text, reads):
+    assert rule_shape(Rule(text)).reads_step is reads
+
+
 
 def test_the_head_step_must_be_a_variable():
     # a constant or an interval in the head would ground per step number (0..50000000 never ends)
