@@ -123,7 +123,8 @@ def parse_args(argv: Sequence[str]) -> PlanArgs:
     return PlanArgs(positional[0], tuple(kb), as_json, max_horizon)
 
 
-def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (), max_horizon: int | None = None) -> dict:
+def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (),
+                 max_horizon: int | None = None) -> dict:
     """Load, plan, and answer as ``tabletop plan --json`` prints it."""
     from kb.knowledge_base import KnowledgeBase
     from tabletop.scenario import load_scene, locate_scene
