@@ -432,20 +432,27 @@ class _Planner:
         for t in range(first, bound + 1):
             self._ground_to(t, deadline, what)
             self._set_query(t)
-            found: list[tuple[int, Action]] = []
+            models: list[list[tuple[int, Action]]] = []  # with minimal_puts: each better than the last
 
-            def on_model(model: clingo.Model, horizon: int = t, found: list[tuple[int, Action]] = found) -> None:
-                found.clear()
+            def on_model(model: clingo.Model, horizon: int = t, models: list = models) -> None:
+                found = []
                 for sym in model.symbols(shown=True):
                     if sym.name == "occurs":
                         step = sym.arguments[1].number
                         if step < horizon:
                             put = sym.arguments[0]
                             found.append((step, Action(str(put.arguments[0]), str(put.arguments[1]))))
+                models.append(found)
 
-            result = solve_within(self._ctl, deadline, f"{what}, horizon {t}", on_model=on_model)
+            try:
+                result = solve_within(self._ctl, deadline, f"{what}, horizon {t}", on_model=on_model)
+            except SolveTimeout:
+                if not models:
+                    raise
+                # a shortest plan is found; only the proof that no other one has fewer puts ran out of time
+                return tuple(a for _, a in sorted(models[-1])), t
             if result.satisfiable:
-                return tuple(a for _, a in sorted(found)), t
+                return tuple(a for _, a in sorted(models[-1])), t
         return None, bound
 
 

@@ -85,9 +85,9 @@ class RuleShape:
     fluent and the step only through ``step(I)``: such a rule forbids the same
     puts in every state, which lets the planner add optimal-plan-preserving
     pruning constraints. ``reads_step`` is true when the rule may judge one put
-    differently at two steps in the same state (the step appears other than in
-    ``step(I)`` and ``holds(F,I)``, or the head names a fixed step): then a
-    shortest plan may have to wait.
+    differently at two steps in the same state (a step appears other than in
+    ``step(I)``, ``holds(F,I)`` and ``holds(F,0)``): then a shortest plan may
+    have to wait.
     """
 
     text: str
@@ -386,15 +386,20 @@ def _state_independent(node: ast.AST, step_term: str) -> bool:
 
 
 def _reads_step(node: ast.AST, step_term: str) -> bool:
-    """True unless the head's step is a variable the body uses only as ``step(I)`` or ``holds(F,I)``."""
+    """False only when the body reads steps nowhere but in ``step(I)`` and ``holds(F,I)`` for the
+    head's ``I`` and in ``holds(F,0)`` (the start state): such a rule judges a put the same at every
+    step of one state, so a shortest plan never waits. Anything else counts as reading the step."""
     if not re.fullmatch(r"[A-Z][A-Za-z0-9_']*", step_term):
         return True
     for literal in node.body:
         atom = literal.atom
         if atom.ast_type == ast.ASTType.SymbolicAtom and atom.symbol.name in ("step", "holds"):
             *others, step = atom.symbol.arguments
-            if str(step) == step_term and not any(step_term in _variables(a) for a in others):
+            if any(step_term in _variables(a) for a in others):
+                return True
+            if str(step) == step_term or (atom.symbol.name == "holds" and str(step) == "0"):
                 continue
+            return True
         if step_term in _variables(atom):
             return True
     return False

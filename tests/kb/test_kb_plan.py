@@ -215,6 +215,23 @@ def test_solve_within_cancels_a_hard_search():
         solve_within(ctl, time.perf_counter() + 0.2, "pigeons")
 
 
+def test_a_time_limit_during_the_fewest_puts_proof_keeps_the_shortest_plan_found(monkeypatch):
+    """The limit runs out after a model at the shortest horizon: that plan is returned, not an error."""
+    import kb.knowledge_base as knowledge_base
+
+    def cut_after_a_model(ctl, deadline, what, on_model=None):
+        result = solve_within(ctl, deadline, what, on_model=on_model)
+        if result.satisfiable:
+            raise SolveTimeout(f"{what}: no answer within the time limit; the search was cancelled")
+        return result
+
+    monkeypatch.setattr(knowledge_base, "solve_within", cut_after_a_model)
+    kb = KnowledgeBase(cubes("a", "b", "c", "d"), rules(EARLY_TABLE))
+    start = State.from_mapping({"a": TABLE, "b": TABLE, "c": "b", "d": TABLE})
+    result = kb.plan(start, Goal("on", relations=(("c", TABLE),)))
+    assert result.reachable and result.horizon == 3 and Action("c", TABLE) in result.actions
+
+
 def test_step_dependent_rules_wait_and_do_not_claim_unreachable():
     """With a rule that forbids every put before step 5, the plan waits; no claim is a proof."""
     blocks = (Block("b1", "red", "square"), Block("b2", "red", "triangle"), Block("b3", "blue", "rectangle"))

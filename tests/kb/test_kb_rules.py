@@ -127,6 +127,10 @@ def test_rule_shape_state_independence():
     ("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), I < 2.", True),
     ("-occurs(put(X,Y),I) :- block(X), loc(Y), holds(on(X,Z),0), block_color(Z,blue), step(I).", False),
     ("-occurs(put(X,Y),I) :- block(X), loc(Y), holds(on(X,Z),J), step(I), J = I - 1.", True),
+    ("-occurs(put(X,table),I) :- block(X), step(I), holds(on(X,Z),0), not holds(on(X,Z),1).", True),
+    ("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), step(J), J < 2, holds(on(X,table),J).", True),
+    ("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), step(3).", True),
+    ("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), holds(on(X,I),I).", True),
 ])
 def test_rule_shape_says_which_rules_read_the_step(text, reads):
     assert rule_shape(Rule(text)).reads_step is reads
