@@ -22,6 +22,7 @@ Why it looks the way it does:
 from __future__ import annotations
 
 import shutil
+import socket
 import uuid
 import warnings
 from collections.abc import Mapping, Sequence
@@ -38,8 +39,10 @@ from tabletop.sim.geometry import BlockGeometry
 MODES: tuple[str, ...] = ("off", "save", "spawn", "connect")
 # How long closing waits for a viewer (spawn, connect) to take what is left of the recording.
 VIEWER_FLUSH_TIMEOUT_S = 10.0
-# The viewer ``rec.spawn`` starts, looked up on PATH (rerun-sdk installs it next to python).
+# The viewer ``rec.spawn`` starts, looked up on PATH (rerun-sdk installs it next to python), and the
+# port it listens on (rerun's default; a viewer already listening there is reused, not spawned).
 VIEWER_EXECUTABLE = "rerun"
+VIEWER_PORT = 9876
 
 POSE_RATE_HZ = 30.0
 """Pose frames kept per second of simulated time within one (episode, step)."""
@@ -200,6 +203,17 @@ def _markdown_cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
+def _no_viewer_to_spawn() -> bool:
+    """No viewer on PATH and none already listening on the port (which ``rec.spawn`` would reuse)."""
+    if shutil.which(VIEWER_EXECUTABLE) is not None:
+        return False
+    try:
+        socket.create_connection(("127.0.0.1", VIEWER_PORT), timeout=0.5).close()
+    except OSError:
+        return True
+    return False
+
+
 class Telemetry:
     """Writes one run to Rerun; see the module docstring.
 
@@ -253,7 +267,7 @@ class Telemetry:
         else:
             try:
                 if mode == "spawn":
-                    if shutil.which(VIEWER_EXECUTABLE) is None:  # checked here: rerun would log a warning first
+                    if _no_viewer_to_spawn():  # checked here: on a CI runner rerun logs a warning first
                         raise RuntimeError("Failed to find Rerun Viewer executable in PATH.")
                     rec.spawn(default_blueprint=blueprint)
                 else:

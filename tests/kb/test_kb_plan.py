@@ -217,7 +217,7 @@ def test_solve_within_cancels_a_hard_search():
 
 def test_a_time_limit_during_the_fewest_puts_proof_keeps_the_shortest_plan_found(monkeypatch):
     """The limit runs out after a model at the shortest horizon: that plan is returned, not an error."""
-    import kb.knowledge_base as knowledge_base
+    from kb import knowledge_base
 
     def cut_after_a_model(ctl, deadline, what, on_model=None):
         result = solve_within(ctl, deadline, what, on_model=on_model)

@@ -362,3 +362,17 @@ def test_highlight_uses_the_pose_as_logged_not_a_later_mutation(tmp_path: Path) 
         tel.log_failure("put(b3,b2)", ["on(b3,b2)"], ["on(b3,table)"], "b3")
     (centre,) = read_recording(path).values("world/highlight", "Transform3D:translation")[0]
     assert centre == pytest.approx((0.3, 0.0, 0.05))
+
+
+def test_spawn_is_refused_only_with_no_viewer_on_path_and_none_listening(monkeypatch) -> None:
+    import socket
+
+    from tabletop import telemetry
+
+    monkeypatch.setenv("PATH", "/nonexistent")
+    with socket.socket() as listener:
+        listener.bind(("127.0.0.1", 0))
+        listener.listen()
+        monkeypatch.setattr(telemetry, "VIEWER_PORT", listener.getsockname()[1])
+        assert not telemetry._no_viewer_to_spawn()  # rec.spawn would stream to the viewer already there
+    assert telemetry._no_viewer_to_spawn()  # the port is closed now
