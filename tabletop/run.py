@@ -13,7 +13,7 @@ import json
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -75,6 +75,19 @@ def _prepare(scene: Scene, options: RunOptions) -> _Prepared:
         trainer_params.known_rules(len(scene.hidden_rules), source="--trainer-param")
     # the trainer that takes part: none when the combiner ignores feedback
     return _Prepared(config, _physics_params(scene), preset if combiner.uses_feedback else None)
+
+
+def recording_id(scene: Scene, options: RunOptions, prepared: _Prepared | None = None) -> str:
+    """The recording id of a run: fixed by the scene, the seed and everything else that decides what
+    runs (learning parameters, trainer, combiner and their parameters), so a seed reproduces its
+    recording and the conditions of one sweep never share an id (a viewer would merge them)."""
+    from tabletop.telemetry import recording_id_for
+
+    prepared = prepared or _prepare(scene, options)
+    condition = {"learning": asdict(prepared.config), "trainer": prepared.trainer,
+                 "trainer_params": options.trainer_params, "combiner": options.combiner,
+                 "combiner_params": options.combiner_params, "probe_trials": options.probe_trials}
+    return recording_id_for(scene.name, options.seed, json.dumps(condition, sort_keys=True, default=str))
 
 
 def check_run(scene: Scene, options: RunOptions) -> dict[str, Any]:
@@ -163,14 +176,14 @@ def run_scene(scene: Scene, options: RunOptions, *, telemetry=None, prepared: _P
 
 def run_to_dir(scene: Scene, out: Path, options: RunOptions) -> dict[str, Any]:
     """``run_scene`` plus the output files of CONTRACT section 4."""
-    from tabletop.telemetry import Telemetry, recording_id_for
+    from tabletop.telemetry import Telemetry
 
     out = Path(out)
     prepared = _prepare(scene, options)  # bad input fails here, before the folder exists
     rrd_tmp = out / ".run.rrd.partial"
     try:  # before the folder too: a viewer that cannot start is bad input (save mode makes the folder)
         telemetry = Telemetry(options.rerun, rrd_tmp if options.rerun == "save" else None,
-                              recording_id=recording_id_for(scene.name, options.seed))
+                              recording_id=recording_id(scene, options, prepared))
     except ValueError as exc:
         raise InputError("--rerun", options.rerun, str(exc)) from None
     out.mkdir(parents=True, exist_ok=True)

@@ -83,9 +83,10 @@ _Cursor = tuple[int | None, int | None, float | None]
 _PoseRow = tuple[_Cursor, list[float], list[float]]  # time, translation, quaternion xyzw
 
 
-def recording_id_for(scene: str, seed: int) -> str:
-    """A fixed recording id for ``scene`` and ``seed`` (a UUIDv5), so a seed reproduces its recording."""
-    return str(uuid.uuid5(_RECORDING_NAMESPACE, f"{scene}/{seed}"))
+def recording_id_for(scene: str, seed: int, condition: str = "") -> str:
+    """A fixed recording id (a UUIDv5) for ``scene``, ``seed`` and ``condition`` (any text that tells
+    the runs of one scene and seed apart), so a seed reproduces its recording."""
+    return str(uuid.uuid5(_RECORDING_NAMESPACE, f"{scene}/{seed}" + (f"/{condition}" if condition else "")))
 
 
 def default_blueprint(camera_path: str = CAMERA_PATH) -> rrb.Blueprint:

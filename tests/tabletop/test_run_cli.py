@@ -216,3 +216,15 @@ def test_a_run_streaming_to_a_viewer_that_is_not_there_still_ends():
     closer.join(timeout=120)
     assert not closer.is_alive(), "close() hung on an absent viewer"
     assert any("did not take the recording" in str(w.message) for w in caught)
+
+
+def test_each_condition_of_a_scene_and_seed_records_under_its_own_id():
+    from tabletop.run import RunOptions, recording_id
+
+    scene = load_scene(resolve_scene_path("seed-triangle"))
+    base = recording_id(scene, RunOptions(seed=0))
+    assert recording_id(scene, RunOptions(seed=0, physics="cached", rerun="off")) == base  # same run
+    others = [RunOptions(seed=1), RunOptions(seed=0, combiner="policy-shaping", trainer="noisy"),
+              RunOptions(seed=0, physics="every-step"), RunOptions(seed=0, learning_params={"episodes": 50})]
+    ids = [recording_id(scene, options) for options in others]
+    assert base not in ids and len(set(ids)) == len(ids)
