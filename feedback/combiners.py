@@ -338,7 +338,7 @@ def make_combiner(name: str, params: Mapping[str, str | float | int | bool], *,
     cls = COMBINER_CLASSES.get(name)
     if cls is None:
         raise InputError(name_source, name, f"unknown combiner; choose one of {', '.join(COMBINERS)}")
-    types = {f.name: str(f.type) for f in dataclasses.fields(cls) if f.init}
+    types = _parameter_types(cls)
     values: dict[str, object] = {}
     for key, raw in params.items():
         if key not in types:
@@ -352,3 +352,25 @@ def make_combiner(name: str, params: Mapping[str, str | float | int | bool], *,
         return cls(**values)
     except ParamError as exc:
         raise InputError(source, exc.field, exc.message) from None
+
+
+def _parameter_types(cls: type[Combiner]) -> dict[str, str]:
+    return {f.name: str(f.type) for f in dataclasses.fields(cls) if f.init}
+
+
+def combiner_table_params(name: str, table: Mapping[str, object], *, source: str) -> dict[str, object]:
+    """The entries of a scenario's ``[combiner]`` table that combiner ``name`` takes.
+
+    The scenario cannot know which combiner a run or a suite condition chooses, so its
+    table may hold parameters of any combiner: each value is checked by the first
+    combiner that takes it, a key that no combiner takes is refused (a typo), and the
+    entries ``name`` does not take are left out.
+    """
+    taken = _parameter_types(COMBINER_CLASSES[name]) if name in COMBINER_CLASSES else {}
+    for key, value in table.items():
+        owner = next((n for n, cls in COMBINER_CLASSES.items() if key in _parameter_types(cls)), None)
+        if owner is None:
+            known = sorted({k for cls in COMBINER_CLASSES.values() for k in _parameter_types(cls)})
+            raise InputError(source, key, f"no combiner takes this parameter; known: {', '.join(known)}")
+        make_combiner(owner, {key: value}, source=source)
+    return {key: value for key, value in table.items() if key in taken}

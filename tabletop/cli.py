@@ -13,11 +13,15 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
 from kb.errors import InputError, SolveTimeout
 from tabletop.exits import fail, interrupted
+
+if TYPE_CHECKING:
+    from tabletop.scenario import Scene
 
 # rich_markup_mode=None: help texts are plain (a "[space]" table name is no markup tag)
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -49,13 +53,20 @@ def _out(path: Path) -> Path:
     return path
 
 
-def _warn_unheard_trainer(trainer: str | None, combiner: str) -> None:
-    """A trainer named with a combiner that ignores feedback takes no part: say so, once."""
+def _warn_unheard_trainer(trainer: str | None, combiner: str, scene: Scene) -> None:
+    """A trainer named (with --trainer, or by the scenario's ``[trainer] preset``) with a combiner
+    that ignores feedback takes no part: say so, once."""
     from feedback.combiners import COMBINER_CLASSES
 
+    named = f"--trainer {trainer}"
+    if trainer is None:
+        preset = scene.params.get("trainer", {}).get("preset")
+        if not isinstance(preset, str) or preset.lower() == "none":
+            return
+        named = f"{scene.source}: trainer.preset {preset}"
     cls = COMBINER_CLASSES.get(combiner)
-    if trainer is not None and cls is not None and not cls.uses_feedback:
-        typer.echo(f"warning: --trainer {trainer} takes no part: --combiner {combiner} ignores feedback "
+    if cls is not None and not cls.uses_feedback:
+        typer.echo(f"warning: {named} takes no part: --combiner {combiner} ignores feedback "
                    f"(choose one that uses it, e.g. --combiner policy-shaping)", err=True)
 
 
@@ -90,7 +101,7 @@ def run(
     scene = _scene(scenario)
     if trainer is not None and trainer.lower() == "none":
         trainer = None
-    _warn_unheard_trainer(trainer, combiner)
+    _warn_unheard_trainer(trainer, combiner, scene)
     options = RunOptions(seed=seed, physics=physics, trainer=trainer, combiner=combiner,
                          trainer_params=_parse_params(trainer_param, "--trainer-param"),
                          combiner_params=_parse_params(combiner_param, "--combiner-param"),

@@ -260,13 +260,16 @@ def _feedback_params(scene: Scene, options: RunOptions):
 
     The scenario's ``[trainer]`` and ``[combiner]`` tables are checked on their own
     first, so a bad value there is reported with the file's name; the command line's
-    ``--trainer-param`` / ``--combiner-param`` win over them.
+    ``--trainer-param`` / ``--combiner-param`` win over them. The ``[combiner]`` table may
+    hold parameters of any combiner; the chosen one takes those it has.
     """
     from feedback import make_combiner, make_trainer_params
+    from feedback.combiners import combiner_table_params
 
     file_source = scene.source or "scenario"
-    combiner_table = scene.params.get("combiner", {})
-    make_combiner(options.combiner, combiner_table, source=f"{file_source}: combiner")
+    make_combiner(options.combiner, {})  # an unknown --combiner is reported first
+    combiner_table = combiner_table_params(options.combiner, scene.params.get("combiner", {}),
+                                           source=f"{file_source}: combiner")
     combiner = make_combiner(options.combiner, {**combiner_table, **options.combiner_params})
     trainer_table = dict(scene.params.get("trainer", {}))
     file_preset = trainer_table.pop("preset", None)

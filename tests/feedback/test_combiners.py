@@ -20,6 +20,7 @@ from feedback.combiners import (
     make_combiner,
 )
 from feedback.policies import boltzmann, epsilon_greedy, feedback_optimality
+from kb.errors import InputError
 
 A = np.array
 
@@ -180,3 +181,16 @@ def test_misaligned_arrays_are_refused() -> None:
         ActionBiasing().action_probabilities(A([1.0, 2.0]), A([1.0]), A([0, 0]), 0.1)
     with pytest.raises(ValueError, match="non-empty"):
         EnvOnly().action_probabilities(A([]), A([]), A([]), 0.1)
+
+
+def test_a_scenario_combiner_table_gives_each_combiner_the_parameters_it_takes():
+    from feedback.combiners import combiner_table_params
+
+    table = {"beta": 2.0, "temperature": 0.5}
+    assert combiner_table_params("env-only", table, source="s.toml: combiner") == {}
+    assert combiner_table_params("reward-shaping", table, source="s.toml: combiner") == {"beta": 2.0}
+    assert combiner_table_params("policy-shaping", table, source="s.toml: combiner") == {"temperature": 0.5}
+    for bad, key in (({"betta": 2.0}, "betta"), ({"beta": "x"}, "beta"), ({"temperature": -1.0}, "temperature")):
+        with pytest.raises(InputError) as caught:
+            combiner_table_params("env-only", bad, source="s.toml: combiner")  # checked even when left out
+        assert caught.value.line().startswith(f"s.toml: combiner: {key}: ")

@@ -185,6 +185,13 @@ def test_a_trainer_named_with_a_combiner_that_ignores_feedback_is_warned_about(t
     assert proc.returncode == 0, proc.stderr
     assert "warning: --trainer noisy takes no part: --combiner env-only ignores feedback" in proc.stderr
     assert json.loads((tmp_path / "w" / "summary.json").read_text())["trainer"] is None
+    # the same for a preset the scenario names, whose [combiner] table holds another combiner's parameters
+    scenario = tmp_path / "trained.toml"
+    scenario.write_text(resolve_scene_path("seed-triangle").read_text()
+                        + '\n[trainer]\npreset = "noisy"\n\n[combiner]\nbeta = 2.0\n')
+    proc = tabletop("run", str(scenario), "--out", str(tmp_path / "f"), "--rerun", "off")
+    assert proc.returncode == 0, proc.stderr
+    assert f"warning: {scenario}: trainer.preset noisy takes no part: --combiner env-only" in proc.stderr
 
 
 def test_a_run_streaming_to_a_viewer_that_is_not_there_still_ends():
