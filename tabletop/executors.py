@@ -42,6 +42,7 @@ import multiprocessing
 import os
 import shutil
 import signal
+import sys
 import threading
 import time
 import traceback
@@ -70,6 +71,8 @@ WORKER_DIED = "worker process died during the run (killed, crashed in native cod
 HUNG = "the run hung past its time limit and did not return to Python; its worker was ended (stacks in hang.txt)"
 HANG_GRACE_S = 10.0
 HANG_FILE = "hang.txt"
+PARENT_POLL_S = 1.0  # how often a worker checks that its driver is alive
+_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
 
 class RunTimeout(BaseException):
@@ -209,9 +212,43 @@ def _plain(pairs: tuple[tuple[str, Any], ...]) -> dict[str, Any]:
     return {k: list(v) if isinstance(v, tuple) else v for k, v in pairs}
 
 
-def _init_worker() -> None:
-    """A pool worker ignores Ctrl-C: the driver owns it and ends the workers itself."""
+def _init_worker(driver_pid: int) -> None:
+    """A pool worker ignores Ctrl-C (the driver owns it and ends the workers itself) and dies with its driver.
+
+    A driver killed outright (``kill -9``, the OOM killer) cannot end its workers, and an orphan would sit
+    idle, or finish a run nobody records, holding its memory. On Linux the kernel sends the worker
+    ``SIGKILL`` when the driver goes (``PR_SET_PDEATHSIG``: no GIL needed, so a run stuck in native code
+    ends too); everywhere a daemon thread checks once a second that the driver is still the parent and
+    exits the worker if not (this also covers a driver that died before the ``prctl``). The resource
+    tracker then exits by itself: it ends when the last holder of its pipe, driver or worker, is gone.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent(signal.SIGKILL)
+    threading.Thread(target=_watch_parent, args=(driver_pid,), name="watch-driver", daemon=True).start()
+
+
+def _die_with_parent(sig: int) -> None:
+    """Linux: ask the kernel for ``sig`` when the parent exits; elsewhere, or if that fails, nothing.
+
+    The kernel means the parent *thread*: the one that called ``submit`` and spawned the worker, which
+    for :class:`LocalExecutor` is the thread inside ``run``, alive as long as the pool is."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        zero = ctypes.c_ulong(0)
+        libc.prctl(_PR_SET_PDEATHSIG, ctypes.c_ulong(sig), zero, zero, zero)  # -1 if refused
+    except (OSError, AttributeError):  # no libc or no prctl: the thread still ends the worker
+        pass
+
+
+def _watch_parent(driver_pid: int) -> None:
+    """End this worker at once when ``driver_pid`` is no longer its parent (the driver died)."""
+    while os.getppid() == driver_pid:
+        time.sleep(PARENT_POLL_S)
+    os._exit(1)
 
 
 class LocalExecutor:
@@ -270,7 +307,7 @@ class LocalExecutor:
 
 def _new_pool() -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_init_worker)
+                               initializer=_init_worker, initargs=(os.getpid(),))
 
 
 def _stop(slots: Sequence[ProcessPoolExecutor | None]) -> None:
