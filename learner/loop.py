@@ -30,7 +30,7 @@ from learner.executor import Executor, FeedbackHooks
 from learner.induction import candidate_literals, induce
 from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.protocol import Environment, NullObserver, Observer, SceneLike
-from learner.qlearning import learn_policy
+from learner.qlearning import Policy, learn_policy
 from learner.utility import Cell, UtilityTable
 
 
@@ -58,14 +58,19 @@ class ClosedLoop:
 
     ``make_env(blocks)`` builds a physical tabletop for those blocks;
     ``make_feedback(blocks)`` (optional) a trainer + human model for them;
-    ``combiner`` (optional) mixes their feedback into learning.
+    ``combiner`` (optional, default ``env-only``) mixes their feedback into learning: the
+    trainer watches only when the combiner's ``uses_feedback`` is true;
+    ``learn`` learns one scene's policy, called as :func:`learner.qlearning.learn_policy`
+    (the default) is, and returns an object with its ``q``, ``episodes`` and
+    ``episode_rewards``.
     """
 
     def __init__(self, scene: SceneLike, *, make_env: Callable[[tuple[Block, ...]], Environment],
                  known_rules: Iterable[Rule] = (), config: LearningConfig | None = None,
                  rng: np.random.Generator | None = None,
                  make_feedback: Callable[[tuple[Block, ...]], FeedbackHooks] | None = None,
-                 combiner=None, observer: Observer | None = None) -> None:
+                 combiner=None, observer: Observer | None = None,
+                 learn: Callable[..., Policy] = learn_policy) -> None:
         self.scene = scene
         self.make_env = make_env
         self.known = tuple(known_rules)
@@ -73,6 +78,7 @@ class ClosedLoop:
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.make_feedback = make_feedback
         self.combiner = combiner
+        self.learn = learn
         self.observer = observer or NullObserver()
         self.memory = TransitionMemory()
         self.utility = UtilityTable()
@@ -148,7 +154,7 @@ class ClosedLoop:
             executor = Executor(self._env(blocks), blocks, self.scene.goal, self.memory,
                                 mode=config.physics, feedback=hooks, observer=self.observer)
             self._executors.append(executor)
-            policy = learn_policy(self.scene.initial, self.scene.goal, legal, executor, config, self.rng,
+            policy = self.learn(self.scene.initial, self.scene.goal, legal, executor, config, self.rng,
                                   n_blocks=len(blocks), combiner=self.combiner,
                                   human=hooks.human if hooks else None, on_episode=self._on_episode)
             table.add_policy(policy.q, blocks)
@@ -293,8 +299,8 @@ class ClosedLoop:
         return self._envs[sig]
 
     def _hooks(self, blocks: tuple[Block, ...]) -> FeedbackHooks | None:
-        if self.make_feedback is None:
-            return None
+        if self.make_feedback is None or not getattr(self.combiner, "uses_feedback", False):
+            return None  # nobody listens (no combiner is env-only): the trainer would only cost effort
         sig = signature(blocks)
         if sig not in self._feedback:
             self._feedback[sig] = self.make_feedback(blocks)

@@ -156,3 +156,54 @@ def test_a_rule_about_the_scenes_own_values_is_kept_when_space_leaves_them_out()
     result = run(scene, lambda moved, target: target.color == "red")
     assert [r.text for r in result.learned_rules] == ["-occurs(put(X,Y),I) :- block(X), block_color(Y,red), step(I)."]
     assert not result.goal_reachable  # two red blocks and one blue: a tower of three needs a block on red
+
+
+class CountingTrainer:
+    """A trainer that presses nothing and counts the puts it is shown."""
+
+    def __init__(self):
+        self.seen = 0
+        self.signals_given = 0
+
+    def observe(self, transition):
+        self.seen += 1
+        return []
+
+    def end_episode(self):
+        return []
+
+
+def test_a_trainer_watches_only_when_the_combiner_uses_feedback():
+    from feedback import HumanModel, Transition, make_combiner
+    from learner.executor import FeedbackHooks
+
+    trainers: list[CountingTrainer] = []
+
+    def make_feedback(blocks):
+        trainers.append(CountingTrainer())
+        return FeedbackHooks(trainer=trainers[-1], human=HumanModel(), transition_type=Transition)
+
+    seen = {}
+    for name in ("env-only", "reward-shaping"):
+        trainers.clear()
+        ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle),
+                   config=LearningConfig(episodes=40, variations=1), make_feedback=make_feedback,
+                   combiner=make_combiner(name, {})).run()
+        seen[name] = sum(t.seen for t in trainers)
+    assert seen["env-only"] == 0 and seen["reward-shaping"] > 0
+
+
+def test_a_learner_of_ones_own_replaces_q_learning():
+    from learner.qlearning import learn_policy
+
+    calls = []
+
+    def my_learner(*args, **kwargs):
+        calls.append(kwargs["n_blocks"])
+        return learn_policy(*args, **kwargs)
+
+    cfg = LearningConfig(episodes=120, variations=6)
+    result = ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle), config=cfg,
+                        learn=my_learner).run()
+    assert calls == [3] * 7  # the scene and its six variations
+    assert [r.text for r in result.learned_rules] == [TRIANGLE_RULE]
