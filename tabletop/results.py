@@ -14,6 +14,7 @@ import json
 import os
 import signal
 import threading
+import warnings
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -116,42 +117,76 @@ def select(records: Iterable[dict[str, Any]], specs: Sequence[RunSpec]) -> list[
     return [first[s.run_id] for s in specs if s.run_id in first]
 
 
-def write_parquet(records: Sequence[dict[str, Any]], path: Path) -> None:
-    """``results.parquet``: one row per run; nested values (condition, failures, tables) as JSON text.
+PARQUET_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("run_id", "str"), ("suite", "str"), ("condition_name", "str"), ("condition", "json"),
+    ("status", "str"), ("error", "str"),
+    ("scenario", "str"), ("seed", "int"), ("physics", "str"), ("trainer", "str"), ("combiner", "str"),
+    ("first_plan", "strs"), ("first_plan_succeeded", "bool"), ("failures", "json"),
+    ("learned_rules", "strs"), ("final_plan", "strs"), ("final_plan_succeeded", "bool"),
+    ("goal_reachable", "bool"), ("rule_precision", "float"), ("rule_recall", "float"), ("rule_f1", "float"),
+    ("physics_trials", "int"), ("episodes", "int"), ("feedback_signals", "int"), ("wall_time_s", "float"),
+    # the extra fields of tabletop.run's summary (an ok run has them, a failed one has them as null)
+    ("probe_time_s", "float"), ("rounds", "int"), ("faults", "strs"), ("plans", "json"),
+    ("known_rules", "strs"), ("truly_forbidden_cells", "int"), ("cells", "int"),
+    ("learning_curve", "floats"), ("learning_curve_episodes", "int"), ("utility_table", "json"),
+    ("run_dir", "str"),
+)
+"""Every column of ``results.parquet`` and its kind, in order; the one list the schema is built from.
 
-    Scalars and lists of scalars keep their types; a column holding objects or lists of
-    lists is stored as JSON strings so the schema never depends on which runs failed.
+``condition_name`` is derived from ``condition``; every other name is a key of a results line.
+Kinds: ``str``, ``int`` (int64), ``float`` (double), ``bool``, ``strs`` (list<string>), ``floats``
+(list<double>) and ``json`` (the value as JSON text: objects, lists of lists, irregular rows).
+Every column is nullable: a failed run has null outcomes."""
+
+JSON_COLUMNS: tuple[str, ...] = tuple(name for name, kind in PARQUET_COLUMNS if kind == "json")
+
+
+def parquet_schema():
+    """The fixed ``pyarrow`` schema of ``results.parquet``: the same for every sweep, whatever its runs hold."""
+    import pyarrow as pa
+
+    types = {"str": pa.string(), "int": pa.int64(), "float": pa.float64(), "bool": pa.bool_(),
+             "strs": pa.list_(pa.string()), "floats": pa.list_(pa.float64()), "json": pa.string()}
+    return pa.schema([pa.field(name, types[kind]) for name, kind in PARQUET_COLUMNS])
+
+
+def write_parquet(records: Sequence[dict[str, Any]], path: Path) -> None:
+    """``results.parquet``: one row per run, with the schema of ``parquet_schema()`` whatever the runs hold.
+
+    A key missing from a record (a failed run's extra fields) is null. A key that ``PARQUET_COLUMNS``
+    does not list is kept as a JSON-text column after the listed ones, so nothing is lost, but then the
+    schema is no longer fixed: add the field to ``PARQUET_COLUMNS``.
     """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    columns: list[str] = []
-    for record in records:
-        for key in record:
-            if key not in columns:
-                columns.append(key)
-    arrays: dict[str, Any] = {}
-    for key in columns:
-        values = [record.get(key) for record in records]
-        if key == "condition":
-            arrays["condition_name"] = pa.array([v["name"] if isinstance(v, dict) else None for v in values],
-                                                type=pa.string())
-        if any(_nested(v) for v in values):
-            arrays[key] = pa.array([None if v is None else json.dumps(v, sort_keys=True) for v in values],
-                                   type=pa.string())
-            continue
+    schema = parquet_schema()
+    known = set(schema.names)
+    extra = sorted({key for record in records for key in record} - known)
+    schema = pa.schema([*schema, *(pa.field(key, pa.string()) for key in extra)])
+    kinds = {**dict(PARQUET_COLUMNS), **dict.fromkeys(extra, "json")}
+    arrays, fields = [], []
+    for field in schema:
+        if field.name == "condition_name":
+            values = [_condition_name(record.get("condition")) for record in records]
+        else:
+            values = [record.get(field.name) for record in records]
+        if kinds[field.name] == "json":
+            values = [None if v is None else json.dumps(v, sort_keys=True) for v in values]
         try:
-            arrays[key] = pa.array(values)
-        except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError, OverflowError):
-            arrays[key] = pa.array([None if v is None else json.dumps(v) for v in values], type=pa.string())
-        if pa.types.is_null(arrays[key].type):
-            arrays[key] = arrays[key].cast(pa.string())
-    table = pa.table(arrays)
+            arrays.append(pa.array(values, type=field.type))
+        except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError, OverflowError) as exc:
+            # a value of another type (a plug-in's summary?): keep it as JSON text rather than lose the sweep's table
+            warnings.warn(f"results.parquet: column {field.name!r} is not {field.type} ({exc}); written as JSON text",
+                          stacklevel=2)
+            field = pa.field(field.name, pa.string())
+            arrays.append(pa.array([None if v is None else json.dumps(v, sort_keys=True, default=str)
+                                    for v in values], type=pa.string()))
+        fields.append(field)
+    table = pa.Table.from_arrays(arrays, schema=pa.schema(fields))
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
 
 
-def _nested(value: Any) -> bool:
-    if isinstance(value, dict):
-        return True
-    return isinstance(value, list) and any(isinstance(v, (dict, list)) for v in value)
+def _condition_name(condition: Any) -> str | None:
+    return condition.get("name") if isinstance(condition, dict) else None

@@ -22,6 +22,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from tabletop.executors import CRASH_ENV, HANG_ENV, HANG_FILE, HANG_NATIVE_ENV, HUNG, WORKER_DIED
+from tabletop.results import parquet_schema
 from tabletop.suite import load_suite
 
 pytestmark = [pytest.mark.physics, pytest.mark.slow]
@@ -111,6 +112,9 @@ def test_tiny_suite_end_to_end_with_two_jobs(baseline: Baseline):
 
     table = pq.read_table(out / "results.parquet")
     assert table.num_rows == 4 and set(table.column("status").to_pylist()) == {"ok"}
+    # the fixed schema, and it names every key of a real run: a new summary field cannot be left out
+    assert table.schema == parquet_schema()
+    assert all(set(r) | {"condition_name"} == set(table.schema.names) for r in records)
     summary = (out / "summary.md").read_text(encoding="utf-8")
     assert "4 of 4 planned runs recorded: 4 ok, 0 failed" in summary
     assert "| seed-triangle | env-only | 2/2 |" in summary and "| seed-triangle | policy-shaping | 2/2 |" in summary

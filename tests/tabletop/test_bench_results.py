@@ -6,11 +6,21 @@ import json
 import math
 from pathlib import Path
 
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
 from tabletop.report import mean_interval, rate_interval, summary_markdown, t95, write_plots
-from tabletop.results import SUMMARY_FIELDS, ResultsLog, failed_record, ok_record, select, write_parquet
+from tabletop.results import (
+    JSON_COLUMNS,
+    SUMMARY_FIELDS,
+    ResultsLog,
+    failed_record,
+    ok_record,
+    parquet_schema,
+    select,
+    write_parquet,
+)
 from tabletop.suite import load_suite
 
 SUITE = """
@@ -29,15 +39,19 @@ def specs(tmp_path_factory: pytest.TempPathFactory):
     return load_suite(str(path)).runs()  # seed-triangle x (env-only, policy-shaping) x (0, 1), then hidden-color
 
 
-def summary(spec, f1: float, ok: bool, curve: list[float]) -> dict:
+def summary(spec, f1: float, ok: bool, curve: list[float], faults: list[str] | None = None,
+            known: list[str] | None = None) -> dict:
+    """A run's summary as tabletop.run writes it, the extra fields included."""
     return {"scenario": spec.scenario, "seed": spec.seed, "physics": "cached", "trainer": None,
             "combiner": spec.condition.combiner, "first_plan": ["put(b3,b2)"], "first_plan_succeeded": False,
             "failures": [{"action": "put(b3,b2)", "expected": ["on(b3,b2)"], "observed": ["on(b3,table)"]}],
             "learned_rules": ["-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I)."],
             "final_plan": ["put(b3,b1)"], "final_plan_succeeded": ok, "goal_reachable": True,
             "rule_precision": f1, "rule_recall": f1, "rule_f1": f1, "physics_trials": 12, "episodes": 60,
-            "feedback_signals": 0, "wall_time_s": 1.5, "learning_curve": curve,
-            "utility_table": [["block_shape(Y,triangle)", -1.0]]}
+            "feedback_signals": 0, "wall_time_s": 1.5, "probe_time_s": 0.25, "rounds": 1,
+            "faults": faults or [], "plans": [["put(b3,b2)"], ["put(b3,b1)"]], "known_rules": known or [],
+            "truly_forbidden_cells": 12, "cells": 36, "learning_curve": curve,
+            "learning_curve_episodes": len(curve), "utility_table": [["block_shape(Y,triangle)", -1.0]]}
 
 
 def test_torn_last_line_is_ignored_and_cut_before_appending(tmp_path: Path, specs):
@@ -95,6 +109,61 @@ def test_parquet_round_trip_with_failed_and_ok_runs(tmp_path: Path, specs):
     assert json.loads(rows[0]["condition"]) == records[0]["condition"]
     assert rows[0]["condition_name"] == specs[0].condition.name
     assert json.loads(rows[0]["failures"]) == records[0]["failures"]
+
+
+def test_parquet_schema_is_fixed_whatever_the_runs_hold(tmp_path: Path, specs):
+    # every run without faults and known rules: those columns once became list<null>
+    empty = [ok_record(s, summary(s, 1.0, True, [1.0, 2.0]), "r") for s in specs[:3]]
+    write_parquet(empty, tmp_path / "empty.parquet")
+    first = pq.read_schema(tmp_path / "empty.parquet")
+    for name in ("faults", "known_rules", "first_plan", "learned_rules", "final_plan"):
+        assert first.field(name).type == pa.list_(pa.string()), name
+    assert first.field("learning_curve").type == pa.list_(pa.float64())
+    # other data: faults and known rules, a failed run, an integer curve, no ok run at all
+    full = [ok_record(specs[3], summary(specs[3], 0.5, False, [3, 4], faults=["put(b1,b2): unstable"],
+                                        known=["-occurs(put(X,b1),I) :- block(X), step(I)."]), "r"),
+            failed_record(specs[4], "RuntimeError: boom", "r")]
+    write_parquet(full, tmp_path / "full.parquet")
+    write_parquet(full[1:], tmp_path / "failed.parquet")
+    assert first == pq.read_schema(tmp_path / "full.parquet") == pq.read_schema(tmp_path / "failed.parquet")
+    assert first == parquet_schema()
+    assert pq.read_table(tmp_path / "full.parquet").column("faults").to_pylist() == [["put(b1,b2): unstable"], None]
+
+
+def test_parquet_round_trips_every_value(tmp_path: Path, specs):
+    records = [ok_record(specs[0], summary(specs[0], 0.8, True, [-1.5, 2.0], faults=["x"], known=["k."]), "a"),
+               ok_record(specs[1], summary(specs[1], 0.0, False, []), "b"),
+               failed_record(specs[2], "RuntimeError: boom", "c", 0.5)]
+    schema = parquet_schema()
+    assert set(records[0]) | {"condition_name"} == set(schema.names)  # the hand-made rows are complete
+    assert set(SUMMARY_FIELDS) <= set(schema.names) and set(records[2]) <= set(schema.names)
+    assert set(JSON_COLUMNS) == {"condition", "failures", "plans", "utility_table"}
+    write_parquet(records, tmp_path / "results.parquet")
+    rows = pq.read_table(tmp_path / "results.parquet").to_pylist()
+    for record, row in zip(records, rows, strict=True):
+        assert row["condition_name"] == record["condition"]["name"]
+        for name in schema.names:
+            if name == "condition_name":
+                continue
+            value = row[name]
+            if name in JSON_COLUMNS and value is not None:
+                value = json.loads(value)
+            assert value == record.get(name), name
+
+
+def test_an_unlisted_field_is_kept_as_json_text(tmp_path: Path, specs):
+    record = {**failed_record(specs[0], "x", "r"), "new_field": {"a": [1]}}
+    write_parquet([record], tmp_path / "results.parquet")
+    table = pq.read_table(tmp_path / "results.parquet")
+    assert table.schema.names == [*parquet_schema().names, "new_field"]
+    assert json.loads(table.column("new_field")[0].as_py()) == {"a": [1]}
+
+
+def test_a_value_of_another_type_is_kept_as_json_text_with_a_warning(tmp_path: Path, specs):
+    record = {**ok_record(specs[0], summary(specs[0], 1.0, True, [1.0]), "r"), "episodes": "many"}
+    with pytest.warns(UserWarning, match="column 'episodes' is not int64"):
+        write_parquet([record], tmp_path / "results.parquet")
+    assert pq.read_table(tmp_path / "results.parquet").column("episodes").to_pylist() == ['"many"']
 
 
 def test_interval_arithmetic():
