@@ -21,8 +21,10 @@ Why it looks the way it does:
 
 from __future__ import annotations
 
+import os
 import shutil
 import socket
+import sys
 import uuid
 import warnings
 from collections.abc import Mapping, Sequence
@@ -39,8 +41,8 @@ from tabletop.sim.geometry import BlockGeometry
 MODES: tuple[str, ...] = ("off", "save", "spawn", "connect")
 # How long closing waits for a viewer (spawn, connect) to take what is left of the recording.
 VIEWER_FLUSH_TIMEOUT_S = 10.0
-# The viewer ``rec.spawn`` starts, looked up on PATH (rerun-sdk installs it next to python), and the
-# port it listens on (rerun's default; a viewer already listening there is reused, not spawned).
+# The viewer that spawn mode starts (looked up on PATH, then beside this Python, where rerun-sdk
+# installs it), and the port it listens on (rerun's default; a viewer already there is reused).
 VIEWER_EXECUTABLE = "rerun"
 VIEWER_PORT = 9876
 
@@ -204,15 +206,30 @@ def _markdown_cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
-def _no_viewer_to_spawn() -> bool:
-    """No viewer on PATH and none already listening on the port (which ``rec.spawn`` would reuse)."""
-    if shutil.which(VIEWER_EXECUTABLE) is not None:
-        return False
+def _viewer_executable() -> str | None:
+    """The ``rerun`` viewer: on PATH, else the one rerun-sdk installed beside this Python (a venv
+    used without activating it)."""
+    found = shutil.which(VIEWER_EXECUTABLE)
+    if found is None:
+        beside = os.path.join(os.path.dirname(sys.executable), VIEWER_EXECUTABLE)
+        found = beside if os.access(beside, os.X_OK) else None
+    return found
+
+
+def _why_no_viewer_can_spawn(executable: str | None) -> str | None:
+    """Why spawning would get no viewer, or None: a viewer already listening on the port is reused;
+    else the executable must exist and (on Linux) have a display for its window, or it starts, dies,
+    and the run goes on for nothing."""
     try:
         socket.create_connection(("127.0.0.1", VIEWER_PORT), timeout=0.5).close()
+        return None
     except OSError:
-        return True
-    return False
+        pass
+    if executable is None:
+        return "Failed to find Rerun Viewer executable in PATH."
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return "no display for the viewer's window (neither DISPLAY nor WAYLAND_DISPLAY is set)"
+    return None
 
 
 class Telemetry:
@@ -268,15 +285,18 @@ class Telemetry:
         else:
             try:
                 if mode == "spawn":
-                    if _no_viewer_to_spawn():  # checked here: on a CI runner rerun logs a warning first
-                        raise RuntimeError("Failed to find Rerun Viewer executable in PATH.")
-                    rec.spawn(default_blueprint=blueprint)
+                    executable = _viewer_executable()
+                    reason = _why_no_viewer_can_spawn(executable)  # here: rerun would log warnings first,
+                    if reason is not None:                         # or start a viewer that dies at once
+                        raise RuntimeError(reason)
+                    rr.spawn(port=VIEWER_PORT, executable_path=executable, default_blueprint=blueprint,
+                             recording=rec)
                 else:
                     rec.connect_grpc(address, default_blueprint=blueprint)
             except RuntimeError as exc:  # e.g. no viewer executable on PATH (rerun adds install advice)
                 first = (str(exc).strip().splitlines() or ["the viewer could not be reached"])[0]
-                raise ValueError(f"{first} (the viewer ships with rerun-sdk in .venv/bin; "
-                                 f"or use --rerun save)") from None
+                raise ValueError(f"{first} (use --rerun save, and open the .rrd with .venv/bin/rerun "
+                                 f"where there is a display)") from None
         self._rec = rec
 
     # ------------------------------------------------------------------ lifecycle

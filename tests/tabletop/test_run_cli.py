@@ -165,8 +165,9 @@ def test_rerun_off_writes_no_recording(tmp_path):
 
 
 def test_a_viewer_that_cannot_start_and_an_out_that_cannot_be_made_exit_2_with_nothing_written(tmp_path):
-    # No rerun viewer to spawn, on a CI runner: with CI set rerun itself warns before it looks for the viewer.
-    env = {**os.environ, "PATH": "/nonexistent", "CI": "true"}
+    # A viewer (the venv's) but no display for it, on a CI runner: with CI set rerun itself would warn first.
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env.update(PATH="/nonexistent", CI="true")
     out = tmp_path / "spawned"
     proc = subprocess.run([*TABLETOP, "run", "seed-triangle", "--out", str(out), "--rerun", "spawn"],
                           check=False, capture_output=True, text=True, timeout=600, env=env)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+import sys
 import warnings
 from pathlib import Path
 
@@ -347,7 +348,9 @@ def test_connect_streams_to_the_given_address() -> None:
 
 
 def test_a_viewer_that_cannot_be_spawned_is_a_clear_value_error(monkeypatch) -> None:
-    monkeypatch.setenv("PATH", "/nonexistent")  # no `rerun` executable to spawn
+    from tabletop import telemetry
+
+    monkeypatch.setattr(telemetry, "VIEWER_EXECUTABLE", "no-such-viewer")  # neither on PATH nor beside python
     with pytest.raises(ValueError, match="Rerun Viewer.*--rerun save"):
         Telemetry("spawn", recording_id="s")
 
@@ -364,15 +367,27 @@ def test_highlight_uses_the_pose_as_logged_not_a_later_mutation(tmp_path: Path) 
     assert centre == pytest.approx((0.3, 0.0, 0.05))
 
 
-def test_spawn_is_refused_only_with_no_viewer_on_path_and_none_listening(monkeypatch) -> None:
+def test_spawn_is_refused_only_when_no_viewer_could_take_the_stream(monkeypatch, tmp_path: Path) -> None:
     import socket
 
     from tabletop import telemetry
 
-    monkeypatch.setenv("PATH", "/nonexistent")
+    viewer = tmp_path / "rerun"  # a stand-in on PATH
+    viewer.write_text("#!/bin/sh\n")
+    viewer.chmod(0o755)
+    monkeypatch.setenv("PATH", str(tmp_path))
+    assert telemetry._viewer_executable() == str(viewer)
+    monkeypatch.setenv("PATH", "/nonexistent")  # the one beside this Python (rerun-sdk's) is found then
+    assert telemetry._viewer_executable() == str(Path(sys.executable).parent / "rerun")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     with socket.socket() as listener:
         listener.bind(("127.0.0.1", 0))
         listener.listen()
         monkeypatch.setattr(telemetry, "VIEWER_PORT", listener.getsockname()[1])
-        assert not telemetry._no_viewer_to_spawn()  # rec.spawn would stream to the viewer already there
-    assert telemetry._no_viewer_to_spawn()  # the port is closed now
+        assert telemetry._why_no_viewer_can_spawn(None) is None  # spawn streams to the viewer already there
+    assert "PATH" in telemetry._why_no_viewer_can_spawn(None)  # the port is closed now
+    if sys.platform.startswith("linux"):
+        assert "DISPLAY" in telemetry._why_no_viewer_can_spawn(str(viewer))  # it would start and die at once
+    monkeypatch.setenv("DISPLAY", ":0")
+    assert telemetry._why_no_viewer_can_spawn(str(viewer)) is None
