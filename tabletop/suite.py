@@ -139,6 +139,13 @@ def suite_from_dict(data: Mapping[str, Any], source: str, *, base_dir: Path) -> 
     if not isinstance(defaults, dict):
         raise fail("defaults", "must be a table")
     _check_keys(defaults, _CONDITION_KEYS - {"name"}, "defaults", fail)
+    if isinstance(defaults.get("learning"), dict):  # its own fault, not the first condition's
+        from learner.config import learning_config
+
+        try:
+            learning_config(defaults["learning"])
+        except InputError as exc:
+            raise fail(f"defaults.learning.{exc.where}", exc.message) from None
     conditions: list[tuple[str, dict[str, Any]]] = []
     explicit = data.get("condition", [])
     if not isinstance(explicit, list) or not all(isinstance(c, dict) for c in explicit):

@@ -101,6 +101,8 @@ def test_scenario_files_are_relative_to_the_suite(tmp_path: Path):
     ('name = "s"\nscenarios = ["seed-triangle"]\n[defaults]\nphysics = "sometimes"', "defaults.physics"),
     ('name = "s"\nscenarios = ["seed-triangle"]\n[defaults]\nlearning = { episodez = 3 }',
      "defaults.learning.episodez"),
+    ('name = "s"\nscenarios = ["seed-triangle"]\n[defaults]\nlearning = { episodez = 3 }\n[[condition]]\nname = "a"',
+     "defaults.learning.episodez"),
     ('name = "s"\nscenarios = ["seed-triangle"]\n[[condition]]\ncombiner = "adaptive"', "condition[0].name"),
     ('name = "s"\nscenarios = ["seed-triangle"]\n[[condition]]\nname = "a b"', "condition[0].name"),
     ('name = "s"\nscenarios = ["seed-triangle"]\n[[condition]]\nname = "a"\ntrainer = "guru"',
