@@ -4,7 +4,11 @@ Runs the closed loop on three scenarios with the same seed and learning
 parameters in both modes, side by side in one run, and prints the ratio.
 Goal (issue 4): at least 10x fewer physics trials in ``cached`` mode at equal F1.
 
-    .venv/bin/python benchmarks/bench_learning.py [--episodes 100] [--variations 4] [--seed 0]
+    .venv/bin/python benchmarks/bench_learning.py [--episodes 300] [--variations 8] [--seed 0]
+
+The defaults are the learner's own (``LearningConfig``), so the figures are those of a
+plain ``tabletop run``; about 4 minutes on 2 cores. Smaller budgets favour ``cached`` less:
+the memory fills over the first episodes, which weigh more in a short run.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ from __future__ import annotations
 import argparse
 import time
 
+from learner.config import LearningConfig
 from tabletop.run import RunOptions, run_scene
 from tabletop.scenario import load_scene, resolve_scene_path
 
@@ -20,8 +25,8 @@ SCENARIOS = ("seed-triangle", "hidden-color", "hidden-same-color")
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--variations", type=int, default=4)
+    parser.add_argument("--episodes", type=int, default=LearningConfig.episodes)
+    parser.add_argument("--variations", type=int, default=LearningConfig.variations)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--scenarios", nargs="*", default=list(SCENARIOS))
     args = parser.parse_args()
