@@ -181,3 +181,15 @@ def test_a_failed_record_says_what_would_have_run_as_an_ok_one_does(tmp_path: Pa
     assert spec.condition.physics is None and spec.condition.trainer == "oracle"
     record = failed_record(spec, "RuntimeError: boom", "runs/x", what_ran=what_ran(spec))
     assert (record["physics"], record["trainer"], record["combiner"]) == ("cached", None, "env-only")
+
+
+def test_a_trainer_crossed_with_a_feedback_blind_combiner_is_warned_about(tmp_path: Path, capsys):
+    from tabletop.bench import _check_runs
+
+    path = tmp_path / "cross.toml"
+    path.write_text('name = "cross"\nscenarios = ["seed-triangle"]\nseeds = [0]\n'
+                    '[grid]\ncombiner = ["env-only", "adaptive"]\ntrainer = ["noisy"]\n', encoding="utf-8")
+    _check_runs(load_suite(str(path)).runs(), "off")
+    warned = capsys.readouterr().err.strip().splitlines()
+    assert len(warned) == 1 and warned[0].startswith("warning: condition ")
+    assert "trainer noisy takes no part: combiner env-only ignores feedback" in warned[0]
