@@ -373,4 +373,7 @@ def combiner_table_params(name: str, table: Mapping[str, object], *, source: str
             known = sorted({k for cls in COMBINER_CLASSES.values() for k in _parameter_types(cls)})
             raise InputError(source, key, f"no combiner takes this parameter; known: {', '.join(known)}")
         make_combiner(owner, {key: value}, source=source)
-    return {key: value for key, value in table.items() if key in taken}
+    mine = {key: value for key, value in table.items() if key in taken}
+    if name in COMBINER_CLASSES:
+        make_combiner(name, mine, source=source)  # a value may suit the first taker, not this one
+    return mine

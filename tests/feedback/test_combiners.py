@@ -194,3 +194,6 @@ def test_a_scenario_combiner_table_gives_each_combiner_the_parameters_it_takes()
         with pytest.raises(InputError) as caught:
             combiner_table_params("env-only", bad, source="s.toml: combiner")  # checked even when left out
         assert caught.value.line().startswith(f"s.toml: combiner: {key}: ")
+    with pytest.raises(InputError) as caught:  # fine for reward-shaping, not for control-sharing's probability
+        combiner_table_params("control-sharing", {"beta": 2.0}, source="s.toml: combiner")
+    assert caught.value.line().startswith("s.toml: combiner: beta: ")
