@@ -57,6 +57,7 @@ class _Prepared:
     config: Any
     physics: dict[str, Any]
     trainer: str | None
+    condition: str  # everything that decides what runs, resolved, as text (for the recording id)
 
 
 def _prepare(scene: Scene, options: RunOptions) -> _Prepared:
@@ -73,21 +74,23 @@ def _prepare(scene: Scene, options: RunOptions) -> _Prepared:
     combiner, preset, trainer_params = _feedback_params(scene, options)
     if trainer_params is not None:
         trainer_params.known_rules(len(scene.hidden_rules), source="--trainer-param")
-    # the trainer that takes part: none when the combiner ignores feedback
-    return _Prepared(config, _physics_params(scene), preset if combiner.uses_feedback else None)
+    physics = _physics_params(scene)
+    hears = combiner.uses_feedback  # the trainer that takes part: none when the combiner ignores feedback
+    condition = json.dumps({"learning": asdict(config), "physics": physics, "combiner": repr(combiner),
+                            "trainer": repr(trainer_params) if hears else None,
+                            "probe_trials": options.probe_trials}, sort_keys=True, default=str)
+    return _Prepared(config, physics, preset if hears else None, condition)
 
 
 def recording_id(scene: Scene, options: RunOptions, prepared: _Prepared | None = None) -> str:
     """The recording id of a run: fixed by the scene, the seed and everything else that decides what
-    runs (learning parameters, trainer, combiner and their parameters), so a seed reproduces its
-    recording and the conditions of one sweep never share an id (a viewer would merge them)."""
+    runs, as resolved (learning parameters, physics, the combiner and the trainer that takes part, with
+    their parameters), so a seed reproduces its recording and the conditions of one sweep never share
+    an id (a viewer would merge them)."""
     from tabletop.telemetry import recording_id_for
 
     prepared = prepared or _prepare(scene, options)
-    condition = {"learning": asdict(prepared.config), "trainer": prepared.trainer,
-                 "trainer_params": options.trainer_params, "combiner": options.combiner,
-                 "combiner_params": options.combiner_params, "probe_trials": options.probe_trials}
-    return recording_id_for(scene.name, options.seed, json.dumps(condition, sort_keys=True, default=str))
+    return recording_id_for(scene.name, options.seed, prepared.condition)
 
 
 def check_run(scene: Scene, options: RunOptions) -> dict[str, Any]:

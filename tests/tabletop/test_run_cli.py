@@ -164,6 +164,7 @@ def test_rerun_off_writes_no_recording(tmp_path):
     assert (out / "summary.json").exists()
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the refusal tested is Linux's missing display")
 def test_a_viewer_that_cannot_start_and_an_out_that_cannot_be_made_exit_2_with_nothing_written(tmp_path):
     # A viewer (the venv's) but no display for it, on a CI runner: with CI set rerun itself would warn first.
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
@@ -236,3 +237,14 @@ def test_each_condition_of_a_scene_and_seed_records_under_its_own_id():
               RunOptions(seed=0, physics="every-step"), RunOptions(seed=0, learning_params={"episodes": 50})]
     ids = [recording_id(scene, options) for options in others]
     assert base not in ids and len(set(ids)) == len(ids)
+
+
+def test_the_recording_id_follows_what_runs_not_how_it_was_spelt():
+    from tabletop.run import RunOptions, recording_id
+
+    scene = load_scene(resolve_scene_path("seed-triangle"))
+    shaped = recording_id(scene, RunOptions(seed=0, combiner="reward-shaping", combiner_params={"beta": 2.0}))
+    assert recording_id(scene, RunOptions(seed=0, combiner="reward-shaping", combiner_params={"beta": "2.0"})) \
+        == shaped  # a --combiner-param string and a suite number
+    assert recording_id(scene, RunOptions(seed=0, trainer_params={"consistency": 0.5})) \
+        == recording_id(scene, RunOptions(seed=0))  # env-only: the trainer takes no part
