@@ -51,7 +51,7 @@ def bundled(folder: str) -> dict[str, Path]:
 def locate(name_or_path: str, folder: str, *, what: str, option: str | None = None) -> str:
     """A path as given, or the bundled file of that name (``what`` names the kind in errors)."""
     if os.path.isfile(name_or_path) or os.path.splitext(name_or_path)[1] == ".toml" or "/" in name_or_path:
-        return os.path.normpath(name_or_path)  # spelled as a Path prints it (./a.toml is a.toml)
+        return name_or_path  # as given (normpath would resolve link/.. wrongly)
     shipped = _bundled_files(folder)
     if name_or_path in shipped:
         return shipped[name_or_path]
