@@ -174,6 +174,8 @@ def write_parquet(records: Sequence[dict[str, Any]], path: Path) -> None:
         if kinds[field.name] == "json":
             values = [None if v is None else json.dumps(v, sort_keys=True) for v in values]
         try:
+            if kinds[field.name] == "int" and any(not _is_int(v) for v in values if v is not None):
+                raise TypeError("a value is not an integer")  # pyarrow would cut 2.5 to 2 silently
             arrays.append(pa.array(values, type=field.type))
         except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError, OverflowError) as exc:
             # a value of another type (a plug-in's summary?): keep it as JSON text rather than lose the sweep's table
@@ -186,6 +188,10 @@ def write_parquet(records: Sequence[dict[str, Any]], path: Path) -> None:
     table = pa.Table.from_arrays(arrays, schema=pa.schema(fields))
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def _condition_name(condition: Any) -> str | None:

@@ -160,10 +160,13 @@ def test_an_unlisted_field_is_kept_as_json_text(tmp_path: Path, specs):
 
 
 def test_a_value_of_another_type_is_kept_as_json_text_with_a_warning(tmp_path: Path, specs):
-    record = {**ok_record(specs[0], summary(specs[0], 1.0, True, [1.0]), "r"), "episodes": "many"}
-    with pytest.warns(UserWarning, match="column 'episodes' is not int64"):
+    record = {**ok_record(specs[0], summary(specs[0], 1.0, True, [1.0]), "r"), "episodes": "many", "rounds": 2.5}
+    with pytest.warns(UserWarning) as caught:
         write_parquet([record], tmp_path / "results.parquet")
-    assert pq.read_table(tmp_path / "results.parquet").column("episodes").to_pylist() == ['"many"']
+    assert sorted(str(w.message).split()[2] for w in caught) == ["'episodes'", "'rounds'"]
+    table = pq.read_table(tmp_path / "results.parquet")
+    assert table.column("episodes").to_pylist() == ['"many"']
+    assert table.column("rounds").to_pylist() == ["2.5"]  # not cut to 2
 
 
 def test_interval_arithmetic():
