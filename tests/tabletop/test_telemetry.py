@@ -348,9 +348,14 @@ def test_connect_streams_to_the_given_address() -> None:
 
 
 def test_a_viewer_that_cannot_be_spawned_is_a_clear_value_error(monkeypatch) -> None:
+    import socket
+
     from tabletop import telemetry
 
     monkeypatch.setattr(telemetry, "VIEWER_EXECUTABLE", "no-such-viewer")  # neither on PATH nor beside python
+    with socket.socket() as probe:  # a port nobody listens on (a developer's viewer may hold rerun's 9876)
+        probe.bind(("127.0.0.1", 0))
+        monkeypatch.setattr(telemetry, "VIEWER_PORT", probe.getsockname()[1])
     with pytest.raises(ValueError, match="Rerun Viewer.*--rerun save"):
         Telemetry("spawn", recording_id="s")
 
