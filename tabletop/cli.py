@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import sys
+import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -31,9 +32,18 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
 RERUN_HELP = "Rerun telemetry: off, save (DIR/run.rrd), spawn a viewer, or connect to one."
 
 
-def _scene(path: str):
+def _scene(path: str, *, whole: bool = False):
+    """The scenario; with ``whole``, its tables that this command does not use ([learning],
+    [trainer], [combiner]) are checked as ``tabletop run`` checks them, so every command that
+    reads a file judges it alike (``plan`` skips this: its start-up is the point)."""
     from tabletop.scenario import load_scene, resolve_scene_path
-    return load_scene(resolve_scene_path(path))
+
+    scene = load_scene(resolve_scene_path(path))
+    if whole:
+        from tabletop.run import RunOptions, check_run
+
+        check_run(scene, RunOptions())
+    return scene
 
 
 def _out(path: Path) -> Path:
@@ -48,8 +58,10 @@ def _out(path: Path) -> Path:
         parent = parent.parent
     if not parent.is_dir():
         raise InputError("--out", str(path), f"cannot be created: {parent} is not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError("--out", str(path), f"cannot be created: {parent} is not writable")
+    try:  # a real attempt, gone at once: os.access says yes to root, and /proc refuses even root
+        os.rmdir(tempfile.mkdtemp(prefix=".tabletop-out-", dir=parent))
+    except OSError as exc:
+        raise InputError("--out", str(path), f"cannot be created in {parent}: {exc.strerror or exc}") from None
     return path
 
 
@@ -96,17 +108,19 @@ def run(
     rerun: str = typer.Option("save", "--rerun", help=RERUN_HELP),
 ) -> None:
     """Run the closed loop on one scenario; write summary.json, learned.lp, run.rrd."""
-    from tabletop.run import RunOptions, run_to_dir
+    from tabletop.run import RunOptions, check_run, run_to_dir
 
     scene = _scene(scenario)
     if trainer is not None and trainer.lower() == "none":
         trainer = None
-    _warn_unheard_trainer(trainer, combiner, scene)
     options = RunOptions(seed=seed, physics=physics, trainer=trainer, combiner=combiner,
                          trainer_params=_parse_params(trainer_param, "--trainer-param"),
                          combiner_params=_parse_params(combiner_param, "--combiner-param"),
                          learn=learn, rerun=rerun)
-    summary = run_to_dir(scene, _out(out), options)
+    out = _out(out)
+    if check_run(scene, options)["trainer"] is None:  # bad input exits first, with its one line
+        _warn_unheard_trainer(trainer, combiner, scene)
+    summary = run_to_dir(scene, out, options)
     _print_summary(summary, out)
 
 
@@ -136,7 +150,7 @@ def execute(
     from kb.types import Action
     from tabletop.trace import execute_to_dir
 
-    scene = _scene(scenario)
+    scene = _scene(scenario, whole=True)
     parsed = []
     for i, text in enumerate(a for a in actions.split(";") if a.strip()):
         try:
@@ -160,7 +174,7 @@ def probe(
     """Find the truly forbidden puts over the scenario's [space] in physics; write truth.json."""
     from tabletop.probe import probe_to_dir
 
-    truth = probe_to_dir(_scene(scenario), _out(out), trials=trials, seed=seed)
+    truth = probe_to_dir(_scene(scenario, whole=True), _out(out), trials=trials, seed=seed)
     forbidden = sum(c["forbidden"] for c in truth["cells"])
     typer.echo(f"{forbidden} of {len(truth['cells'])} cells forbidden; wrote {out / 'truth.json'}")
 

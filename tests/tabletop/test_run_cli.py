@@ -180,6 +180,21 @@ def test_a_viewer_that_cannot_start_and_an_out_that_cannot_be_made_exit_2_with_n
         proc = tabletop(*command, "--out", str(blocker / "sub"))
         assert proc.returncode == 2, (command, proc.stderr)
         assert proc.stderr.strip() == f"error: --out: {blocker / 'sub'}: cannot be created: {blocker} is not a folder"
+        proc = tabletop(*command, "--out", "/proc/tabletop-out")  # refused even to root, whom os.access lets by
+        assert proc.returncode == 2 and proc.stderr.startswith("error: --out: /proc/tabletop-out: cannot be created")
+        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+
+
+def test_a_bad_value_exits_2_with_one_line_and_no_warning_before_it(tmp_path):
+    proc = tabletop("run", "seed-triangle", "--out", str(tmp_path / "o"), "--trainer", "bogus", "--rerun", "off")
+    assert proc.returncode == 2 and proc.stderr.startswith("error: --trainer: bogus")
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    scenario = tmp_path / "typo.toml"  # a table execute and probe do not use is still judged
+    scenario.write_text(resolve_scene_path("seed-triangle").read_text() + "\n[learning]\nepisodez = 3\n")
+    for command in (["execute", str(scenario), "--actions", "put(b3,b2)"], ["probe", str(scenario)]):
+        proc = tabletop(*command, "--out", str(tmp_path / "x"))
+        assert proc.returncode == 2 and "episodez" in proc.stderr, (command, proc.stderr)
+        assert len(proc.stderr.strip().splitlines()) == 1 and not (tmp_path / "x").exists()
 
 
 def test_a_trainer_named_with_a_combiner_that_ignores_feedback_is_warned_about(tmp_path):
