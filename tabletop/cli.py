@@ -47,21 +47,23 @@ def _scene(path: str, *, whole: bool = False):
 
 
 def _out(path: Path) -> Path:
-    """An output folder: refused (exit 2) when it exists and is not a folder, or cannot be made
-    (checked, not made: nothing is written before the rest of the input is judged)."""
+    """An output folder: refused (exit 2) when it exists and is not a folder, or when nothing can be
+    written in it or made where it would go (checked, not made: nothing is written before the rest
+    of the input is judged)."""
     if path.exists():
         if not path.is_dir():
             raise InputError("--out", str(path), "exists and is not a folder")
-        return path
-    parent = path.absolute().parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
-        raise InputError("--out", str(path), f"cannot be created: {parent} is not a folder")
+        where, problem = path, "is not writable"
+    else:
+        where, problem = path.absolute().parent, "cannot be created"
+        while not where.exists():
+            where = where.parent
+        if not where.is_dir():
+            raise InputError("--out", str(path), f"{problem}: {where} is not a folder")
     try:  # a real attempt, gone at once: os.access says yes to root, and /proc refuses even root
-        os.rmdir(tempfile.mkdtemp(prefix=".tabletop-out-", dir=parent))
+        os.rmdir(tempfile.mkdtemp(prefix=".tabletop-out-", dir=where))
     except OSError as exc:
-        raise InputError("--out", str(path), f"cannot be created in {parent}: {exc.strerror or exc}") from None
+        raise InputError("--out", str(path), f"{problem}: {where}: {exc.strerror or exc}") from None
     return path
 
 

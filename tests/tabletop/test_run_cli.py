@@ -180,9 +180,10 @@ def test_a_viewer_that_cannot_start_and_an_out_that_cannot_be_made_exit_2_with_n
         proc = tabletop(*command, "--out", str(blocker / "sub"))
         assert proc.returncode == 2, (command, proc.stderr)
         assert proc.stderr.strip() == f"error: --out: {blocker / 'sub'}: cannot be created: {blocker} is not a folder"
-        proc = tabletop(*command, "--out", "/proc/tabletop-out")  # refused even to root, whom os.access lets by
-        assert proc.returncode == 2 and proc.stderr.startswith("error: --out: /proc/tabletop-out: cannot be created")
-        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        for where, problem in (("/proc/tabletop-out", "cannot be created"), ("/proc", "is not writable")):
+            proc = tabletop(*command, "--out", where)  # refused even to root, whom os.access lets by
+            assert proc.returncode == 2 and proc.stderr.startswith(f"error: --out: {where}: {problem}: /proc: ")
+            assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
 
 
 def test_a_bad_value_exits_2_with_one_line_and_no_warning_before_it(tmp_path):
