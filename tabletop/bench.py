@@ -147,7 +147,7 @@ def _check_runs(specs: list[RunSpec], rerun: str) -> None:
 
     scenes: dict[str, Any] = {}
     checked: set[tuple[str, str]] = set()
-    unheard: dict[str, str] = {}
+    unheard: dict[str, Any] = {}  # condition name -> the condition whose trainer takes no part
     for spec in specs:
         key = (spec.scenario_path, spec.condition.name)
         if key in checked:
@@ -156,11 +156,11 @@ def _check_runs(specs: list[RunSpec], rerun: str) -> None:
         scene = scenes.setdefault(spec.scenario_path, load_scene(spec.scenario_path))
         ran = check_run(scene, run_options(spec, rerun))
         if spec.condition.trainer is not None and ran["trainer"] is None:
-            unheard[spec.condition.name] = spec.condition.trainer
-    for name, trainer in unheard.items():  # a grid of combiners x trainers crosses env-only with trainers
-        print(f"warning: condition {name}: trainer {trainer} takes no part: combiner "
-              f"{next(s.condition.combiner for s in specs if s.condition.name == name)} ignores feedback, "
-              f"so its runs repeat those without a trainer", file=sys.stderr)
+            unheard[spec.condition.name] = spec.condition
+    for name, condition in unheard.items():  # a grid of combiners x trainers crosses env-only with trainers
+        print(f"warning: condition {name}: trainer {condition.trainer} takes no part: combiner "
+              f"{condition.combiner} ignores feedback, so its runs repeat those without a trainer",
+              file=sys.stderr)
 
 
 def _run_timeout(suite: Suite, options: BenchOptions) -> float | None:
