@@ -46,6 +46,22 @@ class LearningConfig:
     """``cached`` (transition memory; only unseen transitions run in MuJoCo) or ``every-step``."""
     learn: str = "always"
     """``always`` (learn at least once) or ``after-failure`` (learn only when a plan fails)."""
+    learner: str = ""
+    """``relational`` (Q-values and outcomes kept by relational features, ``learner.relational``) or
+    ``tabular`` (the paper's Q-learning over concrete states, ``learner.qlearning``); unset (``""``):
+    relational, except with ``every-step`` physics, which is the tabular learner's mode (the paper as
+    written). Read it through ``learner_kind``."""
+    exploration: str = "focused"
+    """Relational learner: ``focused`` (explore the puts that test the explanations of observed
+    failures first, ``learner.exploration``) or ``epsilon`` (uniform)."""
+    physics_budget: int = 0
+    """MuJoCo puts learning may spend in a run (exploration and verification; plan executions are
+    not counted); once spent, learning stops and the rules learned so far are kept. 0: no limit."""
+
+    @property
+    def learner_kind(self) -> str:
+        """The learner that runs: ``relational`` or ``tabular``."""
+        return self.learner or ("tabular" if self.physics == "every-step" else "relational")
 
     def step_cap(self, n_blocks: int) -> int:
         return self.max_steps or 3 * n_blocks
@@ -56,7 +72,10 @@ class LearningConfig:
         return self.epsilon_start + frac * (self.epsilon_end - self.epsilon_start)
 
 
-_CHOICES = {"physics": ("cached", "every-step"), "learn": ("always", "after-failure")}
+LEARNERS = ("relational", "tabular")
+EXPLORATIONS = ("focused", "epsilon")
+_CHOICES = {"physics": ("cached", "every-step"), "learn": ("always", "after-failure"), "learner": LEARNERS,
+            "exploration": EXPLORATIONS}
 
 
 def learning_config(params: Mapping[str, Any], *, source: str = "[learning]", base: LearningConfig | None = None
@@ -83,6 +102,9 @@ def learning_config(params: Mapping[str, Any], *, source: str = "[learning]", ba
             raise InputError(source, key, "must not be negative")
         changes[key] = value
     config = replace(base, **changes)
+    if config.learner == "relational" and config.physics == "every-step":
+        raise InputError(source, "physics", "every-step physics is the tabular learner's mode (the relational "
+                                            "learner keeps outcomes by features): use learner = tabular")
     if not 0 < config.alpha <= 1 or not 0 <= config.gamma <= 1:
         raise InputError(source, "alpha/gamma", "alpha must be in (0, 1] and gamma in [0, 1]")
     if config.episodes < 1 or config.max_rounds < 1 or config.max_literals < 1:

@@ -18,6 +18,22 @@ FAILURE_REWARD = -100.0  # the environment's reward for a put without its intend
 UNATTEMPTED_RETRIES = 1  # cached mode: re-executions of a put whose outcome was no evidence
 
 
+class BudgetSpent(Exception):
+    """Learning wanted a MuJoCo put after the physics budget was spent."""
+
+
+@dataclass
+class PhysicsBudget:
+    """MuJoCo puts learning may spend (``limit`` 0: no limit); plan executions are not counted."""
+
+    limit: int = 0
+    spent: int = 0
+
+    @property
+    def reached(self) -> bool:
+        return bool(self.limit) and self.spent >= self.limit
+
+
 @dataclass
 class FeedbackHooks:
     """The trainer and the human-reward model of one scene (both from ``feedback``)."""
@@ -30,7 +46,7 @@ class FeedbackHooks:
 class Executor:
     def __init__(self, env: Environment, blocks: tuple[Block, ...], goal: Goal, memory: TransitionMemory,
                  *, mode: str = "cached", feedback: FeedbackHooks | None = None,
-                 observer: Observer | None = None) -> None:
+                 observer: Observer | None = None, budget: PhysicsBudget | None = None) -> None:
         if mode not in ("cached", "every-step"):
             raise ValueError(f"physics mode must be cached or every-step, not {mode!r}")
         self.env = env
@@ -40,6 +56,7 @@ class Executor:
         self.mode = mode
         self.feedback = feedback
         self.observer = observer or NullObserver()
+        self.budget = budget if budget is not None else PhysicsBudget()
         self.faults: list[str] = []
         self.physics_state: State | None = None   # where the physical blocks stand now
         # Configurations physics cannot hold (a block once balanced where it normally
@@ -74,8 +91,11 @@ class Executor:
             if self.physics_state != state:  # the layout itself did not hold: act from what is there
                 self._realised[state] = self.physics_state
                 return self.step(self.physics_state, action)
+        if self.budget.reached:
+            raise BudgetSpent
         try:
             outcome = self.env.execute(action)
+            self.budget.spent += 1
         except ValueError:  # impossible from the configuration physics really holds
             observed = Observed(state, FAILURE_REWARD, False, False, None, physical=False)
             self.memory.store(self.sig, state, action, observed)

@@ -141,7 +141,7 @@ def induce(candidates: Sequence[Cell], succeeded: Iterable[Cell], utility: Mappi
     options: list[tuple[Literal, ...]] = []
     for n in range(1, max_literals + 1):
         for combo in combinations(literals, n):
-            if _contradictory(combo):
+            if contradictory(combo):
                 continue
             if any(all(l.holds(s) for l in combo) for s in succeeded):
                 continue
@@ -168,7 +168,7 @@ def induce(candidates: Sequence[Cell], succeeded: Iterable[Cell], utility: Mappi
     return _drop_subsumed(chosen)
 
 
-def _contradictory(combo: Sequence[Literal]) -> bool:
+def contradictory(combo: Sequence[Literal]) -> bool:
     """True when the conjunction can hold on no cell (or repeats itself through a relation)."""
     for attr in ATTRS:
         xs = {l.value for l in combo if l.kind == "x" and l.attr == attr}

@@ -22,15 +22,19 @@ import numpy as np
 
 from kb.cells import forbidden_pairs
 from kb.errors import SolveTimeout
+from kb.features import put_features
 from kb.knowledge_base import KnowledgeBase
 from kb.rules import format_rules
 from kb.types import TABLE, Action, Block, Rule, State
 from learner.config import LearningConfig
-from learner.executor import Executor, FeedbackHooks
+from learner.executor import BudgetSpent, Executor, FeedbackHooks, PhysicsBudget
+from learner.exploration import Explorer
 from learner.induction import candidate_literals, induce
 from learner.memory import Observed, Signature, TransitionMemory, signature
+from learner.outcomes import OutcomeModel, failure_role
 from learner.protocol import Environment, NullObserver, Observer, SceneLike
 from learner.qlearning import Policy, learn_policy
+from learner.relational import RelationalSource, learn_relational
 from learner.utility import Cell, UtilityTable
 
 
@@ -51,6 +55,14 @@ class LoopResult:
     rounds: int = 0
     plans: list[list[str]] = field(default_factory=list)
     faults: list[str] = field(default_factory=list)   # solver timeouts, physics instabilities
+    learner: str = "relational"
+    physics_failures: int = 0          # physics trials whose put did not have its intended effect
+    learning_trials: int = 0           # physics trials spent by learning (what the budget bounds)
+    physics_budget: int = 0
+    physics_budget_reached: bool = False
+    predicted_puts: int = 0            # relational learner: puts answered by the outcome model
+    # (physics trials so far, the rules induction would give then), after each scene of learning
+    rule_history: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)
 
 
 class ClosedLoop:
@@ -60,9 +72,10 @@ class ClosedLoop:
     ``make_feedback(blocks)`` (optional) a trainer + human model for them;
     ``combiner`` (optional, default ``env-only``) mixes their feedback into learning: the
     trainer watches only when the combiner's ``uses_feedback`` is true;
-    ``learn`` learns one scene's policy, called as :func:`learner.qlearning.learn_policy`
-    (the default) is, and returns an object with its ``q``, ``episodes`` and
-    ``episode_rewards``.
+    ``config.learner_kind`` chooses the relational learner (:func:`learner.relational.learn_relational`)
+    or the tabular one (:func:`learner.qlearning.learn_policy`); ``learn`` plugs in another: it is
+    called as ``learn_policy`` is (concrete states, the tabular ``Executor``), returns an object with
+    its ``q``, ``episodes`` and ``episode_rewards``, and the result's ``learner`` reads ``custom``.
     """
 
     def __init__(self, scene: SceneLike, *, make_env: Callable[[tuple[Block, ...]], Environment],
@@ -70,7 +83,7 @@ class ClosedLoop:
                  rng: np.random.Generator | None = None,
                  make_feedback: Callable[[tuple[Block, ...]], FeedbackHooks] | None = None,
                  combiner=None, observer: Observer | None = None,
-                 learn: Callable[..., Policy] = learn_policy) -> None:
+                 learn: Callable[..., Policy] | None = None) -> None:
         self.scene = scene
         self.make_env = make_env
         self.known = tuple(known_rules)
@@ -78,9 +91,15 @@ class ClosedLoop:
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.make_feedback = make_feedback
         self.combiner = combiner
-        self.learn = learn
+        self.learn = learn or learn_policy
         self.observer = observer or NullObserver()
         self.memory = TransitionMemory()
+        self.relational = learn is None and self.config.learner_kind == "relational"
+        self._learner_name = "custom" if learn is not None else self.config.learner_kind
+        self.model = OutcomeModel(max_literals=self.config.max_literals, verify_trials=self.config.verify_trials)
+        self.explorer = Explorer(self.config.exploration, self.model)
+        self.budget = PhysicsBudget(self.config.physics_budget)
+        self._history: list[tuple[int, tuple[str, ...]]] = []
         self.utility = UtilityTable()
         self.learned: list[Rule] = []
         self._envs: dict[Signature, Environment] = {}
@@ -151,19 +170,40 @@ class ClosedLoop:
                 return cache[state]
 
             hooks = self._hooks(blocks)
-            executor = Executor(self._env(blocks), blocks, self.scene.goal, self.memory,
-                                mode=config.physics, feedback=hooks, observer=self.observer)
+            human = hooks.human if hooks else None
+            if self.relational:
+                executor = RelationalSource(self._env(blocks), blocks, self.scene.goal, self.memory, self.model,
+                                            self.budget, feedback=hooks, observer=self.observer)
+                policy = learn_relational(self.scene.initial, self.scene.goal, legal, executor, config, self.rng,
+                                          n_blocks=len(blocks), explorer=self.explorer, combiner=self.combiner,
+                                          human=human, on_episode=self._on_episode)
+            else:
+                executor = Executor(self._env(blocks), blocks, self.scene.goal, self.memory, mode=config.physics,
+                                    feedback=hooks, observer=self.observer, budget=self.budget)
+                policy = self.learn(self.scene.initial, self.scene.goal, legal, executor, config, self.rng,
+                                    n_blocks=len(blocks), combiner=self.combiner, human=human,
+                                    on_episode=self._on_episode)
             self._executors.append(executor)
-            policy = self.learn(self.scene.initial, self.scene.goal, legal, executor, config, self.rng,
-                                  n_blocks=len(blocks), combiner=self.combiner,
-                                  human=hooks.human if hooks else None, on_episode=self._on_episode)
             table.add_policy(policy.q, blocks)
             first = self._episode - policy.episodes
             self.observer.log_series("learning/curves/reward", range(first, self._episode),
                                      policy.episode_rewards)
+            self._history.append((self._physics_trials(), self._rules_now(table)))
+            if self.budget.reached:
+                break  # learning stops; the rules learned so far are kept
         self.utility.merge(table)
         self.observer.log_utility_table(self.utility.rows())
         self._induce(round_)
+
+    def _rules_now(self, table: UtilityTable) -> tuple[str, ...]:
+        """The rules induction would give from the evidence so far (no verification trials)."""
+        utility = UtilityTable()
+        utility.merge(self.utility)
+        utility.merge(table)
+        candidates, succeeding, failing = self._split_evidence(utility)
+        induced = induce(candidates, succeeding, utility.utility, failing, max_literals=self.config.max_literals)
+        rules = self._merge([r.rule(scenes=utility.scenes, round_=0) for r in induced])
+        return tuple(sorted(r.text for r in rules))
 
     def _induce(self, round_: int) -> None:
         """Candidates that physics confirmed -> general rules that contradict no observed success.
@@ -193,7 +233,7 @@ class ClosedLoop:
             kept.append(rule)
         return kept
 
-    def _split_evidence(self) -> tuple[list[Cell], list[Cell], dict[Cell, int]]:
+    def _split_evidence(self, utility: UtilityTable | None = None) -> tuple[list[Cell], list[Cell], dict[Cell, int]]:
         """(candidates, cells observed to succeed, failure counts of the cells observed to fail).
 
         A cell is observed to fail when most of its physics trials failed, and to succeed
@@ -202,7 +242,7 @@ class ClosedLoop:
         successes, failures = self._evidence()
         failing = {c: n for c, n in failures.items() if n > successes.get(c, 0)}
         succeeding = [c for c, n in successes.items() if n > 0 and c not in failing]
-        candidates = [c for c in self.utility.candidates(self.config.threshold) if c in failing]
+        candidates = [c for c in (utility or self.utility).candidates(self.config.threshold) if c in failing]
         return candidates, succeeding, failing
 
     def _verify_surprises(self) -> None:
@@ -223,27 +263,32 @@ class ClosedLoop:
             blockers = [c for c in succeeding if lit.holds(c)]
             if len(covered) >= 2 and 0 < len(blockers) <= max(1, len(covered) // 4):
                 suspects.update(blockers)
-        for (sig, state, action), record in list(self.memory.items()):
-            if action.target == TABLE or record.count == 0 or record.count >= trials:
+        if self.relational:
+            repeat = [((signature(ex[0]), ex[1], ex[2]), ev.count)
+                      for _features, ev in self.model.items() if (ex := ev.example) is not None]
+        else:
+            repeat = [(key, record.count) for key, record in self.memory.items()]
+        for (sig, state, action), count in repeat:
+            if action.target == TABLE or count == 0 or count >= trials:
                 continue  # count 0: never physically attempted, nothing to repeat
             blocks = tuple(Block(name, c, s, z) for name, c, s, z in sig)
             if Cell.of(action, {b.name: b for b in blocks}) not in suspects:
                 continue
             env = self._env(blocks)
-            for _ in range(trials - record.count):
-                if env.reset(state) != state:
+            for _ in range(trials - count):
+                if self.budget.reached or env.reset(state) != state:
                     break
                 try:
                     outcome = env.execute(action)
                 except ValueError:
                     break
-                self.memory.store(sig, state, action, Observed.from_outcome(outcome))
+                self.budget.spent += 1
+                self._store(blocks, state, action, Observed.from_outcome(outcome))
 
     # -- physics -----------------------------------------------------------------------------
     def _execute(self, plan: list[Action], kb: KnowledgeBase, result: LoopResult) -> bool:
         """Run a plan from the initial state in physics; stop at the first failure."""
         env = self._env(self.scene.blocks)
-        sig = signature(self.scene.blocks)
         state = env.reset(self.scene.initial)
         for i, action in enumerate(plan):
             self.observer.set_time(step=i)
@@ -256,7 +301,7 @@ class ClosedLoop:
                                         "observed": state.atoms(), "reason": str(exc)})
                 self.observer.log_failure(str(action), state.apply(action).atoms(), state.atoms(), action.block)
                 return False
-            self.memory.store(sig, state, action, Observed.from_outcome(outcome))
+            self._store(self.scene.blocks, state, action, Observed.from_outcome(outcome))
             if not outcome.succeeded:
                 failure = {"action": str(action), "expected": outcome.expected.atoms(),
                            "observed": outcome.state_after.atoms()}
@@ -289,6 +334,19 @@ class ClosedLoop:
             self._unproven = True  # goal_reachable stays true: nothing was proven
         return list(result.actions) if result.reachable else None
 
+    def _store(self, blocks: tuple[Block, ...], state: State, action: Action, observed: Observed) -> None:
+        """File a physics outcome outside learning (a plan's put, a verification trial)."""
+        self.memory.store(signature(blocks), state, action, observed)
+        if self.relational:
+            role = None if observed.succeeded else failure_role(state, action, observed.next_state)
+            features = put_features({b.name: b for b in blocks}, state, action, self.scene.goal)
+            self.model.record(features, succeeded=observed.succeeded, role=role, physical=observed.physical,
+                              reward=observed.reward, goal_reached=observed.goal_reached,
+                              example=(tuple(sorted(blocks)), state, action))
+
+    def _physics_trials(self) -> int:
+        return sum(env.physics_trials for env in self._envs.values())
+
     def _kb(self, blocks: tuple[Block, ...]) -> KnowledgeBase:
         return KnowledgeBase(blocks, list(self.known) + self.learned)
 
@@ -313,6 +371,8 @@ class ClosedLoop:
 
     def _evidence(self) -> tuple[dict[Cell, int], dict[Cell, int]]:
         """Observed successes and failures per cell, over every physics-executed put onto a block."""
+        if self.relational:
+            return self.model.cells()
         successes: dict[Cell, int] = {}
         failures: dict[Cell, int] = {}
         for (sig, _state, action), record in self.memory.items():
@@ -331,7 +391,14 @@ class ClosedLoop:
 
     def _finish(self, result: LoopResult) -> LoopResult:
         result.learned_rules = list(self.learned)
-        result.physics_trials = sum(env.physics_trials for env in self._envs.values())
+        result.physics_trials = self._physics_trials()
+        result.learner = self._learner_name
+        result.physics_failures = sum(record.failures for _key, record in self.memory.items())
+        result.learning_trials = self.budget.spent
+        result.physics_budget = self.budget.limit
+        result.physics_budget_reached = self.budget.reached
+        result.predicted_puts = sum(getattr(ex, "predicted", 0) for ex in self._executors)
+        result.rule_history = list(self._history)
         result.episodes = self._episode
         result.feedback_signals = sum(int(h.trainer.signals_given) for h in self._feedback.values())
         result.episode_rewards = list(self._rewards)

@@ -18,7 +18,7 @@ import numpy as np
 from feedback import make_combiner
 from kb.types import Action, Goal, State
 from learner.config import LearningConfig
-from learner.executor import Executor
+from learner.executor import BudgetSpent, Executor
 
 
 @dataclass
@@ -33,7 +33,7 @@ class Policy:
         return self.q.get(state, {}).get(action, 0.0)
 
 
-def _human_rows(human, state: State, actions: list[Action]) -> tuple[np.ndarray, np.ndarray]:
+def human_rows(human, state: State, actions: list[Action]) -> tuple[np.ndarray, np.ndarray]:
     """H-hat and Griffith's Delta for each action (zeros without a trainer)."""
     if human is None:
         zeros = np.zeros(len(actions))
@@ -52,42 +52,45 @@ def learn_policy(initial: State, goal: Goal, legal: Callable[[State], list[Actio
     combiner.start_learning()  # beta anneals within this run, as epsilon does
     policy = Policy()
     cap = config.step_cap(n_blocks)
-    for episode in range(config.episodes):
-        epsilon = config.epsilon(episode)
-        state = initial
-        executor.start_episode(initial)
-        total = 0.0
-        for _ in range(cap):
-            if goal.satisfied(state):
-                break
-            actions = legal(state)
-            if not actions:
-                break
-            q = np.array([policy.value(state, a) for a in actions])
-            h, delta = _human_rows(human, state, actions)
-            probs = combiner.action_probabilities(q, h, delta, epsilon)
-            action = actions[int(rng.choice(len(actions), p=probs))]
-            observed = executor.step(state, action)
-            reward = observed.reward
-            h_value = human.h(state, action) if human is not None else 0.0
-            target = combiner.target_reward(reward, h_value)
-            nxt = observed.next_state
-            if not observed.goal_reached:
-                next_actions = legal(nxt)
-                if next_actions:
-                    q_next = np.array([policy.value(nxt, a) for a in next_actions])
-                    q_next = combiner.bootstrap_values(q_next, _human_rows(human, nxt, next_actions)[0])
-                    target += config.gamma * float(np.max(q_next))
-            old = policy.value(state, action)
-            policy.q[state][action] = old + config.alpha * (target - old)
-            if not executor.replayed:  # one sample per put physics executed and the trainer could judge
-                combiner.observe(reward, h_value, human is not None and human.count(state, action) > 0)
-            total += reward
-            state = nxt
-        executor.end_episode()
-        combiner.end_episode()
-        policy.episode_rewards.append(total)
-        policy.episodes += 1
-        if on_episode is not None:
-            on_episode(episode, total)
+    try:  # a physics budget, once spent, ends learning with what it learned so far
+        for episode in range(config.episodes):
+            epsilon = config.epsilon(episode)
+            state = initial
+            executor.start_episode(initial)
+            total = 0.0
+            for _ in range(cap):
+                if goal.satisfied(state):
+                    break
+                actions = legal(state)
+                if not actions:
+                    break
+                q = np.array([policy.value(state, a) for a in actions])
+                h, delta = human_rows(human, state, actions)
+                probs = combiner.action_probabilities(q, h, delta, epsilon)
+                action = actions[int(rng.choice(len(actions), p=probs))]
+                observed = executor.step(state, action)
+                reward = observed.reward
+                h_value = human.h(state, action) if human is not None else 0.0
+                target = combiner.target_reward(reward, h_value)
+                nxt = observed.next_state
+                if not observed.goal_reached:
+                    next_actions = legal(nxt)
+                    if next_actions:
+                        q_next = np.array([policy.value(nxt, a) for a in next_actions])
+                        q_next = combiner.bootstrap_values(q_next, human_rows(human, nxt, next_actions)[0])
+                        target += config.gamma * float(np.max(q_next))
+                old = policy.value(state, action)
+                policy.q[state][action] = old + config.alpha * (target - old)
+                if not executor.replayed:  # one sample per put physics executed and the trainer could judge
+                    combiner.observe(reward, h_value, human is not None and human.count(state, action) > 0)
+                total += reward
+                state = nxt
+            executor.end_episode()
+            combiner.end_episode()
+            policy.episode_rewards.append(total)
+            policy.episodes += 1
+            if on_episode is not None:
+                on_episode(episode, total)
+    except BudgetSpent:
+        pass
     return policy

@@ -108,6 +108,11 @@ def run(
     learn: str | None = typer.Option(None, "--learn",
                                         help="always | after-failure (default: the scenario's [learning], else always)"),
     rerun: str = typer.Option("save", "--rerun", help=RERUN_HELP),
+    learner: str | None = typer.Option(None, "--learner",
+                                       help="relational | tabular (default: the scenario's [learning], else relational)"),
+    physics_budget: int | None = typer.Option(None, "--physics-budget",
+                                              help="MuJoCo puts learning may spend, then it stops (0: no limit; "
+                                                   "default: the scenario's [learning], else 0)"),
 ) -> None:
     """Run the closed loop on one scenario; write summary.json, learned.lp, run.rrd."""
     from tabletop.run import RunOptions, check_run, run_to_dir
@@ -118,7 +123,7 @@ def run(
     options = RunOptions(seed=seed, physics=physics, trainer=trainer, combiner=combiner,
                          trainer_params=_parse_params(trainer_param, "--trainer-param"),
                          combiner_params=_parse_params(combiner_param, "--combiner-param"),
-                         learn=learn, rerun=rerun)
+                         learn=learn, rerun=rerun, learner=learner, physics_budget=physics_budget)
     out = _out(out)
     if check_run(scene, options)["trainer"] is None:  # bad input exits first, with its one line
         _warn_unheard_trainer(trainer, combiner, scene)
@@ -224,8 +229,10 @@ def _print_summary(summary: dict, out: Path) -> None:
     else:
         final = "succeeded" if summary["final_plan_succeeded"] else "FAILED"
         typer.echo(f"final plan {' '.join(summary['final_plan']) or '(empty)'}: {final}")
-    typer.echo(f"rule F1 {summary['rule_f1']:.2f}  physics trials {summary['physics_trials']}  "
-               f"episodes {summary['episodes']}  {summary['wall_time_s']:.1f} s")
+    budget = "  (physics budget reached)" if summary.get("physics_budget_reached") else ""
+    typer.echo(f"rule F1 {summary['rule_f1']:.2f}  physics trials {summary['physics_trials']} "
+               f"({summary['physics_failures']} failed)  episodes {summary['episodes']}  "
+               f"{summary['wall_time_s']:.1f} s  [{summary['learner']} learner]{budget}")
     typer.echo(f"wrote {out}")
 
 

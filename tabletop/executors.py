@@ -205,7 +205,8 @@ def run_options(spec: RunSpec, rerun: str) -> RunOptions:
     c = spec.condition
     return RunOptions(seed=spec.seed, physics=c.physics, trainer=c.trainer, combiner=c.combiner,
                       trainer_params=_plain(c.trainer_params), combiner_params=_plain(c.combiner_params),
-                      learning_params=_plain(c.learning), learn=c.learn, rerun=rerun, probe_trials=c.probe_trials)
+                      learning_params=_plain(c.learning), learn=c.learn, rerun=rerun, probe_trials=c.probe_trials,
+                      learner=c.learner)
 
 
 def _plain(pairs: tuple[tuple[str, Any], ...]) -> dict[str, Any]:

@@ -38,6 +38,7 @@ METRICS: tuple[tuple[str, str, str], ...] = (
     ("first_plan_succeeded", "first plan ok", "rate"),
     ("final_plan_succeeded", "final plan ok", "rate"),
     ("physics_trials", "physics trials", "mean"),
+    ("physics_failures", "physics failures", "mean"),
     ("episodes", "episodes", "mean"),
     ("feedback_signals", "feedback signals", "mean"),
     ("wall_time_s", "wall time s", "mean"),

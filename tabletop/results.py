@@ -25,7 +25,7 @@ from tabletop.suite import RunSpec
 SUMMARY_FIELDS: tuple[str, ...] = (
     "scenario", "seed", "physics", "trainer", "combiner", "first_plan", "first_plan_succeeded", "failures",
     "learned_rules", "final_plan", "final_plan_succeeded", "goal_reachable", "rule_precision", "rule_recall",
-    "rule_f1", "physics_trials", "episodes", "feedback_signals", "wall_time_s",
+    "rule_f1", "physics_trials", "episodes", "feedback_signals", "wall_time_s", "learner", "physics_failures",
 )
 """The ``summary.json`` fields of CONTRACT section 4 (a failed run has them as null, except what ran)."""
 
@@ -125,10 +125,13 @@ PARQUET_COLUMNS: tuple[tuple[str, str], ...] = (
     ("learned_rules", "strs"), ("final_plan", "strs"), ("final_plan_succeeded", "bool"),
     ("goal_reachable", "bool"), ("rule_precision", "float"), ("rule_recall", "float"), ("rule_f1", "float"),
     ("physics_trials", "int"), ("episodes", "int"), ("feedback_signals", "int"), ("wall_time_s", "float"),
+    ("learner", "str"), ("physics_failures", "int"),
     # the extra fields of tabletop.run's summary (an ok run has them, a failed one has them as null)
     ("probe_time_s", "float"), ("rounds", "int"), ("faults", "strs"), ("plans", "json"),
     ("known_rules", "strs"), ("truly_forbidden_cells", "int"), ("cells", "int"),
     ("learning_curve", "floats"), ("learning_curve_episodes", "int"), ("utility_table", "json"),
+    ("exploration", "str"), ("learning_trials", "int"), ("physics_budget", "int"),
+    ("physics_budget_reached", "bool"), ("predicted_puts", "int"), ("trials_to_rules", "int"),
     ("run_dir", "str"),
 )
 """Every column of ``results.parquet`` and its kind, in order; the one list the schema is built from.

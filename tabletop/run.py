@@ -24,7 +24,7 @@ from kb.errors import InputError
 from kb.files import atomic_path, atomic_write_json
 from kb.rules import save_rule_file
 from kb.types import Block, Rule
-from learner.config import learning_config
+from learner.config import LEARNERS, learning_config
 from learner.executor import FeedbackHooks
 from learner.loop import ClosedLoop, LoopResult
 from tabletop.scenario import Scene
@@ -43,6 +43,8 @@ class RunOptions:
     learn: str | None = None          # always | after-failure; None: the scenario's, else always
     rerun: str = "save"               # off | save | spawn | connect
     probe_trials: int = 2             # physics trials per cell when scoring against the probe
+    learner: str | None = None        # relational | tabular; None: the scenario's [learning], else relational
+    physics_budget: int | None = None  # MuJoCo puts learning may spend (0: no limit); None: [learning]'s
 
 
 @dataclass
@@ -68,8 +70,16 @@ def _prepare(scene: Scene, options: RunOptions) -> _Prepared:
         raise InputError("--learn", options.learn, "must be always or after-failure")
     if options.rerun not in ("off", "save", "spawn", "connect"):
         raise InputError("--rerun", options.rerun, "must be off, save, spawn or connect")
+    if options.learner not in (None, *LEARNERS):
+        raise InputError("--learner", options.learner, f"must be {' or '.join(LEARNERS)}")
+    if options.physics_budget is not None and (isinstance(options.physics_budget, bool)
+                                               or not isinstance(options.physics_budget, int)
+                                               or options.physics_budget < 0):
+        raise InputError("--physics-budget", str(options.physics_budget), "must be a whole number >= 0 (0: no limit)")
     config = learning_config(scene.params.get("learning", {}), source=f"{scene.source}: learning")
-    chosen = {k: v for k, v in (("physics", options.physics), ("learn", options.learn)) if v is not None}
+    chosen = {k: v for k, v in (("physics", options.physics), ("learn", options.learn),
+                                ("learner", options.learner), ("physics_budget", options.physics_budget))
+              if v is not None}
     config = learning_config({**options.learning_params, **chosen}, source="learning options", base=config)
     combiner, preset, trainer_params = _feedback_params(scene, options)
     if trainer_params is not None:
@@ -160,7 +170,15 @@ def run_scene(scene: Scene, options: RunOptions, *, telemetry=None, prepared: _P
         "episodes": result.episodes,
         "feedback_signals": result.feedback_signals,
         "wall_time_s": round(time.perf_counter() - start, 3),
+        "learner": result.learner,
+        "physics_failures": result.physics_failures,
         "probe_time_s": round(probe_time, 3),
+        "exploration": config.exploration if config.learner_kind == "relational" else None,
+        "learning_trials": result.learning_trials,
+        "physics_budget": result.physics_budget,
+        "physics_budget_reached": result.physics_budget_reached,
+        "predicted_puts": result.predicted_puts,
+        "trials_to_rules": trials_to_rules(result.rule_history, f1, scene, truth),
         # extra fields
         "rounds": result.rounds,
         "faults": result.faults,
@@ -175,6 +193,20 @@ def run_scene(scene: Scene, options: RunOptions, *, telemetry=None, prepared: _P
         "utility_table": [[label, value] for label, value in result.utility_rows[:12]],
     }
     return RunResult(summary, result.learned_rules, result)
+
+
+def trials_to_rules(history: list[tuple[int, tuple[str, ...]]], final_f1: float, scene: Scene, truth: dict
+                    ) -> int | None:
+    """Physics trials until the rules induction would give (checked after each scene of learning)
+    first scored the run's final rule F1; None when learning never got there (or never ran)."""
+    scores: dict[tuple[str, ...], float] = {}
+    for trials, texts in history:
+        if texts not in scores:
+            rules = [Rule(t, origin="learned") for t in texts]
+            scores[texts] = score_rules(list(scene.known_rules) + rules, scene, truth)[2]
+        if scores[texts] >= final_f1:
+            return trials
+    return None
 
 
 def run_to_dir(scene: Scene, out: Path, options: RunOptions) -> dict[str, Any]:

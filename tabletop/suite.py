@@ -26,10 +26,11 @@ from tabletop.tomlfiles import bundled, read_toml, resolve
 
 _TOP_LEVEL = {"name", "description", "scenarios", "seeds", "defaults", "grid", "condition", "run_timeout_s"}
 _SCALARS: dict[str, tuple[type, ...]] = {"trainer": (str,), "combiner": (str,), "physics": (str,),
-                                         "learn": (str,), "probe_trials": (int,)}
+                                         "learn": (str,), "learner": (str,), "probe_trials": (int,)}
 _TABLES = ("learning", "trainer_params", "combiner_params")
 _CONDITION_KEYS = {"name", *_SCALARS, *_TABLES}
-_CHOICES = {"physics": ("cached", "every-step"), "learn": ("always", "after-failure")}
+_CHOICES = {"physics": ("cached", "every-step"), "learn": ("always", "after-failure"),
+            "learner": ("relational", "tabular")}
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.,=+-]*")
 NO_TRAINER = "none"
 """Spelling of "no trainer" in a suite (TOML has no null)."""
@@ -48,14 +49,18 @@ class Condition:
     learn: str | None = None     # None: the scenario's [learning] learn, else always
     probe_trials: int = 2
     learning: tuple[tuple[str, Any], ...] = ()
+    learner: str | None = None   # None: the scenario's [learning] learner, else relational
     trainer_params: tuple[tuple[str, Any], ...] = ()
     combiner_params: tuple[tuple[str, Any], ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         """The condition as the JSON object stored in each results line."""
-        return {"name": self.name, "trainer": self.trainer, "combiner": self.combiner, "physics": self.physics,
-                "learn": self.learn, "probe_trials": self.probe_trials, "learning": dict(self.learning),
-                "trainer_params": dict(self.trainer_params), "combiner_params": dict(self.combiner_params)}
+        out = {"name": self.name, "trainer": self.trainer, "combiner": self.combiner, "physics": self.physics,
+               "learn": self.learn, "probe_trials": self.probe_trials, "learning": dict(self.learning),
+               "trainer_params": dict(self.trainer_params), "combiner_params": dict(self.combiner_params)}
+        if self.learner is not None:  # only when chosen: the run ids of older sweeps stay as they were
+            out["learner"] = self.learner
+        return out
 
     def digest(self) -> str:
         """Six hex digits of the settings (not the name): a changed condition gets new run ids."""
@@ -312,7 +317,7 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
     if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
         raise fail(f"{where}.name", f"{name!r}: letters, digits and _ . , = + - only (it becomes a folder name)")
     return Condition(name=name, trainer=trainer, combiner=combiner, physics=raw.get("physics"),
-                     learn=raw.get("learn"), probe_trials=probe_trials,
+                     learn=raw.get("learn"), learner=raw.get("learner"), probe_trials=probe_trials,
                      learning=_frozen(tables["learning"]), trainer_params=_frozen(tables["trainer_params"]),
                      combiner_params=_frozen(tables["combiner_params"]))
 

@@ -116,7 +116,7 @@ def test_verification_repeats_a_surprising_success_and_skips_unattempted_puts():
     from learner.utility import Cell
 
     loop = ClosedLoop(SEED, make_env=lambda b: SymbolicEnv(b, SEED.goal, on_triangle),
-                      config=LearningConfig(verify_trials=3))
+                      config=LearningConfig(verify_trials=3, learner="tabular"))  # the concrete memory
     s0 = SEED.initial
     # two confirmed failures onto the red triangle, strongly negative in the utility table
     by = {b.name: b for b in SEED.blocks}

@@ -1,0 +1,69 @@
+"""How the relational learner explores: epsilon-greedy, or focused on the failures the KB must explain.
+
+``epsilon``: with probability epsilon a legal put chosen uniformly (the paper's scheme).
+
+``focused`` (after Lamanna et al. 2021, OLAM, and Lang, Toussaint & Kersting 2012): every
+put observed to fail has *explanations* (``OutcomeModel.explanations``), the shortest
+conjunctions of rule literals that describe it and no put observed to succeed, i.e. the
+rules induction could learn from it. An untried put that some explanations of a failure
+describe and others do not is *informative*: its outcome refutes some of them. When it
+explores, the focused learner picks among the legal puts that split the most
+explanations, and falls back to a uniform choice when none is legal in the state. Before
+any failure it explores as epsilon does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+import numpy as np
+
+from kb.features import PutFeatures
+from learner.outcomes import OutcomeModel, literals_of
+
+EXPLORATION_MODES = ("focused", "epsilon")
+
+
+class Explorer:
+    """Chooses the exploratory put; ``focused`` scores puts by the explanations they tell apart."""
+
+    def __init__(self, mode: str, model: OutcomeModel) -> None:
+        if mode not in EXPLORATION_MODES:
+            raise ValueError(f"exploration must be one of {', '.join(EXPLORATION_MODES)}, not {mode!r}")
+        self.mode = mode
+        self.model = model
+        self._version = -1
+        self._scores: dict[frozenset, int] = {}
+
+    def score(self, features: PutFeatures) -> int:
+        """How many explanations of observed failures an untried put onto a block splits: 0 for none.
+
+        A put that some explanations of a failure describe and others do not tells them apart;
+        one that all of them describe is certified to fail and needs no trial.
+        """
+        if features.target is None or self.model.evidence(features) is not None:
+            return 0
+        lits = literals_of(features)
+        if self._version != self.model.version:
+            self._version, self._scores = self.model.version, {}
+        if lits not in self._scores:
+            self._scores[lits] = self._score(lits)
+        return self._scores[lits]
+
+    def _score(self, lits: frozenset) -> int:
+        score = 0
+        for explained, _role, confirmed in self.model.explanations().values():
+            covering = sum(e <= lits for e in explained)
+            if 0 < covering < len(explained):
+                score += 2 * covering  # tells explanations apart
+            elif covering and not confirmed:
+                score += 1  # confirms them (or refutes all at once)
+        return score
+
+    def explore(self, features: Sequence[PutFeatures], rng: np.random.Generator) -> int:
+        """The index of the exploratory choice among the legal puts described by ``features``."""
+        if self.mode == "focused":
+            scores = np.array([self.score(f) for f in features])
+            if scores.max(initial=0) > 0:
+                best = np.flatnonzero(scores == scores.max())
+                return int(best[int(rng.integers(len(best)))])
+        return int(rng.integers(len(features)))

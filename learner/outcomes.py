@@ -1,0 +1,292 @@
+"""What physics did, remembered by relational features: the relational learner's outcome model.
+
+Every put that runs in MuJoCo is filed under its abstract transition
+(``kb.features.PutFeatures.key``: the moved block's and the target's attributes and the
+target's context). A later put with the same key, in any concrete state, is answered from
+this evidence instead of physics once the evidence is *settled*: every trial agreed, or
+``verify_trials`` trials have been made and the majority decides.
+
+A put with a key never tried is answered without physics only when the rule language
+itself settles it. Its literals are the rule language's (``learner.induction.Literal``: the
+attributes of X and Y and their relations) plus the target's support (table or block); a
+conjunction of at most ``max_literals`` of them is a rule the learner could induce.
+
+* *certified to succeed*: every conjunction that describes the put also describes a put
+  observed to succeed, so no rule the learner could induce forbids it without contradicting
+  an observation;
+* *certified to fail*: some put observed to fail has *explanations*, its shortest
+  conjunctions that describe no observed success (the most general rules induction could
+  learn from it), each of them is *confirmed* (it describes failed puts of two different
+  moved and two different target attribute combinations: one block's failures alone say
+  nothing about which of its attributes matter), and every one of them describes this put
+  too. Under the rule language's bias (the shortest consistent rule is the true
+  one), whichever rule explains that failure forbids this put as well.
+
+Everything else runs in physics: a put no observation settles, one that tells the
+explanations of a failure apart (``learner.exploration`` seeks those out), or one whose
+trials disagree. Predictions are never evidence: rule induction reads physics trials only.
+
+A failure is remembered by where the moved block ended, relative to the put (on the table,
+where the target stands, back where it was): that is what lets one failure be replayed in
+another state. A failure that moved other blocks too is not replayed; such puts always run
+in physics (cached per concrete state by the caller, as the tabular memory does).
+
+Rewards are learned too: the reward physics gave for each kind of outcome (failed,
+succeeded, reached the goal); a prediction whose reward was never observed runs in physics.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from functools import lru_cache
+from itertools import combinations
+
+from kb.features import PutFeatures
+from kb.types import TABLE, Action, State
+from learner.induction import Literal, candidate_literals, contradictory
+from learner.utility import Cell
+
+ROLES = ("table", "support", "origin")  # where a failed put can leave the moved block, relative to it
+
+
+@dataclass
+class Evidence:
+    """Physics trials of one abstract transition."""
+
+    successes: int = 0
+    failures: int = 0
+    unattempted: int = 0                              # outcomes that are no evidence (a MuJoCo fault)
+    roles: dict[str, int] = field(default_factory=dict)  # failures by where the block ended
+    example: tuple | None = None                      # (blocks signature, state, action): to repeat it
+
+    @property
+    def count(self) -> int:
+        return self.successes + self.failures
+
+    def settled(self, verify_trials: int) -> bool:
+        if self.count == 0:
+            return False
+        agree = self.successes == 0 or self.failures == 0
+        return (agree and None not in self.roles) or self.count >= verify_trials
+
+    @property
+    def succeeds(self) -> bool:
+        """The majority outcome (a tie counts as success, as the probe counts it)."""
+        return self.successes >= self.failures
+
+    @property
+    def role(self) -> str | None:
+        """Where failures leave the block, when they agree on one role."""
+        if len(self.roles) == 1:
+            return next(iter(self.roles))
+        return None
+
+
+@dataclass(frozen=True)
+class Prediction:
+    succeeded: bool
+    role: str | None   # for a failure: where the moved block ends
+    source: str        # "evidence" (this transition was tried) or "certified" (the rule language settles it)
+
+
+def failure_role(state: State, action: Action, after: State) -> str | None:
+    """Where a failed put left the moved block, as a role; None when it ended elsewhere or moved
+    other blocks (such an outcome cannot be carried to another state)."""
+    before, now = state.as_dict(), after.as_dict()
+    if any(now[b] != before[b] for b in before if b != action.block):
+        return None
+    ended = now[action.block]
+    if ended == TABLE:
+        return "table"
+    if action.target != TABLE and ended == before[action.target]:
+        return "support"
+    if ended == before[action.block]:
+        return "origin"
+    return None
+
+
+def apply_role(state: State, action: Action, role: str) -> State:
+    """The state a failed put leaves, from its role (see ``failure_role``)."""
+    where = {"table": TABLE, "origin": state.location(action.block),
+             "support": state.location(action.target) if action.target != TABLE else TABLE}[role]
+    return state.apply(Action(action.block, where))
+
+
+def cell_of(features: PutFeatures) -> Cell:
+    return Cell(features.moved, features.target)
+
+
+def literals_of(features: PutFeatures) -> frozenset:
+    """The literals true of a put: the rule language's over its cell, plus the target's support."""
+    support = None if features.target is None else ("table" if features.context.support == TABLE else "block")
+    return _literals(features.moved, features.target, support)
+
+
+@lru_cache(maxsize=65536)
+def _literals(moved, target, support: str | None) -> frozenset:
+    if target is None:
+        lits = {Literal("x", a, v) for a, v in zip(("color", "shape", "size"), moved)}
+        return frozenset(lits | {("target", "table")})
+    return frozenset([*candidate_literals([Cell(moved, target)]), ("support", support)])
+
+
+def _sized(literals: Iterable, n: int) -> Iterator[frozenset]:
+    for combo in combinations(sorted(literals, key=repr), n):
+        yield frozenset(combo)
+
+
+def conjunctions(literals: Iterable, max_literals: int) -> Iterator[frozenset]:
+    """Every conjunction of 1 to ``max_literals`` of ``literals``."""
+    literals = list(literals)
+    for n in range(1, max_literals + 1):
+        yield from _sized(literals, n)
+
+
+def _confirmed(explanation: frozenset, failed: list[tuple[frozenset, dict, Cell]]) -> bool:
+    """The explanation describes failed puts of two different moved and two different target
+    combinations: one block's failures alone say nothing about which of its attributes matter."""
+    cells = [cell for lits, _roles, cell in failed if explanation <= lits]
+    return any(a.moved != b.moved and a.target != b.target for a, b in combinations(cells, 2))
+
+
+def _contradicts(conjunction: frozenset) -> bool:
+    """A conjunction induction would never propose (``learner.induction.contradictory``)."""
+    return contradictory([lit for lit in conjunction if isinstance(lit, Literal)])
+
+
+class OutcomeModel:
+    """Evidence per abstract transition, the conjunctions observed to succeed, the learned rewards."""
+
+    def __init__(self, *, max_literals: int = 3, verify_trials: int = 3) -> None:
+        self.max_literals = max(1, int(max_literals))
+        self.verify_trials = max(1, int(verify_trials))
+        self._evidence: dict[tuple, Evidence] = {}
+        self._features: dict[tuple, PutFeatures] = {}
+        self._succeeded: set[frozenset] = set()    # conjunctions describing some observed success
+        self._certified: dict[frozenset, bool] = {}
+        self.rewards: dict[tuple[bool, bool], float] = {}  # (succeeded, goal reached) -> reward seen
+        # physics trials by the put's literals: successes, failures, failures by role, the cell
+        self._by_literals: dict[frozenset, tuple[int, int, dict[str, int], Cell]] = {}
+        self._successes_seen = 0  # changes whenever the evidence explanations read changes
+        self._explained: dict[frozenset, tuple[tuple[frozenset, ...], str]] = {}
+        self._explained_version = -1
+        self.version = 0  # grows with every change of the evidence
+
+    # -- asking ------------------------------------------------------------------------------
+    def predict(self, features: PutFeatures) -> Prediction | None:
+        """The outcome without physics, or None when physics must answer."""
+        evidence = self._evidence.get(features.key)
+        if evidence is not None and evidence.count:
+            if not evidence.settled(self.verify_trials):
+                return None
+            if evidence.succeeds:
+                return Prediction(True, None, "evidence")
+            role = evidence.role or max(evidence.roles, key=lambda r: (evidence.roles[r], str(r)), default=None)
+            return Prediction(False, role, "evidence") if role is not None else None
+        if self.certified(features):
+            return Prediction(True, None, "certified")
+        role = self.certified_failure(features)
+        return None if role is None else Prediction(False, role, "certified")
+
+    def certified(self, features: PutFeatures) -> bool:
+        """No conjunction describing the put is free of observed successes."""
+        lits = literals_of(features)
+        if self._certified.get(lits):
+            return True
+        ok = all(c in self._succeeded for c in conjunctions(lits, self.max_literals))
+        if ok:
+            self._certified[lits] = True  # successes only grow: once certified, always
+        return ok
+
+    def certified_failure(self, features: PutFeatures) -> str | None:
+        """Where the put leaves the block when every explanation of some observed failure covers it
+        (the role that failure's trials showed), else None."""
+        if features.target is None:
+            return None
+        lits = literals_of(features)
+        seen = self._by_literals.get(lits)
+        if seen is not None and seen[0] == 0 and seen[1] >= 1:  # the same literals failed in another context
+            return max(seen[2], key=lambda r: (seen[2][r], r)) if seen[2] else None
+        for explained, role, confirmed in self.explanations().values():
+            if confirmed and all(e <= lits for e in explained):
+                return role
+        return None
+
+    def explanations(self) -> dict[frozenset, tuple[tuple[frozenset, ...], str, bool]]:
+        """Every put observed to fail (its literals) -> its explanations, where it left the block,
+        and whether every explanation is confirmed by another observed failure.
+
+        A put's explanations are its shortest conjunctions of at most ``max_literals`` literals
+        that describe no observed success; none when every conjunction does (the failure is
+        then no rule's doing: contact noise, or a cause the language cannot say).
+        """
+        if self._explained_version == self._successes_seen:
+            return self._explained
+        failed = [(lits, roles, cell) for lits, (successes, failures, roles, cell) in self._by_literals.items()
+                  if failures > successes]
+        explained: dict[frozenset, tuple[tuple[frozenset, ...], str, bool]] = {}
+        for lits, roles, _cell in failed:
+            found: tuple[frozenset, ...] = ()
+            for n in range(1, self.max_literals + 1):
+                found = tuple(c for c in _sized(lits, n) if c not in self._succeeded and not _contradicts(c))
+                if found:
+                    break
+            confirmed = bool(found) and all(_confirmed(e, failed) for e in found)
+            role = max(roles, key=lambda r: (roles[r], r)) if roles else "table"
+            explained[lits] = (found, role, confirmed)
+        self._explained, self._explained_version = explained, self._successes_seen
+        return explained
+
+    def evidence(self, features: PutFeatures) -> Evidence | None:
+        return self._evidence.get(features.key)
+
+    # -- learning ----------------------------------------------------------------------------
+    def record(self, features: PutFeatures, *, succeeded: bool, role: str | None, physical: bool,
+               reward: float, goal_reached: bool, example: tuple | None = None) -> Evidence:
+        evidence = self._evidence.setdefault(features.key, Evidence())
+        self._features.setdefault(features.key, features)
+        if example is not None and evidence.example is None:
+            evidence.example = example
+        if not physical:
+            evidence.unattempted += 1
+            return evidence
+        self.rewards[(succeeded, goal_reached)] = float(reward)
+        lits = literals_of(features)
+        successes, failures, roles, _cell = self._by_literals.get(lits, (0, 0, {}, None))
+        if succeeded:
+            evidence.successes += 1
+            self._succeeded.update(conjunctions(lits, self.max_literals))
+            successes += 1
+        else:
+            evidence.failures += 1
+            evidence.roles[role] = evidence.roles.get(role, 0) + 1
+            failures += 1
+            if role is not None:
+                roles = {**roles, role: roles.get(role, 0) + 1}
+        if features.target is not None:
+            self._by_literals[lits] = (successes, failures, roles, cell_of(features))
+            self._successes_seen += 1
+        self.version += 1
+        return evidence
+
+    # -- what rule induction reads -----------------------------------------------------------
+    def cells(self) -> tuple[dict[Cell, int], dict[Cell, int]]:
+        """Observed successes and failures per cell, over every physics-executed put onto a block."""
+        successes: dict[Cell, int] = {}
+        failures: dict[Cell, int] = {}
+        for key, evidence in self._evidence.items():
+            features = self._features[key]
+            if features.target is None:
+                continue
+            cell = cell_of(features)
+            successes[cell] = successes.get(cell, 0) + evidence.successes
+            failures[cell] = failures.get(cell, 0) + evidence.failures
+        return successes, failures
+
+    def items(self) -> Iterator[tuple[PutFeatures, Evidence]]:
+        for key, evidence in self._evidence.items():
+            yield self._features[key], evidence
+
+    def __len__(self) -> int:
+        return len(self._evidence)

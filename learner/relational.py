@@ -1,0 +1,181 @@
+"""Relational Q-learning: states and puts described by the KB's relational features.
+
+The paper's learner (``learner.qlearning``) keys its Q-table and its transition memory by
+the whole concrete state, so at 8 blocks almost every step is a new MuJoCo put. Here, as
+relational RL does (Dzeroski, De Raedt & Driessens 2001; Sridharan, Devarakonda & Gupta
+2016), both are keyed by features:
+
+* the Q-function by ``(state shape, put features, the moved block's level)``: the state's
+  shape is its sorted tower heights plus, for ``tower``/``on`` goals, how many goal
+  relations hold; the put's features are ``kb.features.PutFeatures`` (moved and target
+  attributes, the target's support and level, whether the put builds the goal). One update
+  moves the value of every concrete put that shares them;
+* the outcomes by the abstract transition (``learner.outcomes.OutcomeModel``): a put runs in
+  MuJoCo only when its transition is new and the rule language cannot settle it, or its
+  trials disagree (``RelationalSource``).
+
+Actions are still only those the knowledge base allows, and Algorithm 1 still reads the
+learned policy: ``Policy.q`` holds, for every concrete state visited, the values of the
+legal puts whose features were updated, so ``UtilityTable.add_policy`` works unchanged.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+import numpy as np
+
+from feedback import make_combiner
+from kb.features import PutFeatures, StateView, put_features
+from kb.types import Action, Block, Goal, State
+from learner.config import LearningConfig
+from learner.executor import BudgetSpent, Executor, FeedbackHooks, PhysicsBudget
+from learner.exploration import Explorer
+from learner.memory import Observed, TransitionMemory
+from learner.outcomes import OutcomeModel, apply_role, failure_role
+from learner.protocol import Environment, Observer
+from learner.qlearning import Policy, human_rows
+
+
+class RelationalSource(Executor):
+    """Answers the learner's puts from the outcome model, and from MuJoCo only when it must.
+
+    An answer from the model is no physics trial and no trainer watches it (``replayed``).
+    Puts whose outcome cannot be carried to another state (a failure that moved other blocks)
+    fall back to the concrete per-state memory of the paper's ``cached`` mode.
+    """
+
+    def __init__(self, env: Environment, blocks: tuple[Block, ...], goal: Goal, memory: TransitionMemory,
+                 model: OutcomeModel, budget: PhysicsBudget, *, feedback: FeedbackHooks | None = None,
+                 observer: Observer | None = None) -> None:
+        super().__init__(env, blocks, goal, memory, mode="cached", feedback=feedback, observer=observer,
+                         budget=budget)
+        self.blocks = {b.name: b for b in blocks}
+        self.model = model
+        self.predicted = 0   # puts answered by the model
+
+    def features(self, state: State, action: Action) -> PutFeatures:
+        return put_features(self.blocks, state, action, self.goal)
+
+    def step(self, state: State, action: Action) -> Observed:
+        features = self.features(state, action)
+        prediction = self.model.predict(features)
+        if prediction is not None:
+            after = state.apply(action) if prediction.succeeded else apply_role(state, action, prediction.role)
+            reached = self.goal.satisfied(after)
+            reward = self.model.rewards.get((prediction.succeeded, reached))
+            if reward is not None:  # a reward never observed for such an outcome is no prediction
+                self.replayed = True
+                self.predicted += 1
+                return Observed(after, reward, prediction.succeeded, reached)
+        before = self.env.physics_trials
+        observed = super().step(state, action)  # the concrete memory, else MuJoCo (within the budget)
+        if self.env.physics_trials > before:
+            realised = self._realised.get(state, state)  # the layout physics really held
+            self.record(realised, action, observed, features if realised == state else None)
+        return observed
+
+    def record(self, state: State, action: Action, observed: Observed, features: PutFeatures | None = None) -> None:
+        """File one physics outcome under its abstract transition."""
+        features = features or self.features(state, action)
+        role = None if observed.succeeded else failure_role(state, action, observed.next_state)
+        self.model.record(features, succeeded=observed.succeeded, role=role, physical=observed.physical,
+                          reward=observed.reward, goal_reached=observed.goal_reached,
+                          example=(tuple(sorted(self.blocks.values())), state, action))
+
+DESCRIBED_STATES = 20000  # states whose put features one scene's learning keeps at once
+
+
+def state_shape(goal: Goal, state: State) -> tuple:
+    """The Q-function's view of a state: sorted tower heights, and the goal relations that hold."""
+    heights = tuple(sorted((len(t) for t in state.towers()), reverse=True))
+    if goal.kind == "stack_all":
+        return heights
+    have = state.as_dict()
+    return heights, sum(have.get(b) == loc for b, loc in goal.on_relations())
+
+
+def learn_relational(initial: State, goal: Goal, legal: Callable[[State], list[Action]], source: RelationalSource,
+                     config: LearningConfig, rng: np.random.Generator, *, n_blocks: int, explorer: Explorer,
+                     combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None) -> Policy:
+    """Q-learning over relational features for one scene; stops early, with what it learned so far,
+    when the physics budget runs out (``source.budget.reached``)."""
+    combiner = combiner if combiner is not None else make_combiner("env-only", {})
+    combiner.start_learning()
+    q: dict[tuple, float] = {}
+    visited: dict[State, None] = {}
+    cap = config.step_cap(n_blocks)
+    policy = Policy()
+
+    described: dict[State, tuple[list[tuple], list[PutFeatures]]] = {}
+
+    def describe(state: State, actions: list[Action]) -> tuple[list[tuple], list[PutFeatures]]:
+        """The Q keys and features of a state's legal puts (``legal`` gives the same list per state)."""
+        if state not in described:
+            if len(described) >= DESCRIBED_STATES:
+                described.clear()  # a bound on memory: states are described again when met again
+            view = StateView(source.blocks, state, goal)
+            shape = state_shape(goal, state)
+            features = [view.features(a) for a in actions]
+            described[state] = [(shape, f, view.levels[a.block]) for f, a in zip(features, actions)], features
+        return described[state]
+
+    try:
+        for episode in range(config.episodes):
+            epsilon = config.epsilon(episode)
+            state = initial
+            source.start_episode(initial)
+            total = 0.0
+            for _ in range(cap):
+                if goal.satisfied(state):
+                    break
+                actions = legal(state)
+                if not actions:
+                    break
+                visited[state] = None
+                keys, features = describe(state, actions)
+                values = np.array([q.get(k, 0.0) for k in keys])
+                h, delta = human_rows(human, state, actions)
+                if rng.random() < epsilon:  # explore: uniformly, or where the explanations are tested
+                    choice = explorer.explore(features, rng)
+                else:  # exploit, as the combiner mixes Q and the human model
+                    probs = combiner.action_probabilities(values, h, delta, 0.0)
+                    choice = int(rng.choice(len(actions), p=probs))
+                action, key = actions[choice], keys[choice]
+                observed = source.step(state, action)
+                reward = observed.reward
+                h_value = human.h(state, action) if human is not None else 0.0
+                target = combiner.target_reward(reward, h_value)
+                nxt = observed.next_state
+                if not observed.goal_reached:
+                    next_actions = legal(nxt)
+                    if next_actions:
+                        next_keys, _ = describe(nxt, next_actions)
+                        q_next = np.array([q.get(k, 0.0) for k in next_keys])
+                        q_next = combiner.bootstrap_values(q_next, human_rows(human, nxt, next_actions)[0])
+                        target += config.gamma * float(np.max(q_next))
+                old = q.get(key, 0.0)
+                q[key] = old + config.alpha * (target - old)
+                if not source.replayed:
+                    combiner.observe(reward, h_value, human is not None and human.count(state, action) > 0)
+                total += reward
+                state = nxt
+            source.end_episode()
+            combiner.end_episode()
+            policy.episode_rewards.append(total)
+            policy.episodes += 1
+            if on_episode is not None:
+                on_episode(episode, total)
+    except BudgetSpent:
+        pass
+    _concrete_rows(policy, visited, legal, describe, q)
+    return policy
+
+
+def _concrete_rows(policy: Policy, visited, legal, describe, q: dict[tuple, float]) -> None:
+    """Algorithm 1 reads a policy per concrete state: the learned values of each visited state's puts."""
+    for state in visited:
+        actions = legal(state)
+        keys, _ = describe(state, actions)
+        row = {a: q[k] for a, k in zip(actions, keys) if k in q}
+        if row:
+            policy.q[state] = row
