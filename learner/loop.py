@@ -100,6 +100,7 @@ class ClosedLoop:
         self.explorer = Explorer(self.config.exploration, self.model)
         self.budget = PhysicsBudget(self.config.physics_budget)
         self._history: list[tuple[int, tuple[str, ...]]] = []
+        self._candidates: set[Cell] = set()  # Algorithm 1's candidates of earlier rounds
         self.utility = UtilityTable()
         self.learned: list[Rule] = []
         self._envs: dict[Signature, Environment] = {}
@@ -214,6 +215,7 @@ class ClosedLoop:
         """
         self._verify_surprises()
         candidates, succeeding, failing = self._split_evidence()
+        self._candidates.update(candidates)
         induced = induce(candidates, succeeding, self.utility.utility, failing,
                          max_literals=self.config.max_literals)
         rules = [r.rule(scenes=self.utility.scenes, round_=round_) for r in induced]
@@ -242,7 +244,12 @@ class ClosedLoop:
         successes, failures = self._evidence()
         failing = {c: n for c, n in failures.items() if n > successes.get(c, 0)}
         succeeding = [c for c, n in successes.items() if n > 0 and c not in failing]
-        candidates = [c for c in (utility or self.utility).candidates(self.config.threshold) if c in failing]
+        ranked = (utility or self.utility).candidates(self.config.threshold)
+        # a cell once a candidate stays one while physics still sees it fail: the KB grows, as the paper
+        # merges learned rules into it (a put the KB forbids is no longer tried, so its utility stops
+        # growing, and a relative threshold would otherwise drop it once new failures rank lower)
+        candidates = [c for c in dict.fromkeys([*ranked, *sorted(self._candidates, key=Cell.sort_key)])
+                      if c in failing]
         return candidates, succeeding, failing
 
     def _verify_surprises(self) -> None:

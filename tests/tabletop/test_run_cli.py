@@ -75,8 +75,9 @@ def test_demo_summary_has_every_contract_field(demo):
     for key in ("scenario", "seed", "physics", "trainer", "combiner", "first_plan", "first_plan_succeeded",
                 "failures", "learned_rules", "final_plan", "final_plan_succeeded", "goal_reachable",
                 "rule_precision", "rule_recall", "rule_f1", "physics_trials", "episodes", "feedback_signals",
-                "wall_time_s"):
+                "wall_time_s", "learner", "physics_failures"):
         assert key in summary, key
+    assert summary["learner"] == "relational" and 0 < summary["physics_failures"] <= summary["physics_trials"]
 
 
 def test_learned_rules_load_again_with_kb(demo):
@@ -133,6 +134,41 @@ def test_bad_learning_parameter_exits_2(tmp_path):
     assert proc.stderr.startswith("error:") and "episodez" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert not out.exists() or not any(out.iterdir())
+
+
+@pytest.mark.parametrize("args, named", [
+    (["--learner", "deep"], "--learner"),
+    (["--physics-budget", "-3"], "--physics-budget"),
+    (["--physics", "every-step", "--learner", "relational"], "physics"),
+])
+def test_bad_learner_options_exit_2_naming_the_option(tmp_path, args, named):
+    out = tmp_path / "out"
+    proc = tabletop("run", "seed-triangle", "--out", str(out), "--rerun", "off", *args)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.startswith("error:") and named in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not out.exists() or not any(out.iterdir())
+
+
+@pytest.mark.parametrize("line, key", [('learner = "deep"', "learner"), ('exploration = "greedy"', "exploration"),
+                                       ("physics_budget = -1", "physics_budget"),
+                                       ('physics_budget = "9"', "physics_budget")])
+def test_bad_learner_keys_in_a_scenario_exit_2_naming_file_and_key(tmp_path, line, key):
+    scenario = tmp_path / "bad.toml"
+    scenario.write_text(resolve_scene_path("seed-triangle").read_text() + f"\n[learning]\n{line}\n")
+    proc = tabletop("run", str(scenario), "--out", str(tmp_path / "out"), "--rerun", "off")
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("error:") and key in proc.stderr and "bad.toml" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_tabular_learner_and_a_budget_from_the_command_line(tmp_path_factory):
+    tabular, _ = run_scenario(tmp_path_factory, "seed-triangle", "--learner", "tabular", "--rerun", "off")
+    assert tabular["learner"] == "tabular" and tabular["rule_f1"] == 1.0 and tabular["exploration"] is None
+    budget, _ = run_scenario(tmp_path_factory, "seed-triangle", "--physics-budget", "5", "--rerun", "off")
+    assert budget["learner"] == "relational" and budget["physics_budget_reached"] is True
+    assert budget["learning_trials"] == 5 and budget["physics_budget"] == 5
+    assert budget["physics_trials"] >= 5 + len(budget["first_plan"]) - 1  # plan puts are not counted in it
 
 
 def test_demo_recording_shows_plans_failure_rules_and_scene(demo):

@@ -1,0 +1,159 @@
+"""The relational learner against symbolic dynamics (no MuJoCo): features, outcome model, budget, exploration."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kb.cells import forbidden_pairs
+from kb.features import Context, put_features
+from kb.types import TABLE, Action, Block, Goal, Rule, State
+from learner.config import LearningConfig, learning_config
+from learner.loop import ClosedLoop
+from learner.outcomes import OutcomeModel, apply_role, failure_role
+from tests.learner.symbolic_env import SymbolicEnv
+from tests.learner.test_loop import SEED, TRIANGLE_RULE, Scene, Space, on_triangle
+
+COLORS, SHAPES, SIZES = ("red", "blue", "green", "yellow"), ("square", "rectangle", "triangle"), ("small", "medium", "large")
+HIDDEN = [Rule(TRIANGLE_RULE), Rule("-occurs(put(X,Y),I) :- block(X), block_color(X,red), block_color(Y,blue), step(I).")]
+
+
+def red_on_blue_or_triangle(moved, target):
+    return target.shape == "triangle" or (moved.color, target.color) == ("red", "blue")
+
+
+def wide_scene(n: int) -> Scene:
+    """n blocks over a 4 x 3 x 3 space: a red, a blue and a triangle first, then seeded draws."""
+    blocks = [Block("b1", "red", "square", "medium"), Block("b2", "blue", "rectangle", "large"),
+              Block("b3", "green", "triangle", "small")]
+    rng = np.random.default_rng(1)
+    while len(blocks) < n:
+        blocks.append(Block(f"b{len(blocks) + 1}", COLORS[rng.integers(4)], ("square", "rectangle")[rng.integers(2)],
+                            SIZES[rng.integers(3)]))
+    return Scene(blocks[:n], Space(COLORS, SHAPES, SIZES), first_plan=(Action("b1", "b2"),))
+
+
+def run(scene, fails, seed=0, **config):
+    loop = ClosedLoop(scene, make_env=lambda blocks: SymbolicEnv(blocks, scene.goal, fails),
+                      config=LearningConfig(**config), rng=np.random.default_rng(seed))
+    return loop.run()
+
+
+def f1(rules) -> float:
+    combos = [{"color": c, "shape": s, "size": z} for c in COLORS for s in SHAPES for z in SIZES]
+    truth, got = forbidden_pairs(HIDDEN, combos), forbidden_pairs(rules, combos) if rules else set()
+    tp = len(truth & got)
+    return 2 * tp / (len(truth) + len(got))
+
+
+def test_features_describe_the_target_context():
+    blocks = {b.name: b for b in SEED.blocks}
+    state = State.from_mapping({"b1": "table", "b2": "b1", "b3": "table"})
+    onto = put_features(blocks, state, Action("b3", "b2"), Goal("stack_all"))
+    assert onto.moved == ("blue", "rectangle", "medium") and onto.target == ("red", "triangle", "medium")
+    assert onto.context == Context(("red", "square", "medium"), 2) and onto.goal_support
+    table = put_features(blocks, state, Action("b2", TABLE), Goal("stack_all"))
+    assert table.target is None and table.context == Context(None, 0) and not table.goal_support
+
+
+def test_a_failure_is_carried_to_another_state_by_its_role():
+    before = State.from_mapping({"b1": "table", "b2": "table", "b3": "b1"})
+    put = Action("b3", "b2")
+    assert failure_role(before, put, before) == "origin"  # it stayed on b1
+    assert failure_role(before, put, before.apply(Action("b3", TABLE))) == "table"
+    assert failure_role(before, put, before.apply(Action("b1", "b2"))) is None  # another block moved
+    elsewhere = State.from_mapping({"b1": "b3", "b2": "table", "b3": "table"})  # another state, same put
+    assert apply_role(elsewhere, Action("b2", "b1"), "support") == elsewhere.apply(Action("b2", "b3"))
+
+
+def test_the_model_certifies_only_what_the_rule_language_settles():
+    blocks = {b.name: b for b in wide_scene(6).blocks}
+    model = OutcomeModel(max_literals=1)
+    state = State.all_on_table(blocks)
+    goal = Goal("stack_all")
+    # with one-literal rules: b4 onto b1 is settled once every literal of it was seen to succeed
+    target = put_features(blocks, state, Action("b4", "b1"), goal)
+    assert model.predict(target) is None
+    for action in (Action("b2", "b1"), Action("b4", "b5"), Action("b4", "b6")):
+        f = put_features(blocks, state, action, goal)
+        model.record(f, succeeded=True, role=None, physical=True, reward=-1.0, goal_reached=False)
+    missing = [lit for lit in __import__("learner.outcomes", fromlist=["literals_of"]).literals_of(target)
+               if frozenset([lit]) not in model._succeeded]
+    assert (model.predict(target) is None) == bool(missing)
+
+
+def test_relational_learns_both_rules_with_far_fewer_trials_than_tabular():
+    scene = wide_scene(6)
+    relational = run(scene, red_on_blue_or_triangle, learner="relational")
+    tabular = run(scene, red_on_blue_or_triangle, learner="tabular")
+    assert tabular.learner == "tabular" and relational.learner == "relational"
+    assert f1(tabular.learned_rules) == 1.0
+    assert f1(relational.learned_rules) == 1.0
+    assert relational.final_plan_succeeded
+    assert relational.physics_trials * 50 <= tabular.physics_trials  # 194 against 33,353 when written
+    assert relational.predicted_puts > relational.physics_trials  # most puts answered without physics
+    assert 0 < relational.physics_failures < relational.physics_trials
+
+
+def test_the_seed_scene_reproduces_the_paper_under_the_relational_learner():
+    result = run(SEED, on_triangle)
+    assert result.learner == "relational"
+    assert not result.first_plan_succeeded and result.failures[0]["action"] == "put(b3,b2)"
+    assert [r.text for r in result.learned_rules] == [TRIANGLE_RULE]
+    assert result.final_plan_succeeded and result.final_plan[-1].startswith("put(b2,")
+
+
+def test_same_seed_same_result():
+    a, b = run(wide_scene(4), red_on_blue_or_triangle, seed=5), run(wide_scene(4), red_on_blue_or_triangle, seed=5)
+    assert a.episode_rewards == b.episode_rewards and a.physics_trials == b.physics_trials
+    assert [r.text for r in a.learned_rules] == [r.text for r in b.learned_rules]
+    assert a.rule_history == b.rule_history
+
+
+@pytest.mark.parametrize("learner", ["relational", "tabular"])
+@pytest.mark.parametrize("budget", [1, 7, 25])
+def test_the_physics_budget_is_honoured_to_the_put(learner, budget):
+    result = run(wide_scene(5), red_on_blue_or_triangle, learner=learner, physics_budget=budget)
+    assert result.physics_budget_reached and result.learning_trials == budget
+    plan_puts = result.physics_trials - result.learning_trials
+    assert 0 < plan_puts <= sum(len(p) for p in result.plans)  # plan executions still ran, outside it
+
+
+def test_an_unreached_budget_is_reported_so():
+    result = run(SEED, on_triangle, physics_budget=10_000)
+    assert not result.physics_budget_reached and 0 < result.learning_trials < 10_000
+
+
+@pytest.mark.xfail(strict=True, reason="issue 12 target not met yet: focused exploration is no better than "
+                                       "epsilon here (see the session note); strict, so it fails once it is")
+def test_focused_exploration_reaches_the_rules_in_fewer_trials_than_epsilon():
+    """Over seeds, focused reaches the final rules' F1 no later than epsilon, and earlier on average."""
+    scene = wide_scene(6)
+    reached = {}
+    for mode in ("focused", "epsilon"):
+        trials = []
+        for seed in range(3):
+            result = run(scene, red_on_blue_or_triangle, seed=seed, exploration=mode, episodes=150, variations=4)
+            final = f1(result.learned_rules)
+            trials.append(next(t for t, texts in result.rule_history if f1([Rule(x) for x in texts]) >= final))
+        reached[mode] = trials
+    assert np.mean(reached["focused"]) < np.mean(reached["epsilon"]), reached
+
+
+@pytest.mark.parametrize("key, value", [("learner", "deep"), ("exploration", "greedy"), ("physics_budget", -1),
+                                        ("physics_budget", 2.5), ("physics_budget", "10"), ("learner", 1)])
+def test_bad_new_learning_values_are_refused_naming_the_key(key, value):
+    from kb.errors import InputError
+
+    with pytest.raises(InputError) as info:
+        learning_config({key: value}, source="s.toml: learning")
+    assert info.value.where == key and info.value.source == "s.toml: learning"
+
+
+def test_every_step_physics_runs_the_tabular_learner_unless_relational_is_asked_for():
+    from kb.errors import InputError
+
+    assert learning_config({"physics": "every-step"}).learner_kind == "tabular"
+    assert learning_config({}).learner_kind == "relational"
+    with pytest.raises(InputError):
+        learning_config({"physics": "every-step", "learner": "relational"})
