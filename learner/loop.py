@@ -185,7 +185,7 @@ class ClosedLoop:
                                     n_blocks=len(blocks), combiner=self.combiner, human=human,
                                     on_episode=self._on_episode)
             self._executors.append(executor)
-            table.add_policy(policy.q, blocks)
+            table.add_policy(policy.q, blocks, per_state=self.relational)
             first = self._episode - policy.episodes
             self.observer.log_series("learning/curves/reward", range(first, self._episode),
                                      policy.episode_rewards)

@@ -16,10 +16,10 @@ conjunction of at most ``max_literals`` of them is a rule the learner could indu
   an observation;
 * *certified to fail*: some put observed to fail has *explanations*, its shortest
   conjunctions that describe no observed success (the most general rules induction could
-  learn from it), each of them is *confirmed* (it describes failed puts of two different
-  moved and two different target attribute combinations: one block's failures alone say
-  nothing about which of its attributes matter), and every one of them describes this put
-  too. Under the rule language's bias (the shortest consistent rule is the true
+  learn from it), each of them is *confirmed* (for every attribute of X and Y it leaves
+  free, the failed puts it alone explains show two different values: one block's failures
+  say nothing about which of its attributes matter, nor do failures another rule explains
+  as well), and every one of them describes this put too. Under the rule language's bias (the shortest consistent rule is the true
   one), whichever rule explains that failure forbids this put as well.
 
 Everything else runs in physics: a put no observation settles, one that tells the
@@ -143,11 +143,33 @@ def conjunctions(literals: Iterable, max_literals: int) -> Iterator[frozenset]:
         yield from _sized(literals, n)
 
 
-def _confirmed(explanation: frozenset, failed: list[tuple[frozenset, dict, Cell]]) -> bool:
-    """The explanation describes failed puts of two different moved and two different target
-    combinations: one block's failures alone say nothing about which of its attributes matter."""
-    cells = [cell for lits, _roles, cell in failed if explanation <= lits]
-    return any(a.moved != b.moved and a.target != b.target for a, b in combinations(cells, 2))
+_SLOTS = tuple((side, i) for side in ("x", "y") for i in range(3))  # (moved or target, attribute index)
+_ATTR_INDEX = {"color": 0, "shape": 1, "size": 2}
+
+
+def _slot_value(cell: Cell, slot: tuple[str, int]) -> str:
+    side, i = slot
+    return (cell.moved if side == "x" else cell.target)[i]
+
+
+def _confirmed(explanation: frozenset, cells: list[Cell], domains: dict[tuple[str, int], set[str]]) -> bool:
+    """Whether failures show the explanation generalising over every attribute it leaves free.
+
+    ``cells`` are the failed puts that this explanation alone explains (their only shortest
+    explanation: a failure that another rule explains as well says nothing for this one). For
+    each attribute of X or Y that the explanation does not mention (a relation such as ``same
+    colour`` mentions that attribute of both), they must show two different values of it (or
+    every value physics has shown of it, when fewer): one block's failures alone say nothing
+    about which of its attributes matter, and two failures of red blocks on blue ones do not
+    make "nothing red can be moved" a rule.
+    """
+    mentioned: set[tuple[str, int]] = set()
+    for lit in explanation:
+        if isinstance(lit, Literal):
+            i = _ATTR_INDEX[lit.attr]
+            mentioned.update([(lit.kind, i)] if lit.kind in ("x", "y") else [("x", i), ("y", i)])
+    return all(len({_slot_value(c, slot) for c in cells}) >= min(2, len(domains[slot]))
+               for slot in _SLOTS if slot not in mentioned)
 
 
 def _contradicts(conjunction: frozenset) -> bool:
@@ -168,6 +190,7 @@ class OutcomeModel:
         self.rewards: dict[tuple[bool, bool], float] = {}  # (succeeded, goal reached) -> reward seen
         # physics trials by the put's literals: successes, failures, failures by role, the cell
         self._by_literals: dict[frozenset, tuple[int, int, dict[str, int], Cell]] = {}
+        self._domains: dict[tuple[str, int], set[str]] = {slot: set() for slot in _SLOTS}  # values physics showed
         self._successes_seen = 0  # changes whenever the evidence explanations read changes
         self._explained: dict[frozenset, tuple[tuple[frozenset, ...], str]] = {}
         self._explained_version = -1
@@ -225,14 +248,23 @@ class OutcomeModel:
             return self._explained
         failed = [(lits, roles, cell) for lits, (successes, failures, roles, cell) in self._by_literals.items()
                   if failures > successes]
-        explained: dict[frozenset, tuple[tuple[frozenset, ...], str, bool]] = {}
-        for lits, roles, _cell in failed:
+        shortest: dict[frozenset, tuple[frozenset, ...]] = {}
+        for lits, _roles, _cell in failed:
             found: tuple[frozenset, ...] = ()
             for n in range(1, self.max_literals + 1):
                 found = tuple(c for c in _sized(lits, n) if c not in self._succeeded and not _contradicts(c))
                 if found:
                     break
-            confirmed = bool(found) and all(_confirmed(e, failed) for e in found)
+            shortest[lits] = found
+        # the failures each explanation alone explains (no other shortest explanation competes)
+        alone: dict[frozenset, list[Cell]] = {}
+        for lits, _roles, cell in failed:
+            if len(shortest[lits]) == 1:
+                alone.setdefault(shortest[lits][0], []).append(cell)
+        explained: dict[frozenset, tuple[tuple[frozenset, ...], str, bool]] = {}
+        for lits, roles, _cell in failed:
+            found = shortest[lits]
+            confirmed = bool(found) and all(_confirmed(e, alone.get(e, []), self._domains) for e in found)
             role = max(roles, key=lambda r: (roles[r], r)) if roles else "table"
             explained[lits] = (found, role, confirmed)
         self._explained, self._explained_version = explained, self._successes_seen
@@ -265,7 +297,10 @@ class OutcomeModel:
             if role is not None:
                 roles = {**roles, role: roles.get(role, 0) + 1}
         if features.target is not None:
-            self._by_literals[lits] = (successes, failures, roles, cell_of(features))
+            cell = cell_of(features)
+            self._by_literals[lits] = (successes, failures, roles, cell)
+            for slot in _SLOTS:
+                self._domains[slot].add(_slot_value(cell, slot))
             self._successes_seen += 1
         self.version += 1
         return evidence

@@ -9,7 +9,11 @@ relational RL does (Dzeroski, De Raedt & Driessens 2001; Sridharan, Devarakonda 
   shape is its sorted tower heights plus, for ``tower``/``on`` goals, how many goal
   relations hold; the put's features are ``kb.features.PutFeatures`` (moved and target
   attributes, the target's support and level, whether the put builds the goal). One update
-  moves the value of every concrete put that shares them;
+  moves the value of every concrete put that shares them. The step size is
+  ``max(alpha, 1/n)`` for a key's n-th update (a sample average until it reaches alpha):
+  shared keys are met at very different rates, and with the paper's alpha = 0.01 a put
+  met once would stay near 0 while a common one reaches -100, so Algorithm 1 would only
+  ever see the commonest failure as a state's worst action;
 * the outcomes by the abstract transition (``learner.outcomes.OutcomeModel``): a put runs in
   MuJoCo only when its transition is new and the rule language cannot settle it, or its
   trials disagree (``RelationalSource``).
@@ -102,6 +106,7 @@ def learn_relational(initial: State, goal: Goal, legal: Callable[[State], list[A
     combiner = combiner if combiner is not None else make_combiner("env-only", {})
     combiner.start_learning()
     q: dict[tuple, float] = {}
+    visits: dict[tuple, int] = {}  # updates per key: the step size is max(alpha, 1/n)
     visited: dict[State, None] = {}
     cap = config.step_cap(n_blocks)
     policy = Policy()
@@ -154,7 +159,8 @@ def learn_relational(initial: State, goal: Goal, legal: Callable[[State], list[A
                         q_next = combiner.bootstrap_values(q_next, human_rows(human, nxt, next_actions)[0])
                         target += config.gamma * float(np.max(q_next))
                 old = q.get(key, 0.0)
-                q[key] = old + config.alpha * (target - old)
+                n = visits[key] = visits.get(key, 0) + 1
+                q[key] = old + max(config.alpha, 1.0 / n) * (target - old)
                 if not source.replayed:
                     combiner.observe(reward, h_value, human is not None and human.count(state, action) > 0)
                 total += reward

@@ -67,28 +67,44 @@ class UtilityTable:
     def __init__(self) -> None:
         self.utility: dict[Cell, float] = defaultdict(float)
         self.scenes = 0
+        self.per_state = False  # whether scenes added per-state means (see add_policy)
 
-    def add_policy(self, q_values: Mapping[State, Mapping[Action, float]], blocks: Iterable[Block]) -> None:
-        """Algorithm 1's inner loop for one scene's learned Q-table."""
+    def add_policy(self, q_values: Mapping[State, Mapping[Action, float]], blocks: Iterable[Block], *,
+                   per_state: bool = False) -> None:
+        """Algorithm 1's inner loop for one scene's learned Q-table.
+
+        ``per_state``: the scene adds each cell's mean over the states whose row holds it (in
+        [-1, 1]) instead of its sum. The relational learner's policy has a row for every state it
+        visited (its values generalise), so sums grow with how often a cell was met, and a relative
+        threshold would then see only the most common cells.
+        """
         by_name = {b.name: b for b in blocks}
+        sums: dict[Cell, float] = defaultdict(float)
+        rows: dict[Cell, int] = defaultdict(int)
         for row in q_values.values():
             if len(row) < 2:
                 continue
+            for action in row:
+                rows[Cell.of(action, by_name)] += 1
             high, low = max(row.values()), min(row.values())
             if high == low:
                 continue  # no preference learned in this state
             best = [a for a, v in row.items() if v == high]
             worst = [a for a, v in row.items() if v == low]
             for action in best:  # tied actions share the state's +1 (and -1): no bias by name
-                self.utility[Cell.of(action, by_name)] += 1.0 / len(best)
+                sums[Cell.of(action, by_name)] += 1.0 / len(best)
             for action in worst:
-                self.utility[Cell.of(action, by_name)] -= 1.0 / len(worst)
+                sums[Cell.of(action, by_name)] -= 1.0 / len(worst)
+        for cell, value in sums.items():
+            self.utility[cell] += value / rows[cell] if per_state else value
+        self.per_state = self.per_state or per_state
         self.scenes += 1
 
     def merge(self, other: UtilityTable) -> None:
         for cell, value in other.utility.items():
             self.utility[cell] += value
         self.scenes += other.scenes
+        self.per_state = self.per_state or other.per_state
 
     def candidates(self, threshold: float) -> list[Cell]:
         """Rows onto a block with utility <= -threshold x the largest absolute utility of such rows.
@@ -96,8 +112,15 @@ class UtilityTable:
         Puts onto the table are left out of the scale: they are the worst action in
         every state where nothing fails (they undo progress), so they would drown
         the rows that matter for executability.
+
+        A table of per-state means (the relational learner's) takes every negative row onto a
+        block: a state has one worst action, so where a third of the puts fail each failing
+        cell is the worst in only a few of its states, and its mean is small but negative,
+        while a put that succeeds is never a state's worst while a failing one is legal.
         """
         rows = {c: v for c, v in self.utility.items() if c.target is not None}
+        if self.per_state:
+            return sorted((c for c, v in rows.items() if v < 0), key=Cell.sort_key)
         scale = max((abs(v) for v in rows.values()), default=0.0)
         if scale == 0:
             return []
