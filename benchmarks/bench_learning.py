@@ -41,7 +41,10 @@ def main() -> None:
         rows = {}
         for mode in ("every-step", "cached"):
             start = time.perf_counter()
-            run = run_scene(scene, RunOptions(seed=args.seed, physics=mode, rerun="off", learning_params=params))
+            # both modes are the tabular learner's (the relational one keeps outcomes by features;
+            # benchmarks/bench_scale.py compares it)
+            run = run_scene(scene, RunOptions(seed=args.seed, physics=mode, rerun="off", learning_params=params,
+                                              learner="tabular"))
             wall = time.perf_counter() - start
             s = run.summary
             rows[mode] = s

@@ -14,7 +14,9 @@ conjunction of at most ``max_literals`` of them is a rule the learner could indu
 * *certified to succeed*: every conjunction that describes the put also describes a put
   observed to succeed, so no rule the learner could induce forbids it without contradicting
   an observation;
-* *certified to fail*: some put observed to fail has *explanations*, its shortest
+* *certified to fail*: the same literals failed in another context (a failure carries over
+  the target's support attributes and level until a success there says otherwise); or some
+  put observed to fail has *explanations*, its shortest
   conjunctions that describe no observed success (the most general rules induction could
   learn from it), each of them is *confirmed* (for every attribute of X and Y it leaves
   free, the failed puts it alone explains show two different values: one block's failures
