@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import lru_cache
 
 from kb.types import TABLE, Action, Block, Goal, State
 
@@ -72,8 +73,10 @@ def level(state: State, location: str) -> int:
 class StateView:
     """What the features of every put in one state read, computed once per state."""
 
-    def __init__(self, blocks: Mapping[str, Block], state: State, goal: Goal | None) -> None:
-        self.blocks, self.state, self.goal = blocks, state, goal
+    def __init__(self, blocks: Mapping[str, Block | Attrs], state: State, goal: Goal | None) -> None:
+        # attributes by name: pass them as tuples (``attributes(blocks)``) to share them between states
+        self.attrs = blocks if all(isinstance(b, tuple) for b in blocks.values()) else attributes(blocks)
+        self.state, self.goal = state, goal
         self.on = state.as_dict()
         self.levels: dict[str, int] = {}
         towers = state.towers()
@@ -102,12 +105,22 @@ class StateView:
         return True
 
     def features(self, action: Action) -> PutFeatures:
-        moved = attrs(self.blocks[action.block])
+        moved = self.attrs[action.block]
         if action.target == TABLE:
-            return PutFeatures(moved, None, Context(None, 0), self.goal_support(action))
+            return PutFeatures(moved, None, _context(None, 0), self.goal_support(action))
         below = self.on[action.target]
-        context = Context(TABLE if below == TABLE else attrs(self.blocks[below]), self.levels[action.target])
-        return PutFeatures(moved, attrs(self.blocks[action.target]), context, self.goal_support(action))
+        context = _context(TABLE if below == TABLE else self.attrs[below], self.levels[action.target])
+        return PutFeatures(moved, self.attrs[action.target], context, self.goal_support(action))
+
+
+@lru_cache(maxsize=4096)
+def _context(support: Attrs | str | None, level: int) -> Context:
+    return Context(support, level)  # one object per distinct context, shared by every put that has it
+
+
+def attributes(blocks: Mapping[str, Block]) -> dict[str, Attrs]:
+    """Each block's attribute tuple, by name."""
+    return {name: attrs(block) for name, block in blocks.items()}
 
 
 def put_features(blocks: Mapping[str, Block], state: State, action: Action, goal: Goal | None = None

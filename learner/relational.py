@@ -29,7 +29,7 @@ from collections.abc import Callable
 import numpy as np
 
 from feedback import make_combiner
-from kb.features import PutFeatures, StateView, put_features
+from kb.features import PutFeatures, StateView, attributes, put_features
 from kb.types import Action, Block, Goal, State
 from learner.config import LearningConfig
 from learner.executor import BudgetSpent, Executor, FeedbackHooks, PhysicsBudget
@@ -54,6 +54,7 @@ class RelationalSource(Executor):
         super().__init__(env, blocks, goal, memory, mode="cached", feedback=feedback, observer=observer,
                          budget=budget)
         self.blocks = {b.name: b for b in blocks}
+        self.attributes = attributes(self.blocks)  # shared by the features of every state
         self.model = model
         self.predicted = 0   # puts answered by the model
 
@@ -86,7 +87,7 @@ class RelationalSource(Executor):
                           reward=observed.reward, goal_reached=observed.goal_reached,
                           example=(tuple(sorted(self.blocks.values())), state, action))
 
-DESCRIBED_STATES = 20000  # states whose put features one scene's learning keeps at once
+DESCRIBED_STATES = 4000  # states whose put features one scene's learning keeps at once
 
 
 def state_shape(goal: Goal, state: State) -> tuple:
@@ -118,7 +119,7 @@ def learn_relational(initial: State, goal: Goal, legal: Callable[[State], list[A
         if state not in described:
             if len(described) >= DESCRIBED_STATES:
                 described.clear()  # a bound on memory: states are described again when met again
-            view = StateView(source.blocks, state, goal)
+            view = StateView(source.attributes, state, goal)
             shape = state_shape(goal, state)
             features = [view.features(a) for a in actions]
             described[state] = [(shape, f, view.levels[a.block]) for f, a in zip(features, actions)], features
