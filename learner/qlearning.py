@@ -1,17 +1,23 @@
-"""Tabular Q-learning over the actions the knowledge base allows (paper, section 3.3).
+"""Q-learning over the actions the knowledge base allows (paper, section 3.3).
 
 States are block configurations, actions the puts that ``KnowledgeBase.legal_actions``
 allows in them; an episode runs from the scene's initial state to the goal or
 the step cap. Exploration is epsilon-greedy with a linear decay
 (``LearningConfig.epsilon``); with a combiner, action choice and the learning
 target mix in the human-reward model as the combiner says.
+
+``q_learning`` is the loop both learners share; what the values are keyed by, how a put
+is chosen and how a value is updated is its ``Values``. ``TabularValues`` is the paper's
+table over concrete states (``learn_policy``); ``learner.relational`` keys them by
+relational features.
 """
 
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -33,6 +39,46 @@ class Policy:
         return self.q.get(state, {}).get(action, 0.0)
 
 
+class Values(Protocol):
+    """What a Q-learner keeps: values of puts, how it chooses and updates them."""
+
+    def row(self, state: State, actions: list[Action]) -> np.ndarray:
+        """The values of ``actions`` in ``state``."""
+
+    def choose(self, state: State, actions: list[Action], q: np.ndarray, h: np.ndarray, delta: np.ndarray,
+               epsilon: float, combiner, rng: np.random.Generator) -> int:
+        """The index of the put to take."""
+
+    def update(self, state: State, action: Action, target: float) -> None:
+        """Move the value of the put towards ``target``."""
+
+    def table(self) -> Mapping[State, Mapping[Action, float]]:
+        """State -> put -> value, for Algorithm 1 (the states the learner visited)."""
+
+
+class TabularValues:
+    """The paper's Q-table: one value per concrete state and put, step size ``alpha``; the
+    combiner's behaviour policy explores (epsilon-greedy on its mix of Q and H)."""
+
+    def __init__(self, alpha: float) -> None:
+        self.alpha = alpha
+        self.q: dict[State, dict[Action, float]] = defaultdict(dict)
+
+    def row(self, state: State, actions: list[Action]) -> np.ndarray:
+        values = self.q.get(state, {})
+        return np.array([values.get(a, 0.0) for a in actions])
+
+    def choose(self, state, actions, q, h, delta, epsilon, combiner, rng) -> int:
+        return int(rng.choice(len(actions), p=combiner.action_probabilities(q, h, delta, epsilon)))
+
+    def update(self, state: State, action: Action, target: float) -> None:
+        old = self.q.get(state, {}).get(action, 0.0)
+        self.q[state][action] = old + self.alpha * (target - old)
+
+    def table(self) -> Mapping[State, Mapping[Action, float]]:
+        return self.q
+
+
 def human_rows(human, state: State, actions: list[Action]) -> tuple[np.ndarray, np.ndarray]:
     """H-hat and Griffith's Delta for each action (zeros without a trainer)."""
     if human is None:
@@ -44,15 +90,27 @@ def human_rows(human, state: State, actions: list[Action]) -> tuple[np.ndarray, 
 def learn_policy(initial: State, goal: Goal, legal: Callable[[State], list[Action]], executor: Executor,
                  config: LearningConfig, rng: np.random.Generator, *, n_blocks: int,
                  combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None) -> Policy:
-    """Q-learning for one scene. ``legal`` gives the KB-allowed puts in a state (cache it).
+    """Tabular Q-learning for one scene. ``legal`` gives the KB-allowed puts in a state (cache it).
 
     ``combiner`` defaults to ``env-only`` (epsilon-greedy on Q, the environment's reward).
+    """
+    return q_learning(initial, goal, legal, executor, config, rng, TabularValues(config.alpha), n_blocks=n_blocks,
+                      combiner=combiner, human=human, on_episode=on_episode)
+
+
+def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]], executor: Executor,
+               config: LearningConfig, rng: np.random.Generator, values: Values, *, n_blocks: int,
+               combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None) -> Policy:
+    """Episodes of Q-learning for one scene, the values kept by ``values``.
+
+    A physics budget, once spent (``BudgetSpent`` from the executor), ends learning with what
+    it learned so far.
     """
     combiner = combiner if combiner is not None else make_combiner("env-only", {})
     combiner.start_learning()  # beta anneals within this run, as epsilon does
     policy = Policy()
     cap = config.step_cap(n_blocks)
-    try:  # a physics budget, once spent, ends learning with what it learned so far
+    try:
         for episode in range(config.episodes):
             epsilon = config.epsilon(episode)
             state = initial
@@ -64,10 +122,9 @@ def learn_policy(initial: State, goal: Goal, legal: Callable[[State], list[Actio
                 actions = legal(state)
                 if not actions:
                     break
-                q = np.array([policy.value(state, a) for a in actions])
+                q = values.row(state, actions)
                 h, delta = human_rows(human, state, actions)
-                probs = combiner.action_probabilities(q, h, delta, epsilon)
-                action = actions[int(rng.choice(len(actions), p=probs))]
+                action = actions[values.choose(state, actions, q, h, delta, epsilon, combiner, rng)]
                 observed = executor.step(state, action)
                 reward = observed.reward
                 h_value = human.h(state, action) if human is not None else 0.0
@@ -76,11 +133,10 @@ def learn_policy(initial: State, goal: Goal, legal: Callable[[State], list[Actio
                 if not observed.goal_reached:
                     next_actions = legal(nxt)
                     if next_actions:
-                        q_next = np.array([policy.value(nxt, a) for a in next_actions])
-                        q_next = combiner.bootstrap_values(q_next, human_rows(human, nxt, next_actions)[0])
+                        q_next = combiner.bootstrap_values(values.row(nxt, next_actions),
+                                                           human_rows(human, nxt, next_actions)[0])
                         target += config.gamma * float(np.max(q_next))
-                old = policy.value(state, action)
-                policy.q[state][action] = old + config.alpha * (target - old)
+                values.update(state, action, target)
                 if not executor.replayed:  # one sample per put physics executed and the trainer could judge
                     combiner.observe(reward, h_value, human is not None and human.count(state, action) > 0)
                 total += reward
@@ -93,4 +149,5 @@ def learn_policy(initial: State, goal: Goal, legal: Callable[[State], list[Actio
                 on_episode(episode, total)
     except BudgetSpent:
         pass
+    policy.q = values.table()
     return policy

@@ -26,18 +26,18 @@ legal puts whose features were updated, so ``UtilityTable.add_policy`` works unc
 from __future__ import annotations
 
 from collections.abc import Callable
+
 import numpy as np
 
-from feedback import make_combiner
 from kb.features import PutFeatures, StateView, attributes, put_features
 from kb.types import Action, Block, Goal, State
 from learner.config import LearningConfig
-from learner.executor import BudgetSpent, Executor, FeedbackHooks, PhysicsBudget
+from learner.executor import Executor, FeedbackHooks, PhysicsBudget
 from learner.exploration import Explorer
 from learner.memory import Observed, TransitionMemory
 from learner.outcomes import OutcomeModel, apply_role, failure_role
 from learner.protocol import Environment, Observer
-from learner.qlearning import Policy, human_rows
+from learner.qlearning import Policy, q_learning
 
 
 class RelationalSource(Executor):
@@ -104,85 +104,62 @@ def learn_relational(initial: State, goal: Goal, legal: Callable[[State], list[A
                      combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None) -> Policy:
     """Q-learning over relational features for one scene; stops early, with what it learned so far,
     when the physics budget runs out (``source.budget.reached``)."""
-    combiner = combiner if combiner is not None else make_combiner("env-only", {})
-    combiner.start_learning()
-    q: dict[tuple, float] = {}
-    visits: dict[tuple, int] = {}  # updates per key: the step size is max(alpha, 1/n)
-    visited: dict[State, None] = {}
-    cap = config.step_cap(n_blocks)
-    policy = Policy()
+    values = RelationalValues(source, goal, legal, explorer, config.alpha)
+    return q_learning(initial, goal, legal, source, config, rng, values, n_blocks=n_blocks, combiner=combiner,
+                      human=human, on_episode=on_episode)
 
-    described: dict[State, tuple[list[tuple], list[PutFeatures]]] = {}
 
-    def describe(state: State, actions: list[Action]) -> tuple[list[tuple], list[PutFeatures]]:
-        """The Q keys and features of a state's legal puts (``legal`` gives the same list per state)."""
-        if state not in described:
-            if len(described) >= DESCRIBED_STATES:
-                described.clear()  # a bound on memory: states are described again when met again
-            view = StateView(source.attributes, state, goal)
-            shape = state_shape(goal, state)
+class RelationalValues:
+    """Q-values keyed by ``(state shape, put features, the moved block's level)``.
+
+    The step size is ``max(alpha, 1/n)`` for a key's n-th update. Exploring (probability
+    epsilon), the ``Explorer`` picks the put; exploiting, the combiner does (its own epsilon 0).
+    """
+
+    def __init__(self, source: RelationalSource, goal: Goal, legal: Callable[[State], list[Action]],
+                 explorer: Explorer, alpha: float) -> None:
+        self.source, self.goal, self.legal, self.explorer, self.alpha = source, goal, legal, explorer, alpha
+        self.q: dict[tuple, float] = {}
+        self.visits: dict[tuple, int] = {}
+        self.visited: dict[State, None] = {}  # the states a put was chosen in, for Algorithm 1
+        self._described: dict[State, tuple[list[tuple], list[PutFeatures], dict[Action, tuple]]] = {}
+
+    def describe(self, state: State, actions: list[Action]) -> tuple[list[tuple], list[PutFeatures], dict]:
+        """The Q keys and features of a state's legal puts, and each put's key (``legal`` gives the
+        same list per state)."""
+        if state not in self._described:
+            if len(self._described) >= DESCRIBED_STATES:
+                self._described.clear()  # a bound on memory: states are described again when met again
+            view = StateView(self.source.attributes, state, self.goal)
+            shape = state_shape(self.goal, state)
             features = [view.features(a) for a in actions]
-            described[state] = [(shape, f, view.levels[a.block]) for f, a in zip(features, actions)], features
-        return described[state]
+            keys = [(shape, f, view.levels[a.block]) for f, a in zip(features, actions)]
+            self._described[state] = keys, features, dict(zip(actions, keys))
+        return self._described[state]
 
-    try:
-        for episode in range(config.episodes):
-            epsilon = config.epsilon(episode)
-            state = initial
-            source.start_episode(initial)
-            total = 0.0
-            for _ in range(cap):
-                if goal.satisfied(state):
-                    break
-                actions = legal(state)
-                if not actions:
-                    break
-                visited[state] = None
-                keys, features = describe(state, actions)
-                values = np.array([q.get(k, 0.0) for k in keys])
-                h, delta = human_rows(human, state, actions)
-                if rng.random() < epsilon:  # explore: uniformly, or where the explanations are tested
-                    choice = explorer.explore(features, rng)
-                else:  # exploit, as the combiner mixes Q and the human model
-                    probs = combiner.action_probabilities(values, h, delta, 0.0)
-                    choice = int(rng.choice(len(actions), p=probs))
-                action, key = actions[choice], keys[choice]
-                observed = source.step(state, action)
-                reward = observed.reward
-                h_value = human.h(state, action) if human is not None else 0.0
-                target = combiner.target_reward(reward, h_value)
-                nxt = observed.next_state
-                if not observed.goal_reached:
-                    next_actions = legal(nxt)
-                    if next_actions:
-                        next_keys, _ = describe(nxt, next_actions)
-                        q_next = np.array([q.get(k, 0.0) for k in next_keys])
-                        q_next = combiner.bootstrap_values(q_next, human_rows(human, nxt, next_actions)[0])
-                        target += config.gamma * float(np.max(q_next))
-                old = q.get(key, 0.0)
-                n = visits[key] = visits.get(key, 0) + 1
-                q[key] = old + max(config.alpha, 1.0 / n) * (target - old)
-                if not source.replayed:
-                    combiner.observe(reward, h_value, human is not None and human.count(state, action) > 0)
-                total += reward
-                state = nxt
-            source.end_episode()
-            combiner.end_episode()
-            policy.episode_rewards.append(total)
-            policy.episodes += 1
-            if on_episode is not None:
-                on_episode(episode, total)
-    except BudgetSpent:
-        pass
-    _concrete_rows(policy, visited, legal, describe, q)
-    return policy
+    def row(self, state: State, actions: list[Action]) -> np.ndarray:
+        keys = self.describe(state, actions)[0]
+        return np.array([self.q.get(k, 0.0) for k in keys])
 
+    def choose(self, state, actions, q, h, delta, epsilon, combiner, rng) -> int:
+        self.visited[state] = None
+        if rng.random() < epsilon:  # explore: uniformly, or where the explanations are tested
+            return self.explorer.explore(self.describe(state, actions)[1], rng)
+        return int(rng.choice(len(actions), p=combiner.action_probabilities(q, h, delta, 0.0)))
 
-def _concrete_rows(policy: Policy, visited, legal, describe, q: dict[tuple, float]) -> None:
-    """Algorithm 1 reads a policy per concrete state: the learned values of each visited state's puts."""
-    for state in visited:
-        actions = legal(state)
-        keys, _ = describe(state, actions)
-        row = {a: q[k] for a, k in zip(actions, keys) if k in q}
-        if row:
-            policy.q[state] = row
+    def update(self, state: State, action: Action, target: float) -> None:
+        key = self.describe(state, self.legal(state))[2][action]
+        old = self.q.get(key, 0.0)
+        n = self.visits[key] = self.visits.get(key, 0) + 1
+        self.q[key] = old + max(self.alpha, 1.0 / n) * (target - old)
+
+    def table(self) -> dict[State, dict[Action, float]]:
+        """Algorithm 1 reads a policy per concrete state: the learned values of each visited state's puts."""
+        rows: dict[State, dict[Action, float]] = {}
+        for state in self.visited:
+            actions = self.legal(state)
+            keys = self.describe(state, actions)[0]
+            row = {a: self.q[k] for a, k in zip(actions, keys) if k in self.q}
+            if row:
+                rows[state] = row
+        return rows
