@@ -34,10 +34,6 @@ group of columns per condition (medians over seeds; "plan" counts the seeds whos
 succeeded), then the issue's targets beside the figures. Every run's folder (summary.json,
 learned.lp, run.log) is kept under ``OUT/runs/``; ``OUT/results.jsonl`` has one line per run.
 
-A ``tabletop`` without ``--learner`` (before issue 12's CLI) is detected from ``tabletop run
---help`` (``--no-learner-flag`` forces it): then neither ``--learner`` nor ``exploration`` is
-passed, the three conditions run the same learner, and the script says so.
-
     .venv/bin/python benchmarks/bench_scale.py [--sizes 3,4,6,8,10] [--seeds 1] [--jobs 1]
         [--tabular-cap-s 300] [--timeout-s 1800] [--out DIR] [--scene-seed 0]
         [--physics-budget N] [--learning-param KEY=VALUE ...]
@@ -197,14 +193,13 @@ class Setup:
     out: Path
     scene_seed: int
     timeout_s: float
-    new_cli: bool
     physics_budget: int | None
     learning: dict[str, object]
 
 
 def scene_file(setup: Setup, condition: str, n: int) -> Path:
     learning = dict(setup.learning)
-    if setup.new_cli and condition.startswith("relational-"):
+    if condition.startswith("relational-"):
         learning["exploration"] = condition.removeprefix("relational-")
     path = setup.out / "scenes" / f"bench-scale-{n}-{condition}.toml"
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -217,9 +212,8 @@ def do_run(setup: Setup, condition: str, n: int, seed: int) -> Run:
     run_dir = setup.out / "runs" / condition / f"n{n:02d}" / f"s{seed}"
     (run_dir / "summary.json").unlink(missing_ok=True)  # an older sweep's summary would mislead
     cmd = [setup.tabletop, "run", str(scene_file(setup, condition, n)), "--out", str(run_dir),
-           "--seed", str(seed), "--rerun", "off", "--physics", "cached"]
-    if setup.new_cli:
-        cmd += ["--learner", "tabular" if condition == "tabular" else "relational"]
+           "--seed", str(seed), "--rerun", "off", "--physics", "cached",
+           "--learner", "tabular" if condition == "tabular" else "relational"]
     if setup.physics_budget is not None:
         cmd += ["--physics-budget", str(setup.physics_budget)]
     rc, run.proc_wall_s, run.peak_mb = run_child(cmd, run_dir, setup.timeout_s)
@@ -233,7 +227,7 @@ def do_run(setup: Setup, condition: str, n: int, seed: int) -> Run:
             run.summary = json.loads((run_dir / "summary.json").read_text())
         except (OSError, ValueError) as exc:
             run.status, run.error = "failed (no summary)", str(exc)
-    if run.status == "ok" and setup.new_cli:
+    if run.status == "ok":
         want = "tabular" if condition == "tabular" else "relational"
         if run.summary.get("learner", want) != want:
             run.error = f"summary says learner {run.summary.get('learner')!r}, asked for {want!r}"
@@ -375,7 +369,6 @@ def main() -> int:
     parser.add_argument("--learning-param", action="append", default=[], metavar="KEY=VALUE",
                         help="written into every scene's [learning] table (e.g. episodes=100)")
     parser.add_argument("--tabletop", default=None, help="the tabletop command (default: beside this python)")
-    parser.add_argument("--no-learner-flag", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
 
     try:
@@ -398,11 +391,6 @@ def main() -> int:
         tabletop = args.tabletop or str(Path(sys.executable).with_name("tabletop"))
         if not (Path(tabletop).is_file() or shutil.which(tabletop)):
             raise BadOption(f"--tabletop: {tabletop} not found")
-        helptext = subprocess.run([tabletop, "run", "--help"], capture_output=True, text=True,
-                                  env={**os.environ, "COLUMNS": "200"}).stdout
-        new_cli = "--learner" in helptext and not args.no_learner_flag
-        if args.physics_budget is not None and "--physics-budget" not in helptext:
-            raise BadOption("--physics-budget: this tabletop run has no --physics-budget option")
         out = args.out or Path(tempfile.mkdtemp(prefix="bench_scale."))
         if out.exists() and not out.is_dir():
             raise BadOption(f"--out: {out} is not a folder")
@@ -413,13 +401,10 @@ def main() -> int:
         return 2
 
     out.mkdir(parents=True, exist_ok=True)
-    setup = Setup(tabletop, out, args.scene_seed, args.timeout_s, new_cli, args.physics_budget, learning)
+    setup = Setup(tabletop, out, args.scene_seed, args.timeout_s, args.physics_budget, learning)
     print(f"sizes {','.join(map(str, sizes))}; seeds 0..{args.seeds - 1}; jobs {args.jobs}; "
           f"tabular cap {args.tabular_cap_s:g} s (process wall time of the previous size); "
           f"timeout {args.timeout_s:g} s; runs in {out}")
-    if not new_cli:
-        print("note: `tabletop run` has no --learner here (or --no-learner-flag): neither --learner nor "
-              "[learning] exploration is passed, so every condition runs the same default learner")
     if learning:
         print(f"[learning] overrides: {learning}")
     sys.stdout.flush()
