@@ -35,10 +35,13 @@ class Explorer:
         self._scores: dict[frozenset, int] = {}
 
     def score(self, features: PutFeatures) -> int:
-        """How many explanations of observed failures an untried put onto a block splits: 0 for none.
+        """How informative an untried put onto a block is about the explanations of observed failures.
 
         A put that some explanations of a failure describe and others do not tells them apart;
-        one that all of them describe is certified to fail and needs no trial.
+        the fewer describe it, the likelier it succeeds (and refutes those), so it scores
+        2 x the explanations that do not describe it. A put that all of an unconfirmed set
+        describe scores 1 (it confirms them); one a confirmed set describes is certified to fail
+        and needs no trial.
         """
         if features.target is None or self.model.evidence(features) is not None:
             return 0
@@ -54,7 +57,7 @@ class Explorer:
         for explained, _role, confirmed in self.model.explanations().values():
             covering = sum(e <= lits for e in explained)
             if 0 < covering < len(explained):
-                score += 2 * covering  # tells explanations apart
+                score += 2 * (len(explained) - covering)  # splits them, and likely succeeds
             elif covering and not confirmed:
                 score += 1  # confirms them (or refutes all at once)
         return score

@@ -37,6 +37,10 @@ from learner.qlearning import Policy, learn_policy
 from learner.relational import RelationalSource, learn_relational
 from learner.utility import Cell, UtilityTable
 
+# physics trials between two notes of the rules learned so far (for trials_to_rules): 10, growing
+# by a quarter past 40 (a tabular run spends tens of thousands)
+CHECKPOINT_TRIALS = 10
+
 
 @dataclass
 class LoopResult:
@@ -61,7 +65,8 @@ class LoopResult:
     physics_budget: int = 0
     physics_budget_reached: bool = False
     predicted_puts: int = 0            # relational learner: puts answered by the outcome model
-    # (physics trials so far, the rules induction would give then), after each scene of learning
+    # (physics trials so far, the rules induction would give then): at an episode's end every
+    # CHECKPOINT_TRIALS physics trials or more, and after each scene
     rule_history: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)
 
 
@@ -100,6 +105,7 @@ class ClosedLoop:
         self.explorer = Explorer(self.config.exploration, self.model)
         self.budget = PhysicsBudget(self.config.physics_budget)
         self._history: list[tuple[int, tuple[str, ...]]] = []
+        self._next_checkpoint = 0
         self._candidates: set[Cell] = set()  # Algorithm 1's candidates of earlier rounds
         self.utility = UtilityTable()
         self.learned: list[Rule] = []
@@ -172,18 +178,31 @@ class ClosedLoop:
 
             hooks = self._hooks(blocks)
             human = hooks.human if hooks else None
+
+            def progress(values_now, blocks=blocks, done=table) -> None:
+                """Note the rules induction would give now, every ``CHECKPOINT_TRIALS`` physics trials or more."""
+                trials = self._physics_trials()
+                if trials < self._next_checkpoint:
+                    return
+                partial = UtilityTable()
+                partial.merge(done)
+                partial.add_policy(values_now(), blocks, per_state=self.relational)
+                self._history.append((trials, self._rules_now(partial)))
+                self._next_checkpoint = max(trials + CHECKPOINT_TRIALS, int(trials * 1.25))
+
             if self.relational:
                 executor = RelationalSource(self._env(blocks), blocks, self.scene.goal, self.memory, self.model,
                                             self.budget, feedback=hooks, observer=self.observer)
                 policy = learn_relational(self.scene.initial, self.scene.goal, legal, executor, config, self.rng,
                                           n_blocks=len(blocks), explorer=self.explorer, combiner=self.combiner,
-                                          human=human, on_episode=self._on_episode)
+                                          human=human, on_episode=self._on_episode, on_progress=progress)
             else:
                 executor = Executor(self._env(blocks), blocks, self.scene.goal, self.memory, mode=config.physics,
                                     feedback=hooks, observer=self.observer, budget=self.budget)
+                extra = {"on_progress": progress} if self.learn is learn_policy else {}  # plug-ins need not take it
                 policy = self.learn(self.scene.initial, self.scene.goal, legal, executor, config, self.rng,
                                     n_blocks=len(blocks), combiner=self.combiner, human=human,
-                                    on_episode=self._on_episode)
+                                    on_episode=self._on_episode, **extra)
             self._executors.append(executor)
             table.add_policy(policy.q, blocks, per_state=self.relational)
             first = self._episode - policy.episodes

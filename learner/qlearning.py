@@ -79,6 +79,9 @@ class TabularValues:
         return self.q
 
 
+Progress = Callable[[Callable[[], Mapping[State, Mapping[Action, float]]]], None]
+
+
 def human_rows(human, state: State, actions: list[Action]) -> tuple[np.ndarray, np.ndarray]:
     """H-hat and Griffith's Delta for each action (zeros without a trainer)."""
     if human is None:
@@ -89,22 +92,25 @@ def human_rows(human, state: State, actions: list[Action]) -> tuple[np.ndarray, 
 
 def learn_policy(initial: State, goal: Goal, legal: Callable[[State], list[Action]], executor: Executor,
                  config: LearningConfig, rng: np.random.Generator, *, n_blocks: int,
-                 combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None) -> Policy:
+                 combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None,
+                 on_progress: Progress | None = None) -> Policy:
     """Tabular Q-learning for one scene. ``legal`` gives the KB-allowed puts in a state (cache it).
 
     ``combiner`` defaults to ``env-only`` (epsilon-greedy on Q, the environment's reward).
     """
     return q_learning(initial, goal, legal, executor, config, rng, TabularValues(config.alpha), n_blocks=n_blocks,
-                      combiner=combiner, human=human, on_episode=on_episode)
+                      combiner=combiner, human=human, on_episode=on_episode, on_progress=on_progress)
 
 
 def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]], executor: Executor,
                config: LearningConfig, rng: np.random.Generator, values: Values, *, n_blocks: int,
-               combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None) -> Policy:
+               combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None,
+               on_progress: Progress | None = None) -> Policy:
     """Episodes of Q-learning for one scene, the values kept by ``values``.
 
     A physics budget, once spent (``BudgetSpent`` from the executor), ends learning with what
-    it learned so far.
+    it learned so far. ``on_progress(table)`` is called after every episode with a function that
+    gives the values learned so far as Algorithm 1 reads them (called only when needed).
     """
     combiner = combiner if combiner is not None else make_combiner("env-only", {})
     combiner.start_learning()  # beta anneals within this run, as epsilon does
@@ -147,6 +153,8 @@ def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]
             policy.episodes += 1
             if on_episode is not None:
                 on_episode(episode, total)
+            if on_progress is not None:
+                on_progress(values.table)
     except BudgetSpent:
         pass
     policy.q = values.table()

@@ -37,7 +37,7 @@ from learner.exploration import Explorer
 from learner.memory import Observed, TransitionMemory
 from learner.outcomes import OutcomeModel, apply_role, failure_role
 from learner.protocol import Environment, Observer
-from learner.qlearning import Policy, q_learning
+from learner.qlearning import Policy, Progress, q_learning
 
 
 class RelationalSource(Executor):
@@ -101,12 +101,13 @@ def state_shape(goal: Goal, state: State) -> tuple:
 
 def learn_relational(initial: State, goal: Goal, legal: Callable[[State], list[Action]], source: RelationalSource,
                      config: LearningConfig, rng: np.random.Generator, *, n_blocks: int, explorer: Explorer,
-                     combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None) -> Policy:
+                     combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None,
+                     on_progress: Progress | None = None) -> Policy:
     """Q-learning over relational features for one scene; stops early, with what it learned so far,
     when the physics budget runs out (``source.budget.reached``)."""
     values = RelationalValues(source, goal, legal, explorer, config.alpha)
     return q_learning(initial, goal, legal, source, config, rng, values, n_blocks=n_blocks, combiner=combiner,
-                      human=human, on_episode=on_episode)
+                      human=human, on_episode=on_episode, on_progress=on_progress)
 
 
 class RelationalValues:
