@@ -1,0 +1,26 @@
+"""Every bundled scenario under the default (relational) learner, in MuJoCo: its rules are learned
+exactly (rule F1 1.0 against the probe) and the final plan succeeds wherever the goal is reachable."""
+
+from __future__ import annotations
+
+import pytest
+
+from tabletop.run import RunOptions, run_scene
+from tabletop.scenario import bundled_scenarios, load_scene
+
+pytestmark = [pytest.mark.physics, pytest.mark.slow]
+
+UNREACHABLE = {"fig3-triangles"}  # three triangles: once nothing may rest on one, no tower exists
+
+
+@pytest.mark.parametrize("name", sorted(bundled_scenarios()))
+def test_bundled_scenario_is_learned_exactly(name):
+    summary = run_scene(load_scene(bundled_scenarios()[name]), RunOptions(seed=0, rerun="off")).summary
+    assert summary["learner"] == "relational"
+    assert summary["rule_f1"] == 1.0, summary["learned_rules"]
+    if name in UNREACHABLE:
+        assert summary["goal_reachable"] is False and summary["final_plan"] is None
+    else:
+        assert summary["final_plan_succeeded"] is True, summary["failures"]
+    assert 0 <= summary["physics_failures"] <= summary["physics_trials"]
+    assert summary["physics_budget_reached"] is False
