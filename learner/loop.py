@@ -27,7 +27,7 @@ from kb.knowledge_base import KnowledgeBase
 from kb.rules import format_rules
 from kb.types import TABLE, Action, Block, Rule, State
 from learner.config import LearningConfig
-from learner.executor import BudgetSpent, Executor, FeedbackHooks, PhysicsBudget
+from learner.executor import Executor, FeedbackHooks, PhysicsBudget
 from learner.exploration import Explorer
 from learner.induction import candidate_literals, induce
 from learner.memory import Observed, Signature, TransitionMemory, signature

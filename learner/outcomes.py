@@ -49,7 +49,6 @@ from kb.types import TABLE, Action, State
 from learner.induction import Literal, candidate_literals, contradictory
 from learner.utility import Cell
 
-ROLES = ("table", "support", "origin")  # where a failed put can leave the moved block, relative to it
 
 
 @dataclass

@@ -10,7 +10,7 @@ from kb.features import Context, put_features
 from kb.types import TABLE, Action, Block, Goal, Rule, State
 from learner.config import LearningConfig, learning_config
 from learner.loop import ClosedLoop
-from learner.outcomes import OutcomeModel, apply_role, failure_role
+from learner.outcomes import OutcomeModel, Prediction, apply_role, failure_role, literals_of
 from tests.learner.symbolic_env import SymbolicEnv
 from tests.learner.test_loop import SEED, TRIANGLE_RULE, Scene, Space, on_triangle
 
@@ -66,20 +66,28 @@ def test_a_failure_is_carried_to_another_state_by_its_role():
     assert apply_role(elsewhere, Action("b2", "b1"), "support") == elsewhere.apply(Action("b2", "b3"))
 
 
-def test_the_model_certifies_only_what_the_rule_language_settles():
+def test_the_model_certifies_a_put_from_several_successes_that_together_cover_its_literals():
     blocks = {b.name: b for b in wide_scene(6).blocks}
-    model = OutcomeModel(max_literals=1)
-    state = State.all_on_table(blocks)
-    goal = Goal("stack_all")
-    # with one-literal rules: b4 onto b1 is settled once every literal of it was seen to succeed
-    target = put_features(blocks, state, Action("b4", "b1"), goal)
+    model, state, goal = OutcomeModel(max_literals=1), State.all_on_table(blocks), Goal("stack_all")
+    target = put_features(blocks, state, Action("b4", "b1"), goal)  # blue large rectangle onto red medium square
+
+    def succeed(action):
+        model.record(put_features(blocks, state, action, goal), succeeded=True, role=None, physical=True,
+                     reward=-1.0, goal_reached=False)
+
+    succeed(Action("b4", "b5"))  # the same block onto a small yellow square: no success onto red yet
     assert model.predict(target) is None
-    for action in (Action("b2", "b1"), Action("b4", "b5"), Action("b4", "b6")):
-        f = put_features(blocks, state, action, goal)
-        model.record(f, succeeded=True, role=None, physical=True, reward=-1.0, goal_reached=False)
-    missing = [lit for lit in __import__("learner.outcomes", fromlist=["literals_of"]).literals_of(target)
-               if frozenset([lit]) not in model._succeeded]
-    assert (model.predict(target) is None) == bool(missing)
+    succeed(Action("b5", "b1"))  # something onto the red medium square
+    assert model.predict(target) == Prediction(True, None, "certified")
+    assert model.evidence(target) is None  # never tried: a prediction, not evidence
+
+
+def test_a_put_with_a_literal_no_success_showed_is_not_certified():
+    blocks = {b.name: b for b in wide_scene(6).blocks}
+    model, state, goal = OutcomeModel(max_literals=1), State.all_on_table(blocks), Goal("stack_all")
+    model.record(put_features(blocks, state, Action("b2", "b1"), goal), succeeded=True, role=None, physical=True,
+                 reward=-1.0, goal_reached=False)
+    assert model.predict(put_features(blocks, state, Action("b1", "b2"), goal)) is None  # red moved: never seen
 
 
 def test_relational_learns_both_rules_with_far_fewer_trials_than_tabular():
