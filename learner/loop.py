@@ -31,7 +31,7 @@ from learner.executor import Executor, FeedbackHooks, PhysicsBudget
 from learner.exploration import Explorer
 from learner.induction import candidate_literals, induce
 from learner.memory import Observed, Signature, TransitionMemory, signature
-from learner.outcomes import OutcomeModel, failure_role
+from learner.outcomes import OutcomeModel
 from learner.protocol import Environment, NullObserver, Observer, SceneLike
 from learner.qlearning import Policy, learn_policy
 from learner.relational import RelationalSource, learn_relational
@@ -364,11 +364,8 @@ class ClosedLoop:
         """File a physics outcome outside learning (a plan's put, a verification trial)."""
         self.memory.store(signature(blocks), state, action, observed)
         if self.relational:
-            role = None if observed.succeeded else failure_role(state, action, observed.next_state)
             features = put_features({b.name: b for b in blocks}, state, action, self.scene.goal)
-            self.model.record(features, succeeded=observed.succeeded, role=role, physical=observed.physical,
-                              reward=observed.reward, goal_reached=observed.goal_reached,
-                              example=(tuple(sorted(blocks)), state, action))
+            self.model.file(features, blocks, state, action, observed)
 
     def _physics_trials(self) -> int:
         return sum(env.physics_trials for env in self._envs.values())

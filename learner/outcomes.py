@@ -306,6 +306,14 @@ class OutcomeModel:
         self.version += 1
         return evidence
 
+    def file(self, features: PutFeatures, blocks: Iterable, state: State, action: Action, observed) -> Evidence:
+        """Record one physics outcome (a ``learner.memory.Observed``) of ``action`` in ``state`` among
+        ``blocks``, with where a failure left the moved block and the example to repeat it by."""
+        role = None if observed.succeeded else failure_role(state, action, observed.next_state)
+        return self.record(features, succeeded=observed.succeeded, role=role, physical=observed.physical,
+                           reward=observed.reward, goal_reached=observed.goal_reached,
+                           example=(tuple(sorted(blocks)), state, action))
+
     # -- what rule induction reads -----------------------------------------------------------
     def cells(self) -> tuple[dict[Cell, int], dict[Cell, int]]:
         """Observed successes and failures per cell, over every physics-executed put onto a block."""

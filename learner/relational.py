@@ -35,7 +35,7 @@ from learner.config import LearningConfig
 from learner.executor import Executor, FeedbackHooks, PhysicsBudget
 from learner.exploration import Explorer
 from learner.memory import Observed, TransitionMemory
-from learner.outcomes import OutcomeModel, apply_role, failure_role
+from learner.outcomes import OutcomeModel, apply_role
 from learner.protocol import Environment, Observer
 from learner.qlearning import Policy, Progress, q_learning
 
@@ -81,11 +81,8 @@ class RelationalSource(Executor):
 
     def record(self, state: State, action: Action, observed: Observed, features: PutFeatures | None = None) -> None:
         """File one physics outcome under its abstract transition."""
-        features = features or self.features(state, action)
-        role = None if observed.succeeded else failure_role(state, action, observed.next_state)
-        self.model.record(features, succeeded=observed.succeeded, role=role, physical=observed.physical,
-                          reward=observed.reward, goal_reached=observed.goal_reached,
-                          example=(tuple(sorted(self.blocks.values())), state, action))
+        self.model.file(features or self.features(state, action), self.blocks.values(), state, action, observed)
+
 
 DESCRIBED_STATES = 4000  # states whose put features one scene's learning keeps at once
 
