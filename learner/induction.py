@@ -138,12 +138,14 @@ def induce(candidates: Sequence[Cell], succeeded: Iterable[Cell], utility: Mappi
     if not todo:
         return []
     literals = candidate_literals(todo)
+    # the succeeded cells each literal holds on: a conjunction covers a success iff their sets meet
+    holds_on = {lit: frozenset(i for i, s in enumerate(succeeded) if lit.holds(s)) for lit in literals}
     options: list[tuple[Literal, ...]] = []
     for n in range(1, max_literals + 1):
         for combo in combinations(literals, n):
             if contradictory(combo):
                 continue
-            if any(all(l.holds(s) for l in combo) for s in succeeded):
+            if frozenset.intersection(*(holds_on[lit] for lit in combo)):
                 continue
             options.append(combo)
 

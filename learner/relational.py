@@ -131,7 +131,9 @@ class RelationalValues:
             view = StateView(self.source.attributes, state, self.goal)
             shape = state_shape(self.goal, state)
             features = [view.features(a) for a in actions]
-            keys = [(shape, f, view.levels[a.block]) for f, a in zip(features, actions)]
+            # plain tuples of strings hash fast (a frozen dataclass rehashes its fields on every lookup)
+            keys = [(shape, f.moved, f.target, f.context.support, f.context.level, f.goal_support,
+                     view.levels[a.block]) for f, a in zip(features, actions)]
             self._described[state] = keys, features, dict(zip(actions, keys))
         return self._described[state]
 
