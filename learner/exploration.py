@@ -15,20 +15,21 @@ any failure it explores as epsilon does.
 from __future__ import annotations
 
 from collections.abc import Sequence
+
 import numpy as np
 
 from kb.features import PutFeatures
+from learner.config import EXPLORATIONS
 from learner.outcomes import OutcomeModel, literals_of
 
-EXPLORATION_MODES = ("focused", "epsilon")
 
 
 class Explorer:
     """Chooses the exploratory put; ``focused`` scores puts by the explanations they tell apart."""
 
     def __init__(self, mode: str, model: OutcomeModel) -> None:
-        if mode not in EXPLORATION_MODES:
-            raise ValueError(f"exploration must be one of {', '.join(EXPLORATION_MODES)}, not {mode!r}")
+        if mode not in EXPLORATIONS:
+            raise ValueError(f"exploration must be one of {', '.join(EXPLORATIONS)}, not {mode!r}")
         self.mode = mode
         self.model = model
         self._version = -1
