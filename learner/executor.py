@@ -12,9 +12,8 @@ from dataclasses import dataclass
 
 from kb.types import Action, Block, Goal, State
 from learner.memory import Observed, Signature, TransitionMemory, signature
-from learner.protocol import Environment, NullObserver, Observer
+from learner.protocol import FAILURE_REWARD, Environment, NullObserver, Observer
 
-FAILURE_REWARD = -100.0  # the environment's reward for a put without its intended effect
 UNATTEMPTED_RETRIES = 1  # cached mode: re-executions of a put whose outcome was no evidence
 
 

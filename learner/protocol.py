@@ -13,6 +13,12 @@ from typing import Protocol
 
 from kb.types import Action, Block, Goal, State
 
+# The environment's rewards (one definition: ``tabletop.sim.outcome`` computes them from physics,
+# the learner uses ``FAILURE_REWARD`` for a refused put that never reaches physics).
+GOAL_REWARD = 100.0
+FAILURE_REWARD = -100.0  # a put without its intended effect, whatever state it ends in
+STEP_REWARD = -1.0  # a step cost, so shorter plans earn more
+
 
 class Outcome(Protocol):
     """What one executed put produced (``tabletop.sim.PutOutcome`` has these fields)."""

@@ -17,10 +17,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from kb.types import Action, Goal, State
+from learner.protocol import FAILURE_REWARD, GOAL_REWARD, STEP_REWARD
 
-GOAL_REWARD = 100.0
-FAILURE_REWARD = -100.0
-STEP_REWARD = -1.0
+__all__ = ["FAILURE_REWARD", "GOAL_REWARD", "STEP_REWARD", "PutOutcome", "reward_for"]
 
 
 def reward_for(succeeded: bool, goal_reached: bool) -> float:
