@@ -55,14 +55,13 @@ def _cpu() -> float:
 
 def direct_loop(suite_path: Path) -> tuple[Timing, int]:
     """The baseline: every run of the suite through ``run_scene``, one after another, in this process."""
-    from tabletop.executors import run_options
     from tabletop.run import run_scene
     from tabletop.scenario import load_scene
     from tabletop.suite import load_suite
 
     specs = load_suite(str(suite_path)).runs()
     cpu, start = _cpu(), time.perf_counter()
-    inside = sum(run_scene(load_scene(s.scenario_path), run_options(s, "off")).summary["wall_time_s"] for s in specs)
+    inside = sum(run_scene(load_scene(s.scenario_path), s.options("off")).summary["wall_time_s"] for s in specs)
     wall = time.perf_counter() - start
     return Timing(wall, _cpu() - cpu, wall, inside), len(specs)
 

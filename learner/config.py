@@ -72,10 +72,12 @@ class LearningConfig:
         return self.epsilon_start + frac * (self.epsilon_end - self.epsilon_start)
 
 
+# The modes of learning, named once (``tabletop.settings`` re-exports them beside the telemetry's).
+PHYSICS_MODES = ("cached", "every-step")
+LEARN_MODES = ("always", "after-failure")
 LEARNERS = ("relational", "tabular")
 EXPLORATIONS = ("focused", "epsilon")
-_CHOICES = {"physics": ("cached", "every-step"), "learn": ("always", "after-failure"), "learner": LEARNERS,
-            "exploration": EXPLORATIONS}
+_CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS}
 
 
 def learning_config(params: Mapping[str, Any], *, source: str = "[learning]", base: LearningConfig | None = None

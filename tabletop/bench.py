@@ -31,12 +31,11 @@ from typing import Any, Self
 
 from kb.errors import InputError
 from kb.files import atomic_write_json, atomic_write_text
-from tabletop.executors import Executor, RunTask, make_executor, run_options
+from tabletop.executors import Executor, RunTask, make_executor
 from tabletop.report import run_files, summary_markdown, write_plots
 from tabletop.results import ResultsLog, select, write_parquet
+from tabletop.settings import RERUN_MODES, RunSettings
 from tabletop.suite import RunSpec, Suite, load_suite, run_timeout
-
-RERUN_MODES: tuple[str, ...] = ("off", "save", "spawn", "connect")
 
 
 @dataclass(frozen=True)
@@ -87,7 +86,7 @@ def bench(options: BenchOptions) -> BenchOutcome:
     if options.seeds is not None:
         suite = suite.with_seed_count(options.seeds)
     specs = suite.runs()
-    _check_runs(specs, options.rerun)
+    settings = _resolve_runs(specs, options.rerun)
 
     out = Path(options.out)
     log = ResultsLog(out / "results.jsonl")
@@ -96,11 +95,11 @@ def bench(options: BenchOptions) -> BenchOutcome:
                                             "that sweep, or choose another folder")
     out.mkdir(parents=True, exist_ok=True)
     with _folder_lock(out):
-        return _sweep(suite, specs, executor, log, out, options)
+        return _sweep(suite, specs, settings, executor, log, out, options)
 
 
-def _sweep(suite: Suite, specs: list[RunSpec], executor: Executor, log: ResultsLog, out: Path,
-           options: BenchOptions) -> BenchOutcome:
+def _sweep(suite: Suite, specs: list[RunSpec], settings: dict[str, RunSettings], executor: Executor,
+           log: ResultsLog, out: Path, options: BenchOptions) -> BenchOutcome:
     log.repair()
     done = {r["run_id"] for r in log.read()}
     todo = [s for s in specs if s.run_id not in done]
@@ -116,7 +115,7 @@ def _sweep(suite: Suite, specs: list[RunSpec], executor: Executor, log: ResultsL
             progress.advance(failed=record["status"] != "ok")
 
         limit = _run_timeout(suite, options)
-        tasks = [RunTask(spec, str(out.resolve()), options.rerun, limit) for spec in todo]
+        tasks = [RunTask(spec, settings[spec.run_id], str(out.resolve()), limit) for spec in todo]
         try:
             if tasks:
                 executor.run(tasks, on_record)
@@ -139,28 +138,29 @@ def _sweep(suite: Suite, specs: list[RunSpec], executor: Executor, log: ResultsL
                         records=tuple(records), plots=tuple(plots), report=report)
 
 
-def _check_runs(specs: list[RunSpec], rerun: str) -> None:
-    """Every scenario x condition as its runs will see them (the scenario's own parameter tables
-    merged with the condition's), before any folder is written: a bad merge fails the sweep now."""
-    from tabletop.run import check_run
+def _resolve_runs(specs: list[RunSpec], rerun: str) -> dict[str, RunSettings]:
+    """Every run's settings by run id, each scenario x condition resolved once (the scenario's own
+    tables merged with the condition's) before any folder is written: a bad merge fails the sweep now."""
     from tabletop.scenario import load_scene
+    from tabletop.settings import resolve
 
     scenes: dict[str, Any] = {}
-    checked: set[tuple[str, str]] = set()
+    resolved: dict[tuple[str, str], RunSettings] = {}
+    out: dict[str, RunSettings] = {}
     unheard: dict[str, Any] = {}  # condition name -> the condition whose trainer takes no part
     for spec in specs:
         key = (spec.scenario_path, spec.condition.name)
-        if key in checked:
-            continue
-        checked.add(key)
-        scene = scenes.setdefault(spec.scenario_path, load_scene(spec.scenario_path))
-        ran = check_run(scene, run_options(spec, rerun))
-        if spec.condition.trainer is not None and ran["trainer"] is None:
-            unheard[spec.condition.name] = spec.condition
+        if key not in resolved:
+            scene = scenes.setdefault(spec.scenario_path, load_scene(spec.scenario_path))
+            resolved[key] = resolve(scene, spec.options(rerun))
+            if spec.condition.trainer is not None and resolved[key].trainer is None:
+                unheard[spec.condition.name] = spec.condition
+        out[spec.run_id] = resolved[key].with_run(seed=spec.seed)
     for name, condition in unheard.items():  # a grid of combiners x trainers crosses env-only with trainers
         print(f"warning: condition {name}: trainer {condition.trainer} takes no part: combiner "
               f"{condition.combiner} ignores feedback, so its runs repeat those without a trainer",
               file=sys.stderr)
+    return out
 
 
 def _run_timeout(suite: Suite, options: BenchOptions) -> float | None:

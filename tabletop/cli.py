@@ -40,9 +40,9 @@ def _scene(path: str, *, whole: bool = False):
 
     scene = load_scene(resolve_scene_path(path))
     if whole:
-        from tabletop.run import RunOptions, check_run
+        from tabletop.settings import RunOptions, resolve
 
-        check_run(scene, RunOptions())
+        resolve(scene, RunOptions())
     return scene
 
 
@@ -115,19 +115,21 @@ def run(
                                                    "default: the scenario's [learning], else 0)"),
 ) -> None:
     """Run the closed loop on one scenario; write summary.json, learned.lp, run.rrd."""
-    from tabletop.run import RunOptions, check_run, run_to_dir
+    from tabletop.run import run_to_dir
+    from tabletop.settings import NO_TRAINER, RunOptions, resolve
 
     scene = _scene(scenario)
-    if trainer is not None and trainer.lower() == "none":
+    if trainer is not None and trainer.lower() == NO_TRAINER:
         trainer = None
     options = RunOptions(seed=seed, physics=physics, trainer=trainer, combiner=combiner,
                          trainer_params=_parse_params(trainer_param, "--trainer-param"),
                          combiner_params=_parse_params(combiner_param, "--combiner-param"),
                          learn=learn, rerun=rerun, learner=learner, physics_budget=physics_budget)
     out = _out(out)
-    if check_run(scene, options)["trainer"] is None:  # bad input exits first, with its one line
+    settings = resolve(scene, options)  # bad input exits here, with its one line, before anything is written
+    if settings.trainer is None:
         _warn_unheard_trainer(trainer, combiner, scene)
-    summary = run_to_dir(scene, out, options)
+    summary = run_to_dir(scene, out, settings)
     _print_summary(summary, out)
 
 

@@ -60,7 +60,7 @@ from tabletop.results import failed_record, ok_record
 from tabletop.suite import RunSpec
 
 if TYPE_CHECKING:
-    from tabletop.run import RunOptions
+    from tabletop.settings import RunSettings
 
 CRASH_ENV = "TABLETOP_BENCH_CRASH"
 HANG_ENV = "TABLETOP_BENCH_HANG"
@@ -85,11 +85,11 @@ _THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 @dataclass(frozen=True)
 class RunTask:
-    """What a worker needs for one run: the spec, the sweep folder and the telemetry mode."""
+    """What a worker needs for one run: the spec, its settings as the driver resolved them, the sweep folder."""
 
     spec: RunSpec
+    settings: RunSettings  # seed and telemetry mode included; the worker resolves nothing again
     out: str      # the sweep folder DIR; the run writes DIR/runs/<run-id>/
-    rerun: str    # telemetry mode for run_to_dir
     timeout_s: float | None = None  # None: no time limit
 
     @property
@@ -100,7 +100,8 @@ class RunTask:
         """The record of a run whose worker died: hung past its limit (a stack dump exists) or crashed."""
         dump = Path(self.out) / self.run_dir / HANG_FILE
         hung = dump.exists() and dump.stat().st_size > 0
-        return failed_record(self.spec, HUNG if hung else WORKER_DIED, self.run_dir, what_ran=what_ran(self.spec))
+        return failed_record(self.spec, HUNG if hung else WORKER_DIED, self.run_dir,
+                             what_ran=self.settings.what_ran())
 
 
 OnRecord = Callable[[dict[str, Any]], None]
@@ -130,7 +131,7 @@ def execute_run(task: RunTask) -> dict[str, Any]:
         out.mkdir(parents=True)
         with _time_limit(task.timeout_s, out / HANG_FILE):
             _test_hangs(task)
-            summary = run_to_dir(load_scene(task.spec.scenario_path), out, run_options(task.spec, task.rerun))
+            summary = run_to_dir(load_scene(task.spec.scenario_path), out, task.settings)
         return ok_record(task.spec, summary, task.run_dir)
     except (Exception, RunTimeout) as exc:  # noqa: BLE001 - every failure of a run is data for the sweep
         message = f"{type(exc).__name__}: {exc}".strip()
@@ -140,7 +141,7 @@ def execute_run(task: RunTask) -> dict[str, Any]:
         except OSError:
             pass
         return failed_record(task.spec, message, task.run_dir, round(time.perf_counter() - start, 3),
-                             what_ran=what_ran(task.spec))
+                             what_ran=task.settings.what_ran())
 
 
 @contextmanager
@@ -185,32 +186,6 @@ def _test_hangs(task: RunTask) -> None:
         signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGALRM})
     if _hooked(HANG_ENV, task) or _hooked(HANG_NATIVE_ENV, task):
         time.sleep(24 * 3600)
-
-
-def what_ran(spec: RunSpec) -> dict[str, Any]:
-    """The physics mode and trainer the run would have had (for its failed record); {} if unknown."""
-    try:
-        from tabletop.run import check_run
-        from tabletop.scenario import load_scene
-
-        return check_run(load_scene(spec.scenario_path), run_options(spec, "off"))
-    except Exception:  # noqa: BLE001 - the record then keeps the condition's own values
-        return {}
-
-
-def run_options(spec: RunSpec, rerun: str) -> RunOptions:
-    """The ``RunOptions`` of one run of a sweep: its condition, its seed, the sweep's telemetry mode."""
-    from tabletop.run import RunOptions
-
-    c = spec.condition
-    return RunOptions(seed=spec.seed, physics=c.physics, trainer=c.trainer, combiner=c.combiner,
-                      trainer_params=_plain(c.trainer_params), combiner_params=_plain(c.combiner_params),
-                      learning_params=_plain(c.learning), learn=c.learn, rerun=rerun, probe_trials=c.probe_trials,
-                      learner=c.learner)
-
-
-def _plain(pairs: tuple[tuple[str, Any], ...]) -> dict[str, Any]:
-    return {k: list(v) if isinstance(v, tuple) else v for k, v in pairs}
 
 
 def _init_worker(driver_pid: int) -> None:
@@ -296,7 +271,7 @@ class LocalExecutor:
                             broken.shutdown(wait=True)
                     except Exception as exc:  # noqa: BLE001 - e.g. a result that cannot be unpickled
                         record = failed_record(task.spec, f"{type(exc).__name__}: {exc}", task.run_dir,
-                                               what_ran=what_ran(task.spec))
+                                               what_ran=task.settings.what_ran())
                     on_record(record)
         except BaseException:
             _stop(slots)
@@ -362,7 +337,7 @@ class RayExecutor:
                         record = ray.get(ref)
                     except RayTaskError as exc:
                         record = failed_record(task.spec, f"{type(exc.cause).__name__}: {exc.cause}",
-                                               task.run_dir, what_ran=what_ran(task.spec))
+                                               task.run_dir, what_ran=task.settings.what_ran())
                     except RayError:
                         record = task.died_record()
                     on_record(record)

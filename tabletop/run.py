@@ -1,6 +1,7 @@
 """One benchmark run: wire scenario, simulator, KB, trainer and learner; score and write the outputs.
 
-``run_scene(scene, options)`` is the Python API: it returns the summary dict of
+``run_scene(scene, options)`` is the Python API (``options`` a ``RunOptions``, or the
+``RunSettings`` that ``tabletop.settings.resolve`` made of them): it returns the summary dict of
 CONTRACT section 4 (plus a few extra fields) and the learned rules.
 ``run_to_dir`` also writes ``summary.json``, ``learned.lp``, ``run.rrd`` and
 ``learning_curve.png``, each atomically, so a crash never leaves a half file.
@@ -13,7 +14,7 @@ import json
 import os
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -24,27 +25,11 @@ from kb.errors import InputError
 from kb.files import atomic_path, atomic_write_json
 from kb.rules import save_rule_file
 from kb.types import Block, Rule
-from learner.config import LEARNERS, learning_config
 from learner.executor import FeedbackHooks
 from learner.loop import ClosedLoop, LoopResult
 from tabletop.scenario import Scene
+from tabletop.settings import RunOptions, RunSettings, blame, resolve
 from tabletop.truth import TrainerWorld, score_rules
-
-
-@dataclass(frozen=True)
-class RunOptions:
-    seed: int = 0
-    physics: str | None = None        # cached | every-step; None: the scenario's [learning], else cached
-    trainer: str | None = None        # a feedback preset name, or None for no trainer
-    combiner: str = "env-only"
-    trainer_params: dict[str, Any] = field(default_factory=dict)
-    combiner_params: dict[str, Any] = field(default_factory=dict)
-    learning_params: dict[str, Any] = field(default_factory=dict)
-    learn: str | None = None          # always | after-failure; None: the scenario's, else always
-    rerun: str = "save"               # off | save | spawn | connect
-    probe_trials: int = 2             # physics trials per cell when scoring against the probe
-    learner: str | None = None        # relational | tabular; None: the scenario's [learning], else relational
-    physics_budget: int | None = None  # MuJoCo puts learning may spend (0: no limit); None: [learning]'s
 
 
 @dataclass
@@ -54,64 +39,22 @@ class RunResult:
     loop: LoopResult
 
 
-@dataclass(frozen=True)
-class _Prepared:
-    config: Any
-    physics: dict[str, Any]
-    trainer: str | None
-    condition: str  # everything that decides what runs, resolved, as text (for the recording id)
+def _settings(scene: Scene, run: RunOptions | RunSettings) -> RunSettings:
+    return run if isinstance(run, RunSettings) else resolve(scene, run)
 
 
-def _prepare(scene: Scene, options: RunOptions) -> _Prepared:
-    """Validate every option and scenario table before anything runs or is written."""
-    if options.physics not in (None, "cached", "every-step"):
-        raise InputError("--physics", options.physics, "must be cached or every-step")
-    if options.learn not in (None, "always", "after-failure"):
-        raise InputError("--learn", options.learn, "must be always or after-failure")
-    if options.rerun not in ("off", "save", "spawn", "connect"):
-        raise InputError("--rerun", options.rerun, "must be off, save, spawn or connect")
-    if options.learner not in (None, *LEARNERS):
-        raise InputError("--learner", options.learner, f"must be {' or '.join(LEARNERS)}")
-    if options.physics_budget is not None and (isinstance(options.physics_budget, bool)
-                                               or not isinstance(options.physics_budget, int)
-                                               or options.physics_budget < 0):
-        raise InputError("--physics-budget", str(options.physics_budget), "must be a whole number >= 0 (0: no limit)")
-    config = learning_config(scene.params.get("learning", {}), source=f"{scene.source}: learning")
-    chosen = {k: v for k, v in (("physics", options.physics), ("learn", options.learn),
-                                ("learner", options.learner), ("physics_budget", options.physics_budget))
-              if v is not None}
-    config = learning_config({**options.learning_params, **chosen}, source="learning options", base=config)
-    combiner, preset, trainer_params = _feedback_params(scene, options)
-    if trainer_params is not None:
-        trainer_params.known_rules(len(scene.hidden_rules), source="--trainer-param")
-    physics = _physics_params(scene)
-    hears = combiner.uses_feedback  # the trainer that takes part: none when the combiner ignores feedback
-    condition = json.dumps({"learning": asdict(config), "physics": physics, "combiner": repr(combiner),
-                            "trainer": repr(trainer_params) if hears else None,
-                            "probe_trials": options.probe_trials}, sort_keys=True, default=str)
-    return _Prepared(config, physics, preset if hears else None, condition)
-
-
-def recording_id(scene: Scene, options: RunOptions, prepared: _Prepared | None = None) -> str:
-    """The recording id of a run: fixed by the scene, the seed and everything else that decides what
-    runs, as resolved (learning parameters, physics, the combiner and the trainer that takes part, with
-    their parameters), so a seed reproduces its recording and the conditions of one sweep never share
-    an id (a viewer would merge them)."""
-    from tabletop.telemetry import recording_id_for
-
-    prepared = prepared or _prepare(scene, options)
-    return recording_id_for(scene.name, options.seed, prepared.condition)
+def recording_id(scene: Scene, run: RunOptions | RunSettings) -> str:
+    """The recording id of a run (``RunSettings.recording_id``)."""
+    return _settings(scene, run).recording_id()
 
 
 def check_run(scene: Scene, options: RunOptions) -> dict[str, Any]:
     """Raise the ``InputError`` that ``run_scene`` would raise for these options, without running;
     else what would run: ``{"physics": mode, "trainer": preset or None}`` as ``summary.json`` says."""
-    prepared = _prepare(scene, options)
-    return {"physics": prepared.config.physics, "trainer": prepared.trainer}
+    return resolve(scene, options).what_ran()
 
 
-def run_scene(scene: Scene, options: RunOptions, *, telemetry=None, prepared: _Prepared | None = None
-              ) -> RunResult:
+def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) -> RunResult:
     """Run the closed loop on ``scene`` and score its rules against the probed truth.
 
     ``wall_time_s`` is the closed loop's own time; the scoring probe (cached per
@@ -119,15 +62,15 @@ def run_scene(scene: Scene, options: RunOptions, *, telemetry=None, prepared: _P
     """
     from tabletop.sim.simulator import Simulator  # MuJoCo only when a run really starts
 
-    prepared = prepared or _prepare(scene, options)
-    config, physics = prepared.config, prepared.physics
-    loop_seed, trainer_seed, sim_seeds = np.random.SeedSequence(options.seed).spawn(3)
+    settings = _settings(scene, run)
+    config, physics = settings.config, settings.physics
+    loop_seed, trainer_seed, sim_seeds = np.random.SeedSequence(settings.seed).spawn(3)
 
     probe_start = time.perf_counter()
-    truth = probe_truth(scene, options.probe_trials, options.seed)
+    truth = probe_truth(scene, settings.probe_trials, settings.seed)
     probe_time = time.perf_counter() - probe_start
     start = time.perf_counter()
-    combiner, make_feedback = _feedback(scene, options, truth, trainer_seed)
+    make_feedback = _feedback(scene, settings, truth, trainer_seed)
     recording = telemetry is not None and telemetry.enabled
     observer = _Recorder(telemetry) if recording else None
 
@@ -146,16 +89,16 @@ def run_scene(scene: Scene, options: RunOptions, *, telemetry=None, prepared: _P
 
     loop = ClosedLoop(scene, make_env=make_env, known_rules=scene.known_rules, config=config,
                       rng=np.random.default_rng(loop_seed),
-                      make_feedback=make_feedback, combiner=combiner, observer=observer)
+                      make_feedback=make_feedback, combiner=settings.combiner, observer=observer)
     result = loop.run()
 
     precision, recall, f1 = score_rules(list(scene.known_rules) + result.learned_rules, scene, truth)
     summary = {
         "scenario": scene.name,
-        "seed": options.seed,
+        "seed": settings.seed,
         "physics": config.physics,
-        "trainer": prepared.trainer,
-        "combiner": options.combiner,
+        "trainer": settings.trainer,
+        "combiner": settings.options.combiner,
         "first_plan": result.first_plan,
         "first_plan_succeeded": result.first_plan_succeeded,
         "failures": result.failures,
@@ -209,33 +152,33 @@ def trials_to_rules(history: list[tuple[int, tuple[str, ...]]], final_f1: float,
     return None
 
 
-def run_to_dir(scene: Scene, out: Path, options: RunOptions) -> dict[str, Any]:
+def run_to_dir(scene: Scene, out: Path, run: RunOptions | RunSettings) -> dict[str, Any]:
     """``run_scene`` plus the output files of CONTRACT section 4."""
     from tabletop.telemetry import Telemetry
 
     out = Path(out)
-    prepared = _prepare(scene, options)  # bad input fails here, before the folder exists
+    settings = _settings(scene, run)  # bad input fails here, before the folder exists
+    rerun = settings.rerun
     rrd_tmp = out / ".run.rrd.partial"
     try:  # before the folder too: a viewer that cannot start is bad input (save mode makes the folder)
-        telemetry = Telemetry(options.rerun, rrd_tmp if options.rerun == "save" else None,
-                              recording_id=recording_id(scene, options, prepared))
+        telemetry = Telemetry(rerun, rrd_tmp if rerun == "save" else None, recording_id=settings.recording_id())
     except ValueError as exc:
-        raise InputError("--rerun", options.rerun, str(exc)) from None
+        raise InputError(blame(settings.options, "rerun"), rerun, str(exc)) from None
     out.mkdir(parents=True, exist_ok=True)
     try:
-        run = run_scene(scene, options, telemetry=telemetry, prepared=prepared)
+        run = run_scene(scene, settings, telemetry=telemetry)
     except BaseException:  # a fault or Ctrl-C: no half recording left behind
         telemetry.close()
         rrd_tmp.unlink(missing_ok=True)
         raise
     telemetry.close()
-    if options.rerun == "save" and rrd_tmp.exists():
+    if rerun == "save" and rrd_tmp.exists():
         os.replace(rrd_tmp, out / "run.rrd")
-    elif options.rerun != "save":
+    elif rerun != "save":
         (out / "run.rrd").unlink(missing_ok=True)  # an older run's recording would mislead
     save_rule_file(out / "learned.lp", run.learned_rules)
     _plot_curve(run.loop.episode_rewards, scene.name, out / "learning_curve.png",
-                per_scene=prepared.config.episodes)
+                per_scene=settings.config.episodes)
     atomic_write_json(out / "summary.json", run.summary)
     return run.summary
 
@@ -259,27 +202,19 @@ def probe_truth(scene: Scene, trials: int, seed: int) -> dict[str, Any]:
     return json.loads(_probe_cached(scene, trials, seed))
 
 
-def _physics_params(scene: Scene) -> dict[str, Any]:
-    from tabletop.sim.params import physics_params  # pure Python: no MuJoCo
-
-    p = physics_params(scene.params.get("physics"), scene.source)
-    return {"jitter": p.jitter, "settle_cap_s": p.settle_cap_s, "early_settle": p.early_settle}
-
-
-def _feedback(scene: Scene, options: RunOptions, truth: dict, seed: np.random.SeedSequence
-              ) -> tuple[Any, Callable[[tuple[Block, ...]], FeedbackHooks] | None]:
-    """The combiner and, when a trainer is asked for, a factory of trainers per scene variation."""
+def _feedback(scene: Scene, settings: RunSettings, truth: dict, seed: np.random.SeedSequence
+              ) -> Callable[[tuple[Block, ...]], FeedbackHooks] | None:
+    """A factory of trainers per scene variation, when a trainer takes part."""
     from feedback import HumanModel, Trainer, Transition
 
-    combiner, _preset, params = _feedback_params(scene, options)
-    if params is None or not combiner.uses_feedback:  # nobody listens: the trainer would only cost effort
-        return combiner, None
-    known = params.known_rules(len(scene.hidden_rules), source="--trainer-param")
+    params = settings.trainer_params
+    if params is None:  # nobody, or nobody listens: the trainer would only cost effort
+        return None
     # What physics alone does (the hidden rules switched off): a person's commonsense
     # knows that, but not the hidden rules it was not told.
     physical = truth if not scene.hidden_rules else probe_truth(
-        replace(scene, hidden_rules=()), options.probe_trials, options.seed)
-    world = TrainerWorld(scene, physical, known)
+        replace(scene, hidden_rules=()), settings.probe_trials, settings.seed)
+    world = TrainerWorld(scene, physical, settings.trainer_knows)
 
     def make_feedback(blocks: tuple[Block, ...]) -> FeedbackHooks:
         distance, forbidden = world.for_blocks(blocks)
@@ -287,38 +222,7 @@ def _feedback(scene: Scene, options: RunOptions, truth: dict, seed: np.random.Se
         trainer = Trainer(params, scene.goal, rng, distance=distance, forbidden=forbidden)
         return FeedbackHooks(trainer=trainer, human=HumanModel(), transition_type=Transition)
 
-    return combiner, make_feedback
-
-
-def _feedback_params(scene: Scene, options: RunOptions):
-    """The combiner, the trainer preset and its parameters (None without a trainer), validated.
-
-    The scenario's ``[trainer]`` and ``[combiner]`` tables are checked on their own
-    first, so a bad value there is reported with the file's name; the command line's
-    ``--trainer-param`` / ``--combiner-param`` win over them. The ``[combiner]`` table may
-    hold parameters of any combiner; the chosen one takes those it has.
-    """
-    from feedback import make_combiner, make_trainer_params
-    from feedback.combiners import combiner_table_params
-
-    file_source = scene.source or "scenario"
-    make_combiner(options.combiner, {})  # an unknown --combiner is reported first
-    combiner_table = combiner_table_params(options.combiner, scene.params.get("combiner", {}),
-                                           source=f"{file_source}: combiner")
-    combiner = make_combiner(options.combiner, {**combiner_table, **options.combiner_params})
-    trainer_table = dict(scene.params.get("trainer", {}))
-    file_preset = trainer_table.pop("preset", None)
-    if isinstance(file_preset, str) and file_preset.lower() == "none":  # spelt as --trainer none and suites do
-        file_preset = None
-    preset = options.trainer or file_preset
-    if preset is None:
-        if options.combiner == "env-only" and not trainer_table and not options.trainer_params:
-            return combiner, None, None
-        preset = "non-expert"  # a combiner of feedback needs somebody giving it
-    if file_preset is not None:
-        make_trainer_params(file_preset, {}, preset_source=f"{file_source}: trainer.preset")
-    make_trainer_params(preset, trainer_table, source=f"{file_source}: trainer")
-    return combiner, preset, make_trainer_params(preset, {**trainer_table, **options.trainer_params})
+    return make_feedback
 
 
 class _Recorder:

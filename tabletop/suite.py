@@ -22,44 +22,40 @@ from pathlib import Path
 from typing import Any
 
 from kb.errors import InputError
+from tabletop.settings import LEARN_MODES, LEARNERS, NO_TRAINER, PHYSICS_MODES, Choices, RunOptions
 from tabletop.tomlfiles import bundled, read_toml, resolve
 
 _TOP_LEVEL = {"name", "description", "scenarios", "seeds", "defaults", "grid", "condition", "run_timeout_s"}
 _SCALARS: dict[str, tuple[type, ...]] = {"trainer": (str,), "combiner": (str,), "physics": (str,),
-                                         "learn": (str,), "learner": (str,), "probe_trials": (int,)}
+                                         "learn": (str,), "learner": (str,), "probe_trials": (int,),
+                                         "physics_budget": (int,)}
 _TABLES = ("learning", "trainer_params", "combiner_params")
 _CONDITION_KEYS = {"name", *_SCALARS, *_TABLES}
-_CHOICES = {"physics": ("cached", "every-step"), "learn": ("always", "after-failure"),
-            "learner": ("relational", "tabular")}
+_CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS}
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.,=+-]*")
-NO_TRAINER = "none"
-"""Spelling of "no trainer" in a suite (TOML has no null)."""
 DEFAULT_SEEDS = 3
 MAX_RUN_TIMEOUT_S = 30 * 24 * 3600.0  # the worker's timers take no more (1e10 s overflows time_t)
 
 
-@dataclass(frozen=True)
-class Condition:
-    """One learning condition: what ``RunOptions`` gets besides the seed and the telemetry mode."""
+@dataclass(frozen=True, kw_only=True)
+class Condition(Choices):
+    """One learning condition of a suite: its name and the choices its runs make (``Choices``)."""
 
     name: str
-    trainer: str | None = None
-    combiner: str = "env-only"
-    physics: str | None = None   # None: the scenario's [learning] physics, else cached
-    learn: str | None = None     # None: the scenario's [learning] learn, else always
-    probe_trials: int = 2
-    learning: tuple[tuple[str, Any], ...] = ()
-    learner: str | None = None   # None: the scenario's [learning] learner, else relational
-    trainer_params: tuple[tuple[str, Any], ...] = ()
-    combiner_params: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def learning(self) -> tuple[tuple[str, Any], ...]:
+        """The ``learning`` table of the suite file (``learning_params``)."""
+        return self.learning_params
 
     def as_dict(self) -> dict[str, Any]:
         """The condition as the JSON object stored in each results line."""
         out = {"name": self.name, "trainer": self.trainer, "combiner": self.combiner, "physics": self.physics,
-               "learn": self.learn, "probe_trials": self.probe_trials, "learning": dict(self.learning),
+               "learn": self.learn, "probe_trials": self.probe_trials, "learning": dict(self.learning_params),
                "trainer_params": dict(self.trainer_params), "combiner_params": dict(self.combiner_params)}
-        if self.learner is not None:  # only when chosen: the run ids of older sweeps stay as they were
-            out["learner"] = self.learner
+        for key in ("learner", "physics_budget"):  # only when chosen: the run ids of older sweeps stay as they were
+            if getattr(self, key) is not None:
+                out[key] = getattr(self, key)
         return out
 
     def digest(self) -> str:
@@ -78,6 +74,11 @@ class RunSpec:
     scenario_path: str
     condition: Condition
     seed: int
+
+    def options(self, rerun: str) -> RunOptions:
+        """The ``RunOptions`` of this run: its condition's choices, its seed, the sweep's telemetry mode."""
+        return RunOptions(**vars(self.condition.choices()), seed=self.seed, rerun=rerun,
+                          source=f"{self.suite}: condition {self.condition.name}")
 
 
 @dataclass(frozen=True)
@@ -317,13 +318,9 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
     if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
         raise fail(f"{where}.name", f"{name!r}: letters, digits and _ . , = + - only (it becomes a folder name)")
     return Condition(name=name, trainer=trainer, combiner=combiner, physics=raw.get("physics"),
-                     learn=raw.get("learn"), learner=raw.get("learner"), probe_trials=probe_trials,
-                     learning=_frozen(tables["learning"]), trainer_params=_frozen(tables["trainer_params"]),
-                     combiner_params=_frozen(tables["combiner_params"]))
-
-
-def _frozen(table: Mapping[str, Any]) -> tuple[tuple[str, Any], ...]:
-    return tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in table.items()))
+                     learn=raw.get("learn"), learner=raw.get("learner"), physics_budget=raw.get("physics_budget"),
+                     probe_trials=probe_trials, learning_params=tables["learning"],
+                     trainer_params=tables["trainer_params"], combiner_params=tables["combiner_params"])
 
 
 __all__ = [

@@ -155,9 +155,8 @@ def test_unknown_suite_name():
 
 
 def test_a_condition_that_sets_no_physics_or_learn_mode_leaves_the_scenarios_own(tmp_path: Path):
-    from tabletop.executors import run_options
-    from tabletop.run import _prepare
     from tabletop.scenario import load_scene
+    from tabletop.settings import resolve
 
     scene_file = tmp_path / "every.toml"
     seed = (Path(__file__).parents[2] / "tabletop" / "scenarios" / "seed-triangle.toml").read_text(encoding="utf-8")
@@ -165,31 +164,35 @@ def test_a_condition_that_sets_no_physics_or_learn_mode_leaves_the_scenarios_own
                           + '\n[learning]\nphysics = "every-step"\nlearn = "after-failure"\n', encoding="utf-8")
     suite = load_suite(str(write(tmp_path, 'name = "s"\nscenarios = ["every.toml"]\nseeds = 1\n')))
     (spec,) = suite.runs()
-    options = run_options(spec, "off")
+    options = spec.options("off")
     assert options.physics is None and options.learn is None
-    prepared = _prepare(load_scene(spec.scenario_path), options)
-    assert (prepared.config.physics, prepared.config.learn) == ("every-step", "after-failure")
+    settings = resolve(load_scene(spec.scenario_path), options)
+    assert (settings.config.physics, settings.config.learn) == ("every-step", "after-failure")
+    assert settings.origin("learning.physics") == f"{scene_file}: learning"
+    assert settings.origin("learning.episodes") == "default"
 
 
 def test_a_failed_record_says_what_would_have_run_as_an_ok_one_does(tmp_path: Path):
-    from tabletop.executors import what_ran
     from tabletop.results import failed_record
+    from tabletop.scenario import load_scene
+    from tabletop.settings import resolve
 
     suite = load_suite(str(write(tmp_path, 'name = "s"\nscenarios = ["seed-triangle"]\nseeds = 1\n'
                                            '[[condition]]\nname = "quiet"\ntrainer = "oracle"\n')))
     (spec,) = suite.runs()
     assert spec.condition.physics is None and spec.condition.trainer == "oracle"
-    record = failed_record(spec, "RuntimeError: boom", "runs/x", what_ran=what_ran(spec))
+    settings = resolve(load_scene(spec.scenario_path), spec.options("off"))
+    record = failed_record(spec, "RuntimeError: boom", "runs/x", what_ran=settings.what_ran())
     assert (record["physics"], record["trainer"], record["combiner"]) == ("cached", None, "env-only")
 
 
 def test_a_trainer_crossed_with_a_feedback_blind_combiner_is_warned_about(tmp_path: Path, capsys):
-    from tabletop.bench import _check_runs
+    from tabletop.bench import _resolve_runs
 
     path = tmp_path / "cross.toml"
     path.write_text('name = "cross"\nscenarios = ["seed-triangle"]\nseeds = [0]\n'
                     '[grid]\ncombiner = ["env-only", "adaptive"]\ntrainer = ["noisy"]\n', encoding="utf-8")
-    _check_runs(load_suite(str(path)).runs(), "off")
+    _resolve_runs(load_suite(str(path)).runs(), "off")
     warned = capsys.readouterr().err.strip().splitlines()
     assert len(warned) == 1 and warned[0].startswith("warning: condition ")
     assert "trainer noisy takes no part: combiner env-only ignores feedback" in warned[0]

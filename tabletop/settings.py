@@ -1,0 +1,266 @@
+"""A run's settings, resolved once: the scenario's tables, then a suite condition or the command line.
+
+Three layers decide what a run does:
+
+1. the defaults (``LearningConfig``, the ``non-expert`` trainer preset, each combiner's own);
+2. the scenario file's ``[learning]``, ``[physics]``, ``[trainer]`` and ``[combiner]`` tables;
+3. the user's choices, a :class:`RunOptions`: command-line flags (``tabletop run``), a suite's
+   condition (``tabletop bench``) or the Python API.
+
+:func:`resolve` merges them into one frozen :class:`RunSettings` and remembers where every value
+came from (``RunSettings.origin("learning.episodes")``), so an error blames the file or flag that
+gave the bad value. The CLI resolves once per command; the bench driver resolves once per
+scenario x condition and hands the result to its workers, which resolve nothing. The mode lists
+live here (learning's are ``learner.config``'s, re-exported).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import TYPE_CHECKING, Any
+
+from kb.errors import InputError
+from learner.config import EXPLORATIONS, LEARN_MODES, LEARNERS, PHYSICS_MODES, LearningConfig, learning_config
+
+if TYPE_CHECKING:
+    from tabletop.scenario import Scene
+
+RERUN_MODES: tuple[str, ...] = ("off", "save", "spawn", "connect")
+NO_TRAINER = "none"  # the spelling of "no trainer" on the command line, in suites and in [trainer] preset
+DEFAULT = "default"  # the origin of a value nobody set
+
+Params = tuple[tuple[str, Any], ...]
+PARAM_FIELDS = ("learning_params", "trainer_params", "combiner_params")
+
+__all__ = ["EXPLORATIONS", "LEARNERS", "LEARN_MODES", "PHYSICS_MODES", "RERUN_MODES", "Choices", "RunOptions",
+           "RunSettings", "frozen_params", "plain_params", "resolve"]
+
+
+def frozen_params(table: Mapping[str, Any] | Params) -> Params:
+    """A parameter table as sorted ``(name, value)`` pairs, lists as tuples: hashable, order-free."""
+    items = table.items() if isinstance(table, Mapping) else table
+    return tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in items))
+
+
+def plain_params(pairs: Params) -> dict[str, Any]:
+    """The table back (tuples as lists, as TOML and the command line give them)."""
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in pairs}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Choices:
+    """What a user chose for a run, before the scenario's tables apply; ``None``: not chosen.
+
+    Parameter tables may be given as dicts; they are kept as :func:`frozen_params` pairs.
+    """
+
+    trainer: str | None = None         # a feedback preset, or None for no trainer (unless the scenario names one)
+    combiner: str = "env-only"
+    physics: str | None = None         # cached | every-step; None: the scenario's [learning], else cached
+    learn: str | None = None           # always | after-failure; None: the scenario's [learning], else always
+    learner: str | None = None         # relational | tabular; None: the scenario's [learning], else relational
+    physics_budget: int | None = None  # MuJoCo puts learning may spend (0: no limit); None: [learning]'s
+    probe_trials: int = 2              # physics trials per cell when scoring against the probe
+    learning_params: Params = ()
+    trainer_params: Params = ()
+    combiner_params: Params = ()
+
+    def __post_init__(self) -> None:
+        for name in PARAM_FIELDS:
+            object.__setattr__(self, name, frozen_params(getattr(self, name)))
+
+    def choices(self) -> Choices:
+        """Only the choices (a ``RunOptions`` or a suite ``Condition`` without its extras)."""
+        return Choices(**{f.name: getattr(self, f.name) for f in fields(Choices)})
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunOptions(Choices):
+    """The choices of one run, its seed and its telemetry mode.
+
+    ``source`` says where the choices came from, for blame: ``None`` is the command line (a bad
+    value is blamed on its flag, ``--physics``); a suite gives ``"FILE: condition NAME"``.
+    """
+
+    seed: int = 0
+    rerun: str = "save"  # off | save | spawn | connect
+    source: str | None = None
+
+
+_FLAGS = {"trainer": "--trainer", "combiner": "--combiner", "physics": "--physics", "learn": "--learn",
+          "learner": "--learner", "physics_budget": "--physics-budget", "probe_trials": "probe_trials",
+          "rerun": "--rerun", "seed": "--seed", "learning_params": "learning options",
+          "trainer_params": "--trainer-param", "combiner_params": "--combiner-param"}
+
+
+def blame(options: RunOptions, name: str) -> str:
+    """What an error about choice ``name`` names: its flag, or the suite condition's field."""
+    return _FLAGS[name] if options.source is None else f"{options.source}.{name}"
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """Everything that decides what one run does, resolved and checked (see the module text)."""
+
+    scenario: str
+    options: RunOptions
+    config: LearningConfig
+    physics: Mapping[str, Any]        # the simulator's keyword arguments (jitter, settle_cap_s, early_settle)
+    combiner: Any                     # a feedback.Combiner, fresh per run is not needed: combiners keep no state
+    trainer: str | None               # the preset of the trainer that takes part (None: none, or it is not heard)
+    trainer_params: Any = None        # its feedback.TrainerParams (None without a heard trainer)
+    trainer_knows: tuple[int, ...] = ()  # the hidden rules that trainer was told
+    origins: Mapping[str, str] = field(default_factory=dict)
+
+    @property
+    def seed(self) -> int:
+        return self.options.seed
+
+    @property
+    def rerun(self) -> str:
+        return self.options.rerun
+
+    @property
+    def probe_trials(self) -> int:
+        return self.options.probe_trials
+
+    def origin(self, key: str) -> str:
+        """Where a setting's value came from (``learning.episodes``, ``physics.jitter``, ``trainer.
+        consistency``, ``combiner``...): a flag, a scenario table, a suite condition, or ``default``."""
+        return self.origins.get(key, DEFAULT)
+
+    def with_run(self, *, seed: int | None = None, rerun: str | None = None) -> RunSettings:
+        """The same settings for another seed or telemetry mode (nothing else depends on them)."""
+        changes = {k: v for k, v in (("seed", seed), ("rerun", rerun)) if v is not None}
+        if "rerun" in changes:
+            _check_choice(changes["rerun"], RERUN_MODES, blame(self.options, "rerun"))
+        return replace(self, options=replace(self.options, **changes))
+
+    def what_ran(self) -> dict[str, Any]:
+        """``{"physics": mode, "trainer": preset or None}`` as ``summary.json`` reports them."""
+        return {"physics": self.config.physics, "trainer": self.trainer}
+
+    @property
+    def condition(self) -> str:
+        """Everything that decides what runs besides scene and seed, as text (for the recording id)."""
+        heard = self.trainer is not None
+        return json.dumps({"learning": asdict(self.config), "physics": dict(self.physics),
+                           "combiner": repr(self.combiner),
+                           "trainer": repr(self.trainer_params) if heard else None,
+                           "probe_trials": self.probe_trials}, sort_keys=True, default=str)
+
+    def recording_id(self) -> str:
+        """Fixed by the scene, the seed and everything that decides what runs, as resolved, so a seed
+        reproduces its recording and the conditions of one sweep never share an id."""
+        from tabletop.telemetry import recording_id_for
+
+        return recording_id_for(self.scenario, self.seed, self.condition)
+
+
+def resolve(scene: Scene, options: RunOptions) -> RunSettings:
+    """The run's settings; ``InputError`` (naming the file or flag) on the first bad value."""
+    _check_choices(options)
+    origins: dict[str, str] = {}
+    config = _learning(scene, options, origins)
+    physics = _physics(scene, origins)
+    combiner, preset, trainer_params = _feedback(scene, options, origins)
+    heard = trainer_params is not None and combiner.uses_feedback  # none when the combiner ignores feedback
+    knows: tuple[int, ...] = ()
+    if trainer_params is not None:  # checked even when unheard: the scenario or flag is wrong either way
+        knows = trainer_params.known_rules(len(scene.hidden_rules),
+                                           source=origins.get("trainer.knowledge", "trainer preset " + preset))
+    return RunSettings(scenario=scene.name, options=options, config=config, physics=physics, combiner=combiner,
+                       trainer=preset if heard else None, trainer_params=trainer_params if heard else None,
+                       trainer_knows=knows if heard else (), origins=origins)
+
+
+def _check_choice(value: Any, allowed: tuple[str, ...], where: str) -> None:
+    if value not in allowed:
+        raise InputError(where, str(value), f"must be {', '.join(allowed[:-1])} or {allowed[-1]}")
+
+
+def _check_choices(options: RunOptions) -> None:
+    """The modes, checked before any table is read (a bad flag is reported before a bad file)."""
+    for name, allowed in (("physics", PHYSICS_MODES), ("learn", LEARN_MODES), ("learner", LEARNERS)):
+        if getattr(options, name) is not None:
+            _check_choice(getattr(options, name), allowed, blame(options, name))
+    _check_choice(options.rerun, RERUN_MODES, blame(options, "rerun"))
+    budget = options.physics_budget
+    if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int) or budget < 0):
+        raise InputError(blame(options, "physics_budget"), str(budget), "must be a whole number >= 0 (0: no limit)")
+    if isinstance(options.probe_trials, bool) or not isinstance(options.probe_trials, int) \
+            or options.probe_trials < 1:
+        raise InputError(blame(options, "probe_trials"), str(options.probe_trials), "must be a whole number >= 1")
+
+
+def _file(scene: Scene) -> str:
+    return scene.source or "scenario"
+
+
+def _learning(scene: Scene, options: RunOptions, origins: dict[str, str]) -> LearningConfig:
+    table = scene.params.get("learning", {})
+    source = f"{_file(scene)}: learning"
+    config = learning_config(table, source=source)
+    origins.update({f"learning.{k}": source for k in table})
+    chosen = {k: getattr(options, k) for k in ("physics", "learn", "learner", "physics_budget")
+              if getattr(options, k) is not None}
+    given = plain_params(options.learning_params)
+    config = learning_config({**given, **chosen}, source=blame(options, "learning_params"), base=config)
+    origins.update({f"learning.{k}": blame(options, "learning_params") for k in given})
+    origins.update({f"learning.{k}": blame(options, k) for k in chosen})
+    return config
+
+
+def _physics(scene: Scene, origins: dict[str, str]) -> dict[str, Any]:
+    from tabletop.sim.params import physics_params  # pure Python: no MuJoCo
+
+    table = scene.params.get("physics") or {}
+    p = physics_params(table, scene.source)
+    origins.update({f"physics.{k}": f"{_file(scene)}: physics" for k in table})
+    return {"jitter": p.jitter, "settle_cap_s": p.settle_cap_s, "early_settle": p.early_settle}
+
+
+def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str]):
+    """The combiner, the trainer preset and its parameters (None without a trainer).
+
+    The scenario's ``[trainer]`` and ``[combiner]`` tables are checked on their own first, so a
+    bad value there is blamed on the file; the options' parameters win over them. The
+    ``[combiner]`` table may hold parameters of any combiner; the chosen one takes those it has.
+    """
+    from feedback import make_combiner, make_trainer_params
+    from feedback.combiners import combiner_table_params
+
+    file = _file(scene)
+    name_source = blame(options, "combiner")
+    make_combiner(options.combiner, {}, name_source=name_source)  # an unknown combiner is reported first
+    table = combiner_table_params(options.combiner, scene.params.get("combiner", {}), source=f"{file}: combiner")
+    given = plain_params(options.combiner_params)
+    combiner = make_combiner(options.combiner, {**table, **given}, name_source=name_source,
+                             source=blame(options, "combiner_params"))
+    origins["combiner"] = name_source if options.combiner != Choices.combiner else DEFAULT
+    origins.update({f"combiner.{k}": f"{file}: combiner" for k in table})
+    origins.update({f"combiner.{k}": blame(options, "combiner_params") for k in given})
+
+    trainer_table = dict(scene.params.get("trainer", {}))
+    file_preset = trainer_table.pop("preset", None)
+    if isinstance(file_preset, str) and file_preset.lower() == NO_TRAINER:
+        file_preset = None
+    trainer = None if options.trainer is not None and options.trainer.lower() == NO_TRAINER else options.trainer
+    given = plain_params(options.trainer_params)
+    preset = trainer or file_preset
+    if preset is None:
+        if options.combiner == "env-only" and not trainer_table and not given:
+            return combiner, None, None
+        preset = "non-expert"  # a combiner of feedback needs somebody giving it
+    origins["trainer"] = (blame(options, "trainer") if trainer else f"{file}: trainer.preset" if file_preset
+                          else DEFAULT)
+    if file_preset is not None:
+        make_trainer_params(file_preset, {}, preset_source=f"{file}: trainer.preset")
+    make_trainer_params(preset, trainer_table, preset_source=blame(options, "trainer"), source=f"{file}: trainer")
+    params = make_trainer_params(preset, {**trainer_table, **given}, preset_source=blame(options, "trainer"),
+                                 source=blame(options, "trainer_params"))
+    origins.update({f"trainer.{k}": f"{file}: trainer" for k in trainer_table})
+    origins.update({f"trainer.{k}": blame(options, "trainer_params") for k in given})
+    return combiner, preset, params
