@@ -1,15 +1,18 @@
-"""The README's preset and combiner tables say what the code does."""
+"""The preset, parameter and combiner tables of docs/feedback.md say what the code does."""
 
 from __future__ import annotations
 
+import re
+from dataclasses import fields
 from pathlib import Path
 
 import pytest
 
 from feedback.combiners import COMBINERS, make_combiner
 from feedback.trainer import PRESETS
+from feedback.trainer_params import ALIASES, TrainerParams
 
-SECTION = Path(__file__).resolve().parents[2] / "README.md"  # the feedback section of the README
+SECTION = Path(__file__).resolve().parents[2] / "docs" / "feedback.md"  # the feedback manual
 
 
 def table_rows(header: str) -> dict[str, list[str]]:
@@ -49,3 +52,19 @@ def test_combiner_table_lists_every_combiner_and_its_parameters(name: str) -> No
         shown = str(value).lower() if isinstance(value, bool) else (f"`{value}`" if isinstance(value, str)
                                                                      else repr(value))
         assert f"`{parameter}` ({shown})" in documented, f"{name}: {parameter} = {shown} not documented"
+
+
+
+def test_parameter_table_lists_every_trainer_parameter_and_alias() -> None:
+    lines = SECTION.read_text().splitlines()
+    start = lines.index(next(line for line in lines if line.startswith("| parameter |")))
+    first_cells = []
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        first_cells.append(line.strip("|").split("|")[0])
+    named = {cell: re.findall(r"`([^`]+)`", cell.split("(alias")[0]) for cell in first_cells}
+    assert sorted(n for ns in named.values() for n in ns) == sorted(f.name for f in fields(TrainerParams))
+    for alias, targets in ALIASES.items():
+        cell = next(c for c, ns in named.items() if targets[0] in ns)
+        assert f"(alias `{alias}`" in cell, (alias, cell)
