@@ -7,7 +7,7 @@ Goal (issue 4): at least 10x fewer physics trials in ``cached`` mode at equal F1
     .venv/bin/python benchmarks/bench_learning.py [--episodes 300] [--variations 8] [--seed 0]
 
 The defaults are the learner's own (``LearningConfig``), so the figures are those of a
-plain ``tabletop run``; about 4 minutes on 2 cores. Smaller budgets favour ``cached`` less:
+plain ``tabletop run`` (its run time: docs/performance.md). Smaller budgets favour ``cached`` less:
 the memory fills over the first episodes, which weigh more in a short run.
 """
 

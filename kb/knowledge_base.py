@@ -22,11 +22,10 @@ Two kinds of ground program:
   grounding (``step(t)``/``check(t)`` with ``#external query(t)``) from the
   start state and the goal given as facts. Facts let clingo ground only the
   fluents and puts that can occur from that start (and, without rules, only the
-  puts onto the table or onto a goal support): at 10 blocks about a third of
-  the rules that externals for every state and goal needed, and about 3x
-  faster (``benchmarks/bench_plan.py`` medians: 45 -> 13 ms at 10 blocks,
-  197 -> 65 ms at 14). Callers plan once per rule set and goal, so a kept
-  program would rarely be asked twice.
+  puts onto the table or onto a goal support): far fewer rules than externals
+  for every state and goal needed, and faster (measured: docs/performance.md).
+  Callers plan once per rule set and goal, so a kept program would rarely be
+  asked twice.
 
 The step-zero program is rebuilt when the rules change.
 """
@@ -60,7 +59,7 @@ from kb.types import (
 )
 
 if TYPE_CHECKING:
-    from pathlib import Path  # annotations only: pathlib costs about 4 ms of `tabletop plan`
+    from pathlib import Path  # annotations only: its import slows `tabletop plan` (docs/performance.md)
 
 _CLINGO_ARGS = ["--warn=none"]
 # A step-zero answer: the legal puts (sorted), then the ranks (in _StepZero.actions) of the
@@ -457,8 +456,8 @@ class _Planner:
 
 
 def _validated(rules: Iterable[Rule]) -> tuple[Rule, ...]:
-    """``kb.rules.validate_rules``, imported only when there are rules: it and clingo.ast take
-    3-5 ms to import, a twentieth of a ``tabletop plan`` on a scene without rules."""
+    """``kb.rules.validate_rules``, imported only when there are rules: it and clingo.ast are a
+    start-up cost of ``tabletop plan`` (measured: docs/performance.md)."""
     rules = tuple(rules)
     if not rules:
         return ()

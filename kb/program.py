@@ -1,7 +1,7 @@
 """ASP program text for the knowledge base: scene facts, encodings, and the rules part.
 
-Everything here is plain text (``kb.rules`` and ``clingo.ast``, 3-5 ms to import, are loaded
-only for scenes with rules); the clingo ``Control`` objects that ground it live in
+Everything here is plain text (``kb.rules`` and ``clingo.ast``, slow to import, are loaded
+only for scenes with rules: docs/performance.md); the clingo ``Control`` objects that ground it live in
 ``kb.knowledge_base`` and ``kb.cells``. Rules are rewritten into a program part
 ``rules(kb_t)`` so that clingo's incremental grounding instantiates them once per
 time step: the head ``-occurs(put(X,Y),I)`` becomes ``kb_ruled_out(put(X,Y),I)``
@@ -21,9 +21,9 @@ from kb.types import Block, Rule
 STEP_PARAM = "kb_t"
 ENCODINGS = ("domain", "sizes", "planning", "legal", "prune", "goal_prune")
 # Package data beside this module. A plain path, not importlib.resources: that module pulls in
-# zipfile and tempfile, about 8 ms of the start-up of every `tabletop plan` (the package is
-# always installed as files: a wheel, or an editable install). os.path, not pathlib, for the
-# same reason: pathlib brings urllib.parse and ipaddress, about 4 ms.
+# zipfile and tempfile, a start-up cost of every `tabletop plan` (the package is always
+# installed as files: a wheel, or an editable install). os.path, not pathlib, for the same
+# reason: pathlib brings urllib.parse and ipaddress. Measured: docs/performance.md.
 _ENCODINGS_DIR = os.path.join(os.path.dirname(__file__), "encodings")
 
 
