@@ -25,25 +25,13 @@ from typing import Any
 import numpy as np
 
 from kb.files import atomic_path
+from tabletop.summary import METRICS
 
 # Two-sided 95% quantiles of Student's t for 1..30 degrees of freedom.
 _T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
         2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
 _Z95 = 1.959964
 CURVE_POINTS = 50
-
-METRICS: tuple[tuple[str, str, str], ...] = (
-    # (results field, column title, kind)
-    ("rule_f1", "rule F1", "mean"),
-    ("first_plan_succeeded", "first plan ok", "rate"),
-    ("final_plan_succeeded", "final plan ok", "rate"),
-    ("physics_trials", "physics trials", "mean"),
-    ("physics_failures", "physics failures", "mean"),
-    ("episodes", "episodes", "mean"),
-    ("feedback_signals", "feedback signals", "mean"),
-    ("wall_time_s", "wall time s", "mean"),
-)
-
 
 @dataclass(frozen=True)
 class Estimate:

@@ -21,13 +21,10 @@ from typing import Any
 
 from kb.files import atomic_path
 from tabletop.suite import RunSpec
+from tabletop.summary import SUMMARY_COLUMNS, SUMMARY_FIELDS
 
-SUMMARY_FIELDS: tuple[str, ...] = (
-    "scenario", "seed", "physics", "trainer", "combiner", "first_plan", "first_plan_succeeded", "failures",
-    "learned_rules", "final_plan", "final_plan_succeeded", "goal_reachable", "rule_precision", "rule_recall",
-    "rule_f1", "physics_trials", "episodes", "feedback_signals", "wall_time_s", "learner", "physics_failures",
-)
-"""The ``summary.json`` fields of CONTRACT section 4 (a failed run has them as null, except what ran)."""
+__all__ = ["FAILED", "OK", "PARQUET_COLUMNS", "SUMMARY_FIELDS", "ResultsLog", "failed_record", "ok_record",
+           "parquet_schema", "select", "write_parquet"]
 
 OK, FAILED = "ok", "failed"
 
@@ -120,18 +117,7 @@ def select(records: Iterable[dict[str, Any]], specs: Sequence[RunSpec]) -> list[
 PARQUET_COLUMNS: tuple[tuple[str, str], ...] = (
     ("run_id", "str"), ("suite", "str"), ("condition_name", "str"), ("condition", "json"),
     ("status", "str"), ("error", "str"),
-    ("scenario", "str"), ("seed", "int"), ("physics", "str"), ("trainer", "str"), ("combiner", "str"),
-    ("first_plan", "strs"), ("first_plan_succeeded", "bool"), ("failures", "json"),
-    ("learned_rules", "strs"), ("final_plan", "strs"), ("final_plan_succeeded", "bool"),
-    ("goal_reachable", "bool"), ("rule_precision", "float"), ("rule_recall", "float"), ("rule_f1", "float"),
-    ("physics_trials", "int"), ("episodes", "int"), ("feedback_signals", "int"), ("wall_time_s", "float"),
-    ("learner", "str"), ("physics_failures", "int"),
-    # the extra fields of tabletop.run's summary (an ok run has them, a failed one has them as null)
-    ("probe_time_s", "float"), ("rounds", "int"), ("faults", "strs"), ("plans", "json"),
-    ("known_rules", "strs"), ("truly_forbidden_cells", "int"), ("cells", "int"),
-    ("learning_curve", "floats"), ("learning_curve_episodes", "int"), ("utility_table", "json"),
-    ("exploration", "str"), ("learning_trials", "int"), ("physics_budget", "int"),
-    ("physics_budget_reached", "bool"), ("predicted_puts", "int"), ("trials_to_rules", "int"),
+    *SUMMARY_COLUMNS,  # the run's summary (tabletop.summary.RunSummary): a failed run has it as null
     ("run_dir", "str"),
 )
 """Every column of ``results.parquet`` and its kind, in order; the one list the schema is built from.

@@ -29,6 +29,7 @@ from learner.executor import FeedbackHooks
 from learner.loop import ClosedLoop, LoopResult
 from tabletop.scenario import Scene
 from tabletop.settings import RunOptions, RunSettings, blame, resolve
+from tabletop.summary import RunSummary
 from tabletop.truth import TrainerWorld, score_rules
 
 
@@ -93,48 +94,30 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
     result = loop.run()
 
     precision, recall, f1 = score_rules(list(scene.known_rules) + result.learned_rules, scene, truth)
-    summary = {
-        "scenario": scene.name,
-        "seed": settings.seed,
-        "physics": config.physics,
-        "trainer": settings.trainer,
-        "combiner": settings.options.combiner,
-        "first_plan": result.first_plan,
-        "first_plan_succeeded": result.first_plan_succeeded,
-        "failures": result.failures,
-        "learned_rules": [r.text for r in result.learned_rules],
-        "final_plan": result.final_plan,
-        "final_plan_succeeded": result.final_plan_succeeded,
-        "goal_reachable": result.goal_reachable,
-        "rule_precision": precision,
-        "rule_recall": recall,
-        "rule_f1": f1,
-        "physics_trials": result.physics_trials,
-        "episodes": result.episodes,
-        "feedback_signals": result.feedback_signals,
-        "wall_time_s": round(time.perf_counter() - start, 3),
-        "learner": result.learner,
-        "physics_failures": result.physics_failures,
-        "probe_time_s": round(probe_time, 3),
-        "exploration": config.exploration if config.learner_kind == "relational" else None,
-        "learning_trials": result.learning_trials,
-        "physics_budget": result.physics_budget,
-        "physics_budget_reached": result.physics_budget_reached,
-        "predicted_puts": result.predicted_puts,
-        "trials_to_rules": trials_to_rules(result.rule_history, f1, scene, truth),
-        # extra fields
-        "rounds": result.rounds,
-        "faults": result.faults,
-        "plans": result.plans,
-        "known_rules": [r.text for r in scene.known_rules],
-        "truly_forbidden_cells": sum(c["forbidden"] for c in truth["cells"]),
-        "cells": len(truth["cells"]),
+    summary = RunSummary(
+        scenario=scene.name, seed=settings.seed, physics=config.physics, trainer=settings.trainer,
+        combiner=settings.options.combiner,
+        first_plan=result.first_plan, first_plan_succeeded=result.first_plan_succeeded, failures=result.failures,
+        learned_rules=[r.text for r in result.learned_rules],
+        final_plan=result.final_plan, final_plan_succeeded=result.final_plan_succeeded,
+        goal_reachable=result.goal_reachable, rule_precision=precision, rule_recall=recall, rule_f1=f1,
+        physics_trials=result.physics_trials, episodes=result.episodes, feedback_signals=result.feedback_signals,
+        wall_time_s=round(time.perf_counter() - start, 3), learner=result.learner,
+        physics_failures=result.physics_failures,
+        probe_time_s=round(probe_time, 3),
+        exploration=config.exploration if config.learner_kind == "relational" else None,
+        learning_trials=result.learning_trials, physics_budget=result.physics_budget,
+        physics_budget_reached=result.physics_budget_reached, predicted_puts=result.predicted_puts,
+        trials_to_rules=trials_to_rules(result.rule_history, f1, scene, truth),
+        rounds=result.rounds, faults=result.faults, plans=result.plans,
+        known_rules=[r.text for r in scene.known_rules],
+        truly_forbidden_cells=sum(c["forbidden"] for c in truth["cells"]), cells=len(truth["cells"]),
         # the scenario's own scene in the first learning phase (the paper's Figures 2 and 3),
         # comparable across seeds; the variations after it differ from seed to seed
-        "learning_curve": downsample(result.episode_rewards[:config.episodes], 50),
-        "learning_curve_episodes": min(config.episodes, len(result.episode_rewards)),
-        "utility_table": [[label, value] for label, value in result.utility_rows[:12]],
-    }
+        learning_curve=downsample(result.episode_rewards[:config.episodes], 50),
+        learning_curve_episodes=min(config.episodes, len(result.episode_rewards)),
+        utility_table=[[label, value] for label, value in result.utility_rows[:12]],
+    ).as_dict()
     return RunResult(summary, result.learned_rules, result)
 
 

@@ -1,0 +1,107 @@
+"""The output schema of one run, written once: ``RunSummary`` is ``summary.json``.
+
+Each field carries its column kind in ``results.parquet``, whether CONTRACT section 4 names it,
+its meaning and, for the fields the sweep report compares, its title and statistic there. Derived
+from it: ``SUMMARY_FIELDS`` (the contract's fields, which a failed run's record has as null),
+``SUMMARY_COLUMNS`` (the parquet kinds), ``METRICS`` (the report's columns) and the field table
+of ``docs/outputs.md`` (``python -m tabletop.summary`` prints it; a test keeps the page in step).
+
+Kinds: ``str``, ``int`` (int64), ``float`` (double), ``bool``, ``strs`` (list<string>), ``floats``
+(list<double>) and ``json`` (the value as JSON text: objects, lists of lists, irregular rows).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+KINDS = ("str", "int", "float", "bool", "strs", "floats", "json")
+
+
+def _field(kind: str, meaning: str, *, contract: bool = False, metric: tuple[int, str, str] | None = None):
+    """A summary field: its parquet ``kind``, its ``meaning``, whether CONTRACT section 4 names it, and
+    ``metric = (rank, title, statistic)`` when the sweep report shows it (``mean`` or ``rate``)."""
+    assert kind in KINDS, kind
+    return field(metadata={"kind": kind, "meaning": meaning, "contract": contract, "metric": metric})
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunSummary:
+    """``summary.json`` of one run: CONTRACT section 4's fields, then this implementation's extras."""
+
+    scenario: str = _field("str", "the scenario's name", contract=True)
+    seed: int = _field("int", "the run's seed", contract=True)
+    physics: str = _field("str", "`cached` or `every-step`", contract=True)
+    trainer: str | None = _field("str", "the trainer preset that took part; null: none, or its combiner "
+                                        "ignores feedback", contract=True)
+    combiner: str = _field("str", "the reward combiner", contract=True)
+    first_plan: list[str] | None = _field("strs", "the first plan executed", contract=True)
+    first_plan_succeeded: bool = _field("bool", "observed in physics", contract=True,
+                                        metric=(2, "first plan ok", "rate"))
+    failures: list[dict[str, Any]] = _field("json", "each observed failure: `{action, expected, observed}`",
+                                            contract=True)
+    learned_rules: list[str] = _field("strs", "the rules in `learned.lp`", contract=True)
+    final_plan: list[str] | None = _field("strs", "the last plan executed; null when none exists", contract=True)
+    final_plan_succeeded: bool = _field("bool", "observed in physics", contract=True,
+                                        metric=(3, "final plan ok", "rate"))
+    goal_reachable: bool = _field("bool", "false when the final KB proves that no plan exists", contract=True)
+    rule_precision: float = _field("float", "learned + known rules against the probed truth", contract=True)
+    rule_recall: float = _field("float", "learned + known rules against the probed truth", contract=True)
+    rule_f1: float = _field("float", "learned + known rules against the probed truth", contract=True,
+                            metric=(1, "rule F1", "mean"))
+    physics_trials: int = _field("int", "puts executed in MuJoCo during the run", contract=True,
+                                 metric=(4, "physics trials", "mean"))
+    episodes: int = _field("int", "Q-learning episodes", contract=True, metric=(6, "episodes", "mean"))
+    feedback_signals: int = _field("int", "trainer feedback events used", contract=True,
+                                   metric=(7, "feedback signals", "mean"))
+    wall_time_s: float = _field("float", "the closed loop's time (the scoring probe apart)", contract=True,
+                                metric=(8, "wall time s", "mean"))
+    learner: str = _field("str", "`relational` or `tabular`", contract=True)
+    physics_failures: int = _field("int", "of `physics_trials`, the puts that failed", contract=True,
+                                   metric=(5, "physics failures", "mean"))
+    # the extras
+    probe_time_s: float = _field("float", "time of the scoring probe (cached per process)")
+    exploration: str | None = _field("str", "the relational learner's exploration; null for tabular")
+    learning_trials: int = _field("int", "of `physics_trials`, those learning spent")
+    physics_budget: int = _field("int", "MuJoCo puts learning could spend (0: no limit)")
+    physics_budget_reached: bool = _field("bool", "learning stopped at the budget")
+    predicted_puts: int = _field("int", "puts the relational outcome model settled without physics")
+    trials_to_rules: int | None = _field("int", "physics trials until the rules first scored the final F1")
+    rounds: int = _field("int", "learn-revise-replan rounds")
+    faults: list[str] = _field("strs", "physics faults caught and recorded")
+    plans: list[dict[str, Any]] = _field("json", "every plan executed, with its outcome")
+    known_rules: list[str] = _field("strs", "the scenario's known rules")
+    truly_forbidden_cells: int = _field("int", "attribute cells the probe found forbidden")
+    cells: int = _field("int", "attribute cells the probe tried")
+    learning_curve: list[float] = _field("floats", "reward per episode on the scenario's own scene "
+                                                   "(at most 50 chunk means)")
+    learning_curve_episodes: int = _field("int", "episodes behind `learning_curve`")
+    utility_table: list[list[Any]] = _field("json", "the 12 most negative rows of Algorithm 1's table")
+
+    def as_dict(self) -> dict[str, Any]:
+        """The ``summary.json`` object, fields in this order."""
+        return asdict(self)
+
+
+SUMMARY_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(RunSummary) if f.metadata["contract"])
+"""The ``summary.json`` fields of CONTRACT section 4 (a failed run has them as null, except what ran)."""
+
+SUMMARY_COLUMNS: tuple[tuple[str, str], ...] = tuple((f.name, f.metadata["kind"]) for f in fields(RunSummary))
+"""Every summary field and its parquet kind, in order."""
+
+METRICS: tuple[tuple[str, str, str], ...] = tuple(
+    (f.name, f.metadata["metric"][1], f.metadata["metric"][2])
+    for f in sorted((f for f in fields(RunSummary) if f.metadata["metric"]), key=lambda f: f.metadata["metric"][0]))
+"""The sweep report's columns: (summary field, column title, ``mean`` or ``rate``)."""
+
+
+def markdown_table() -> str:
+    """The field table of ``docs/outputs.md``."""
+    lines = ["| field | kind | CONTRACT | meaning |", "| --- | --- | --- | --- |"]
+    lines += [f"| `{f.name}` | {f.metadata['kind']} | {'yes' if f.metadata['contract'] else ''} | "
+              f"{f.metadata['meaning']} |" for f in fields(RunSummary)]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    print(markdown_table(), end="")
