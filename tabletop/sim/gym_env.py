@@ -1,13 +1,28 @@
 """A Gymnasium adapter over ``Simulator`` (one step = one put in physics).
 
+``import tabletop`` registers ``tabletop/<scenario>-v0`` for every bundled scenario
+(``tabletop.gym_registration``): ``gymnasium.make("tabletop/seed-triangle-v0", kb=...)``
+builds this class with ``scene="seed-triangle"``, ``max_puts=None`` and Gymnasium's
+``TimeLimit`` at ``max_episode_steps`` (50 unless ``make`` is given another).
+
+* ``scene``: a ``Scene``, or a bundled scenario's name or a scenario file's path.
 * ``action_space``: ``Discrete(len(scene.actions()))``, an index into ``scene.actions()``;
   ``info["action_mask"]`` (int8) marks the puts the gripper can physically attempt
   now (not blocked by a block on top or an occupied target). Choosing another
   one is a failed action with ``FAILURE_REWARD`` and no physics, never an error.
+* ``info["kb_action_mask"]`` (int8, the same order) marks the puts the knowledge base
+  allows in the current state: the domain's executability conditions plus the scene's
+  known rules and the rules given as ``kb=`` (a rule file, rule text, or a list of them;
+  ``tabletop.kb_mask``), decided by clingo through ``kb.KnowledgeBase.legal_actions``.
+  The KB also refuses a put onto where the block already is, so this mask is always
+  within ``action_mask``; it is advice, not enforced: a put outside it is attempted
+  in physics like any other (hidden rules and physics decide). Bad rules raise
+  ``kb.errors.InputError`` at construction.
 * ``observation_space``: ``Dict(on=MultiDiscrete([n+1]*n), poses=Box((n, 7)))``:
   the symbolic state (0 = on the table, k = on block k-1) and the block poses.
 * reward: ``tabletop.sim.outcome``; ``terminated`` when the goal holds,
-  ``truncated`` after ``max_puts`` puts.
+  ``truncated`` after ``max_puts`` puts (``None``: never; the registered ids leave the
+  time limit to Gymnasium's ``TimeLimit``).
 * ``reset(seed=...)`` seeds through ``super().reset`` and re-seeds the simulator
   (jitter, release spin) from ``self.np_random``; ``options={"state": State}``
   starts from another layout.
@@ -16,6 +31,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -23,11 +39,13 @@ import numpy as np
 from gymnasium import spaces
 
 from kb.types import State
-from tabletop.scenario import Scene
+from tabletop.gym_registration import MAX_EPISODE_STEPS
+from tabletop.kb_mask import KbMask, KbSource
+from tabletop.scenario import Scene, load_scene, locate_scene
 from tabletop.sim.executor import SettleConfig
 from tabletop.sim.simulator import Simulator
 
-DEFAULT_MAX_PUTS = 50
+DEFAULT_MAX_PUTS = MAX_EPISODE_STEPS
 POSE_BOUND = 2.0
 
 
@@ -36,14 +54,18 @@ class TabletopGymEnv(gym.Env):
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 2}
 
-    def __init__(self, scene: Scene, *, jitter: float = 0.0, settle_cap_s: float = SettleConfig().cap_s,
-                 early_settle: bool = True, max_puts: int = DEFAULT_MAX_PUTS,
-                 render_mode: str | None = None, seed: int = 0) -> None:
+    def __init__(self, scene: Scene | str | os.PathLike[str], *, kb: KbSource = None, jitter: float = 0.0,
+                 settle_cap_s: float = SettleConfig().cap_s, early_settle: bool = True,
+                 max_puts: int | None = DEFAULT_MAX_PUTS, render_mode: str | None = None,
+                 seed: int = 0) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
+        if not isinstance(scene, Scene):
+            scene = load_scene(locate_scene(os.fspath(scene)))
         self.scene = scene
         self.render_mode = render_mode
-        self.max_puts = int(max_puts)
+        self.max_puts = None if max_puts is None else int(max_puts)
+        self._kb_mask = KbMask(scene, kb)  # before the simulator: bad rules fail fast
         self._actions = scene.actions()
         self._names = scene.block_names
         n = len(self._names)
@@ -60,6 +82,11 @@ class TabletopGymEnv(gym.Env):
     def simulator(self) -> Simulator:
         return self._sim
 
+    @property
+    def knowledge_base(self):
+        """The ``kb.knowledge_base.KnowledgeBase`` behind ``kb_action_mask`` (known plus ``kb=`` rules)."""
+        return self._kb_mask.knowledge_base
+
     def _observation(self) -> dict[str, np.ndarray]:
         poses = self._sim.poses()
         return {
@@ -71,8 +98,12 @@ class TabletopGymEnv(gym.Env):
     def action_mask(self) -> np.ndarray:
         return np.array([self._sim.possible(a) for a in self._actions], dtype=np.int8)
 
+    def kb_action_mask(self) -> np.ndarray:
+        return self._kb_mask(self._sim.state)
+
     def _info(self, **extra: Any) -> dict[str, Any]:
-        return {"action_mask": self.action_mask(), "state": self._sim.state.atoms(), **extra}
+        return {"action_mask": self.action_mask(), "kb_action_mask": self.kb_action_mask(),
+                "state": self._sim.state.atoms(), **extra}
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         seed = self._seed if seed is None else seed  # the first reset is seeded either way; later
@@ -90,7 +121,7 @@ class TabletopGymEnv(gym.Env):
         outcome = self._sim.attempt(chosen)
         self._puts += 1
         terminated = outcome.goal_reached
-        truncated = not terminated and self._puts >= self.max_puts
+        truncated = not terminated and self.max_puts is not None and self._puts >= self.max_puts
         info = self._info(action=str(chosen), succeeded=outcome.succeeded, fault=outcome.fault,
                           physics_steps=outcome.physics_steps)
         return self._observation(), float(outcome.reward), terminated, truncated, info

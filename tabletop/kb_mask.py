@@ -1,0 +1,85 @@
+"""The knowledge base's action mask of the Gymnasium surface (CONTRACT section 7).
+
+``KbMask(scene, kb)`` builds one ``kb.knowledge_base.KnowledgeBase`` over the scene's
+blocks with the scene's known rules (``[rules] known``) plus the rules given as ``kb``,
+and answers, for a state, an int8 mask over ``scene.actions()``: 1 where the KB allows
+the put (``KnowledgeBase.legal_actions``: the domain's executability conditions and
+every rule, decided by clingo). The KB grounds its step-zero program once (on the first
+state: 2-7 ms from seed-triangle to scale-10); a new state is then one propagation-only
+solve (about 0.1 ms), and a state seen before is a cached copy (about 2 us).
+
+``kb`` takes what ``tabletop plan --kb FILE`` takes, and the same parsing and
+validation (``kb.rules``): a rule file (a ``str`` without ``(``, or an
+``os.PathLike``), rule text (a ``str`` that contains ``(``, as every rule does), a
+``kb.types.Rule``, or a list or tuple of these. Bad rules raise ``kb.errors.InputError``
+naming the file (or ``kb=`` for rule text) and the line, as the plan command reports them.
+
+No MuJoCo here: only ``kb`` and numpy.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from kb.knowledge_base import KnowledgeBase
+from kb.types import Rule, State
+
+if TYPE_CHECKING:
+    from tabletop.scenario import Scene
+
+# What ``kb=`` accepts: a rule file, rule text, a Rule, or a list/tuple of them (None: nothing).
+KbSource = str | os.PathLike | Rule | Iterable[str | os.PathLike | Rule] | None
+TEXT_SOURCE = "kb="  # the source InputError names for rule text given as kb=
+MASK_CACHE_SIZE = 65536  # masks kept by state (first in, first out), as the KB keeps its answers
+
+
+def kb_rules(kb: KbSource) -> list[Rule]:
+    """The rules ``kb`` names or holds, parsed and validated by ``kb.rules``."""
+    if kb is None:
+        return []
+    if isinstance(kb, Rule):
+        return [kb]
+    if isinstance(kb, os.PathLike) or (isinstance(kb, str) and "(" not in kb):
+        from kb.rules import load_rule_file
+
+        return load_rule_file(os.fspath(kb))
+    if isinstance(kb, str):
+        from kb.rules import parse_rules
+
+        return parse_rules(kb, source=TEXT_SOURCE, origin=TEXT_SOURCE)
+    if isinstance(kb, (list, tuple)):
+        return [rule for item in kb for rule in kb_rules(item)]
+    raise TypeError(f"kb must be a rule file, rule text, a kb.types.Rule or a list of them, "
+                    f"not {type(kb).__name__}")
+
+
+class KbMask:
+    """Which of ``scene.actions()`` the knowledge base allows in a state."""
+
+    def __init__(self, scene: Scene, kb: KbSource = None) -> None:
+        self.knowledge_base = KnowledgeBase(scene.blocks, [*scene.known_rules, *kb_rules(kb)])
+        self.actions = tuple(scene.actions())
+        self._index = {action: i for i, action in enumerate(self.actions)}
+        self._masks: dict[State, np.ndarray] = {}  # by state: the KB's answer mapped to indices
+
+    @property
+    def rules(self) -> tuple[Rule, ...]:
+        """The known rules and the ``kb=`` rules, duplicates dropped."""
+        return self.knowledge_base.rules
+
+    def __call__(self, state: State) -> np.ndarray:
+        """The int8 mask over ``scene.actions()`` of the puts the KB allows in ``state`` (a fresh array)."""
+        mask = self._masks.get(state)
+        if mask is None:
+            mask = np.zeros(len(self.actions), dtype=np.int8)
+            for action in self.knowledge_base.legal_actions(state):
+                mask[self._index[action]] = 1
+            mask.flags.writeable = False
+            if len(self._masks) >= MASK_CACHE_SIZE:
+                del self._masks[next(iter(self._masks))]
+            self._masks[state] = mask
+        return mask.copy()
