@@ -16,7 +16,7 @@ import argparse
 import statistics
 
 from feedback import COMBINERS, PRESETS
-from tabletop.run import RunOptions, run_scene
+from tabletop.closed_loop import RunOptions, run_scene
 from tabletop.scenario import load_scene, resolve_scene_path
 
 SCENARIOS = ("seed-triangle", "hidden-color", "hidden-same-color")

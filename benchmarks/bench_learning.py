@@ -17,7 +17,7 @@ import argparse
 import time
 
 from learner.config import LearningConfig
-from tabletop.run import RunOptions, run_scene
+from tabletop.closed_loop import RunOptions, run_scene
 from tabletop.scenario import load_scene, resolve_scene_path
 
 SCENARIOS = ("seed-triangle", "hidden-color", "hidden-same-color")

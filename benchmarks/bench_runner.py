@@ -2,8 +2,8 @@
 
 Runs a fixed small suite (below) three ways, each ``--repeats`` times, and prints medians:
 
-* baseline: ``tabletop.run.run_scene`` called directly in a loop in this process;
-* ``tabletop bench`` (the Python API ``tabletop.bench.bench``) with 1 job;
+* baseline: ``tabletop.closed_loop.run_scene`` called directly in a loop in this process;
+* ``tabletop bench`` (the Python API ``tabletop.bench.runner.bench``) with 1 job;
 * the same with 2 jobs.
 
 Printed: wall times; CPU seconds used (this process and its workers) and the cores they kept
@@ -55,9 +55,9 @@ def _cpu() -> float:
 
 def direct_loop(suite_path: Path) -> tuple[Timing, int]:
     """The baseline: every run of the suite through ``run_scene``, one after another, in this process."""
-    from tabletop.run import run_scene
+    from tabletop.closed_loop import run_scene
     from tabletop.scenario import load_scene
-    from tabletop.suite import load_suite
+    from tabletop.bench.suite import load_suite
 
     specs = load_suite(str(suite_path)).runs()
     cpu, start = _cpu(), time.perf_counter()
@@ -68,7 +68,7 @@ def direct_loop(suite_path: Path) -> tuple[Timing, int]:
 
 def sweep(suite_path: Path, jobs: int, out: Path) -> Timing:
     """One ``tabletop bench`` sweep with ``jobs`` local workers, telemetry off."""
-    from tabletop.bench import BenchOptions, bench
+    from tabletop.bench.runner import BenchOptions, bench
 
     cpu, start = _cpu(), time.perf_counter()
     outcome = bench(BenchOptions(suite=str(suite_path), jobs=jobs, out=out, rerun="off", progress=False))

@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from tabletop.run import RunOptions, run_to_dir
+from tabletop.closed_loop import RunOptions, run_to_dir
 from tabletop.scenario import load_scene, resolve_scene_path
 
 

@@ -10,7 +10,7 @@
     proves the goal unreachable, or after ``max_rounds``.
 
 ``ClosedLoop(...).run()`` is the Python API the CLI and the bench runner call
-(through ``tabletop.run``).
+(through ``tabletop.closed_loop``).
 """
 
 from __future__ import annotations

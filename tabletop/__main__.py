@@ -1,9 +1,9 @@
 """The ``tabletop`` command (and ``python -m tabletop``).
 
-``tabletop plan`` goes straight to :mod:`tabletop.plan_command`, which needs only the
+``tabletop plan`` goes straight to :mod:`tabletop.cli.plan`, which needs only the
 standard library and the knowledge base, so a plan costs interpreter start-up, clingo
 and the solve, not the CLI framework. Every other command goes to the typer app in
-:mod:`tabletop.cli`.
+:mod:`tabletop.cli.commands`.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import sys
 def main() -> None:
     argv = sys.argv[1:]
     if argv[:1] == ["plan"]:
-        from tabletop.plan_command import run
+        from tabletop.cli.plan import run
 
         try:
             code = run(argv[1:])
@@ -27,7 +27,7 @@ def main() -> None:
         except OSError as exc:  # writing the answer failed, e.g. a full disk
             code = _say_error(exc)
         _leave(code)
-    from tabletop.cli import main as typer_main
+    from tabletop.cli.commands import main as typer_main
 
     typer_main()
 

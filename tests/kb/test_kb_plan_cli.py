@@ -125,7 +125,7 @@ def test_plan_starts_without_the_cli_framework_or_the_simulator():
     """`tabletop plan` must start fast (issue 3): no typer/pydantic/click, MuJoCo, Rerun, numpy or argparse."""
     probe = ("import sys\n"
              "import tabletop.__main__\n"
-             "from tabletop.plan_command import run\n"
+             "from tabletop.cli.plan import run\n"
              "assert run(['seed-triangle', '--json']) == 0\n"
              "heavy = sorted(m for m in ('typer', 'click', 'pydantic', 'rich', 'mujoco', 'dm_control', 'rerun',"
              " 'numpy', 'learner', 'feedback', 'zipfile', 'tempfile', 'argparse', 'shutil') if m in sys.modules)\n"
@@ -140,7 +140,7 @@ def test_a_scene_without_rules_plans_without_the_rule_parser(tmp_path):
     """kb.rules and clingo.ast (3-5 ms of start-up) load only for scenes or --kb files with rules."""
     scene = write(tmp_path / "plain.toml", THREE_TRIANGLES.split("[rules]")[0])
     probe = ("import sys\n"
-             "from tabletop.plan_command import run\n"
+             "from tabletop.cli.plan import run\n"
              f"assert run([{str(scene)!r}, '--json']) == 0\n"
              "print(sorted(m for m in ('kb.rules', 'clingo.ast') if m in sys.modules), file=sys.stderr)\n")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=False)
@@ -158,7 +158,7 @@ def test_python_m_tabletop_and_the_typer_app_both_reach_plan(monkeypatch, capsys
 
     monkeypatch.setattr(sys, "argv", ["tabletop", "plan", "seed-triangle", "--json"])
     with pytest.raises(SystemExit) as exc:
-        cli.main()  # the typer app's `plan` forwards its words to tabletop.plan_command
+        cli.main()  # the typer app's `plan` forwards its words to tabletop.cli.plan
     assert exc.value.code == 0
     assert json.loads(capsys.readouterr().out)["horizon"] == 2
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from tabletop.run import RunOptions, run_scene
+from tabletop.closed_loop import RunOptions, run_scene
 from tabletop.scenario import bundled_scenarios, load_scene
 
 pytestmark = [pytest.mark.physics, pytest.mark.slow]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from feedback import COMBINERS
-from tabletop.run import RunOptions, run_scene
+from tabletop.closed_loop import RunOptions, run_scene
 from tabletop.scenario import load_scene, resolve_scene_path
 
 pytestmark = [pytest.mark.physics, pytest.mark.slow]

@@ -116,7 +116,7 @@ def test_bad_scenario_through_the_executable(tmp_path):
 
 
 def test_a_scenario_may_say_no_trainer_as_the_cli_and_suites_do(tmp_path):
-    from tabletop.run import RunOptions, check_run
+    from tabletop.closed_loop import RunOptions, check_run
     from tabletop.scenario import load_scene
 
     path = tmp_path / "quiet.toml"

@@ -6,8 +6,8 @@ import re
 from dataclasses import fields
 from pathlib import Path
 
-from tabletop.report import METRICS
-from tabletop.results import PARQUET_COLUMNS, failed_record
+from tabletop.bench.report import METRICS
+from tabletop.bench.results import PARQUET_COLUMNS, failed_record
 from tabletop.summary import SUMMARY_FIELDS, RunSummary, markdown_table
 
 ROOT = Path(__file__).parents[2]
@@ -31,7 +31,7 @@ def test_every_summary_field_is_a_parquet_column_of_its_kind_and_metrics_are_fie
 
 
 def test_a_failed_record_has_every_contract_field(tmp_path: Path):
-    from tabletop.suite import suite_from_dict
+    from tabletop.bench.suite import suite_from_dict
 
     suite = suite_from_dict({"name": "s", "scenarios": ["seed-triangle"], "seeds": 1}, "s.toml", base_dir=tmp_path)
     (spec,) = suite.runs()

@@ -12,14 +12,14 @@ from pathlib import Path
 
 import psutil
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 DEADLINE_S = 15.0
 
 # a driver as the bench's: the local executor's own pools (one worker each), a long run in each
 DRIVER = textwrap.dedent("""
     import sys, time
-    from tabletop.executors import _new_pool
-    from tests.tabletop.test_executor_orphans import report_and_sleep
+    from tabletop.bench.executors import _new_pool
+    from tests.tabletop.bench.test_executor_orphans import report_and_sleep
 
     pools = [_new_pool() for _ in range(2)]
     futures = [pool.submit(report_and_sleep, sys.argv[1], i) for i, pool in enumerate(pools)]

@@ -1,4 +1,4 @@
-"""The per-run time limit of the bench workers (``tabletop.executors._time_limit``), in process."""
+"""The per-run time limit of the bench workers (``tabletop.bench.executors._time_limit``), in process."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from tabletop.executors import RunTimeout, _time_limit
+from tabletop.bench.executors import RunTimeout, _time_limit
 
 
 def test_the_limit_raises_in_the_run_and_leaves_nothing_behind(tmp_path):

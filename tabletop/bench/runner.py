@@ -2,15 +2,15 @@
 
 ``run_bench(BenchOptions(...))``
 
-1. loads and validates the suite (``tabletop.suite``; a bad suite is an ``InputError``
+1. loads and validates the suite (``tabletop.bench.suite``; a bad suite is an ``InputError``
    before anything is written);
 2. reads ``DIR/results.jsonl`` (cutting a torn last line) and, with ``resume``, skips
    every run already recorded there, ok or failed; without ``resume`` a folder that
    already holds results is refused, so no sweep is ever mixed into another by accident;
-3. runs the rest on the chosen executor (``tabletop.executors``), appending one fsynced
+3. runs the rest on the chosen executor (``tabletop.bench.executors``), appending one fsynced
    line per finished run and showing a rich progress bar (done, failed, time left);
 4. writes ``results.parquet``, ``summary.md`` and ``plots/*.png`` from the records of
-   this suite's runs (``tabletop.results``, ``tabletop.report``);
+   this suite's runs (``tabletop.bench.results``, ``tabletop.bench.report``);
 5. returns a report that says where all of it is.
 
 Ctrl-C ends the workers, leaves ``results.jsonl`` complete up to the last finished
@@ -31,11 +31,11 @@ from typing import Any, Self
 
 from kb.errors import InputError
 from kb.files import atomic_write_json, atomic_write_text
-from tabletop.executors import Executor, RunTask, make_executor
-from tabletop.report import run_files, summary_markdown, write_plots
-from tabletop.results import ResultsLog, select, write_parquet
+from tabletop.bench.executors import Executor, RunTask, make_executor
+from tabletop.bench.report import run_files, summary_markdown, write_plots
+from tabletop.bench.results import ResultsLog, select, write_parquet
+from tabletop.bench.suite import RunSpec, Suite, load_suite, run_timeout
 from tabletop.settings import RERUN_MODES, RunSettings
-from tabletop.suite import RunSpec, Suite, load_suite, run_timeout
 
 
 @dataclass(frozen=True)

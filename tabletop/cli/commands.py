@@ -3,7 +3,7 @@
 Each command only parses options and calls the Python API; heavy imports
 (MuJoCo, Rerun, the learner) happen inside the commands that need them.
 ``tabletop plan`` does not come here at all: ``tabletop.__main__`` sends it to the
-typer-free ``tabletop.plan_command``; the ``plan`` entry below only lists it and forwards.
+typer-free ``tabletop.cli.plan``; the ``plan`` entry below only lists it and forwards.
 
 Exit codes: 0 done, 2 bad input (one ``error:`` line on stderr), 1 internal failure.
 """
@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 import typer
 
 from kb.errors import InputError, SolveTimeout
-from tabletop.exits import fail, interrupted
+from tabletop.cli.exits import fail, interrupted
 
 if TYPE_CHECKING:
     from tabletop.scenario import Scene
@@ -115,7 +115,7 @@ def run(
                                                    "default: the scenario's [learning], else 0)"),
 ) -> None:
     """Run the closed loop on one scenario; write summary.json, learned.lp, run.rrd."""
-    from tabletop.run import run_to_dir
+    from tabletop.closed_loop import run_to_dir
     from tabletop.settings import NO_TRAINER, RunOptions, resolve
 
     scene = _scene(scenario)
@@ -140,7 +140,7 @@ def demo(
     rerun: str = typer.Option("save", "--rerun", help=RERUN_HELP),
 ) -> None:
     """``tabletop run`` on the bundled seed scenario (CONTRACT section 5)."""
-    from tabletop.run import RunOptions, run_to_dir
+    from tabletop.closed_loop import RunOptions, run_to_dir
 
     summary = run_to_dir(_scene("seed-triangle"), _out(out), RunOptions(seed=seed, rerun=rerun))
     _print_summary(summary, out)
@@ -157,7 +157,7 @@ def execute(
 ) -> None:
     """Execute actions in MuJoCo from the scenario's initial state; write trace.json."""
     from kb.types import Action
-    from tabletop.trace import execute_to_dir
+    from tabletop.execute import execute_to_dir
 
     scene = _scene(scenario, whole=True)
     parsed = []
@@ -192,7 +192,7 @@ def probe(
              add_help_option=False)
 def plan(ctx: typer.Context) -> None:
     """Plan with the scenario's known rules plus any --kb files (no physics). See: tabletop plan --help."""
-    from tabletop.plan_command import run as plan_run
+    from tabletop.cli.plan import run as plan_run
 
     raise typer.Exit(plan_run(ctx.args))
 
@@ -212,7 +212,7 @@ def bench(
                                     "(default: the suite's run_timeout_s, else no limit)."),
 ) -> None:
     """Run a suite of scenarios x conditions x seeds; write results and plots."""
-    from tabletop.bench import BenchOptions, run_bench
+    from tabletop.bench.runner import BenchOptions, run_bench
 
     report = run_bench(BenchOptions(suite=suite, seeds=seeds, jobs=jobs, executor=executor,
                                     address=address, out=_out(out), resume=resume, rerun=rerun,

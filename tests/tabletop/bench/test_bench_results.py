@@ -10,8 +10,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from tabletop.report import mean_interval, rate_interval, summary_markdown, t95, write_plots
-from tabletop.results import (
+from tabletop.bench.report import mean_interval, rate_interval, summary_markdown, t95, write_plots
+from tabletop.bench.results import (
     JSON_COLUMNS,
     SUMMARY_FIELDS,
     ResultsLog,
@@ -21,7 +21,7 @@ from tabletop.results import (
     select,
     write_parquet,
 )
-from tabletop.suite import load_suite
+from tabletop.bench.suite import load_suite
 
 SUITE = """
 name = "unit"
@@ -41,7 +41,7 @@ def specs(tmp_path_factory: pytest.TempPathFactory):
 
 def summary(spec, f1: float, ok: bool, curve: list[float], faults: list[str] | None = None,
             known: list[str] | None = None) -> dict:
-    """A run's summary as tabletop.run writes it, the extra fields included."""
+    """A run's summary as tabletop.closed_loop writes it, the extra fields included."""
     return {"scenario": spec.scenario, "seed": spec.seed, "physics": "cached", "trainer": None,
             "combiner": spec.condition.combiner, "first_plan": ["put(b3,b2)"], "first_plan_succeeded": False,
             "failures": [{"action": "put(b3,b2)", "expected": ["on(b3,b2)"], "observed": ["on(b3,table)"]}],

@@ -9,7 +9,7 @@ import pytest
 from feedback import COMBINERS
 from kb.errors import InputError
 from tabletop.scenario import bundled_scenarios
-from tabletop.suite import bundled_suites, load_suite
+from tabletop.bench.suite import bundled_suites, load_suite
 
 PAPER_SCENES = {"seed-triangle", "fig2-shapes", "fig3-triangles"}
 HIDDEN_SCENES = {"hidden-color", "hidden-same-color", "hidden-size"}
@@ -159,7 +159,7 @@ def test_a_condition_that_sets_no_physics_or_learn_mode_leaves_the_scenarios_own
     from tabletop.settings import resolve
 
     scene_file = tmp_path / "every.toml"
-    seed = (Path(__file__).parents[2] / "tabletop" / "scenarios" / "seed-triangle.toml").read_text(encoding="utf-8")
+    seed = (Path(__file__).parents[3] / "tabletop" / "scenarios" / "seed-triangle.toml").read_text(encoding="utf-8")
     scene_file.write_text(seed.replace('name = "seed-triangle"', 'name = "every"')
                           + '\n[learning]\nphysics = "every-step"\nlearn = "after-failure"\n', encoding="utf-8")
     suite = load_suite(str(write(tmp_path, 'name = "s"\nscenarios = ["every.toml"]\nseeds = 1\n')))
@@ -173,7 +173,7 @@ def test_a_condition_that_sets_no_physics_or_learn_mode_leaves_the_scenarios_own
 
 
 def test_a_failed_record_says_what_would_have_run_as_an_ok_one_does(tmp_path: Path):
-    from tabletop.results import failed_record
+    from tabletop.bench.results import failed_record
     from tabletop.scenario import load_scene
     from tabletop.settings import resolve
 
@@ -187,7 +187,7 @@ def test_a_failed_record_says_what_would_have_run_as_an_ok_one_does(tmp_path: Pa
 
 
 def test_a_trainer_crossed_with_a_feedback_blind_combiner_is_warned_about(tmp_path: Path, capsys):
-    from tabletop.bench import _resolve_runs
+    from tabletop.bench.runner import _resolve_runs
 
     path = tmp_path / "cross.toml"
     path.write_text('name = "cross"\nscenarios = ["seed-triangle"]\nseeds = [0]\n'

@@ -12,7 +12,7 @@ import pytest
 pytestmark = pytest.mark.physics
 
 TABLETOP = [str(Path(sys.executable).with_name("tabletop"))]
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).parents[1] / "data"
 
 
 def tabletop(*args: str) -> subprocess.CompletedProcess:

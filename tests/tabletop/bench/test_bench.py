@@ -21,9 +21,9 @@ from typing import Any
 import pyarrow.parquet as pq
 import pytest
 
-from tabletop.executors import CRASH_ENV, HANG_ENV, HANG_FILE, HANG_NATIVE_ENV, HUNG, WORKER_DIED
-from tabletop.results import parquet_schema
-from tabletop.suite import load_suite
+from tabletop.bench.executors import CRASH_ENV, HANG_ENV, HANG_FILE, HANG_NATIVE_ENV, HUNG, WORKER_DIED
+from tabletop.bench.results import parquet_schema
+from tabletop.bench.suite import load_suite
 
 pytestmark = [pytest.mark.physics, pytest.mark.slow]
 
@@ -153,7 +153,7 @@ def test_a_bad_suite_exits_2_and_writes_nothing(tmp_path: Path):
                                      "control-sharing, policy-shaping, adaptive")
     assert not (tmp_path / "out").exists()
     scene = tmp_path / "typo.toml"  # a scenario whose own [learning] table is wrong: found before any run
-    scene.write_text((Path(__file__).parents[2] / "tabletop" / "scenarios" / "seed-triangle.toml").read_text()
+    scene.write_text((Path(__file__).parents[3] / "tabletop" / "scenarios" / "seed-triangle.toml").read_text()
                      .replace('name = "seed-triangle"', 'name = "typo"') + "\n[learning]\nalpah = 0.1\n")
     suite.write_text('name = "typo"\nscenarios = ["typo.toml"]\n')
     result = bench("--suite", str(suite), "--out", str(tmp_path / "out"))

@@ -255,7 +255,7 @@ def test_a_run_streaming_to_a_viewer_that_is_not_there_still_ends():
     import threading
     import warnings
 
-    from tabletop.run import RunOptions, run_scene
+    from tabletop.closed_loop import RunOptions, run_scene
     from tabletop.telemetry import Telemetry
 
     with socket.socket() as sock:  # a port that nothing listens on
@@ -280,7 +280,7 @@ def test_a_run_streaming_to_a_viewer_that_is_not_there_still_ends():
 
 
 def test_each_condition_of_a_scene_and_seed_records_under_its_own_id():
-    from tabletop.run import RunOptions, recording_id
+    from tabletop.closed_loop import RunOptions, recording_id
 
     scene = load_scene(resolve_scene_path("seed-triangle"))
     base = recording_id(scene, RunOptions(seed=0))
@@ -292,7 +292,7 @@ def test_each_condition_of_a_scene_and_seed_records_under_its_own_id():
 
 
 def test_the_recording_id_follows_what_runs_not_how_it_was_spelt():
-    from tabletop.run import RunOptions, recording_id
+    from tabletop.closed_loop import RunOptions, recording_id
 
     scene = load_scene(resolve_scene_path("seed-triangle"))
     shaped = recording_id(scene, RunOptions(seed=0, combiner="reward-shaping", combiner_params={"beta": 2.0}))

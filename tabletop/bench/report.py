@@ -1,0 +1,238 @@
+"""What a sweep reports: ``summary.md`` (means and 95% intervals) and ``plots/*.png`` (matplotlib, Agg).
+
+Per scenario and condition, over the seeds whose run finished (status ``ok``):
+
+* rule F1, physics trials, episodes, feedback events and wall time: the mean and a
+  Student-t 95% confidence interval of the mean (none for a single run), clipped to the
+  metric's range (F1 in [0, 1], counts and times >= 0);
+* success of the first plan (before learning) and of the final plan (after it): the
+  rate and a Wilson 95% score interval, which stays inside [0, 1] for small counts.
+
+The plots: a learning curve per scenario (the mean over seeds of each condition's
+``learning_curve``, with its 95% band), and bars per condition and scenario of rule
+F1, physics trials and final-plan success, with 95% intervals as error bars.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kb.files import atomic_path
+from tabletop.summary import METRICS
+
+# Two-sided 95% quantiles of Student's t for 1..30 degrees of freedom.
+_T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
+        2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
+_Z95 = 1.959964
+CURVE_POINTS = 50
+
+@dataclass(frozen=True)
+class Estimate:
+    """A mean (or rate) with its 95% interval; ``low``/``high`` are None for fewer than two values."""
+
+    value: float
+    low: float | None
+    high: float | None
+    n: int
+
+    def text(self, digits: int) -> str:
+        if self.n == 0:
+            return "–"
+        if self.low is None or self.high is None:
+            return f"{self.value:.{digits}f}"
+        return f"{self.value:.{digits}f} [{self.low:.{digits}f}, {self.high:.{digits}f}]"
+
+
+def t95(df: int) -> float:
+    """The 97.5% quantile of Student's t (table to 30 degrees of freedom, Cornish-Fisher beyond)."""
+    if df < 1:
+        raise ValueError("df must be at least 1")
+    if df <= len(_T95):
+        return _T95[df - 1]
+    z = _Z95
+    return z + (z ** 3 + z) / (4 * df) + (5 * z ** 5 + 16 * z ** 3 + 3 * z) / (96 * df ** 2)
+
+
+def mean_interval(values: Sequence[float]) -> Estimate:
+    """Mean and Student-t 95% confidence interval of the mean."""
+    data = np.asarray([v for v in values if v is not None], dtype=float)
+    n = len(data)
+    if n == 0:
+        return Estimate(math.nan, None, None, 0)
+    mean = float(data.mean())
+    if n == 1:
+        return Estimate(mean, None, None, 1)
+    half = t95(n - 1) * float(data.std(ddof=1)) / math.sqrt(n)
+    return Estimate(mean, mean - half, mean + half, n)
+
+
+def rate_interval(flags: Sequence[bool]) -> Estimate:
+    """Success rate and Wilson score 95% interval."""
+    data = [bool(f) for f in flags if f is not None]
+    n = len(data)
+    if n == 0:
+        return Estimate(math.nan, None, None, 0)
+    p = sum(data) / n
+    if n == 1:
+        return Estimate(p, None, None, 1)
+    z = _Z95
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return Estimate(p, min(p, max(0.0, centre - half)), max(p, min(1.0, centre + half)), n)  # p inside, despite rounding
+
+
+_RANGE = {"rule_f1": (0.0, 1.0)}  # every other metric is a count or a duration: >= 0
+
+
+def estimate(records: Sequence[dict[str, Any]], field: str, kind: str) -> Estimate:
+    """The metric over the ok runs; a mean's interval is clipped to the metric's range (F1 in [0, 1], else >= 0)."""
+    values = [r.get(field) for r in records if r.get("status") == "ok"]
+    if kind == "rate":
+        return rate_interval(values)
+    est = mean_interval(values)
+    if est.low is None or est.high is None:
+        return est
+    low, high = _RANGE.get(field, (0.0, math.inf))
+    return Estimate(est.value, max(low, est.low), min(high, est.high), est.n)
+
+
+def groups(records: Sequence[dict[str, Any]]) -> dict[tuple[str, str], list[dict[str, Any]]]:
+    """Records by (scenario, condition name), in the order they first appear."""
+    out: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for record in records:
+        out.setdefault((record["scenario"], record["condition"]["name"]), []).append(record)
+    return out
+
+
+def run_files(rerun: str) -> str:
+    """The files each run folder holds (its recording only with ``--rerun save``)."""
+    return ", ".join(["summary.json", "learned.lp", *(["run.rrd"] if rerun == "save" else []), "learning_curve.png"])
+
+
+def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: int, out: Path,
+                     rerun: str = "save") -> str:
+    """``summary.md``: one row per scenario and condition, one per condition over all scenarios, failures."""
+    ok = sum(r["status"] == "ok" for r in records)
+    lines = [f"# Benchmark `{suite}`", "",
+             (f"{len(records)} of {planned} planned runs recorded: {ok} ok, {len(records) - ok} failed. "
+              "Values are means (rates for plan success) with 95% intervals in brackets: Student-t for means, "
+              "Wilson for rates; over the runs with status ok."), ""]
+    header = ["scenario", "condition", "runs ok"] + [title for _, title, _ in METRICS]
+    lines += _table(header, [[scenario, condition, f"{_ok(rs)}/{len(rs)}", *_cells(rs)]
+                             for (scenario, condition), rs in groups(records).items()])
+    by_condition: dict[str, list[dict[str, Any]]] = {}
+    for record in records:
+        by_condition.setdefault(record["condition"]["name"], []).append(record)
+    lines += ["", "## Per condition, over all scenarios", ""]
+    lines += _table(["condition", "runs ok"] + [title for _, title, _ in METRICS],
+                    [[name, f"{_ok(rs)}/{len(rs)}", *_cells(rs)] for name, rs in by_condition.items()])
+    failed = [r for r in records if r["status"] != "ok"]
+    if failed:
+        lines += ["", "## Failed runs", ""]
+        lines += _table(["run id", "error"], [[r["run_id"], (r.get("error") or "").replace("|", "\\|")]
+                                              for r in failed])
+    lines += ["", (f"Every run's files ({run_files(rerun)}) are in "
+                   f"`{out / 'runs'}/<run id>/`; every record is in `{out / 'results.jsonl'}` and "
+                   f"`{out / 'results.parquet'}`."), ""]
+    return "\n".join(lines)
+
+
+def _ok(records: Sequence[dict[str, Any]]) -> int:
+    return sum(r["status"] == "ok" for r in records)
+
+
+def _cells(records: Sequence[dict[str, Any]]) -> list[str]:
+    digits = {"rule_f1": 2, "first_plan_succeeded": 2, "final_plan_succeeded": 2, "wall_time_s": 1}
+    return [estimate(records, field, kind).text(digits.get(field, 1)) for field, _, kind in METRICS]
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return lines
+
+
+def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
+    """Learning curves per scenario and bar charts per condition; returns the files written."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    grouped = groups(records)
+    scenarios = list(dict.fromkeys(s for s, _ in grouped))
+    conditions = list(dict.fromkeys(c for _, c in grouped))
+    colors = {c: plt.get_cmap("tab10" if len(conditions) <= 10 else "tab20")(i % 20)
+              for i, c in enumerate(conditions)}
+
+    for scenario in scenarios:
+        fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
+        drawn = False
+        for condition in conditions:
+            runs = [r for r in grouped.get((scenario, condition), []) if r["status"] == "ok"]
+            curves = [np.asarray(r["learning_curve"], dtype=float) for r in runs if r.get("learning_curve")]
+            if not curves:
+                continue
+            grid = np.linspace(0.0, 1.0, CURVE_POINTS)
+            resampled = np.stack([np.interp(grid, np.linspace(0.0, 1.0, len(c)), c) if len(c) > 1
+                                  else np.full(CURVE_POINTS, c[0]) for c in curves])
+            x = grid * float(np.median([r.get("learning_curve_episodes") or r.get("episodes") or 0 for r in runs]))
+            mean = resampled.mean(axis=0)
+            ax.plot(x, mean, color=colors[condition], lw=1.6, label=f"{condition} (n={len(curves)})")
+            if len(curves) > 1:
+                half = t95(len(curves) - 1) * resampled.std(axis=0, ddof=1) / math.sqrt(len(curves))
+                ax.fill_between(x, mean - half, mean + half, color=colors[condition], alpha=0.2, lw=0)
+            drawn = True
+        if not drawn:
+            plt.close(fig)
+            continue
+        ax.set_xlabel("episode (the scenario's own scene, first learning phase)")
+        ax.set_ylabel("reward per episode")
+        ax.set_title(f"learning curves: {scenario} (mean and 95% band over seeds)")
+        ax.legend(fontsize=7, loc="lower right")
+        fig.tight_layout()
+        written.append(_save(fig, folder / f"learning_curve_{_slug(scenario)}.png"))
+        plt.close(fig)
+
+    for field, title, kind in (("rule_f1", "rule F1", "mean"), ("physics_trials", "physics trials", "mean"),
+                               ("final_plan_succeeded", "final plan success rate", "rate")):
+        fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(scenarios) * max(1, len(conditions)) / 3), 4), dpi=100)
+        width = 0.8 / max(1, len(conditions))
+        for j, condition in enumerate(conditions):
+            xs, heights, errors = [], [], [[], []]
+            for i, scenario in enumerate(scenarios):
+                est = estimate(grouped.get((scenario, condition), []), field, kind)
+                if est.n == 0:
+                    continue
+                xs.append(i - 0.4 + width * (j + 0.5))
+                heights.append(est.value)
+                errors[0].append(max(0.0, est.value - est.low) if est.low is not None else 0.0)
+                errors[1].append(max(0.0, est.high - est.value) if est.high is not None else 0.0)
+            if xs:
+                ax.bar(xs, heights, width=width, yerr=errors, capsize=2, color=colors[condition], label=condition)
+        ax.set_xticks(range(len(scenarios)), scenarios, rotation=20, ha="right", fontsize=8)
+        ax.set_ylabel(title)
+        ax.set_title(f"{title} per condition (95% intervals)")
+        ax.legend(fontsize=7, ncols=2)
+        fig.tight_layout()
+        written.append(_save(fig, folder / f"{field}.png"))
+        plt.close(fig)
+    return written
+
+
+def _slug(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
+
+
+def _save(fig: Any, path: Path) -> Path:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    return path

@@ -1,0 +1,336 @@
+"""Benchmark suites (TOML): scenarios x conditions x seeds, validated up front.
+
+A suite file names the scenarios, the learning conditions to compare (trainer
+preset, combiner, physics mode, learn mode and any learning, trainer or combiner
+parameter) and the seeds. ``load_suite`` turns it into a :class:`Suite`;
+``Suite.runs()`` expands it into one :class:`RunSpec` per (scenario, condition,
+seed), each with a stable run id. Every mistake in a suite file raises
+``InputError`` naming the file and the field, before any run starts, so a sweep
+never dies an hour in on a typo. The format is documented in
+the README ("Benchmark suites").
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from kb.errors import InputError
+from tabletop.settings import LEARN_MODES, LEARNERS, NO_TRAINER, PHYSICS_MODES, Choices, RunOptions
+from tabletop.tomlfiles import bundled, read_toml, resolve
+
+_TOP_LEVEL = {"name", "description", "scenarios", "seeds", "defaults", "grid", "condition", "run_timeout_s"}
+_SCALARS: dict[str, tuple[type, ...]] = {"trainer": (str,), "combiner": (str,), "physics": (str,),
+                                         "learn": (str,), "learner": (str,), "probe_trials": (int,),
+                                         "physics_budget": (int,)}
+_TABLES = ("learning", "trainer_params", "combiner_params")
+_CONDITION_KEYS = {"name", *_SCALARS, *_TABLES}
+_CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS}
+_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.,=+-]*")
+DEFAULT_SEEDS = 3
+MAX_RUN_TIMEOUT_S = 30 * 24 * 3600.0  # the worker's timers take no more (1e10 s overflows time_t)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Condition(Choices):
+    """One learning condition of a suite: its name and the choices its runs make (``Choices``)."""
+
+    name: str
+
+    @property
+    def learning(self) -> tuple[tuple[str, Any], ...]:
+        """The ``learning`` table of the suite file (``learning_params``)."""
+        return self.learning_params
+
+    def as_dict(self) -> dict[str, Any]:
+        """The condition as the JSON object stored in each results line."""
+        out = {"name": self.name, "trainer": self.trainer, "combiner": self.combiner, "physics": self.physics,
+               "learn": self.learn, "probe_trials": self.probe_trials, "learning": dict(self.learning_params),
+               "trainer_params": dict(self.trainer_params), "combiner_params": dict(self.combiner_params)}
+        for key in ("learner", "physics_budget"):  # only when chosen: the run ids of older sweeps stay as they were
+            if getattr(self, key) is not None:
+                out[key] = getattr(self, key)
+        return out
+
+    def digest(self) -> str:
+        """Six hex digits of the settings (not the name): a changed condition gets new run ids."""
+        settings = {k: v for k, v in self.as_dict().items() if k != "name"}
+        return hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()[:6]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: a scenario file, a condition, a seed, and its stable id."""
+
+    run_id: str
+    suite: str
+    scenario: str
+    scenario_path: str
+    condition: Condition
+    seed: int
+
+    def options(self, rerun: str) -> RunOptions:
+        """The ``RunOptions`` of this run: its condition's choices, its seed, the sweep's telemetry mode."""
+        return RunOptions(**vars(self.condition.choices()), seed=self.seed, rerun=rerun,
+                          source=f"{self.suite}: condition {self.condition.name}")
+
+
+@dataclass(frozen=True)
+class Suite:
+    name: str
+    source: str
+    scenarios: tuple[tuple[str, str], ...]   # (scenario name, scenario file)
+    conditions: tuple[Condition, ...]
+    seeds: tuple[int, ...]
+    description: str = ""
+    run_timeout_s: float | None = None       # a run still going after this long is stopped and recorded failed
+
+    def with_seed_count(self, count: int) -> Suite:
+        """The same suite with seeds 0..count-1 (``--seeds K``)."""
+        return replace(self, seeds=tuple(range(count)))
+
+    def runs(self) -> list[RunSpec]:
+        """Every run, ordered scenario, condition, seed."""
+        return [RunSpec(run_id=run_id(scenario, condition, seed), suite=self.name, scenario=scenario,
+                        scenario_path=path, condition=condition, seed=seed)
+                for scenario, path in self.scenarios for condition in self.conditions for seed in self.seeds]
+
+
+def run_id(scenario: str, condition: Condition, seed: int) -> str:
+    """``<scenario>__<condition>__s<seed>__<digest>``: readable, a valid folder name, stable across resumes."""
+    return f"{scenario}__{condition.name}__s{seed}__{condition.digest()}"
+
+
+def bundled_suites() -> dict[str, Path]:
+    """Name -> path of every suite shipped in ``tabletop/suites``."""
+    return bundled("suites")
+
+
+def resolve_suite_path(name_or_path: str) -> Path:
+    """A suite file as given, or the bundled suite of that name."""
+    return resolve(name_or_path, "suites", what="suite", option="--suite")
+
+
+def load_suite(name_or_path: str) -> Suite:
+    """Read and validate a suite file (or a bundled suite by name), scenarios included."""
+    path = resolve_suite_path(name_or_path)
+    source = str(path)
+    data = read_toml(path)
+    return suite_from_dict(data, source, base_dir=path.parent)
+
+
+def suite_from_dict(data: Mapping[str, Any], source: str, *, base_dir: Path) -> Suite:
+    def fail(where: str, message: str) -> InputError:
+        return InputError(source, where, message)
+
+    unknown = set(data) - _TOP_LEVEL
+    if unknown:
+        raise fail(min(unknown), f"unknown key or table (known: {', '.join(sorted(_TOP_LEVEL))})")
+    name = data.get("name")
+    if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
+        raise fail("name", "required; letters, digits and - _ . only")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise fail("description", "must be a string")
+    scenarios = _scenarios(data.get("scenarios"), base_dir, fail)
+    seeds = _seeds(data.get("seeds", DEFAULT_SEEDS), fail)
+
+    defaults = data.get("defaults", {})
+    if not isinstance(defaults, dict):
+        raise fail("defaults", "must be a table")
+    _check_keys(defaults, _CONDITION_KEYS - {"name"}, "defaults", fail)
+    if isinstance(defaults.get("learning"), dict):  # its own fault, not the first condition's
+        from learner.config import learning_config
+
+        try:
+            learning_config(defaults["learning"])
+        except InputError as exc:
+            raise fail(f"defaults.learning.{exc.where}", exc.message) from None
+    conditions: list[tuple[str, dict[str, Any]]] = []
+    explicit = data.get("condition", [])
+    if not isinstance(explicit, list) or not all(isinstance(c, dict) for c in explicit):
+        raise fail("condition", "must be an array of tables ([[condition]])")
+    for i, entry in enumerate(explicit):
+        where = f"condition[{i}]"
+        _check_keys(entry, _CONDITION_KEYS, where, fail)
+        if "name" not in entry:
+            raise fail(f"{where}.name", "required")
+        conditions.append((where, _merge(defaults, entry)))
+    if "grid" in data:
+        conditions.extend(_grid(data["grid"], defaults, fail))
+    if not conditions:
+        conditions.append(("defaults", {"name": "default", **defaults}))
+
+    built: list[Condition] = []
+    seen: dict[str, str] = {}
+    for where, raw in conditions:
+        condition = _condition(raw, where, fail)
+        if condition.name in seen:
+            raise fail(f"{where}.name", f"duplicate condition name {condition.name!r} (also {seen[condition.name]})")
+        seen[condition.name] = where
+        built.append(condition)
+    return Suite(name=name, source=source, scenarios=scenarios, conditions=tuple(built), seeds=seeds,
+                 description=description, run_timeout_s=run_timeout(data.get("run_timeout_s"), "run_timeout_s", fail))
+
+
+def run_timeout(raw: Any, where: str, fail: Callable[[str, str], InputError]) -> float | None:
+    """A per-run time limit in seconds (a positive number), or None for no limit."""
+    if raw is None:
+        return None
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not 0 < raw <= MAX_RUN_TIMEOUT_S:
+        raise fail(where, f"must be a positive number of seconds, at most {MAX_RUN_TIMEOUT_S:.0f} (30 days)")
+    return float(raw)
+
+
+def _check_keys(table: Mapping[str, Any], known: set[str], where: str, fail: Callable[[str, str], InputError]
+                ) -> None:
+    extra = set(table) - known
+    if extra:
+        raise fail(f"{where}.{min(extra)}", f"unknown key (known: {', '.join(sorted(known))})")
+
+
+def _merge(defaults: Mapping[str, Any], entry: Mapping[str, Any]) -> dict[str, Any]:
+    """A condition over the defaults; parameter tables merge key by key."""
+    merged = {**defaults, **entry}
+    for table in _TABLES:
+        if isinstance(defaults.get(table), dict) and isinstance(entry.get(table), dict):
+            merged[table] = {**defaults[table], **entry[table]}
+    return merged
+
+
+def _scenarios(raw: Any, base_dir: Path, fail: Callable[[str, str], InputError]) -> tuple[tuple[str, str], ...]:
+    from tabletop.scenario import bundled_scenarios, load_scene
+
+    if not isinstance(raw, list) or not raw or not all(isinstance(s, str) and s for s in raw):
+        raise fail("scenarios", "required: a non-empty list of bundled scenario names or scenario files")
+    bundled = bundled_scenarios()
+    out: list[tuple[str, str]] = []
+    names: set[str] = set()
+    for i, entry in enumerate(raw):
+        if entry in bundled and not entry.endswith(".toml"):
+            path = bundled[entry]
+        else:
+            path = (Path(entry) if Path(entry).is_absolute() else base_dir / entry).resolve()  # workers' cwd differs
+            if not path.exists():
+                raise fail(f"scenarios[{i}]", f"{entry!r} is neither a bundled scenario "
+                                              f"({', '.join(sorted(bundled))}) nor a file")
+        scene = load_scene(path)  # a broken scenario fails the suite now, with its own file and field
+        if scene.name in names:
+            raise fail(f"scenarios[{i}]", f"scenario {scene.name!r} listed twice")
+        names.add(scene.name)
+        out.append((scene.name, str(path)))
+    return tuple(out)
+
+
+def _seeds(raw: Any, fail: Callable[[str, str], InputError]) -> tuple[int, ...]:
+    if isinstance(raw, int) and not isinstance(raw, bool):
+        if raw < 1:
+            raise fail("seeds", "must be at least 1")
+        return tuple(range(raw))
+    if (isinstance(raw, list) and raw and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in raw)
+            and len(set(raw)) == len(raw)):
+        return tuple(raw)
+    raise fail("seeds", "a count K (seeds 0..K-1) or a list of distinct non-negative integers")
+
+
+def _grid(raw: Any, defaults: Mapping[str, Any], fail: Callable[[str, str], InputError]
+          ) -> list[tuple[str, dict[str, Any]]]:
+    """The cartesian product of the ``[grid]`` lists, each combination one condition over the defaults."""
+    if not isinstance(raw, dict) or not raw:
+        raise fail("grid", "must be a non-empty table of lists")
+    _check_keys(raw, _CONDITION_KEYS - {"name"}, "grid", fail)
+    axes: list[tuple[str, str | None, list[Any]]] = []  # (key, sub-key of a parameter table, values)
+    for key, value in raw.items():
+        if key in _TABLES:
+            if not isinstance(value, dict) or not value:
+                raise fail(f"grid.{key}", "must be a table of lists")
+            for sub, values in value.items():
+                if not isinstance(values, list) or not values:
+                    raise fail(f"grid.{key}.{sub}", "must be a non-empty list")
+                axes.append((key, sub, values))
+        else:
+            if not isinstance(value, list) or not value:
+                raise fail(f"grid.{key}", "must be a non-empty list")
+            axes.append((key, None, value))
+    varying = [axis for axis in axes if len(axis[2]) > 1]
+    out: list[tuple[str, dict[str, Any]]] = []
+    for combo in itertools.product(*(values for _, _, values in axes)):
+        entry: dict[str, Any] = {}
+        labels: list[str] = []
+        for (key, sub, values), value in zip(axes, combo):
+            if sub is None:
+                entry[key] = value
+            else:
+                entry.setdefault(key, {})[sub] = value
+            if len(values) > 1:
+                label = f"{sub or key}={value}" if len(varying) > 1 else str(value)
+                labels.append(label)
+        entry["name"] = ",".join(labels) or "default"
+        where = "grid[" + ",".join(f"{sub or key}={value}" for (key, sub, _), value in zip(axes, combo)) + "]"
+        out.append((where, _merge(defaults, entry)))
+    return out
+
+
+def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], InputError]) -> Condition:
+    from feedback import PRESETS, make_combiner, make_trainer_params
+    from learner.config import learning_config
+
+    for key, kinds in _SCALARS.items():
+        if key in raw and (not isinstance(raw[key], kinds) or isinstance(raw[key], bool)):
+            raise fail(f"{where}.{key}", f"must be a {' or '.join(k.__name__ for k in kinds)}")
+    for key, allowed in _CHOICES.items():
+        if key in raw and raw[key] not in allowed:
+            raise fail(f"{where}.{key}", f"{raw[key]!r} is not one of {', '.join(allowed)}")
+    tables: dict[str, dict[str, Any]] = {}
+    for key in _TABLES:
+        value = raw.get(key, {})
+        if not isinstance(value, dict):
+            raise fail(f"{where}.{key}", "must be a table")
+        tables[key] = value
+    trainer = raw.get("trainer")
+    if trainer == NO_TRAINER:
+        trainer = None
+    if trainer is not None and trainer not in PRESETS:
+        raise fail(f"{where}.trainer", f"unknown trainer preset {trainer!r} (known: {NO_TRAINER}, {', '.join(PRESETS)})")
+    probe_trials = raw.get("probe_trials", 2)
+    if probe_trials < 1:
+        raise fail(f"{where}.probe_trials", "must be at least 1")
+    combiner = raw.get("combiner", "env-only")
+
+    def check(field_name: str, call: Callable[[], object]) -> None:
+        try:
+            call()
+        except InputError as exc:
+            detail = f".{exc.where}" if exc.where and exc.where != combiner else ""
+            raise fail(f"{where}.{field_name}{detail}", exc.message) from None
+
+    check("combiner", lambda: make_combiner(combiner, {}))
+    check("combiner_params", lambda: make_combiner(combiner, tables["combiner_params"]))
+    check("trainer_params", lambda: make_trainer_params(trainer, tables["trainer_params"]))
+    check("learning", lambda: learning_config(tables["learning"]))
+    name = raw.get("name")  # last: a grid's name is made of its values, so a bad value is the real fault
+    if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
+        raise fail(f"{where}.name", f"{name!r}: letters, digits and _ . , = + - only (it becomes a folder name)")
+    return Condition(name=name, trainer=trainer, combiner=combiner, physics=raw.get("physics"),
+                     learn=raw.get("learn"), learner=raw.get("learner"), physics_budget=raw.get("physics_budget"),
+                     probe_trials=probe_trials, learning_params=tables["learning"],
+                     trainer_params=tables["trainer_params"], combiner_params=tables["combiner_params"])
+
+
+__all__ = [
+    "NO_TRAINER",
+    "Condition",
+    "RunSpec",
+    "Suite",
+    "bundled_suites",
+    "load_suite",
+    "resolve_suite_path",
+    "run_id",
+    "suite_from_dict",
+]

@@ -1,0 +1,296 @@
+"""One benchmark run: wire scenario, simulator, KB, trainer and learner; score and write the outputs.
+
+``run_scene(scene, options)`` is the Python API (``options`` a ``RunOptions``, or the
+``RunSettings`` that ``tabletop.settings.resolve`` made of them): it returns the summary dict of
+CONTRACT section 4 (plus a few extra fields) and the learned rules.
+``run_to_dir`` also writes ``summary.json``, ``learned.lp``, ``run.rrd`` and
+``learning_curve.png``, each atomically, so a crash never leaves a half file.
+The CLI and the bench runner call only these.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kb.errors import InputError
+from kb.files import atomic_path, atomic_write_json
+from kb.rules import save_rule_file
+from kb.types import Block, Rule
+from learner.executor import FeedbackHooks
+from learner.loop import ClosedLoop, LoopResult
+from tabletop.scenario import Scene
+from tabletop.settings import RunOptions, RunSettings, blame, resolve
+from tabletop.summary import RunSummary
+from tabletop.truth import TrainerWorld, score_rules
+
+
+@dataclass
+class RunResult:
+    summary: dict[str, Any]
+    learned_rules: list[Rule]
+    loop: LoopResult
+
+
+def _settings(scene: Scene, run: RunOptions | RunSettings) -> RunSettings:
+    return run if isinstance(run, RunSettings) else resolve(scene, run)
+
+
+def recording_id(scene: Scene, run: RunOptions | RunSettings) -> str:
+    """The recording id of a run (``RunSettings.recording_id``)."""
+    return _settings(scene, run).recording_id()
+
+
+def check_run(scene: Scene, options: RunOptions) -> dict[str, Any]:
+    """Raise the ``InputError`` that ``run_scene`` would raise for these options, without running;
+    else what would run: ``{"physics": mode, "trainer": preset or None}`` as ``summary.json`` says."""
+    return resolve(scene, options).what_ran()
+
+
+def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) -> RunResult:
+    """Run the closed loop on ``scene`` and score its rules against the probed truth.
+
+    ``wall_time_s`` is the closed loop's own time; the scoring probe (cached per
+    process) is reported apart as ``probe_time_s``.
+    """
+    from tabletop.sim.simulator import Simulator  # MuJoCo only when a run really starts
+
+    settings = _settings(scene, run)
+    config, physics = settings.config, settings.physics
+    loop_seed, trainer_seed, sim_seeds = np.random.SeedSequence(settings.seed).spawn(3)
+
+    probe_start = time.perf_counter()
+    truth = probe_truth(scene, settings.probe_trials, settings.seed)
+    probe_time = time.perf_counter() - probe_start
+    start = time.perf_counter()
+    make_feedback = _feedback(scene, settings, truth, trainer_seed)
+    recording = telemetry is not None and telemetry.enabled
+    observer = _Recorder(telemetry) if recording else None
+
+    def make_env(blocks: tuple[Block, ...]):
+        # Only the scenario's own blocks are drawn in 3-D: the variations of Algorithm 1
+        # have other attributes under the same names, so their poses would mislead.
+        own = recording and blocks == scene.blocks
+        seed = int(sim_seeds.spawn(1)[0].generate_state(1)[0])  # one stream per scene, in creation order
+        sim = Simulator(scene.with_blocks(blocks), seed=seed,
+                        frame_callback=observer.frame if own else None, **physics)
+        return _RecordedEnv(sim, observer) if own else sim
+
+    if recording:
+        from tabletop.sim.geometry import TABLE_HALF_EXTENTS, TABLE_TOP_Z, block_geometry
+        telemetry.log_scene([block_geometry(b) for b in scene.blocks], TABLE_HALF_EXTENTS, TABLE_TOP_Z)
+
+    loop = ClosedLoop(scene, make_env=make_env, known_rules=scene.known_rules, config=config,
+                      rng=np.random.default_rng(loop_seed),
+                      make_feedback=make_feedback, combiner=settings.combiner, observer=observer)
+    result = loop.run()
+
+    precision, recall, f1 = score_rules(list(scene.known_rules) + result.learned_rules, scene, truth)
+    summary = RunSummary(
+        scenario=scene.name, seed=settings.seed, physics=config.physics, trainer=settings.trainer,
+        combiner=settings.options.combiner,
+        first_plan=result.first_plan, first_plan_succeeded=result.first_plan_succeeded, failures=result.failures,
+        learned_rules=[r.text for r in result.learned_rules],
+        final_plan=result.final_plan, final_plan_succeeded=result.final_plan_succeeded,
+        goal_reachable=result.goal_reachable, rule_precision=precision, rule_recall=recall, rule_f1=f1,
+        physics_trials=result.physics_trials, episodes=result.episodes, feedback_signals=result.feedback_signals,
+        wall_time_s=round(time.perf_counter() - start, 3), learner=result.learner,
+        physics_failures=result.physics_failures,
+        probe_time_s=round(probe_time, 3),
+        exploration=config.exploration if config.learner_kind == "relational" else None,
+        learning_trials=result.learning_trials, physics_budget=result.physics_budget,
+        physics_budget_reached=result.physics_budget_reached, predicted_puts=result.predicted_puts,
+        trials_to_rules=trials_to_rules(result.rule_history, f1, scene, truth),
+        rounds=result.rounds, faults=result.faults, plans=result.plans,
+        known_rules=[r.text for r in scene.known_rules],
+        truly_forbidden_cells=sum(c["forbidden"] for c in truth["cells"]), cells=len(truth["cells"]),
+        # the scenario's own scene in the first learning phase (the paper's Figures 2 and 3),
+        # comparable across seeds; the variations after it differ from seed to seed
+        learning_curve=downsample(result.episode_rewards[:config.episodes], 50),
+        learning_curve_episodes=min(config.episodes, len(result.episode_rewards)),
+        utility_table=[[label, value] for label, value in result.utility_rows[:12]],
+    ).as_dict()
+    return RunResult(summary, result.learned_rules, result)
+
+
+def trials_to_rules(history: list[tuple[int, tuple[str, ...]]], final_f1: float, scene: Scene, truth: dict
+                    ) -> int | None:
+    """Physics trials until the rules induction would give (checked after each scene of learning)
+    first scored the run's final rule F1; None when learning never got there (or never ran)."""
+    scores: dict[tuple[str, ...], float] = {}
+    for trials, texts in history:
+        if texts not in scores:
+            rules = [Rule(t, origin="learned") for t in texts]
+            scores[texts] = score_rules(list(scene.known_rules) + rules, scene, truth)[2]
+        if scores[texts] >= final_f1:
+            return trials
+    return None
+
+
+def run_to_dir(scene: Scene, out: Path, run: RunOptions | RunSettings) -> dict[str, Any]:
+    """``run_scene`` plus the output files of CONTRACT section 4; returns the summary."""
+    return write_run(scene, out, run).summary
+
+
+def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings) -> RunResult:
+    """``run_to_dir`` with the whole result."""
+    from tabletop.telemetry import Telemetry
+
+    out = Path(out)
+    settings = _settings(scene, run)  # bad input fails here, before the folder exists
+    rerun = settings.rerun
+    rrd_tmp = out / ".run.rrd.partial"
+    try:  # before the folder too: a viewer that cannot start is bad input (save mode makes the folder)
+        telemetry = Telemetry(rerun, rrd_tmp if rerun == "save" else None, recording_id=settings.recording_id())
+    except ValueError as exc:
+        raise InputError(blame(settings.options, "rerun"), rerun, str(exc)) from None
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        run = run_scene(scene, settings, telemetry=telemetry)
+    except BaseException:  # a fault or Ctrl-C: no half recording left behind
+        telemetry.close()
+        rrd_tmp.unlink(missing_ok=True)
+        raise
+    telemetry.close()
+    if rerun == "save" and rrd_tmp.exists():
+        os.replace(rrd_tmp, out / "run.rrd")
+    elif rerun != "save":
+        (out / "run.rrd").unlink(missing_ok=True)  # an older run's recording would mislead
+    save_rule_file(out / "learned.lp", run.learned_rules)
+    _plot_curve(run.loop.episode_rewards, scene.name, out / "learning_curve.png",
+                per_scene=settings.config.episodes)
+    atomic_write_json(out / "summary.json", run.summary)
+    return run
+
+
+def downsample(values: list[float], points: int) -> list[float]:
+    """Means of ``points`` equal chunks (for compact learning curves in summaries)."""
+    if len(values) <= points:
+        return [round(v, 3) for v in values]
+    chunks = np.array_split(np.asarray(values, dtype=float), points)
+    return [round(float(c.mean()), 3) for c in chunks]
+
+
+@lru_cache(maxsize=32)
+def _probe_cached(scene: Scene, trials: int, seed: int) -> str:
+    from tabletop.probe import probe
+    return json.dumps(probe(scene, trials=trials, seed=seed))
+
+
+def probe_truth(scene: Scene, trials: int, seed: int) -> dict[str, Any]:
+    """The probed truth for scoring; cached per scene so repeated runs in a process probe once."""
+    return json.loads(_probe_cached(scene, trials, seed))
+
+
+def _feedback(scene: Scene, settings: RunSettings, truth: dict, seed: np.random.SeedSequence
+              ) -> Callable[[tuple[Block, ...]], FeedbackHooks] | None:
+    """A factory of trainers per scene variation, when a trainer takes part."""
+    from feedback import HumanModel, Trainer, Transition
+
+    params = settings.trainer_params
+    if params is None:  # nobody, or nobody listens: the trainer would only cost effort
+        return None
+    # What physics alone does (the hidden rules switched off): a person's commonsense
+    # knows that, but not the hidden rules it was not told.
+    physical = truth if not scene.hidden_rules else probe_truth(
+        replace(scene, hidden_rules=()), settings.probe_trials, settings.seed)
+    world = TrainerWorld(scene, physical, settings.trainer_knows)
+
+    def make_feedback(blocks: tuple[Block, ...]) -> FeedbackHooks:
+        distance, forbidden = world.for_blocks(blocks)
+        rng = np.random.default_rng(seed.spawn(1)[0])  # one stream per scene, in creation order
+        trainer = Trainer(params, scene.goal, rng, distance=distance, forbidden=forbidden)
+        return FeedbackHooks(trainer=trainer, human=HumanModel(), transition_type=Transition)
+
+    return make_feedback
+
+
+class _Recorder:
+    """The loop's observer during a recorded run: the telemetry, plus what needs the simulator.
+
+    ``sim_time`` stays monotonic across the simulator's resets, so the 3-D view
+    plays every physics-executed put of the scenario's scene in order.
+    """
+
+    def __init__(self, telemetry) -> None:
+        self.telemetry = telemetry
+        self._offset = 0.0
+        self._last_raw = 0.0
+        self.sim_time = 0.0
+
+    def __getattr__(self, name: str):
+        return getattr(self.telemetry, name)
+
+    def frame(self, sim_time: float, poses: dict[str, list[float]], *, force: bool = False) -> None:
+        if sim_time < self._last_raw:  # the simulator was reset: continue the timeline
+            self._offset = self.sim_time
+        self._last_raw = sim_time
+        self.sim_time = self._offset + sim_time
+        self.telemetry.set_time(sim_time=self.sim_time)
+        self.telemetry.log_poses(poses, force=force)
+
+    def capture(self, env, label: str) -> None:
+        render = getattr(env, "render", None)
+        rgb = render() if render is not None else None
+        if rgb is not None:
+            self.telemetry.log_image("world/camera", rgb)
+
+
+class _RecordedEnv:
+    """A simulator whose settled poses after every put go to the recording."""
+
+    def __init__(self, sim, recorder: _Recorder) -> None:
+        self._sim = sim
+        self._recorder = recorder
+
+    def __getattr__(self, name: str):
+        return getattr(self._sim, name)
+
+    def reset(self, state=None):
+        result = self._sim.reset(state)
+        self._recorder.frame(self._recorder._last_raw, {**self._sim.poses(), "gripper": self._sim.gripper_pose()},
+                             force=True)
+        return result
+
+    def execute(self, action):
+        outcome = self._sim.execute(action)
+        self._recorder.frame(self._recorder._last_raw, {**outcome.poses, "gripper": self._sim.gripper_pose()},
+                             force=True)
+        return outcome
+
+
+def _plot_curve(rewards: list[float], title: str, path: Path, *, per_scene: int) -> None:
+    """Reward per episode with a moving average, as the paper's Figures 2 and 3.
+
+    Dotted lines separate the scenes Q-learning ran on (the scenario's own scene first,
+    then Algorithm 1's variations), where the curve starts again from scratch.
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5), dpi=100)
+    if rewards:
+        x = np.arange(1, len(rewards) + 1)
+        ax.plot(x, rewards, lw=0.6, alpha=0.4, label="reward per episode")
+        window = max(1, min(50, len(rewards) // 10))
+        smooth = np.convolve(rewards, np.ones(window) / window, mode="valid")
+        ax.plot(x[window - 1:], smooth, lw=1.6, label=f"moving average ({window})")
+        for start in range(per_scene, len(rewards), per_scene):
+            ax.axvline(start + 0.5, color="grey", lw=0.6, ls=":")
+        ax.legend(loc="lower right", fontsize=8)
+    ax.set_xlabel(f"episode ({per_scene} per scene; scenario's scene first, then its variations)")
+    ax.set_ylabel("reward")
+    ax.set_title(f"learning curve: {title}")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)

@@ -1,0 +1,77 @@
+"""CONTRACT section 7's Python surface: ``tabletop.run`` and ``tabletop.load``; the old import paths."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import warnings
+
+import pytest
+
+import tabletop
+from kb.errors import InputError
+from tabletop.scenario import Scene
+
+FAST = {"episodes": 30, "variations": 0}
+
+
+def test_load_gives_the_scene_of_a_name_or_a_file():
+    scene = tabletop.load("seed-triangle")
+    assert isinstance(scene, Scene) and scene.name == "seed-triangle"
+    assert tabletop.load(scene.source).blocks == scene.blocks
+    with pytest.raises(InputError):
+        tabletop.load("no-such-scenario")
+
+
+@pytest.mark.physics
+def test_run_returns_the_summary_json_content_and_writes_only_with_out(tmp_path):
+    result = tabletop.run("seed-triangle", seed=0, learning_params=FAST)
+    assert result.summary["scenario"] == "seed-triangle" and result.summary["rule_f1"] == 1.0
+    assert [r.text for r in result.learned_rules] == result.summary["learned_rules"]
+    written = tabletop.run("seed-triangle", seed=0, learning_params=FAST, out=tmp_path / "o", rerun="off")
+    on_disk = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert on_disk["learned_rules"] == written.summary["learned_rules"] == result.summary["learned_rules"]
+    assert not (tmp_path / "o" / "run.rrd").exists()
+
+
+def test_run_refuses_unknown_options_and_bad_values_before_running():
+    with pytest.raises(TypeError, match="tabletop.run takes: .*seed"):
+        tabletop.run("seed-triangle", sede=1)
+    with pytest.raises(InputError, match="--physics"):
+        tabletop.run("seed-triangle", physics="sometimes")
+
+
+@pytest.mark.parametrize(("old", "new", "name"), [
+    ("tabletop.executors", "tabletop.bench.executors", "LocalExecutor"),
+    ("tabletop.suite", "tabletop.bench.suite", "load_suite"),
+    ("tabletop.results", "tabletop.bench.results", "write_parquet"),
+    ("tabletop.report", "tabletop.bench.report", "summary_markdown"),
+    ("tabletop.plan_command", "tabletop.cli.plan", "plan_payload"),
+    ("tabletop.exits", "tabletop.cli.exits", "fail"),
+    ("tabletop.trace", "tabletop.execute", "execute_to_dir"),
+    ("tabletop.run", "tabletop.closed_loop", "run_scene"),
+])
+def test_the_old_module_paths_still_import_and_say_where_things_moved(old, new, name):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        module = importlib.reload(importlib.import_module(old))
+    assert getattr(module, name) is getattr(importlib.import_module(new), name)
+    assert any(issubclass(w.category, DeprecationWarning) and new in str(w.message) for w in caught)
+
+
+def test_the_old_package_names_load_lazily():
+    from tabletop.bench import BenchOptions, run_bench
+    from tabletop.bench.runner import BenchOptions as Options
+    from tabletop.cli import app
+    from tabletop.cli.commands import app as typer_app
+
+    assert BenchOptions is Options and callable(run_bench) and app is typer_app
+
+
+def test_tabletop_run_stays_callable_when_the_old_module_is_imported():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        import tabletop.run  # noqa: F401 - sets the submodule as the package's attribute
+    assert callable(tabletop.run)
+    with pytest.raises(TypeError, match="tabletop.run takes"):
+        tabletop.run("seed-triangle", nope=1)
