@@ -16,6 +16,15 @@ Why it looks the way it does:
 * Small: geometry is logged once as static data; only ``Transform3D`` poses are logged
   per frame, subsampled to :data:`POSE_RATE_HZ` of simulated time; camera images are
   JPEG-compressed.
+* Opens on what it is for: a saved recording gets its blueprint on close, when its content is
+  known: on ``episode`` when it has learning episodes (the learning curves, feedback, rules and
+  utility table are read against them), else on ``sim_time``; the time cursor follows the
+  timeline's end, so every panel shows the run's final content; the 3-D eye looks at the
+  blocks; panels with nothing to show are left out (see :meth:`Telemetry.blueprint`). A live viewer gets the whole layout at once,
+  following ``sim_time``.
+* Nothing is static by accident: a log before any ``set_time`` is placed at the start of every
+  timeline, since Rerun makes an untimed row static and a static row hides every later row of
+  its entity.
 * ``mode="off"`` creates no stream at all: every method returns at once.
 """
 
@@ -27,7 +36,7 @@ import socket
 import sys
 import uuid
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import Self
@@ -79,6 +88,19 @@ FEEDBACK_EVENTS_PATH = "feedback/events"
 _SOLID = rr.components.FillMode.Solid
 _WIREFRAME = rr.components.FillMode.MajorWireframe
 
+# Text logs without the entity-path column: the panel's title says where a line comes from, and
+# its body gets the width.
+_TEXT_LOG_COLUMNS = rrb.TextLogColumns(text_log_columns=[
+    rrb.encodings.TextLogColumn("EntityPath", visible=False),
+    rrb.encodings.TextLogColumn("LogLevel"),
+    rrb.encodings.TextLogColumn("Body"),
+])
+
+# Time series plotted over the whole timeline, not a window around the time cursor.
+_WHOLE_TIMELINE = rrb.TimeAxis(view_range=rr.encodings.TimeRange(
+    start=rr.encodings.TimeRangeBoundary.infinite(), end=rr.encodings.TimeRangeBoundary.infinite()))
+_RULES_FORMAT = rrb.archetypes.TextDocumentFormat(monospace=True, word_wrap=True)  # ASP reads as code
+
 _RECORDING_NAMESPACE = uuid.UUID("6f1c7a52-3b1e-4c55-9d0e-7a61b7f0e2d4")
 
 _Cursor = tuple[int | None, int | None, float | None]
@@ -91,33 +113,90 @@ def recording_id_for(scene: str, seed: int, condition: str = "") -> str:
     return str(uuid.uuid5(_RECORDING_NAMESPACE, f"{scene}/{seed}" + (f"/{condition}" if condition else "")))
 
 
-def default_blueprint(camera_path: str = CAMERA_PATH) -> rrb.Blueprint:
-    """The viewer layout: 3-D scene and camera left, text panels middle, tables and time series right.
+# The panels of the layout, each with the entity paths whose data it shows: a saved recording's
+# layout leaves out the panels that have nothing to show (no trainer: no feedback; ``execute``: no
+# KB or learning panels).
+PANEL_SOURCES: dict[str, tuple[str, ...]] = {
+    "scene": (WORLD,),
+    "camera": (CAMERA_PATH,),
+    "failures": (FAILURES_PATH,),
+    "plans and legal actions": (PLAN_PATH, LEGAL_PATH),
+    "rules": (RULES_PATH,),
+    "utility table": (UTILITY_PATH,),
+    "utility bars": (UTILITY_PATH,),
+    "learning curves": (CURVES_PATH,),
+    "feedback": (FEEDBACK_SIGNAL_PATH,),
+}
+PANELS: tuple[str, ...] = tuple(PANEL_SOURCES)
+EYE_OFFSET = (0.3, -0.6, 0.35)
+"""Where a saved recording's 3-D eye stands from the blocks' centre (metres: right, front, above)."""
 
-    The time panel starts on ``sim_time`` (the physics moves); switch it to
-    ``episode`` to read the learning curves against episodes.
+
+def _under(path: str, prefix: str) -> bool:
+    return path == prefix or path.startswith(prefix + "/")
+
+
+def default_blueprint(camera_path: str = CAMERA_PATH, *, timeline: str | None = "sim_time",
+                      panels: Collection[str] | None = None,
+                      look_at: Sequence[float] | None = None) -> rrb.Blueprint:
+    """The viewer layout: 3-D scene and camera left, text panels middle, learning right.
+
+    The time panel starts on ``timeline`` (``None``: the viewer's choice) and follows it, so the
+    time cursor stands at its end: a saved recording opens on the end of the run, a live viewer
+    follows the data as it arrives. ``panels`` names the panels to include (default all of
+    :data:`PANELS`); a container left without panels is dropped. ``look_at`` (metres, e.g. the
+    blocks' centre) puts the 3-D eye :data:`EYE_OFFSET` from that point, looking at it; ``None``
+    leaves the eye to the viewer (the whole scene, table included).
     """
-    scene = rrb.Vertical(
-        rrb.Spatial3DView(name="scene", origin=WORLD, contents=["+ $origin/**", f"- {camera_path}/**"]),
-        rrb.Spatial2DView(name="camera", origin=camera_path),
-        row_shares=[3, 1],
-    )
-    text = rrb.Vertical(
-        rrb.TextLogView(name="failures", origin=FAILURES_PATH),
-        rrb.TextLogView(name="plans and legal actions", origin="kb", contents=[PLAN_PATH, LEGAL_PATH]),
-        rrb.TextDocumentView(name="rules", origin=RULES_PATH),
-    )
-    learning = rrb.Vertical(
-        rrb.Tabs(
-            rrb.TextDocumentView(name="utility table", origin=UTILITY_PATH),
-            rrb.BarChartView(name="utility bars", origin=UTILITY_PATH),
-        ),
-        rrb.TimeSeriesView(name="learning curves", origin=CURVES_PATH),
-        rrb.TimeSeriesView(name="feedback", origin="feedback"),
-    )
+    wanted = set(PANELS if panels is None else panels)
+    unknown = wanted - set(PANELS)
+    if unknown:
+        raise ValueError(f"unknown panels {sorted(unknown)}; the panels are {', '.join(PANELS)}")
+    eye = None
+    if look_at is not None:
+        target = [float(v) for v in look_at]
+        eye = rrb.EyeControls3D(position=[t + o for t, o in zip(target, EYE_OFFSET)], look_target=target,
+                                eye_up=[0.0, 0.0, 1.0])
+    views: dict[str, rrb.View] = {
+        "scene": rrb.Spatial3DView(name="scene", origin=WORLD,
+                                   contents=["+ $origin/**", f"- {camera_path}/**"], eye_controls=eye),
+        "camera": rrb.Spatial2DView(name="camera", origin=camera_path),
+        "failures": rrb.TextLogView(name="failures", origin=FAILURES_PATH, columns=_TEXT_LOG_COLUMNS),
+        "plans and legal actions": rrb.TextLogView(name="plans and legal actions", origin="kb",
+                                                   contents=[PLAN_PATH, LEGAL_PATH],
+                                                   columns=_TEXT_LOG_COLUMNS),
+        "rules": rrb.TextDocumentView(name="rules", origin=RULES_PATH, format_options=_RULES_FORMAT),
+        "utility table": rrb.TextDocumentView(name="utility table", origin=UTILITY_PATH),
+        "utility bars": rrb.BarChartView(name="utility bars", origin=UTILITY_PATH),
+        "learning curves": rrb.TimeSeriesView(name="learning curves", origin=CURVES_PATH,
+                                              axis_x=_WHOLE_TIMELINE),
+        "feedback": rrb.TimeSeriesView(name="feedback", origin="feedback", axis_x=_WHOLE_TIMELINE),
+    }
+
+    def view(name: str) -> rrb.View | None:
+        return views[name] if name in wanted else None
+
+    def split(container: type, shares_kw: str, *parts: tuple[rrb.Container | rrb.View | None, float]
+              ) -> rrb.Container | rrb.View | None:
+        kept = [(part, share) for part, share in parts if part is not None]
+        if len(kept) <= 1:
+            return kept[0][0] if kept else None
+        return container(*(part for part, _ in kept), **{shares_kw: [share for _, share in kept]})
+
+    utility = [v for v in (view("utility table"), view("utility bars")) if v is not None]
+    scene = split(rrb.Vertical, "row_shares", (view("scene"), 2), (view("camera"), 1))
+    text = split(rrb.Vertical, "row_shares", (view("failures"), 2), (view("plans and legal actions"), 3),
+                 (view("rules"), 4))
+    learning = split(rrb.Vertical, "row_shares",
+                     (rrb.Tabs(*utility) if len(utility) > 1 else utility[0] if utility else None, 1),
+                     (view("learning curves"), 1), (view("feedback"), 1))
+    root = split(rrb.Horizontal, "column_shares", (scene, 2), (text, 1), (learning, 1))
+    root = root if root is not None else rrb.Horizontal()
     return rrb.Blueprint(
-        rrb.Horizontal(scene, text, learning, column_shares=[2, 1, 1]),
-        rrb.TimePanel(timeline="sim_time"),
+        root,
+        rrb.TimePanel(timeline=timeline, play_state=rrb.components.PlayState.Following, state="collapsed"),
+        rrb.BlueprintPanel(state="collapsed"),  # the views get the width; the toolbar's toggles open them
+        rrb.SelectionPanel(state="collapsed"),
     )
 
 
@@ -271,17 +350,22 @@ class Telemetry:
         self._pending_poses: dict[str, list[_PoseRow]] = {}
         self._pending_frames = 0
         self._feedback_styled = False
+        self._logged: set[str] = set()  # entity paths with data, for the panels of the saved layout
+        self._timelines: set[str] = set()  # timelines some temporal log was on
+        self._max_episode: int | None = None
         self._rec: rr.RecordingStream | None = None
         if not self.enabled:
             return
         rec = rr.RecordingStream(application_id, recording_id=recording_id, send_properties=False)
         rec.set_log_time_enabled(False)
         rec.set_log_tick_enabled(False)
-        blueprint = default_blueprint()
+        # a saved recording gets its layout on close, when what it holds is known (see blueprint());
+        # a live viewer gets the whole layout now, on sim_time, following the blocks as they move
+        blueprint = default_blueprint(timeline="sim_time")
         if mode == "save":
             assert self.path is not None
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            rec.save(self.path, default_blueprint=blueprint)
+            rec.save(self.path)
         else:
             try:
                 if mode == "spawn":
@@ -317,6 +401,8 @@ class Telemetry:
         if self._rec is None:
             return
         self._flush_poses()
+        if self.mode == "save":  # the file's one blueprint, made active: it opens on this run's end
+            self._rec.send_blueprint(self.blueprint(), make_active=True, make_default=True)
         rec, self._rec = self._rec, None
         try:
             # a file flushes in full; a viewer gets a bounded wait, since rerun's default waits forever
@@ -329,6 +415,49 @@ class Telemetry:
             warnings.warn(f"telemetry ({self.mode}): the viewer did not take the recording: "
                           f"{' '.join(str(exc).split())}", RuntimeWarning, stacklevel=2)
         rec.disconnect()
+
+    # ------------------------------------------------------------------ layout
+
+    def opening_timeline(self) -> str | None:
+        """The timeline the saved recording opens on: ``episode`` when learning episodes were
+        logged (the learning curves, feedback, rules and utility table are read against them),
+        else ``sim_time`` (the blocks moving), else ``step``; ``None`` when nothing was timed."""
+        if self._max_episode is not None and self._max_episode > 0:
+            return "episode"
+        return next((t for t in ("sim_time", "step", "episode") if t in self._timelines), None)
+
+    def panels_with_data(self) -> list[str]:
+        """The panels of :data:`PANELS` that something logged so far would show."""
+        def shown(name: str) -> bool:
+            hidden = (CAMERA_PATH,) if name == "scene" else ()
+            return any(_under(path, source) and not any(_under(path, h) for h in hidden)
+                       for path in self._logged for source in PANEL_SOURCES[name])
+        return [name for name in PANELS if shown(name)]
+
+    def blueprint(self) -> rrb.Blueprint:
+        """The layout for what was logged: :func:`default_blueprint` with the panels that have data,
+        on :meth:`opening_timeline`, its time cursor at the end."""
+        return default_blueprint(timeline=self.opening_timeline(), panels=self.panels_with_data(),
+                                 look_at=self.blocks_centre())
+
+    def blocks_centre(self) -> list[float] | None:
+        """The centre of the blocks' last logged positions (the gripper left out), or ``None``."""
+        points = [translation for name, (translation, _) in self._last_pose.items() if name != "gripper"]
+        return [float(v) for v in np.mean(points, axis=0)] if points else None
+
+    def _note_time(self, cursor: _Cursor) -> None:
+        for name, value in zip(("episode", "step", "sim_time"), cursor):
+            if value is not None:
+                self._timelines.add(name)
+        if cursor[0] is not None and (self._max_episode is None or cursor[0] > self._max_episode):
+            self._max_episode = cursor[0]
+
+    def _start_clock(self) -> None:
+        """A temporal log before any ``set_time`` is at the start of every timeline (episode 0,
+        step 0, sim_time 0): Rerun would make an untimed log static, and a static row hides every
+        later row of its entity (the first plan would hide all later plans)."""
+        if self._now == (None, None, None):
+            self._now = (0, 0, 0.0)
 
     # ------------------------------------------------------------------ time
 
@@ -348,13 +477,19 @@ class Telemetry:
             old_sim if sim_time is None else float(sim_time),
         )
 
-    def _stream(self) -> rr.RecordingStream | None:
-        """The stream, buffered poses sent and time cursor up to date; ``None`` when off or closed."""
+    def _stream(self, *, at_cursor: bool = True) -> rr.RecordingStream | None:
+        """The stream, buffered poses sent and time cursor up to date; ``None`` when off or closed.
+
+        ``at_cursor=False``: the caller's rows do not take the cursor's time (static data, or
+        rows with their own time column)."""
         rec = self._rec
         if rec is None:
             return None
         if self._pending_frames:
             self._flush_poses()
+        if at_cursor:
+            self._start_clock()
+            self._note_time(self._now)
         if self._now == self._synced:
             return rec
         (episode, step, sim_time), synced = self._now, self._synced
@@ -377,9 +512,10 @@ class Telemetry:
     def log_scene(self, blocks: Sequence[BlockGeometry], table_half_extents: tuple[float, float, float],
                   table_top_z: float) -> None:
         """Static geometry, once: the table (its top at ``table_top_z``) and each block's true shape."""
-        rec = self._stream()
+        rec = self._stream(at_cursor=False)
         if rec is None:
             return
+        self._logged.update((WORLD, TABLE_PATH))
         rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         tx, ty, tz = (float(v) for v in table_half_extents)
         rec.log(
@@ -390,6 +526,7 @@ class Telemetry:
         )
         for geometry in blocks:
             self._half_extents[geometry.name] = geometry.half_extents
+            self._logged.add(f"{BLOCKS_PATH}/{geometry.name}")
             rec.log(f"{BLOCKS_PATH}/{geometry.name}", block_archetype(geometry), static=True)
 
     def log_poses(self, poses: Mapping[str, Sequence[float]], *, force: bool = False) -> None:
@@ -404,6 +541,7 @@ class Telemetry:
         """
         if self._rec is None:
             return
+        self._start_clock()
         now = self._now
         if self._highlight_at is not None and now != self._highlight_at:
             self._rec_now().log(HIGHLIGHT_PATH, rr.Clear(recursive=False))
@@ -414,6 +552,7 @@ class Telemetry:
             self._flush_poses()
         frame = [(name, *_split_pose(pose)) for name, pose in poses.items()]  # copies; checks first
         self._last_frame = now
+        self._note_time(now)
         for name, translation, xyzw in frame:
             self._last_pose[name] = (translation, xyzw)
             if name == "gripper" and not self._gripper_drawn:
@@ -422,6 +561,7 @@ class Telemetry:
                                     static=True)
                 self._gripper_drawn = True
             path = GRIPPER_PATH if name == "gripper" else f"{BLOCKS_PATH}/{name}"
+            self._logged.add(path)
             self._pending_poses.setdefault(path, []).append((now, translation, xyzw))
         self._pending_frames += 1
         if self._pending_frames >= POSE_BATCH:
@@ -461,6 +601,7 @@ class Telemetry:
             image = np.clip(image * (255.0 if np.issubdtype(image.dtype, np.floating) else 1.0), 0, 255)
             image = image.astype(np.uint8)
         image = np.ascontiguousarray(image[:, :, :3])
+        self._logged.add(path)
         rec.log(path, rr.Image(image, color_model="RGB").compress(jpeg_quality=JPEG_QUALITY))
 
     # ------------------------------------------------------------------ the KB
@@ -478,6 +619,7 @@ class Telemetry:
         else:
             text = f"{prefix}goal unreachable: no plan within horizon {horizon}"
             level = rr.TextLogLevel.WARN
+        self._logged.add(PLAN_PATH)
         rec.log(PLAN_PATH, rr.TextLog(text, level=level))
 
     def log_legal_actions(self, state: Sequence[str], actions: Sequence[str]) -> None:
@@ -487,6 +629,7 @@ class Telemetry:
             return
         listed = "; ".join(actions) if actions else "(none)"
         text = f"in {' '.join(state)}: {len(actions)} legal: {listed}"
+        self._logged.add(LEGAL_PATH)
         rec.log(LEGAL_PATH, rr.TextLog(text, level=rr.TextLogLevel.INFO))
 
     def log_rules(self, rules_text: str) -> None:
@@ -494,6 +637,7 @@ class Telemetry:
         rec = self._stream()
         if rec is None:
             return
+        self._logged.add(RULES_PATH)
         rec.log(RULES_PATH, rr.TextDocument(rules_text, media_type=rr.MediaType.TEXT))
 
     def log_failure(self, action: str, expected: Sequence[str], observed: Sequence[str], block: str) -> None:
@@ -509,6 +653,7 @@ class Telemetry:
             f"observed: {' '.join(observed)}\n"
             f"missing: {' '.join(missing) or '-'}; unexpected: {' '.join(extra) or '-'}"
         )
+        self._logged.update((FAILURES_PATH, HIGHLIGHT_PATH))
         rec.log(FAILURES_PATH, rr.TextLog(text, level=rr.TextLogLevel.WARN))
         hx, hy, hz = (h + HIGHLIGHT_MARGIN for h in self._half_extents.get(block, (0.03, 0.03, 0.03)))
         translation, xyzw = self._last_pose.get(block, ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]))
@@ -530,6 +675,7 @@ class Telemetry:
         values = np.asarray([float(v) for _, v in rows], dtype=np.float64)
         lines = ["| # | candidate | relative utility |", "| ---: | --- | ---: |"]
         lines += [f"| {i} | {_markdown_cell(label)} | {value:.4g} |" for i, (label, value) in enumerate(rows)]
+        self._logged.add(UTILITY_PATH)
         rec.log(
             UTILITY_PATH,
             rr.BarChart(values),
@@ -541,13 +687,16 @@ class Telemetry:
         rec = self._stream()
         if rec is None:
             return
+        self._logged.add(path)
         rec.log(path, rr.Scalars(float(value)))
 
     def log_series(self, path: str, episodes: Sequence[int], values: Sequence[float]) -> None:
         """Many points of a time series on the ``episode`` timeline at once (one columnar chunk)."""
-        rec = self._stream()
+        rec = self._stream(at_cursor=False)  # its own time column
         if rec is None or len(values) == 0:
             return
+        self._logged.add(path)
+        self._note_time((max(int(e) for e in episodes), None, None))
         rec.send_columns(path, indexes=[rr.TimeColumn("episode", sequence=np.asarray(episodes, dtype=np.int64))],
                          columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=np.float64)))
 
@@ -560,6 +709,7 @@ class Telemetry:
             style = rr.SeriesPoints(names=["feedback"], marker_sizes=[4.0])
             rec.log(FEEDBACK_SIGNAL_PATH, style, static=True)
             self._feedback_styled = True
+        self._logged.update((FEEDBACK_SIGNAL_PATH, FEEDBACK_EVENTS_PATH))
         rec.log(FEEDBACK_SIGNAL_PATH, rr.Scalars(float(value)))
         level = rr.TextLogLevel.INFO if value >= 0 else rr.TextLogLevel.WARN
         rec.log(FEEDBACK_EVENTS_PATH, rr.TextLog(f"{float(value):+g} on {action}", level=level))

@@ -169,3 +169,85 @@ def has_rule(recording: Recording, rule: str) -> bool:
     """True when some revision of ``kb/rules`` contains ``rule`` (whitespace-insensitive)."""
     want = "".join(rule.split())
     return any(want in "".join(text.split()) for text in recording.texts("kb/rules"))
+
+
+@dataclass(frozen=True)
+class View:
+    """One view of a blueprint: its name, class (e.g. ``TimeSeries``), origin and contents query."""
+
+    name: str
+    kind: str
+    origin: str
+    contents: tuple[str, ...]
+
+    def shows(self, entity: str) -> bool:
+        """Whether the contents query takes in ``entity`` (``+``/``-`` rules, ``/**`` subtrees; an
+        exclusion wins)."""
+        def matches(rule: str) -> bool:
+            path = rule.replace("$origin", self.origin).strip("/")
+            if path.endswith("/**"):
+                root = path[:-3].rstrip("/")
+                return not root or entity == root or entity.startswith(root + "/")
+            return entity == path
+        rules = [rule.strip() for rule in self.contents]
+        included = any(matches(r.lstrip("+ ").strip()) for r in rules if not r.startswith("-"))
+        excluded = any(matches(r[1:].strip()) for r in rules if r.startswith("-"))
+        return included and not excluded
+
+
+# The archetypes each view class draws (a style-only row, e.g. a static SeriesPoints, draws nothing).
+VIEW_ARCHETYPES: dict[str, set[str]] = {
+    "3D": {"Boxes3D", "Mesh3D", "Cylinders3D", "Ellipsoids3D", "Transform3D"},
+    "2D": {"Image", "EncodedImage"},
+    "TextLog": {"TextLog"},
+    "TextDocument": {"TextDocument"},
+    "BarChart": {"BarChart"},
+    "TimeSeries": {"Scalars"},
+}
+
+
+def views(blueprint: Recording) -> list[View]:
+    """Every view of a blueprint, in logging order."""
+    queries = {row.entity.rsplit("/", 1)[0]: tuple(str(q) for q in dict(row.components)["ViewContents:query"])
+               for row in blueprint.rows if "ViewContents:query" in dict(row.components)}
+    out = []
+    for row in blueprint.rows:
+        comps = dict(row.components)
+        if "ViewBlueprint:space_origin" in comps:
+            out.append(View(str(comps.get("ViewBlueprint:display_name", (row.entity,))[0]),
+                            str(comps["ViewBlueprint:class_identifier"][0]),
+                            str(comps["ViewBlueprint:space_origin"][0]).strip("/"),
+                            queries.get(row.entity, ("$origin/**",))))
+    return out
+
+
+def time_panel(blueprint: Recording) -> dict[str, Any]:
+    """The time panel's settings, e.g. ``{"timeline": "episode", "play_state": "Following",
+    "state": "Collapsed"}`` (enums by name)."""
+    from rerun.blueprint.components import PanelState, PlayState
+
+    out: dict[str, Any] = {}
+    for row in blueprint.rows_of("time_panel"):
+        for key, value in row.components:
+            field = key.split(":", 1)[1]
+            item = value[0] if isinstance(value, tuple) and len(value) == 1 else value
+            if field == "play_state":
+                item = PlayState(item).name
+            elif field == "state":
+                item = PanelState(item).name
+            out[field] = item
+    return out
+
+
+def empty_views(recording: Recording, blueprint: Recording) -> list[str]:
+    """The views that would show nothing on the time panel's timeline with the time cursor at its end:
+    no row of an entity the view shows, drawn by the view's class, is static or on that timeline."""
+    timeline = time_panel(blueprint).get("timeline")
+    empty = []
+    for view in views(blueprint):
+        drawn = VIEW_ARCHETYPES.get(view.kind, set())
+        if not any(view.shows(row.entity) and {a.rsplit(".", 1)[-1] for a in row.archetypes} & drawn
+                   and (row.static or timeline in dict(row.times))
+                   for row in recording.rows):
+            empty.append(view.name)
+    return empty

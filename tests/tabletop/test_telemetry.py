@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+import subprocess
 import sys
 import warnings
 from pathlib import Path
@@ -12,14 +13,17 @@ import pytest
 
 from kb.types import Block
 from tabletop.sim.geometry import block_geometry
-from tabletop.telemetry import Telemetry, flat_mesh, recording_id_for
+from tabletop.telemetry import EYE_OFFSET, Telemetry, flat_mesh, recording_id_for
 from tests.tabletop.rrd_helpers import (
     Recording,
+    empty_views,
     has_failure,
     has_rule,
     read_blueprint,
     read_recording,
+    time_panel,
     view_origins,
+    views,
 )
 
 TRIANGLE_RULE = "-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I)."
@@ -91,7 +95,103 @@ def test_default_blueprint_is_sent_once(run_file: Path) -> None:
         "utility table": "learning/utility_table", "utility bars": "learning/utility_table",
         "learning curves": "learning/curves", "feedback": "feedback",
     }
-    assert blueprint.values("time_panel", "TimePanelBlueprint:timeline") == [("sim_time",)]
+    assert time_panel(blueprint)["timeline"] == "episode"
+
+
+def test_a_learning_run_opens_on_its_last_episode_with_every_panel_filled(run_file: Path) -> None:
+    blueprint = read_blueprint(run_file)
+    # following: the time cursor stands at the end of the episode timeline
+    assert time_panel(blueprint) == {"timeline": "episode", "play_state": "Following", "state": "Collapsed"}
+    assert empty_views(read_recording(run_file), blueprint) == []
+    panels = {row.entity: dict(row.components).get("PanelBlueprint:state") for row in blueprint.rows
+              if row.entity in ("blueprint_panel", "selection_panel")}
+    assert panels == {"blueprint_panel": (2,), "selection_panel": (2,)}  # collapsed: the views get the width
+
+
+def _execute_like(tel: Telemetry) -> None:
+    """What ``tabletop execute`` logs: the scene, poses on sim_time and step, a failure, an image."""
+    tel.log_scene([block_geometry(b) for b in BLOCKS], (0.4, 0.4, 0.02), 0.0)
+    for step in range(2):
+        tel.set_time(step=step)
+        for k in range(20):
+            tel.set_time(sim_time=step + k * 0.01)
+            tel.log_poses({"b3": _pose(0.01 * k, 0.1), "gripper": [0.0, 0.0, 0.15]})
+    tel.log_poses({"b3": _pose(0.3, 0.05), "gripper": [0.0, 0.0, 0.15]}, force=True)  # the settled end pose
+    tel.log_failure("put(b3,b2)", EXPECTED, OBSERVED, "b3")
+    tel.log_image("world/camera", np.full((8, 8, 3), 90, dtype=np.uint8))
+
+
+def test_a_recording_without_episodes_opens_on_sim_time_with_only_its_panels(tmp_path: Path) -> None:
+    path = tmp_path / "exec.rrd"
+    with Telemetry("save", path, recording_id="exec") as tel:
+        _execute_like(tel)
+        assert tel.opening_timeline() == "sim_time"
+        assert tel.panels_with_data() == ["scene", "camera", "failures"]
+    blueprint = read_blueprint(path)
+    assert blueprint.blueprints == 1
+    assert time_panel(blueprint)["timeline"] == "sim_time"  # it has no episode timeline to wait for
+    assert time_panel(blueprint)["play_state"] == "Following"
+    assert [v.name for v in views(blueprint)] == ["scene", "camera", "failures"]  # no KB/learning panels
+    assert empty_views(read_recording(path), blueprint) == []
+    # the 3-D eye looks at the blocks' last positions (only b3 here: its end pose), from EYE_OFFSET
+    (eye,) = [dict(r.components) for r in blueprint.rows if r.entity.endswith("/EyeControls3D")]
+    assert eye["EyeControls3D:look_target"][0] == pytest.approx((0.3, 0.0, 0.05))
+    assert eye["EyeControls3D:position"][0] == pytest.approx(np.add((0.3, 0.0, 0.05), EYE_OFFSET))
+
+
+def test_the_opening_timeline_is_the_one_the_data_is_on(tmp_path: Path) -> None:
+    with Telemetry("save", tmp_path / "none.rrd", recording_id="none") as tel:
+        assert tel.opening_timeline() is None and tel.panels_with_data() == []
+        tel.set_time(step=3)
+        tel.log_plan(["put(b1,b2)"], horizon=1, reachable=True)
+        assert tel.opening_timeline() == "step" and tel.panels_with_data() == ["plans and legal actions"]
+        tel.log_series("learning/curves/reward", [0, 1, 2], [1.0, 2.0, 3.0])  # episodes on their own column
+        assert tel.opening_timeline() == "episode"
+        assert tel.panels_with_data() == ["plans and legal actions", "learning curves"]
+
+
+def test_a_log_before_any_time_is_at_the_start_not_static(tmp_path: Path) -> None:
+    # the loop logs its first plan before it sets any time; an untimed row would be static in
+    # Rerun, and a static row hides every later row of its entity (every later plan)
+    path = tmp_path / "first.rrd"
+    with Telemetry("save", path, recording_id="first") as tel:
+        tel.log_scene([block_geometry(b) for b in BLOCKS], (0.4, 0.4, 0.02), 0.0)
+        tel.log_plan(["put(b3,b2)"], horizon=1, reachable=True, label="first_plan")
+        tel.set_time(step=0, sim_time=1.5)
+        tel.log_poses({"b3": _pose(0.1, 0.1)})
+        tel.set_time(episode=5)
+        tel.log_plan(["put(b3,b1)"], horizon=1, reachable=True, label="plan 1")
+    rec = read_recording(path)
+    plans = rec.rows_of("kb/plan")
+    assert [r.static for r in plans] == [False, False]
+    assert dict(plans[0].times) == {"episode": 0, "step": 0, "sim_time": 0}
+    assert dict(plans[1].times) == {"episode": 5, "step": 0, "sim_time": 1_500_000_000}
+    (pose,) = [r for r in rec.rows_of("world/blocks/b3") if not r.static]
+    assert dict(pose.times) == {"episode": 0, "step": 0, "sim_time": 1_500_000_000}
+    assert all(r.static for r in rec.rows_of("world/table"))  # static geometry stays static
+
+
+@pytest.mark.physics
+@pytest.mark.slow
+def test_real_run_and_execute_recordings_open_with_every_panel_filled(tmp_path: Path) -> None:
+    cli = [sys.executable, "-m", "tabletop"]  # the `tabletop` command
+    run, executed = tmp_path / "run", tmp_path / "execute"
+    for args in (["run", "seed-triangle", "--out", str(run)],
+                 ["execute", "seed-triangle", "--actions", "put(b3,b2);put(b1,b3)", "--out", str(executed),
+                  "--rerun", "save"]):
+        proc = subprocess.run([*cli, *args], capture_output=True, text=True, timeout=600, check=False)
+        assert proc.returncode == 0, proc.stderr
+    for out, timeline in ((run, "episode"), (executed, "sim_time")):
+        blueprint, rec = read_blueprint(out / "run.rrd"), read_recording(out / "run.rrd")
+        assert time_panel(blueprint)["timeline"] == timeline, out
+        assert time_panel(blueprint)["play_state"] == "Following", out
+        assert empty_views(rec, blueprint) == [], out
+        assert not any(row.static for row in rec.rows_of("kb/plan"))
+    names = {v.name for v in views(read_blueprint(run / "run.rrd"))}
+    assert {"scene", "failures", "plans and legal actions", "rules", "utility table", "utility bars",
+            "learning curves"} <= names
+    assert "feedback" not in names  # no trainer in this run: no feedback to plot
+    assert {v.name for v in views(read_blueprint(executed / "run.rrd"))} <= {"scene", "camera", "failures"}
 
 
 def test_entities_have_the_right_archetypes(recording: Recording) -> None:
