@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 OUT    ?= runs/quick
 JOBS   ?= 2
 
-.PHONY: bench demo test test-quick clean venv
+.PHONY: bench demo test test-quick lint clean venv
 
 venv: $(STAMP)
 
@@ -30,6 +30,9 @@ test: $(STAMP)
 
 test-quick: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not physics and not slow"
+
+lint: $(STAMP)
+	$(BIN)/ruff check kb feedback learner tabletop tests benchmarks examples
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

@@ -55,9 +55,9 @@ def _cpu() -> float:
 
 def direct_loop(suite_path: Path) -> tuple[Timing, int]:
     """The baseline: every run of the suite through ``run_scene``, one after another, in this process."""
+    from tabletop.bench.suite import load_suite
     from tabletop.closed_loop import run_scene
     from tabletop.scenario import load_scene
-    from tabletop.bench.suite import load_suite
 
     specs = load_suite(str(suite_path)).runs()
     cpu, start = _cpu(), time.perf_counter()

@@ -128,8 +128,8 @@ def scene_toml(n: int, scene_seed: int, learning: dict[str, object]) -> str:
     blocks, order = scene_blocks(n, scene_seed)
     tower = ", ".join(f"b{i + 1}" for i in order)
     lines = [f'name = "bench-scale-{n}"',
-             f'description = "bench_scale.py, {n} blocks (scene seed {scene_seed}); a tower that obeys every '
-             f'rule: {tower} from the bottom."', ""]
+             (f'description = "bench_scale.py, {n} blocks (scene seed {scene_seed}); a tower that obeys every '
+             f'rule: {tower} from the bottom."'), ""]
     for i, (color, shape, size) in enumerate(blocks, 1):
         lines += ["[[block]]", f'name = "b{i}"', f'color = "{color}"', f'shape = "{shape}"',
                   f'size = "{size}"', ""]
@@ -412,7 +412,7 @@ def main() -> int:
     results: dict[tuple[str, int], list[Run]] = {}
     futures: dict[tuple[str, int, int], Future] = {}
     lock = threading.Lock()
-    log = open(out / "results.jsonl", "w")
+    log = open(out / "results.jsonl", "w")  # noqa: SIM115 - closed in the finally below, written by worker threads
 
     def record(run: Run) -> Run:
         with lock:

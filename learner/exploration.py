@@ -23,7 +23,6 @@ from learner.config import EXPLORATIONS
 from learner.outcomes import OutcomeModel, literals_of
 
 
-
 class Explorer:
     """Chooses the exploratory put; ``focused`` scores puts by the explanations they tell apart."""
 

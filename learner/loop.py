@@ -27,7 +27,6 @@ from kb.knowledge_base import KnowledgeBase
 from kb.rules import format_rules
 from kb.types import TABLE, Action, Block, Rule, State
 from learner.config import LearningConfig
-from learner.executor import Executor, FeedbackHooks, PhysicsBudget
 from learner.exploration import Explorer
 from learner.induction import candidate_literals, induce
 from learner.memory import Observed, Signature, TransitionMemory, signature
@@ -35,6 +34,7 @@ from learner.outcomes import OutcomeModel
 from learner.protocol import Environment, NullObserver, Observer, SceneLike
 from learner.qlearning import Policy, learn_policy
 from learner.relational import RelationalSource, learn_relational
+from learner.transitions import FeedbackHooks, PhysicsBudget, TransitionSource
 from learner.utility import Cell, UtilityTable
 
 # physics trials between two notes of the rules learned so far (for trials_to_rules): 10, growing
@@ -79,7 +79,7 @@ class ClosedLoop:
     trainer watches only when the combiner's ``uses_feedback`` is true;
     ``config.learner_kind`` chooses the relational learner (:func:`learner.relational.learn_relational`)
     or the tabular one (:func:`learner.qlearning.learn_policy`); ``learn`` plugs in another: it is
-    called as ``learn_policy`` is (concrete states, the tabular ``Executor``), returns an object with
+    called as ``learn_policy`` is (concrete states, the tabular ``TransitionSource``), returns an object with
     its ``q``, ``episodes`` and ``episode_rewards``, and the result's ``learner`` reads ``custom``.
     """
 
@@ -114,7 +114,7 @@ class ClosedLoop:
         self._episode = 0
         self._rewards: list[float] = []
         self._faults: list[str] = []
-        self._executors: list[Executor] = []
+        self._sources: list[TransitionSource] = []
         self._unproven = False  # the last planning ended without a proof (timeout or incomplete bound)
         self._combos = [(c, s, z) for c in scene.space.colors for s in scene.space.shapes for z in scene.space.sizes]
         # what a learned rule must forbid something new among: the space, and the scene's own blocks
@@ -191,19 +191,19 @@ class ClosedLoop:
                 self._next_checkpoint = max(trials + CHECKPOINT_TRIALS, int(trials * 1.25))
 
             if self.relational:
-                executor = RelationalSource(self._env(blocks), blocks, self.scene.goal, self.memory, self.model,
+                source = RelationalSource(self._env(blocks), blocks, self.scene.goal, self.memory, self.model,
                                             self.budget, feedback=hooks, observer=self.observer)
-                policy = learn_relational(self.scene.initial, self.scene.goal, legal, executor, config, self.rng,
+                policy = learn_relational(self.scene.initial, self.scene.goal, legal, source, config, self.rng,
                                           n_blocks=len(blocks), explorer=self.explorer, combiner=self.combiner,
                                           human=human, on_episode=self._on_episode, on_progress=progress)
             else:
-                executor = Executor(self._env(blocks), blocks, self.scene.goal, self.memory, mode=config.physics,
+                source = TransitionSource(self._env(blocks), blocks, self.scene.goal, self.memory, mode=config.physics,
                                     feedback=hooks, observer=self.observer, budget=self.budget)
                 extra = {"on_progress": progress} if self.learn is learn_policy else {}  # plug-ins need not take it
-                policy = self.learn(self.scene.initial, self.scene.goal, legal, executor, config, self.rng,
+                policy = self.learn(self.scene.initial, self.scene.goal, legal, source, config, self.rng,
                                     n_blocks=len(blocks), combiner=self.combiner, human=human,
                                     on_episode=self._on_episode, **extra)
-            self._executors.append(executor)
+            self._sources.append(source)
             table.add_policy(policy.q, blocks, per_state=self.relational)
             first = self._episode - policy.episodes
             self.observer.log_series("learning/curves/reward", range(first, self._episode),
@@ -420,11 +420,11 @@ class ClosedLoop:
         result.learning_trials = self.budget.spent
         result.physics_budget = self.budget.limit
         result.physics_budget_reached = self.budget.reached
-        result.predicted_puts = sum(getattr(ex, "predicted", 0) for ex in self._executors)
+        result.predicted_puts = sum(getattr(ex, "predicted", 0) for ex in self._sources)
         result.rule_history = list(self._history)
         result.episodes = self._episode
         result.feedback_signals = sum(int(h.trainer.signals_given) for h in self._feedback.values())
         result.episode_rewards = list(self._rewards)
         result.utility_rows = self.utility.rows()
-        result.faults = self._faults + [f for ex in self._executors for f in ex.faults]
+        result.faults = self._faults + [f for ex in self._sources for f in ex.faults]
         return result

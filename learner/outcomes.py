@@ -50,7 +50,6 @@ from learner.induction import Literal, candidate_literals, contradictory
 from learner.utility import Cell
 
 
-
 @dataclass
 class Evidence:
     """Physics trials of one abstract transition."""

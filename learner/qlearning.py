@@ -24,7 +24,7 @@ import numpy as np
 from feedback import make_combiner
 from kb.types import Action, Goal, State
 from learner.config import LearningConfig
-from learner.executor import BudgetSpent, Executor
+from learner.transitions import BudgetSpent, TransitionSource
 
 
 @dataclass
@@ -90,7 +90,7 @@ def human_rows(human, state: State, actions: list[Action]) -> tuple[np.ndarray, 
     return human.arrays(state, actions)
 
 
-def learn_policy(initial: State, goal: Goal, legal: Callable[[State], list[Action]], executor: Executor,
+def learn_policy(initial: State, goal: Goal, legal: Callable[[State], list[Action]], source: TransitionSource,
                  config: LearningConfig, rng: np.random.Generator, *, n_blocks: int,
                  combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None,
                  on_progress: Progress | None = None) -> Policy:
@@ -98,17 +98,17 @@ def learn_policy(initial: State, goal: Goal, legal: Callable[[State], list[Actio
 
     ``combiner`` defaults to ``env-only`` (epsilon-greedy on Q, the environment's reward).
     """
-    return q_learning(initial, goal, legal, executor, config, rng, TabularValues(config.alpha), n_blocks=n_blocks,
+    return q_learning(initial, goal, legal, source, config, rng, TabularValues(config.alpha), n_blocks=n_blocks,
                       combiner=combiner, human=human, on_episode=on_episode, on_progress=on_progress)
 
 
-def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]], executor: Executor,
+def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]], source: TransitionSource,
                config: LearningConfig, rng: np.random.Generator, values: Values, *, n_blocks: int,
                combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None,
                on_progress: Progress | None = None) -> Policy:
     """Episodes of Q-learning for one scene, the values kept by ``values``.
 
-    A physics budget, once spent (``BudgetSpent`` from the executor), ends learning with what
+    A physics budget, once spent (``BudgetSpent`` from the source), ends learning with what
     it learned so far. ``on_progress(table)`` is called after every episode with a function that
     gives the values learned so far as Algorithm 1 reads them (called only when needed).
     """
@@ -120,7 +120,7 @@ def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]
         for episode in range(config.episodes):
             epsilon = config.epsilon(episode)
             state = initial
-            executor.start_episode(initial)
+            source.start_episode(initial)
             total = 0.0
             for _ in range(cap):
                 if goal.satisfied(state):
@@ -131,7 +131,7 @@ def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]
                 q = values.row(state, actions)
                 h, delta = human_rows(human, state, actions)
                 action = actions[values.choose(state, actions, q, h, delta, epsilon, combiner, rng)]
-                observed = executor.step(state, action)
+                observed = source.step(state, action)
                 reward = observed.reward
                 h_value = human.h(state, action) if human is not None else 0.0
                 target = combiner.target_reward(reward, h_value)
@@ -143,11 +143,11 @@ def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]
                                                            human_rows(human, nxt, next_actions)[0])
                         target += config.gamma * float(np.max(q_next))
                 values.update(state, action, target)
-                if not executor.replayed:  # one sample per put physics executed and the trainer could judge
+                if not source.replayed:  # one sample per put physics executed and the trainer could judge
                     combiner.observe(reward, h_value, human is not None and human.count(state, action) > 0)
                 total += reward
                 state = nxt
-            executor.end_episode()
+            source.end_episode()
             combiner.end_episode()
             policy.episode_rewards.append(total)
             policy.episodes += 1

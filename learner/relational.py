@@ -32,15 +32,15 @@ import numpy as np
 from kb.features import PutFeatures, StateView, attributes, put_features
 from kb.types import Action, Block, Goal, State
 from learner.config import LearningConfig
-from learner.executor import Executor, FeedbackHooks, PhysicsBudget
 from learner.exploration import Explorer
 from learner.memory import Observed, TransitionMemory
 from learner.outcomes import OutcomeModel, apply_role
 from learner.protocol import Environment, Observer
 from learner.qlearning import Policy, Progress, q_learning
+from learner.transitions import FeedbackHooks, PhysicsBudget, TransitionSource
 
 
-class RelationalSource(Executor):
+class RelationalSource(TransitionSource):
     """Answers the learner's puts from the outcome model, and from MuJoCo only when it must.
 
     An answer from the model is no physics trial and no trainer watches it (``replayed``).

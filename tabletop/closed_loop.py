@@ -25,8 +25,8 @@ from kb.errors import InputError
 from kb.files import atomic_path, atomic_write_json
 from kb.rules import save_rule_file
 from kb.types import Block, Rule
-from learner.executor import FeedbackHooks
 from learner.loop import ClosedLoop, LoopResult
+from learner.transitions import FeedbackHooks
 from tabletop.scenario import Scene
 from tabletop.settings import RunOptions, RunSettings, blame, resolve
 from tabletop.summary import RunSummary

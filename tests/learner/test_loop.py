@@ -175,7 +175,7 @@ class CountingTrainer:
 
 def test_a_trainer_watches_only_when_the_combiner_uses_feedback():
     from feedback import HumanModel, Transition, make_combiner
-    from learner.executor import FeedbackHooks
+    from learner.transitions import FeedbackHooks
 
     trainers: list[CountingTrainer] = []
 

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from kb.types import TABLE, Action, Block, Goal, State
-from learner.executor import Executor
 from learner.memory import Observed, TransitionMemory
+from learner.transitions import TransitionSource
 from tests.learner.symbolic_env import FakeOutcome
 
 BLOCKS = (Block("a", "red", "square"), Block("b", "blue", "square"))
@@ -32,7 +32,7 @@ class FaultsOnce:
 
 def test_a_fault_is_tried_again_in_cached_mode_and_then_replayed_as_physics_answered():
     env = FaultsOnce()
-    executor = Executor(env, BLOCKS, GOAL, TransitionMemory(), mode="cached")
+    executor = TransitionSource(env, BLOCKS, GOAL, TransitionMemory(), mode="cached")
     first = executor.step(START, PUT)
     assert first.fault == "mjWARN_BADQACC" and not first.physical
     second = executor.step(START, PUT)  # no evidence yet: physics again

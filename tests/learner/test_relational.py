@@ -10,7 +10,7 @@ from kb.features import Context, put_features
 from kb.types import TABLE, Action, Block, Goal, Rule, State
 from learner.config import LearningConfig, learning_config
 from learner.loop import ClosedLoop
-from learner.outcomes import OutcomeModel, Prediction, apply_role, failure_role, literals_of
+from learner.outcomes import OutcomeModel, Prediction, apply_role, failure_role
 from tests.learner.symbolic_env import SymbolicEnv
 from tests.learner.test_loop import SEED, TRIANGLE_RULE, Scene, Space, on_triangle
 

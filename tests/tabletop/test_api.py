@@ -71,7 +71,7 @@ def test_the_old_package_names_load_lazily():
 def test_tabletop_run_stays_callable_when_the_old_module_is_imported():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
-        import tabletop.run  # noqa: F401 - sets the submodule as the package's attribute
+        import tabletop.run
     assert callable(tabletop.run)
     with pytest.raises(TypeError, match="tabletop.run takes"):
         tabletop.run("seed-triangle", nope=1)

@@ -18,8 +18,8 @@ from kb.errors import InputError
 from kb.knowledge_base import KnowledgeBase
 from kb.rules import parse_rules
 from kb.types import Action
-from tabletop.gym_registration import ENTRY_POINT, MAX_EPISODE_STEPS, env_id
 from tabletop.cli.plan import plan_payload
+from tabletop.gym_registration import ENTRY_POINT, MAX_EPISODE_STEPS, env_id
 from tabletop.scenario import bundled_scenarios, load_scene, resolve_scene_path
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -41,6 +41,6 @@ def test_a_failed_record_has_every_contract_field(tmp_path: Path):
 
 def test_the_docs_table_is_the_schemas():
     page = (ROOT / "docs" / "loop.md").read_text(encoding="utf-8")
-    found = re.search(r"<!-- summary-fields[^>]*-->\n(.*?)<!-- /summary-fields -->", page, re.S)
+    found = re.search(r"<!-- summary-fields[^>]*-->\n(.*?)<!-- /summary-fields -->", page, re.DOTALL)
     assert found, "docs/loop.md lost its generated summary table"
     assert found.group(1) == markdown_table(), "regenerate it with: python -m tabletop.summary"

@@ -8,8 +8,8 @@ import pytest
 
 from feedback import COMBINERS
 from kb.errors import InputError
-from tabletop.scenario import bundled_scenarios
 from tabletop.bench.suite import bundled_suites, load_suite
+from tabletop.scenario import bundled_scenarios
 
 PAPER_SCENES = {"seed-triangle", "fig2-shapes", "fig3-triangles"}
 HIDDEN_SCENES = {"hidden-color", "hidden-same-color", "hidden-size"}

@@ -1,0 +1,119 @@
+"""Where the learner's transitions come from (``TransitionSource``): MuJoCo, or the transition memory.
+
+``every-step`` runs every put in physics (the paper as written). ``cached``
+runs only transitions the memory has never seen. After each physics-executed
+put the trainer (if any) watches and may give feedback; its events go to the
+human-reward model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from kb.types import Action, Block, Goal, State
+from learner.memory import Observed, Signature, TransitionMemory, signature
+from learner.protocol import FAILURE_REWARD, Environment, NullObserver, Observer
+
+UNATTEMPTED_RETRIES = 1  # cached mode: re-executions of a put whose outcome was no evidence
+
+
+class BudgetSpent(Exception):
+    """Learning wanted a MuJoCo put after the physics budget was spent."""
+
+
+@dataclass
+class PhysicsBudget:
+    """MuJoCo puts learning may spend (``limit`` 0: no limit); plan executions are not counted."""
+
+    limit: int = 0
+    spent: int = 0
+
+    @property
+    def reached(self) -> bool:
+        return bool(self.limit) and self.spent >= self.limit
+
+
+@dataclass
+class FeedbackHooks:
+    """The trainer and the human-reward model of one scene (both from ``feedback``)."""
+
+    trainer: object     # feedback.Trainer
+    human: object       # feedback.HumanModel
+    transition_type: type  # feedback.Transition
+
+
+class TransitionSource:
+    def __init__(self, env: Environment, blocks: tuple[Block, ...], goal: Goal, memory: TransitionMemory,
+                 *, mode: str = "cached", feedback: FeedbackHooks | None = None,
+                 observer: Observer | None = None, budget: PhysicsBudget | None = None) -> None:
+        if mode not in ("cached", "every-step"):
+            raise ValueError(f"physics mode must be cached or every-step, not {mode!r}")
+        self.env = env
+        self.sig: Signature = signature(blocks)
+        self.goal = goal
+        self.memory = memory
+        self.mode = mode
+        self.feedback = feedback
+        self.observer = observer or NullObserver()
+        self.budget = budget if budget is not None else PhysicsBudget()
+        self.faults: list[str] = []
+        self.physics_state: State | None = None   # where the physical blocks stand now
+        # Configurations physics cannot hold (a block once balanced where it normally
+        # slides off): laying them out yields another state, used in their place.
+        self._realised: dict[State, State] = {}
+        self._step = 0
+        self.replayed = False  # whether the last step was a replay from memory (no trainer watched it)
+
+    def start_episode(self, initial: State) -> None:
+        if self.mode == "every-step":
+            self.physics_state = self.env.reset(initial)
+
+    def end_episode(self) -> None:
+        if self.feedback is not None:
+            self._deliver(self.feedback.trainer.end_episode())
+
+    def step(self, state: State, action: Action) -> Observed:
+        state = self._realised.get(state, state)
+        if self.mode == "cached":
+            record = self.memory.get(self.sig, state, action)
+            # replay what physics answered; an outcome that is no evidence (a MuJoCo fault) is
+            # tried again, UNATTEMPTED_RETRIES times at most (an impossible layout stays impossible)
+            if record is not None and (record.count > 0 or record.unattempted > UNATTEMPTED_RETRIES):
+                self.replayed = True
+                return record.replayed
+        self.replayed = False
+        # cached: every memorised transition is observed from the same clean layout of its state
+        # (after a failure a block may lie toppled, which the symbolic state does not show);
+        # every-step: physics goes on from wherever the last put left the blocks, as in the paper.
+        if self.mode == "cached" or self.physics_state != state:
+            self.physics_state = self.env.reset(state)
+            if self.physics_state != state:  # the layout itself did not hold: act from what is there
+                self._realised[state] = self.physics_state
+                return self.step(self.physics_state, action)
+        if self.budget.reached:
+            raise BudgetSpent
+        try:
+            outcome = self.env.execute(action)
+            self.budget.spent += 1
+        except ValueError:  # impossible from the configuration physics really holds
+            observed = Observed(state, FAILURE_REWARD, False, False, None, physical=False)
+            self.memory.store(self.sig, state, action, observed)
+            return observed
+        self.physics_state = outcome.state_after
+        observed = Observed.from_outcome(outcome)
+        if outcome.fault:
+            self.faults.append(f"{action} in {state}: {outcome.fault}")
+        self.memory.store(self.sig, state, action, observed)
+        if self.feedback is not None:
+            transition = self.feedback.transition_type(
+                step=self._step, state=state, action=action, expected=outcome.expected,
+                next_state=outcome.state_after, succeeded=observed.succeeded, goal_reached=observed.goal_reached)
+            self._deliver(self.feedback.trainer.observe(transition))
+        self._step += 1
+        return observed
+
+    def _deliver(self, events: list) -> None:
+        if events:
+            self.feedback.human.update(events)
+            for event in events:
+                self.observer.log_feedback(event.value, str(event.action))
