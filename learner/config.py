@@ -1,7 +1,7 @@
 """Learning parameters (the scenario's optional ``[learning]`` table).
 
 Defaults follow the paper where it gives a value (learning rate 0.01, discount
-0.8, section 4.1) and are documented in the README otherwise.
+0.8, section 4.1) and are documented in docs/physics.md ("Scenario tables of this implementation") otherwise.
 """
 
 from __future__ import annotations

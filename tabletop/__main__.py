@@ -37,7 +37,7 @@ _READER_LEFT = 1
 
 def _leave(code: int) -> None:
     """Flush, then end the process without the interpreter's teardown (freeing clingo's
-    programs, clearing some hundred modules): about 8 ms of a 70 ms plan. Nothing in this
+    programs, clearing some hundred modules; measured: docs/performance.md). Nothing in this
     command registers exit hooks or keeps files open beyond the two flushed here."""
     try:
         for stream in (sys.stdout, sys.stderr):

@@ -1,7 +1,7 @@
 """Gymnasium ids ``tabletop/<scenario>-v0`` for the bundled scenarios, without importing Gymnasium.
 
-``import tabletop`` calls :func:`install`. Importing Gymnasium costs about 0.3 s
-(numpy and its own packages), more than ten times the whole start-up of ``tabletop plan``,
+``import tabletop`` calls :func:`install`. Importing Gymnasium (numpy and its
+own packages) costs more than the whole start-up of ``tabletop plan`` (docs/performance.md),
 so registration waits for Gymnasium: when it is already imported the ids are registered
 at once; otherwise a one-shot import hook (a ``sys.meta_path`` finder for the top-level
 ``gymnasium`` package) registers them right after ``gymnasium`` itself has been imported,

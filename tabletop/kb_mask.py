@@ -5,8 +5,8 @@ blocks with the scene's known rules (``[rules] known``) plus the rules given as 
 and answers, for a state, an int8 mask over ``scene.actions()``: 1 where the KB allows
 the put (``KnowledgeBase.legal_actions``: the domain's executability conditions and
 every rule, decided by clingo). The KB grounds its step-zero program once (on the first
-state: 2-7 ms from seed-triangle to scale-10); a new state is then one propagation-only
-solve (about 0.1 ms), and a state seen before is a cached copy (about 2 us).
+state); a new state is then one propagation-only solve, and a state seen before is a cached
+copy (figures: docs/performance.md).
 
 ``kb`` takes what ``tabletop plan --kb FILE`` takes, and the same parsing and
 validation (``kb.rules``): a rule file (a ``str`` without ``(``, or an

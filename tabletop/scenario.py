@@ -40,7 +40,7 @@ MAX_BLOCKS = 16
 _SCENARIO_NAME_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_")
 _TOP_LEVEL = {"name", "description", "block", "initial", "goal", "rules", "space", "run",
               "learning", "trainer", "combiner", "physics"}
-# Optional parameter tables whose keys the owning module validates (README: "Scenario tables").
+# Optional parameter tables whose keys the owning module validates (docs/physics.md: "Scenario tables of this implementation").
 PARAM_TABLES = ("learning", "trainer", "combiner", "physics")
 
 
@@ -269,7 +269,7 @@ def _rules(raw: Any, source: str, fail) -> tuple[tuple[Rule, ...], tuple[Rule, .
             raise fail(f"rules.{key}", "must be a list of strings")
         rules: list[Rule] = []
         if items:
-            from kb.rules import parse_rules  # 3-5 ms of imports that a scene without rules skips
+            from kb.rules import parse_rules  # imports a scene without rules skips (docs/performance.md)
         for i, text in enumerate(items):
             rules.extend(parse_rules(text, source=source, where=f"rules.{key}[{i}]", origin=key))
         out.append(tuple(rules))

@@ -15,7 +15,7 @@ if TYPE_CHECKING:
     from pathlib import Path
 
 # Package data beside this module, as a plain path (as kb/program.py finds its encodings). os.path,
-# not pathlib, on the way of `tabletop plan` (locate, read_toml): pathlib costs about 4 ms to import.
+# not pathlib, on the way of `tabletop plan` (locate, read_toml): pathlib is slow to import (docs/performance.md).
 _PACKAGE_DIR = os.path.dirname(__file__)
 
 

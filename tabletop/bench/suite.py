@@ -7,7 +7,7 @@ parameter) and the seeds. ``load_suite`` turns it into a :class:`Suite`;
 seed), each with a stable run id. Every mistake in a suite file raises
 ``InputError`` naming the file and the field, before any run starts, so a sweep
 never dies an hour in on a typo. The format is documented in
-the README ("Benchmark suites").
+docs/bench.md.
 """
 
 from __future__ import annotations

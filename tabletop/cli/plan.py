@@ -1,7 +1,7 @@
 """``tabletop plan SCENARIO [--kb FILE ...] [--json] [--max-horizon N]`` (CONTRACT section 3).
 
 The one command that answers in well under a second, so it starts without typer: typer
-and the pydantic it loads take longer to import (about 0.1 s) than clingo needs to plan a
+and the pydantic it loads take longer to import than clingo needs to plan a
 small scene. ``tabletop.__main__`` sends ``plan`` here directly; the typer app lists it
 and forwards to :func:`run` as well, so there is one definition of its options.
 Imports: the standard library, ``kb`` and ``tabletop.scenario``, nothing else.
@@ -21,8 +21,8 @@ from typing import NoReturn
 from tabletop.cli.exits import fail, interrupted
 
 HELP = "Plan with the scenario's known rules plus any --kb files (no physics)."
-# getopt, not argparse: argparse and the shutil it loads for help formatting cost about 5 ms
-# of a `tabletop plan` that takes about 60 ms in all, for four options.
+# getopt, not argparse: argparse and the shutil it loads for help formatting would be a visible
+# share of a `tabletop plan`, for four options (measured: docs/performance.md).
 USAGE = f"""usage: tabletop plan [-h] SCENARIO [--kb FILE ...] [--json] [--max-horizon N]
 
 {HELP}
@@ -132,7 +132,7 @@ def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (),
     scene = load_scene(locate_scene(scenario))
     rules = list(scene.known_rules)
     if kb_files:
-        from kb.rules import load_rule_file  # only with rule files: it and clingo.ast take 3-5 ms
+        from kb.rules import load_rule_file  # only with rule files (import cost: docs/performance.md)
 
         for path in kb_files:
             rules.extend(load_rule_file(path))
@@ -173,7 +173,7 @@ def run(argv: Sequence[str]) -> int:
     except KeyboardInterrupt:
         interrupted()
     if args.as_json:
-        import json  # only here: 1 ms of start-up
+        import json  # only here (start-up: docs/performance.md)
 
         print(json.dumps(payload))
     else:
