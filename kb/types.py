@@ -2,13 +2,15 @@
 
 Small frozen dataclasses so that nothing outside ``kb/`` ever touches a clingo
 object. Every layer of the benchmark (physics, learner, trainer, telemetry)
-speaks in these types.
+speaks in these types, and checks them with the same functions: which states
+are states (``placement_error``, ``state_error``) and which puts the gripper
+can attempt at all (``put_error``).
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 TABLE = "table"
@@ -150,6 +152,60 @@ def placement_error(mapping: Mapping[str, str]) -> tuple[str, str] | None:
             seen.add(current)
             current = mapping[current]
     return None
+
+
+def state_error(state: State, blocks: Sequence[str]) -> str | None:
+    """Why ``state`` is no state of exactly ``blocks`` (each placed once, in towers on the table), or None.
+
+    One check for every layer that is handed a state to lay out or reason about (the simulator's
+    layouts, the knowledge base's queries), so that they accept the same states; the placement's
+    fault is worded by ``placement_error``.
+    """
+    mapping = state.as_dict()
+    if len(mapping) != len(state.on) or set(mapping) != set(blocks):
+        return f"state {state} must place exactly the blocks {', '.join(blocks)}"
+    fault = placement_error(mapping)
+    return None if fault is None else f"state {state}: {fault[0]}: {fault[1]}"
+
+
+def put_error(state: State, action: Action) -> str | None:
+    """Why the gripper cannot even attempt ``action`` in ``state``, or None when it can.
+
+    Names first (a block or location that is not in the state, a block onto itself), then
+    what is in the way (the block carries another, the target already carries one). No rule
+    is consulted: whether a rule forbids the put is the knowledge base's question, whether it
+    succeeds is physics'. One definition, so the simulator, its adapters' action masks and the
+    ``execute`` command refuse the same puts with the same words.
+    """
+    names = state.blocks
+    if action.block not in names:
+        return f"{action}: unknown block {action.block!r} (blocks: {', '.join(names)})"
+    if action.target != TABLE and action.target not in names:
+        return f"{action}: unknown location {action.target!r} (table or a block)"
+    if action.block == action.target:
+        return f"{action}: a block cannot be put on itself"
+    carried = [b for b, loc in state.on if loc == action.block]
+    if carried:
+        return f"{action}: {action.block} carries {', '.join(carried)}; move that first"
+    if action.target != TABLE:
+        occupied = [b for b, loc in state.on if loc == action.target and b != action.block]
+        if occupied:
+            return f"{action}: {action.target} already carries {', '.join(occupied)}"
+    return None
+
+
+def check_state(state: State, blocks: Sequence[str]) -> None:
+    """Raise ``ValueError`` with ``state_error``'s reason when ``state`` is no state of ``blocks``."""
+    reason = state_error(state, blocks)
+    if reason is not None:
+        raise ValueError(reason)
+
+
+def check_put(state: State, action: Action) -> None:
+    """Raise ``ValueError`` with ``put_error``'s reason when ``action`` cannot be attempted in ``state``."""
+    reason = put_error(state, action)
+    if reason is not None:
+        raise ValueError(reason)
 
 
 @dataclass(frozen=True)

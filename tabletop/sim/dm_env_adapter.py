@@ -23,7 +23,7 @@ import numpy as np
 from tabletop.scenario import Scene
 from tabletop.sim.backend import composer
 from tabletop.sim.executor import SettleConfig
-from tabletop.sim.task import TabletopTask
+from tabletop.sim.task import make_task
 
 DEFAULT_MAX_PUTS = 50
 
@@ -32,8 +32,8 @@ def make_environment(scene: Scene, *, seed: int = 0, jitter: float = 0.0,
                      settle_cap_s: float = SettleConfig().cap_s, early_settle: bool = True,
                      max_puts: int | None = DEFAULT_MAX_PUTS) -> composer.Environment:
     """A composer (dm_env) environment over ``scene``; ``seed`` drives jitter and release spin."""
-    task = TabletopTask(scene, rng=np.random.default_rng(seed), jitter=jitter,
-                        settle=SettleConfig(cap_s=settle_cap_s, early=early_settle))
+    task = make_task(scene, rng=np.random.default_rng(seed), jitter=jitter,
+                     settle=SettleConfig(cap_s=settle_cap_s, early=early_settle))
     task.max_puts = max_puts
     return composer.Environment(task, random_state=seed, raise_exception_on_physics_error=False,
                                 strip_singleton_obs_buffer_dim=True, recompile_mjcf_every_episode=False)

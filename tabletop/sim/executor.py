@@ -1,10 +1,12 @@
 """Playing a trajectory in MuJoCo: the hot loop of a put, with settling and fault checks.
 
-``Executor`` steps the raw ``mujoco.MjModel``/``MjData`` in chunks of
+``PhysicsLoop`` steps the raw ``mujoco.MjModel``/``MjData`` in chunks of
 ``motion.CHUNK`` steps (one C call each), sets the gripper's mocap target between
 chunks, watches MuJoCo's warning counters, and calls the frame callback every
 ``frame_every`` steps when there is one. Everything it needs is looked up once
 (``perception.ModelIndex``), so its overhead over raw ``mj_step`` stays small.
+``PhysicsLoop.guarded`` runs one put's physics so that an instability undoes it.
+(The module keeps its old name: ``benchmarks/bench_physics.py`` imports ``replay`` from it.)
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tabletop.sim.backend import mujoco
-from tabletop.sim.faults import Injection, PhysicsFault, apply_injection, describe_fault
+from tabletop.sim.faults import Injection, PhysicsFault, apply_injection, capture_warnings, describe_fault
 from tabletop.sim.motion import CHUNK, Segment
 from tabletop.sim.params import DEFAULT_SETTLE_CAP_S
 from tabletop.sim.perception import ModelIndex, read_poses
@@ -26,6 +28,8 @@ FrameCallback = Callable[[float, dict[str, list[float]]], None]
 # phase: an instability is caught within 20 steps (MuJoCo has reset the state by then,
 # and the put restores the one from before it anyway).
 CHECK_EVERY = 4
+# What a put snapshots to undo itself after a fault (positions, velocities, warm start).
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION | mujoco.mjtState.mjSTATE_WARMSTART
 
 
 @dataclass(frozen=True)
@@ -46,7 +50,7 @@ class SettleConfig:
     min_s: float = 0.06
 
 
-class Executor:
+class PhysicsLoop:
     """Steps one compiled model for the task; counts every physics step it takes."""
 
     def __init__(self, physics, index: ModelIndex, *, frame_callback: FrameCallback | None = None,
@@ -146,6 +150,38 @@ class Executor:
         return bool(np.any(geoms == self.index.geom[block]))
 
     # -- stepping ----------------------------------------------------------------------------
+    def guarded(self, move: Callable[[], None]) -> str | None:
+        """Run ``move`` (one put's physics) with MuJoCo's warnings captured; return None, or what
+        went wrong when the physics became unstable, after putting the state from before back
+        (a fault is a failed put, never a broken simulator)."""
+        model, data = self.model, self.data
+        snapshot = np.empty(mujoco.mj_stateSize(model, _STATE_SPEC))
+        mujoco.mj_getState(model, data, snapshot, _STATE_SPEC)
+        fault: str | None = None
+        with capture_warnings() as messages:
+            self.begin(messages)
+            try:
+                move()
+            except (PhysicsFault, mujoco.FatalError) as exc:
+                fault = str(exc) or type(exc).__name__
+        if fault is not None:
+            mujoco.mj_setState(model, data, snapshot, _STATE_SPEC)
+            data.xfrc_applied[:] = 0.0
+            self.release_all()
+            self.wake_all()
+        mujoco.mj_forward(model, data)
+        return fault
+
+    def settle_quietly(self, config: SettleConfig) -> None:
+        """Settle without frames (the layout of an episode; frames are for puts only)."""
+        callback, self.frame_callback = self.frame_callback, None
+        try:
+            with capture_warnings() as messages:
+                self.begin(messages)
+                self.settle(config)
+        finally:
+            self.frame_callback = callback
+
     def play(self, segment: Segment, held: int | None = None, injection: Injection | None = None) -> None:
         """Drive the mocap through the segment's targets, one chunk each."""
         model, data, mocap, gid = self.model, self.data, self._mocap, self.index.mocap

@@ -3,7 +3,7 @@
 Pure numpy. A put is a list of ``Segment`` values (approach, descend, grasp,
 lift, transfer, lower, release, ...); each holds the mocap targets it visits, one
 per control chunk of ``CHUNK`` physics steps (minimum-jerk interpolation, so the
-weld drags the held block without jerks). The executor plays them back.
+weld drags the held block without jerks). ``executor.PhysicsLoop`` plays them back.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ class MotionConfig:
 class Segment:
     """One phase of the trajectory: mocap targets ``(n, 3)``, one per chunk.
 
-    ``stop_on_contact`` makes the executor end the segment as soon as the held
+    ``stop_on_contact`` makes the physics loop end the segment as soon as the held
     block touches anything (the "lower until contact" phase).
     """
 

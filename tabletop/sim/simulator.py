@@ -5,12 +5,12 @@ hooks directly (no dm_env time steps): ``reset`` lays out any valid state,
 ``execute`` runs one ``put`` in physics and returns a ``PutOutcome``
 (``tabletop.sim.outcome`` documents the reward).
 
-Physics in brief (details in ``tabletop.sim.task``): MuJoCo 2 ms steps,
+Physics in brief (details in ``tabletop.sim.task`` and ``tabletop.sim.put``): MuJoCo 2 ms steps,
 implicit-fast integration, sleeping of bodies at rest (MuJoCo's island sleep:
 the cost of a put grows with what moves, not with what stands on the table); a
 put is a scripted trajectory of a mocap gripper that holds the block through a
 weld, lowers it until it touches the target and lets go, then a settle phase.
-On release the gripper gives the block a small spin (``task.RELEASE_SPIN``),
+On release the gripper gives the block a small spin (``put.RELEASE_SPIN``),
 so unstable equilibria (a block on a ridge or on a ball) resolve as in the world.
 
 Placement jitter: with ``jitter = j > 0`` metres, every put's release point is
@@ -26,14 +26,15 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from kb.types import Action, State
+from kb.types import Action, State, check_put, put_error
 from tabletop.scenario import Scene
 from tabletop.sim.backend import GL_BACKEND, mjcf
 from tabletop.sim.executor import SettleConfig
+from tabletop.sim.model import TableModel, model_signature
 from tabletop.sim.motion import MotionConfig
 from tabletop.sim.outcome import PutOutcome
 from tabletop.sim.perception import ModelIndex
-from tabletop.sim.task import TableModel, TabletopTask, check_action, model_signature
+from tabletop.sim.task import TabletopTask, make_task
 
 __all__ = ["PutOutcome", "Simulator"]
 
@@ -72,9 +73,9 @@ class Simulator:
         settle = SettleConfig(cap_s=float(settle_cap_s), early=bool(early_settle))
         key = model_signature(scene.blocks)
         cached = _COMPILED.get(key)
-        self._task = TabletopTask(scene, rng=self._rng, jitter=self.jitter, settle=settle,
-                                  motion=motion or MotionConfig(), frame_callback=frame_callback,
-                                  frame_every=frame_every, model=None if cached is None else cached[0])
+        self._task = make_task(scene, rng=self._rng, jitter=self.jitter, settle=settle,
+                               motion=motion or MotionConfig(), frame_callback=frame_callback,
+                               frame_every=frame_every, model=None if cached is None else cached[0])
         if cached is None:
             self._physics = mjcf.Physics.from_mjcf_model(self._task.root_entity.mjcf_model)
             self._task.after_compile(self._physics, None)
@@ -133,23 +134,18 @@ class Simulator:
     def attempt(self, action: Action) -> PutOutcome:
         """Like ``execute``, but an impossible put becomes a failed outcome (no physics) instead of
         a ``ValueError``: what an agent choosing blindly from ``scene.actions()`` gets."""
-        try:
-            self.check(action)
-        except ValueError as exc:
-            return self._task.refused(action, str(exc), self._physics)
+        reason = put_error(self.state, action)
+        if reason is not None:
+            return self._task.refused(action, reason, self._physics)
         return self.execute(action)
 
     def check(self, action: Action) -> None:
         """Raise the ``ValueError`` that ``execute`` would raise for an impossible action."""
-        check_action(self.scene, self.state, action)
+        check_put(self.state, action)
 
     def possible(self, action: Action) -> bool:
         """Can the gripper attempt this put in the current state? (No rules consulted.)"""
-        try:
-            self.check(action)
-        except ValueError:
-            return False
-        return True
+        return put_error(self.state, action) is None
 
     def inject_instability(self, kind: str = "force", phase: str = "transfer") -> None:
         """Make the next put's physics blow up (``kind``: ``force`` or ``nan``), for fault tests."""

@@ -274,6 +274,17 @@ def test_scenes_differing_only_in_colour_share_a_compiled_model(seed_scene):
     assert [first.execute(a).poses for a in plan] == [second.execute(a).poses for a in plan]
 
 
+def test_a_task_shares_a_model_only_with_blocks_of_its_names_shapes_and_sizes(seed_scene):
+    from tabletop.sim.model import TableModel
+    from tabletop.sim.task import make_task
+
+    model = TableModel(seed_scene.blocks)
+    task = make_task(seed_scene, rng=np.random.default_rng(0), model=model)
+    assert task.model is model and task.root_entity is model.arena
+    with pytest.raises(ValueError, match="other blocks"):
+        make_task(pair_scene(("square", "medium"), ("square", "medium")), rng=np.random.default_rng(0), model=model)
+
+
 def test_parked_blocks_stand_apart_on_the_floor():
     blocks = (Block("x", "red", "square"), Block("y", "blue", "square"), Block("z", "green", "ball"))
     scene = Scene(name="park", blocks=blocks, initial=State.all_on_table(["x", "y", "z"]),
