@@ -31,7 +31,7 @@ import numpy as np
 from kb.types import Action
 from tabletop.probe import probe
 from tabletop.scenario import load_scene, resolve_scene_path
-from tabletop.sim.executor import replay
+from tabletop.sim.physics_loop import replay
 from tabletop.sim.simulator import Simulator
 
 PLANS = (("put(b3,b2)", "put(b1,b3)"), ("put(b3,b1)", "put(b2,b3)"))
@@ -47,7 +47,7 @@ def run_puts(sim: Simulator, rounds: int, compare: bool = False) -> dict:
     put and whether every replay reproduced the task's final qpos exactly.
     """
     data, model = sim.physics.data.ptr, sim.physics.model.ptr
-    executor = sim.task.executor
+    loop = sim.task.loop
     totals = {"task": 0.0, "raw": 0.0, "batched": 0.0}
     ratios, steps, exact = [], [], True
     for _ in range(rounds):
@@ -55,11 +55,11 @@ def run_puts(sim: Simulator, rounds: int, compare: bool = False) -> dict:
             sim.reset()
             for text in plan:
                 start = copy.copy(data) if compare else None
-                executor.log = [] if compare else None
+                loop.log = [] if compare else None
                 t0 = time.perf_counter()
                 outcome = sim.execute(Action.parse(text))
                 task = time.perf_counter() - t0
-                executor.log, log = None, executor.log
+                loop.log, log = None, loop.log
                 steps.append(outcome.physics_steps)
                 totals["task"] += task
                 if not compare:

@@ -25,7 +25,7 @@ from kb.errors import SolveTimeout
 from kb.features import put_features
 from kb.knowledge_base import KnowledgeBase
 from kb.rules import format_rules
-from kb.types import TABLE, Action, Block, Rule, State
+from kb.types import TABLE, Action, Block, Rule, State, put_error
 from learner.config import LearningConfig
 from learner.exploration import Explorer
 from learner.induction import candidate_literals, induce
@@ -302,12 +302,9 @@ class ClosedLoop:
                 continue
             env = self._env(blocks)
             for _ in range(trials - count):
-                if self.budget.reached or env.reset(state) != state:
+                if self.budget.reached or env.reset(state) != state or put_error(state, action) is not None:
                     break
-                try:
-                    outcome = env.execute(action)
-                except ValueError:
-                    break
+                outcome = env.execute(action)
                 self.budget.spent += 1
                 self._store(blocks, state, action, Observed.from_outcome(outcome))
 
@@ -320,13 +317,13 @@ class ClosedLoop:
             self.observer.set_time(step=i)
             if getattr(self.observer, "enabled", False):  # a solver call only when someone records it
                 self.observer.log_legal_actions(state.atoms(), [str(a) for a in kb.legal_actions(state)])
-            try:
-                outcome = env.execute(action)
-            except ValueError as exc:  # a basic impossibility: the plan does not fit the observed state
+            reason = put_error(state, action)
+            if reason is not None:  # a basic impossibility: the plan does not fit the observed state
                 result.failures.append({"action": str(action), "expected": state.apply(action).atoms(),
-                                        "observed": state.atoms(), "reason": str(exc)})
+                                        "observed": state.atoms(), "reason": reason})
                 self.observer.log_failure(str(action), state.apply(action).atoms(), state.atoms(), action.block)
                 return False
+            outcome = env.execute(action)
             self._store(self.scene.blocks, state, action, Observed.from_outcome(outcome))
             if not outcome.succeeded:
                 failure = {"action": str(action), "expected": outcome.expected.atoms(),

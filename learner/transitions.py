@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from kb.types import Action, Block, Goal, State
+from kb.types import Action, Block, Goal, State, put_error
 from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.protocol import FAILURE_REWARD, Environment, NullObserver, Observer
 
@@ -92,13 +92,12 @@ class TransitionSource:
                 return self.step(self.physics_state, action)
         if self.budget.reached:
             raise BudgetSpent
-        try:
-            outcome = self.env.execute(action)
-            self.budget.spent += 1
-        except ValueError:  # impossible from the configuration physics really holds
+        if put_error(state, action) is not None:  # impossible from the configuration physics really holds
             observed = Observed(state, FAILURE_REWARD, False, False, None, physical=False)
             self.memory.store(self.sig, state, action, observed)
             return observed
+        outcome = self.env.execute(action)
+        self.budget.spent += 1
         self.physics_state = outcome.state_after
         observed = Observed.from_outcome(outcome)
         if outcome.fault:

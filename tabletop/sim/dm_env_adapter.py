@@ -22,7 +22,7 @@ import numpy as np
 
 from tabletop.scenario import Scene
 from tabletop.sim.backend import composer
-from tabletop.sim.executor import SettleConfig
+from tabletop.sim.physics_loop import SettleConfig
 from tabletop.sim.task import make_task
 
 DEFAULT_MAX_PUTS = 50

@@ -42,7 +42,7 @@ from kb.types import State
 from tabletop.gym_registration import MAX_EPISODE_STEPS
 from tabletop.kb_mask import KbMask, KbSource
 from tabletop.scenario import Scene, load_scene, locate_scene
-from tabletop.sim.executor import SettleConfig
+from tabletop.sim.physics_loop import SettleConfig
 from tabletop.sim.simulator import Simulator
 
 DEFAULT_MAX_PUTS = MAX_EPISODE_STEPS

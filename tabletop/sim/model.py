@@ -8,7 +8,7 @@ it read-only between scenes that differ only in colour (the learner's scene
 variations, the probe's cells), repainting each copy (``paint``).
 
 ``bind`` turns a compiled physics into what the task drives: the integer
-handles (``perception.ModelIndex``), the stepping loop (``executor.PhysicsLoop``)
+handles (``perception.ModelIndex``), the stepping loop (``physics_loop.PhysicsLoop``)
 and the ``StateReader``, so that nothing is looked up by name while physics runs.
 """
 
@@ -24,11 +24,11 @@ from kb.types import Block, State
 from tabletop.sim.arena import TableArena
 from tabletop.sim.backend import mujoco
 from tabletop.sim.block import BlockEntity
-from tabletop.sim.executor import FrameCallback, PhysicsLoop
 from tabletop.sim.geometry import BlockGeometry, block_geometry
 from tabletop.sim.gripper import Gripper
 from tabletop.sim.layout import vertical_extent
 from tabletop.sim.perception import ModelIndex, read_state
+from tabletop.sim.physics_loop import FrameCallback, PhysicsLoop
 
 # Where the empty gripper waits at reset, above the middle of the table (m).
 HOME = np.array([0.0, 0.0, 0.30])

@@ -3,7 +3,7 @@
 Pure numpy. A put is a list of ``Segment`` values (approach, descend, grasp,
 lift, transfer, lower, release, ...); each holds the mocap targets it visits, one
 per control chunk of ``CHUNK`` physics steps (minimum-jerk interpolation, so the
-weld drags the held block without jerks). ``executor.PhysicsLoop`` plays them back.
+weld drags the held block without jerks). ``physics_loop.PhysicsLoop`` plays them back.
 """
 
 from __future__ import annotations

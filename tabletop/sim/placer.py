@@ -17,10 +17,10 @@ import numpy as np
 from kb.types import TABLE, Block, State
 from tabletop.sim.arena import TableArena
 from tabletop.sim.backend import mujoco
-from tabletop.sim.executor import PhysicsLoop, SettleConfig
 from tabletop.sim.geometry import block_geometry
 from tabletop.sim.layout import tower_layout
 from tabletop.sim.model import HOME
+from tabletop.sim.physics_loop import PhysicsLoop, SettleConfig
 from tabletop.sim.put import release_spin
 
 

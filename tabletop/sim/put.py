@@ -24,11 +24,11 @@ import numpy as np
 
 from kb.types import TABLE, Action, Block
 from tabletop.sim.arena import TableArena
-from tabletop.sim.executor import PhysicsLoop, SettleConfig
 from tabletop.sim.faults import Injection
 from tabletop.sim.geometry import BlockGeometry, block_geometry
 from tabletop.sim.layout import UPRIGHT, carry_orientation, free_table_spot, horizontal_reach, vertical_extent
 from tabletop.sim.motion import MotionConfig, put_trajectory, retreat_targets
+from tabletop.sim.physics_loop import PhysicsLoop, SettleConfig
 
 # A forbidden put lowers the block with its centre this fraction of its own half
 # size beyond the target's edge: it overhangs, touches the target's rim, tips off.

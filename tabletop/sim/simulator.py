@@ -29,11 +29,11 @@ import numpy as np
 from kb.types import Action, State, check_put, put_error
 from tabletop.scenario import Scene
 from tabletop.sim.backend import GL_BACKEND, mjcf
-from tabletop.sim.executor import SettleConfig
 from tabletop.sim.model import TableModel, model_signature
 from tabletop.sim.motion import MotionConfig
 from tabletop.sim.outcome import PutOutcome
 from tabletop.sim.perception import ModelIndex
+from tabletop.sim.physics_loop import SettleConfig
 from tabletop.sim.task import TabletopTask, make_task
 
 __all__ = ["PutOutcome", "Simulator"]

@@ -5,7 +5,7 @@ only, and each job has its own helper:
 
 * the scene graph, ``model.TableModel`` (arena, block entities, gripper, welds),
   and its binding to a compiled physics, ``model.bind`` (handles, stepping loop
-  ``executor.PhysicsLoop``, state reader);
+  ``physics_loop.PhysicsLoop``, state reader);
 * episode setup, ``placer.TowerPlacer``: ``initialize_episode`` lays the blocks
   out in the requested state (towers placed exactly, then settled by physics);
 * the gripper's script, ``put.ScriptedPut``: ``before_step`` executes one
@@ -33,13 +33,13 @@ from kb.types import TABLE, Action, State, check_put, check_state, put_error
 from tabletop.scenario import Scene
 from tabletop.sim.arena import TableArena
 from tabletop.sim.backend import composer, observable
-from tabletop.sim.executor import FrameCallback, PhysicsLoop, SettleConfig
 from tabletop.sim.faults import Injection
 from tabletop.sim.hidden_rules import HiddenRules
 from tabletop.sim.model import Binding, TableModel, bind, model_signature, paint
 from tabletop.sim.motion import MotionConfig
 from tabletop.sim.outcome import FAILURE_REWARD, PutOutcome
 from tabletop.sim.perception import ModelIndex, read_poses
+from tabletop.sim.physics_loop import FrameCallback, PhysicsLoop, SettleConfig
 from tabletop.sim.placer import TowerPlacer
 from tabletop.sim.put import ScriptedPut
 
@@ -114,11 +114,6 @@ class TabletopTask(composer.Task):
     def loop(self) -> PhysicsLoop | None:
         """The stepping loop of the compiled model (None before ``after_compile``)."""
         return None if self._bound is None else self._bound.loop
-
-    @property
-    def executor(self) -> PhysicsLoop | None:
-        """Old name of ``loop``, kept while ``benchmarks/bench_physics.py`` reads it."""
-        return self.loop
 
     @property
     def last_outcome(self) -> PutOutcome | None:

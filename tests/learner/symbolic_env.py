@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from kb.types import TABLE, Action, Block, Goal, State
+from kb.types import TABLE, Action, Block, Goal, State, check_put
 
 
 @dataclass(frozen=True)
@@ -38,8 +38,7 @@ class SymbolicEnv:
         return self.state
 
     def execute(self, action: Action) -> FakeOutcome:
-        if not self.state.is_clear(action.block) or not self.state.is_clear(action.target):
-            raise ValueError(f"{action} is impossible in {self.state}")
+        check_put(self.state, action)  # refuses what the simulator refuses, with its words
         self.physics_trials += 1
         expected = self.state.apply(action)
         falls = action.target != TABLE and self.fails(self.blocks[action.block], self.blocks[action.target])

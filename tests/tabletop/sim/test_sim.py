@@ -14,7 +14,7 @@ from tabletop.sim.simulator import Simulator
 
 pytestmark = pytest.mark.physics
 
-DATA = Path(__file__).parent / "data"
+DATA = Path(__file__).parents[1] / "data"
 
 
 def put(text: str) -> Action:

@@ -22,7 +22,7 @@ from tabletop.cli.plan import plan_payload
 from tabletop.gym_registration import ENTRY_POINT, MAX_EPISODE_STEPS, env_id
 from tabletop.scenario import bundled_scenarios, load_scene, resolve_scene_path
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 SEED_ID = "tabletop/seed-triangle-v0"
 SEED = load_scene(resolve_scene_path("seed-triangle"))
 ACTIONS = [str(a) for a in SEED.actions()]
