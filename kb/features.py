@@ -22,13 +22,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 
-from kb.types import TABLE, Action, Block, Goal, State
+from kb.types import TABLE, Action, Attributes, Block, Goal, State
 
-Attrs = tuple[str, str, str]  # (color, shape, size)
+Attrs = Attributes
 
 
-def attrs(block: Block) -> Attrs:
-    return (block.color, block.shape, block.size)
+def attrs(block: Block) -> Attributes:
+    return block.attrs
 
 
 @dataclass(frozen=True, order=True)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 TABLE = "table"
 
@@ -30,6 +31,26 @@ RESERVED_PREFIX = "kb_"
 _ACTION_RE = re.compile(r"\s*put\(\s*([a-z][a-z0-9_]*)\s*,\s*([a-z][a-z0-9_]*)\s*\)\s*")
 
 
+class Attributes(NamedTuple):
+    """One combination of block attributes: the one representation used by the attribute space,
+    the scoring cells, the probed truth, the utility table, induction, the features and the memory.
+
+    A tuple (it compares, hashes and sorts as ``(color, shape, size)``), so a plain tuple still matches.
+    """
+
+    color: str
+    shape: str
+    size: str = "medium"
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, str]) -> Attributes:
+        """From ``{"color", "shape", "size"}`` (``truth.json``, the space's combinations)."""
+        return cls(values["color"], values["shape"], values["size"])
+
+    def as_dict(self) -> dict[str, str]:
+        return {"color": self.color, "shape": self.shape, "size": self.size}
+
+
 @dataclass(frozen=True, order=True)
 class Block:
     """A block and its static attributes."""
@@ -38,6 +59,10 @@ class Block:
     color: str
     shape: str
     size: str = "medium"
+
+    @property
+    def attrs(self) -> Attributes:
+        return Attributes(self.color, self.shape, self.size)
 
     def attributes(self) -> dict[str, str]:
         return {"color": self.color, "shape": self.shape, "size": self.size}
@@ -321,3 +346,40 @@ class Rule:
 
     def __str__(self) -> str:
         return self.text
+
+
+@dataclass(frozen=True)
+class Cell:
+    """The properties of a put: the moved block's and the target's attributes (``target`` None: the table).
+
+    The unit of Algorithm 1's utility table, of rule scoring and of the outcome evidence.
+    """
+
+    moved: Attributes
+    target: Attributes | None
+
+    @classmethod
+    def of(cls, action: Action, blocks: Mapping[str, Block]) -> Cell:
+        target = None if action.target == TABLE else blocks[action.target].attrs
+        return cls(blocks[action.block].attrs, target)
+
+    def sort_key(self) -> tuple:
+        return (self.moved, self.target or ("", "", ""))
+
+    def relations(self) -> dict[str, str]:
+        """same/different colour, shape, size and the size order (moved vs target)."""
+        if self.target is None:
+            return {}
+        rel = {name: ("same" if a == b else "different")
+               for name, a, b in zip(("color", "shape", "size"), self.moved, self.target)}
+        order = SIZES.index(self.moved[2]) - SIZES.index(self.target[2])
+        rel["size order"] = "smaller" if order < 0 else "larger" if order > 0 else "equal"
+        return rel
+
+    def label(self) -> str:
+        moved = " ".join(self.moved)
+        if self.target is None:
+            return f"{moved} -> table"
+        rel = self.relations()
+        return (f"{moved} -> {' '.join(self.target)} "
+                f"({rel['color']} color, {rel['shape']} shape, {rel['size']} size)")

@@ -25,7 +25,7 @@ from kb.errors import SolveTimeout
 from kb.features import put_features
 from kb.knowledge_base import KnowledgeBase
 from kb.rules import format_rules
-from kb.types import TABLE, Action, Block, Rule, State, put_error
+from kb.types import TABLE, Action, Attributes, Block, Rule, State, put_error
 from learner.config import LearningConfig
 from learner.exploration import Explorer
 from learner.induction import candidate_literals, induce
@@ -116,10 +116,11 @@ class ClosedLoop:
         self._faults: list[str] = []
         self._sources: list[TransitionSource] = []
         self._unproven = False  # the last planning ended without a proof (timeout or incomplete bound)
-        self._combos = [(c, s, z) for c in scene.space.colors for s in scene.space.shapes for z in scene.space.sizes]
+        self._combos = [Attributes(c, s, z) for c in scene.space.colors for s in scene.space.shapes
+                        for z in scene.space.sizes]
         # what a learned rule must forbid something new among: the space, and the scene's own blocks
         # (a [space] may leave out the values of the scene's blocks)
-        self._judged = list(dict.fromkeys([*self._combos, *((b.color, b.shape, b.size) for b in scene.blocks)]))
+        self._judged = list(dict.fromkeys([*self._combos, *(b.attrs for b in scene.blocks)]))
 
     # -- public -----------------------------------------------------------------------------
     def run(self) -> LoopResult:

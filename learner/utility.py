@@ -15,50 +15,11 @@ from __future__ import annotations
 
 from collections import defaultdict
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
 
-from kb.types import SIZES, TABLE, Action, Block, State
+from kb.types import Action, Attributes, Block, Cell, State
 
-Attrs = tuple[str, str, str]  # (color, shape, size)
-
-
-@dataclass(frozen=True)
-class Cell:
-    """The properties of a put: moved block and target (``target is None`` for the table)."""
-
-    moved: Attrs
-    target: Attrs | None
-
-    @classmethod
-    def of(cls, action: Action, blocks: Mapping[str, Block]) -> Cell:
-        moved = blocks[action.block]
-        target = None if action.target == TABLE else blocks[action.target]
-        return cls(_attrs(moved), None if target is None else _attrs(target))
-
-    def sort_key(self) -> tuple:
-        return (self.moved, self.target or ("", "", ""))
-
-    def relations(self) -> dict[str, str]:
-        """same/different colour, shape, size and the size order (moved vs target)."""
-        if self.target is None:
-            return {}
-        rel = {name: ("same" if a == b else "different")
-               for name, a, b in zip(("color", "shape", "size"), self.moved, self.target)}
-        order = SIZES.index(self.moved[2]) - SIZES.index(self.target[2])
-        rel["size order"] = "smaller" if order < 0 else "larger" if order > 0 else "equal"
-        return rel
-
-    def label(self) -> str:
-        moved = " ".join(self.moved)
-        if self.target is None:
-            return f"{moved} -> table"
-        rel = self.relations()
-        return (f"{moved} -> {' '.join(self.target)} "
-                f"({rel['color']} color, {rel['shape']} shape, {rel['size']} size)")
-
-
-def _attrs(block: Block) -> Attrs:
-    return (block.color, block.shape, block.size)
+Attrs = Attributes  # the name earlier releases used here
+__all__ = ["Attrs", "Cell", "UtilityTable"]
 
 
 class UtilityTable:

@@ -18,13 +18,10 @@ from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 
 from kb.cells import forbidden_pairs
-from kb.types import TABLE, Action, Block, Goal, Rule, State
+from kb.types import TABLE, Action, Attributes, Block, Goal, Rule, State
 
-Combo = tuple[str, str, str]
-
-
-def _key(attrs: dict[str, str]) -> Combo:
-    return (attrs["color"], attrs["shape"], attrs["size"])
+Combo = Attributes  # the name earlier releases used here
+_key = Attributes.from_dict
 
 
 def truth_cells(truth: dict) -> set[tuple[Combo, Combo]]:
@@ -67,7 +64,7 @@ class TrainerWorld:
 
     def for_blocks(self, blocks: tuple[Block, ...]
                    ) -> tuple[Callable[[State], int | None], Callable[[Action, State], bool]]:
-        attrs = {b.name: (b.color, b.shape, b.size) for b in blocks}
+        attrs = {b.name: b.attrs for b in blocks}
 
         def fails(action: Action) -> bool:
             return action.target != TABLE and (attrs[action.block], attrs[action.target]) in self.believed
