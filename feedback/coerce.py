@@ -14,6 +14,31 @@ from collections.abc import Sequence
 
 Value = str | float | int | bool | Sequence[int]
 
+_ESCAPES = {'"': '\\"', "\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r", "\b": "\\b", "\f": "\\f"}
+
+
+def toml_value(value: object, limit: int = 60) -> str:
+    """A value as TOML spells it (``true``, ``"text"``, ``[0, 1]``, ``inf``), cut to about ``limit``
+    characters: how error messages show what the user wrote. (``tabletop.tomlfiles.toml_value`` is the
+    same for the tabletop package; this package imports nothing of it.)"""
+    text = _spell(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def _spell(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value) if value.bit_length() < 4000 else f"<an integer of {value.bit_length()} bits>"
+    if isinstance(value, float):
+        return repr(value)  # inf, -inf and nan as TOML spells them
+    if isinstance(value, str):
+        return '"' + "".join(_ESCAPES.get(c, c if c.isprintable() else f"\\u{ord(c):04x}") for c in value[:200]) + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_spell(v) for v in list(value)[:20]) + (", ...]" if len(value) > 20 else "]")
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_spell(v)}" for k, v in list(value.items())[:20]) + "}"
+    return str(value)
 
 
 class ParamError(ValueError):
@@ -32,37 +57,37 @@ _FALSE = ("false", "no", "off", "0")
 def to_float(value: object) -> float:
     """A finite float from a number or a numeric string (booleans are refused)."""
     if isinstance(value, bool):
-        raise ValueError(f"expected a number, got {str(value).lower()}")
+        raise ValueError(f"expected a number, got {toml_value(value)}")
     if isinstance(value, (int, float)):
         number = float(value)
     elif isinstance(value, str):
         try:
             number = float(value.strip())
         except ValueError:
-            raise ValueError(f"expected a number, got {value!r}") from None
+            raise ValueError(f"expected a number, got {toml_value(value)}") from None
     else:
-        raise ValueError(f"expected a number, got {value!r}")
+        raise ValueError(f"expected a number, got {toml_value(value)}")
     if not math.isfinite(number):
-        raise ValueError(f"expected a finite number, got {value!r}")
+        raise ValueError(f"expected a finite number, got {toml_value(value)}")
     return number
 
 
 def to_int(value: object) -> int:
     """An int from an int, an integral float or an integer string."""
     if isinstance(value, bool):
-        raise ValueError(f"expected an integer, got {str(value).lower()}")
+        raise ValueError(f"expected an integer, got {toml_value(value)}")
     if isinstance(value, int):
         return value
     if isinstance(value, float):
         if value.is_integer():
             return int(value)
-        raise ValueError(f"expected an integer, got {value!r}")
+        raise ValueError(f"expected an integer, got {toml_value(value)}")
     if isinstance(value, str):
         try:
             return int(value.strip())
-        except ValueError:
-            raise ValueError(f"expected an integer, got {value!r}") from None
-    raise ValueError(f"expected an integer, got {value!r}")
+        except ValueError:  # also an integer of more than 4300 digits (Python's int-from-text limit)
+            raise ValueError(f"expected an integer, got {toml_value(value)}") from None
+    raise ValueError(f"expected an integer, got {toml_value(value)}")
 
 
 def to_bool(value: object) -> bool:
@@ -77,7 +102,7 @@ def to_bool(value: object) -> bool:
             return True
         if text in _FALSE:
             return False
-    raise ValueError(f"expected true or false, got {value!r}")
+    raise ValueError(f"expected true or false, got {toml_value(value)}")
 
 
 def to_probability(value: object) -> float:
@@ -90,7 +115,8 @@ def to_probability(value: object) -> float:
 def to_index_set(value: object) -> tuple[int, ...] | str:
     """Rule indices: ``"all"``, ``"none"``, an int, ``"[0,1]"``, ``"0,1"`` or a list of ints.
 
-    Returns the string ``"all"`` or a sorted tuple of distinct non-negative ints.
+    Returns the string ``"all"`` or a sorted tuple of distinct non-negative ints. A list with one
+    bracket (``"[0,1"``) or brackets inside is malformed.
     """
     if isinstance(value, str):
         text = value.strip().lower()
@@ -98,6 +124,8 @@ def to_index_set(value: object) -> tuple[int, ...] | str:
             return "all"
         if text in ("none", "", "[]"):
             return ()
+        if text.startswith("[") != text.endswith("]") or "[" in text[1:-1] or "]" in text[1:-1]:
+            raise ValueError(f"malformed list of rule indices {toml_value(value)}: write [0, 1], 0,1, all or none")
         text = text.removeprefix("[").removesuffix("]")
         items: list[object] = [part for part in (p.strip() for p in text.split(",")) if part]
     elif isinstance(value, (list, tuple)):
@@ -105,13 +133,13 @@ def to_index_set(value: object) -> tuple[int, ...] | str:
     elif isinstance(value, int) and not isinstance(value, bool):
         items = [value]
     else:
-        raise ValueError(f"expected 'all', 'none' or a list of rule indices, got {value!r}")
+        raise ValueError(f"expected \"all\", \"none\" or a list of rule indices, got {toml_value(value)}")
     indices: set[int] = set()
     for item in items:
         try:
             index = to_int(item)
         except ValueError:
-            raise ValueError(f"expected rule indices (integers), got {item!r}") from None
+            raise ValueError(f"expected rule indices (integers), got {toml_value(item)}") from None
         if index < 0:
             raise ValueError(f"rule indices are >= 0, got {index}")
         indices.add(index)

@@ -34,7 +34,7 @@ import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from feedback.coerce import ParamError, to_bool, to_float, to_index_set, to_int, to_probability
+from feedback.coerce import ParamError, to_bool, to_float, to_index_set, to_int, to_probability, toml_value
 from kb.errors import InputError
 
 DEFAULT_PRESET = "non-expert"
@@ -109,11 +109,11 @@ class TrainerParams:
             raise ParamError("delay_max", f"must be >= delay_min ({self.delay_min}), got {self.delay_max}")
         if isinstance(self.knowledge, str):
             if self.knowledge != "all":
-                raise ParamError("knowledge", f"expected 'all' or rule indices, got {self.knowledge!r}")
+                raise ParamError("knowledge", f"expected \"all\" or rule indices, got {toml_value(self.knowledge)}")
         else:
             object.__setattr__(self, "knowledge", tuple(sorted(set(self.knowledge))))
             if any(not isinstance(i, int) or isinstance(i, bool) or i < 0 for i in self.knowledge):
-                raise ParamError("knowledge", f"rule indices are integers >= 0, got {list(self.knowledge)}")
+                raise ParamError("knowledge", f"rule indices are integers >= 0, got {toml_value(list(self.knowledge))}")
 
     def probability_at(self, observed: int) -> float:
         """The feedback probability after ``observed`` steps (fatigue applied)."""
@@ -145,21 +145,40 @@ class TrainerParams:
         return values
 
 
-def _in_unit(value: float) -> str:
-    return "" if 0.0 <= value <= 1.0 else f"must lie in [0, 1], got {value}"
-
-
-_CHECKS: dict[str, Callable[[object], str]] = {
-    "feedback_probability": _in_unit,
-    "fatigue": lambda v: "" if 0.0 <= v < 1.0 else f"must lie in [0, 1), got {v}",
-    "fatigue_floor": _in_unit,
-    "consistency": _in_unit,
-    "delay_min": lambda v: "" if v >= 0 else f"must be >= 0, got {v}",
-    "delay_max": lambda v: "" if v >= 0 else f"must be >= 0, got {v}",
-    "credit_window": lambda v: "" if v >= 1 else f"must be >= 1, got {v}",
-    "bias": lambda v: "" if -1.0 <= v <= 1.0 else f"must lie in [-1, 1], got {v}",
-    "myopia": _in_unit,
+# The range of every number of a trainer, (low, high), both included except where _OPEN_HIGH says: the one
+# place they are stated; docs/limits.md ("Input files and numbers") says why each bound. Delays and the
+# credit window are counted in observed steps: a run observes a few thousand, so a delay of more than
+# 1,000 steps is feedback that never arrives.
+MAX_DELAY_STEPS = 1_000
+RANGES: dict[str, tuple[float, float]] = {
+    "feedback_probability": (0.0, 1.0),
+    "fatigue": (0.0, 1.0),
+    "fatigue_floor": (0.0, 1.0),
+    "consistency": (0.0, 1.0),
+    "delay_min": (0, MAX_DELAY_STEPS),
+    "delay_max": (0, MAX_DELAY_STEPS),
+    "credit_window": (1, MAX_DELAY_STEPS),
+    "bias": (-1.0, 1.0),
+    "myopia": (0.0, 1.0),
 }
+_OPEN_HIGH = {"fatigue"}  # a fatigue of 1 silences the trainer after one step
+
+
+def _range_check(name: str) -> Callable[[object], str]:
+    low, high = RANGES[name]
+    close = ")" if name in _OPEN_HIGH else "]"
+
+    wanted = (f"must be >= {low} and <= {high}" if isinstance(low, int) and isinstance(high, int)
+              else f"must lie in [{low:g}, {high:g}{close}")
+
+    def check(value: object) -> str:
+        ok = low <= value < high if name in _OPEN_HIGH else low <= value <= high  # type: ignore[operator]
+        return "" if ok else f"{wanted}, got {toml_value(value)}"
+
+    return check
+
+
+_CHECKS: dict[str, Callable[[object], str]] = {name: _range_check(name) for name in RANGES}
 
 _PARSERS: dict[str, Callable[[object], object]] = {
     "feedback_probability": to_float,

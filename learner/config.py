@@ -80,9 +80,47 @@ EXPLORATIONS = ("focused", "epsilon")
 _CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS}
 
 
+# The range of every number of the [learning] table, (low, high), both included (alpha excludes 0):
+# the one place they are stated; docs/limits.md ("Input files and numbers") says why each bound.
+RANGES: dict[str, tuple[float, float]] = {
+    "alpha": (0.0, 1.0),
+    "gamma": (0.0, 1.0),
+    "episodes": (1, 10**6),
+    "max_steps": (0, 10_000),
+    "epsilon_start": (0.0, 1.0),
+    "epsilon_end": (0.0, 1.0),
+    "epsilon_decay_fraction": (0.0, 1.0),
+    "variations": (0, 1_000),
+    "threshold": (0.0, 1.0),
+    "max_literals": (1, 10),
+    "verify_trials": (0, 100),
+    "max_rounds": (1, 100),
+    "physics_budget": (0, 10**7),
+}
+_OPEN_LOW = {"alpha"}  # a learning rate of 0 learns nothing
+
+
+def range_text(key: str) -> str:
+    """``[1, 1000000]`` or ``(0, 1]``: the range of a learning parameter as error messages give it."""
+    low, high = RANGES[key]
+    return f"{'(' if key in _OPEN_LOW else '['}{low}, {high}]"
+
+
+def in_range(key: str, value: float) -> bool:
+    low, high = RANGES[key]
+    return (value > low if key in _OPEN_LOW else value >= low) and value <= high
+
+
+def _spell(value: Any) -> str:
+    from feedback.coerce import toml_value  # only on the way to an error: the feedback package imports numpy
+
+    return toml_value(value)
+
+
 def learning_config(params: Mapping[str, Any], *, source: str = "[learning]", base: LearningConfig | None = None
                     ) -> LearningConfig:
-    """A config from a TOML table (typed values: ``episodes = "100"`` is refused); ``InputError`` on bad keys or values."""
+    """A config from a TOML table (typed values: ``episodes = "100"`` is refused); ``InputError`` on bad keys or
+    values, each number checked against ``RANGES``."""
     base = base or LearningConfig()
     known = {f.name: f for f in fields(LearningConfig)}
     changes: dict[str, Any] = {}
@@ -93,25 +131,18 @@ def learning_config(params: Mapping[str, Any], *, source: str = "[learning]", ba
         try:
             if isinstance(raw, bool) or isinstance(raw, str) != (kind is str):
                 raise ValueError  # true/false is no number; TOML values come typed ("100" is text)
+            if kind is int and isinstance(raw, float) and not raw.is_integer():
+                raise ValueError  # 10.5, inf and nan are no whole numbers
             value = kind(raw)
-            if kind is int and isinstance(raw, float) and raw != int(raw):
-                raise ValueError
-        except (TypeError, ValueError):
-            raise InputError(source, key, f"{raw!r} is not a valid {kind.__name__}") from None
+        except (TypeError, ValueError, OverflowError):
+            raise InputError(source, key, f"{_spell(raw)} is not a valid {kind.__name__}") from None
         if key in _CHOICES and value not in _CHOICES[key]:
-            raise InputError(source, key, f"{value!r} is not one of {', '.join(_CHOICES[key])}")
-        if kind in (int, float) and value < 0:
-            raise InputError(source, key, "must not be negative")
+            raise InputError(source, key, f"{_spell(value)} is not one of {', '.join(_CHOICES[key])}")
+        if key in RANGES and not in_range(key, value):  # nan is in no range
+            raise InputError(source, key, f"{_spell(raw)} is outside {range_text(key)}")
         changes[key] = value
     config = replace(base, **changes)
     if config.learner == "relational" and config.physics == "every-step":
         raise InputError(source, "physics", "every-step physics is the tabular learner's mode (the relational "
                                             "learner keeps outcomes by features): use learner = tabular")
-    if not 0 < config.alpha <= 1 or not 0 <= config.gamma <= 1:
-        raise InputError(source, "alpha/gamma", "alpha must be in (0, 1] and gamma in [0, 1]")
-    if config.episodes < 1 or config.max_rounds < 1 or config.max_literals < 1:
-        raise InputError(source, "episodes/max_rounds/max_literals", "must be at least 1")
-    for key in ("epsilon_start", "epsilon_end", "epsilon_decay_fraction", "threshold"):
-        if not 0 <= getattr(config, key) <= 1:
-            raise InputError(source, key, f"{getattr(config, key)} is outside [0, 1]")
     return config

@@ -28,7 +28,7 @@ from kb.types import (
     State,
     placement_error,
 )
-from tabletop.tomlfiles import bundled, locate, read_toml, resolve
+from tabletop.tomlfiles import bundled, locate, read_toml, resolve, toml_value
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -36,6 +36,9 @@ if TYPE_CHECKING:
 # The table arena (mjcf/table.xml) offers this many slots for blocks standing on
 # the table at once; a scene with more blocks cannot be laid out.
 MAX_BLOCKS = 16
+# A scenario's name goes into run ids (tabletop/bench/suite.py run_id), recording ids and Gymnasium ids: at
+# most this many characters keeps a run id a valid folder name (docs/limits.md, "Input files and numbers").
+MAX_SCENARIO_NAME = 64
 
 _SCENARIO_NAME_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_")
 _TOP_LEVEL = {"name", "description", "block", "initial", "goal", "rules", "space", "run",
@@ -124,6 +127,8 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scene:
     name = data.get("name")
     if not isinstance(name, str) or not name or not set(name) <= _SCENARIO_NAME_CHARS:
         raise fail("name", "required; letters, digits, '-' and '_' only")
+    if len(name) > MAX_SCENARIO_NAME:
+        raise fail("name", f"{len(name)} characters, more than {MAX_SCENARIO_NAME} (it becomes part of folder names)")
     description = data.get("description", "")
     if not isinstance(description, str):
         raise fail("description", "must be a string")
@@ -155,7 +160,7 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scene:
 
 def _choice(value: Any, allowed: tuple[str, ...], where: str, fail) -> str:
     if not isinstance(value, str) or value not in allowed:
-        raise fail(where, f"{value!r} is not one of {', '.join(allowed)}")
+        raise fail(where, f"{toml_value(value)} is not one of {', '.join(allowed)}")
     return value
 
 
@@ -173,15 +178,15 @@ def _blocks(raw: Any, fail) -> list[Block]:
             raise fail(f"{where}.{min(extra)}", "unknown key (known: name, color, shape, size)")
         name = entry.get("name")
         if not isinstance(name, str) or not NAME_RE.fullmatch(name):
-            raise fail(f"{where}.name", f"{name!r} must match ^[a-z][a-z0-9_]*$")
+            raise fail(f"{where}.name", f"{toml_value(name)} must match ^[a-z][a-z0-9_]*$")
         if name == TABLE:
             raise fail(f"{where}.name", "'table' is reserved for the table")
         if name in RESERVED_NAMES:
-            raise fail(f"{where}.name", f"{name!r} is a keyword of the ASP language")
+            raise fail(f"{where}.name", f"{toml_value(name)} is a keyword of the ASP language")
         if name.startswith(RESERVED_PREFIX):
-            raise fail(f"{where}.name", f"names starting with {RESERVED_PREFIX!r} are the knowledge base's own")
+            raise fail(f"{where}.name", f"names starting with {toml_value(RESERVED_PREFIX)} are the knowledge base's own")
         if name in seen:
-            raise fail(f"{where}.name", f"duplicate block name {name!r}")
+            raise fail(f"{where}.name", f"duplicate block name {toml_value(name)}")
         seen.add(name)
         if "color" not in entry:
             raise fail(f"{where}.color", "required")
@@ -202,7 +207,7 @@ def _initial(raw: Any, names: list[str], fail) -> State:
         if block not in mapping:
             raise fail(f"initial.{block}", "unknown block")
         if not isinstance(loc, str):
-            raise fail(f"initial.{block}", f"{loc!r} is neither 'table' nor a block")
+            raise fail(f"initial.{block}", f"{toml_value(loc)} is neither \"table\" nor a block")
         mapping[block] = loc
     fault = placement_error(mapping)
     if fault is not None:
@@ -230,7 +235,7 @@ def _goal(raw: Any, names: list[str], fail) -> Goal:
             raise fail("goal.tower", "must be a non-empty list of block names, bottom to top")
         for b in value:
             if b not in names:
-                raise fail("goal.tower", f"unknown block {b!r}")
+                raise fail("goal.tower", f"unknown block {toml_value(b)}")
         if len(set(value)) != len(value):
             raise fail("goal.tower", "a block appears twice")
         return Goal("tower", blocks=tuple(value))
@@ -240,7 +245,7 @@ def _goal(raw: Any, names: list[str], fail) -> Goal:
         if b not in names:
             raise fail(f"goal.on.{b}", "unknown block")
         if not isinstance(loc, str) or (loc != TABLE and loc not in names):
-            raise fail(f"goal.on.{b}", f"{loc!r} is neither 'table' nor a block")
+            raise fail(f"goal.on.{b}", f"{toml_value(loc)} is neither \"table\" nor a block")
         if loc == b:
             raise fail(f"goal.on.{b}", "a block cannot rest on itself")
     carried = [loc for loc in value.values() if loc != TABLE]
@@ -332,9 +337,9 @@ def _first_plan(raw: Any, names: list[str], fail) -> tuple[Action, ...] | None:
         except ValueError as exc:
             raise fail(where, str(exc)) from None
         if action.block not in names:
-            raise fail(where, f"unknown block {action.block!r}")
+            raise fail(where, f"unknown block {toml_value(action.block)}")
         if action.target != TABLE and action.target not in names:
-            raise fail(where, f"unknown location {action.target!r}")
+            raise fail(where, f"unknown location {toml_value(action.target)}")
         if action.block == action.target:
             raise fail(where, "a block cannot be put on itself")
         plan.append(action)

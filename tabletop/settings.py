@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 from kb.errors import InputError
 from learner.config import EXPLORATIONS, LEARN_MODES, LEARNERS, PHYSICS_MODES, LearningConfig, learning_config
+from learner.config import RANGES as LEARNING_RANGES
 
 if TYPE_CHECKING:
     from tabletop.scenario import Scene
@@ -30,6 +31,18 @@ if TYPE_CHECKING:
 RERUN_MODES: tuple[str, ...] = ("off", "save", "spawn", "connect")
 NO_TRAINER = "none"  # the spelling of "no trainer" on the command line, in suites and in [trainer] preset
 DEFAULT = "default"  # the origin of a value nobody set
+
+# The range of every number of a run's options, (low, high), both included: the one place they are stated
+# (the [learning] numbers, physics_budget among them, are learner.config.RANGES'; docs/limits.md, "Input
+# files and numbers", says why each bound). A seed is at most 32 bits, the range NumPy's legacy RandomState
+# takes, and fits results.parquet's int64; 1,000 probe trials per cell is 500 times the default of 2.
+RANGES: dict[str, tuple[int, int]] = {
+    "seed": (0, 2**32 - 1),
+    "probe_trials": (1, 1_000),
+    "physics_budget": LEARNING_RANGES["physics_budget"],
+}
+MAX_SEED = RANGES["seed"][1]
+MAX_PROBE_TRIALS = RANGES["probe_trials"][1]
 
 Params = tuple[tuple[str, Any], ...]
 PARAM_FIELDS = ("learning_params", "trainer_params", "combiner_params")
@@ -134,6 +147,8 @@ class RunSettings:
     def with_run(self, *, seed: int | None = None, rerun: str | None = None) -> RunSettings:
         """The same settings for another seed or telemetry mode (nothing else depends on them)."""
         changes = {k: v for k, v in (("seed", seed), ("rerun", rerun)) if v is not None}
+        if "seed" in changes:
+            check_number(changes["seed"], "seed", blame(self.options, "seed"))
         if "rerun" in changes:
             _check_choice(changes["rerun"], RERUN_MODES, blame(self.options, "rerun"))
         return replace(self, options=replace(self.options, **changes))
@@ -169,8 +184,11 @@ def resolve(scene: Scene, options: RunOptions) -> RunSettings:
     heard = trainer_params is not None and combiner.uses_feedback  # none when the combiner ignores feedback
     knows: tuple[int, ...] = ()
     if trainer_params is not None:  # checked even when unheard: the scenario or flag is wrong either way
-        knows = trainer_params.known_rules(len(scene.hidden_rules),
-                                           source=origins.get("trainer.knowledge", "trainer preset " + preset))
+        try:
+            knows = trainer_params.known_rules(len(scene.hidden_rules),
+                                               source=origins.get("trainer.knowledge", "trainer preset " + preset))
+        except InputError as exc:
+            raise _in_table(exc, _file(scene), "trainer") from None
     return RunSettings(scenario=scene.name, options=options, config=config, physics=physics, combiner=combiner,
                        trainer=preset if heard else None, trainer_params=trainer_params if heard else None,
                        trainer_knows=knows if heard else (), origins=origins)
@@ -181,18 +199,34 @@ def _check_choice(value: Any, allowed: tuple[str, ...], where: str) -> None:
         raise InputError(where, str(value), f"must be {', '.join(allowed[:-1])} or {allowed[-1]}")
 
 
+def check_number(value: Any, name: str, where: str) -> int:
+    """``value`` when it is a whole number in ``RANGES[name]``, else ``InputError`` naming ``where``."""
+    low, high = RANGES[name]
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        from tabletop.tomlfiles import toml_value
+
+        extra = " (0: no limit)" if name == "physics_budget" else ""
+        raise InputError(where, toml_value(value), f"must be a whole number in [{low}, {high}]{extra}")
+    return value
+
+
 def _check_choices(options: RunOptions) -> None:
-    """The modes, checked before any table is read (a bad flag is reported before a bad file)."""
+    """The modes and numbers, checked before any table is read (a bad flag is reported before a bad file)."""
     for name, allowed in (("physics", PHYSICS_MODES), ("learn", LEARN_MODES), ("learner", LEARNERS)):
         if getattr(options, name) is not None:
             _check_choice(getattr(options, name), allowed, blame(options, name))
     _check_choice(options.rerun, RERUN_MODES, blame(options, "rerun"))
-    budget = options.physics_budget
-    if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int) or budget < 0):
-        raise InputError(blame(options, "physics_budget"), str(budget), "must be a whole number >= 0 (0: no limit)")
-    if isinstance(options.probe_trials, bool) or not isinstance(options.probe_trials, int) \
-            or options.probe_trials < 1:
-        raise InputError(blame(options, "probe_trials"), str(options.probe_trials), "must be a whole number >= 1")
+    check_number(options.seed, "seed", blame(options, "seed"))
+    if options.physics_budget is not None:
+        check_number(options.physics_budget, "physics_budget", blame(options, "physics_budget"))
+    check_number(options.probe_trials, "probe_trials", blame(options, "probe_trials"))
+
+
+def _in_table(exc: InputError, file: str, table: str) -> InputError:
+    """An error about a value of the scenario's ``[table]`` as ``FILE: table.key: ...``; others as they are."""
+    if exc.source == f"{file}: {table}":
+        return InputError(file, f"{table}.{exc.where}", exc.message)
+    return exc
 
 
 def _file(scene: Scene) -> str:
@@ -258,7 +292,10 @@ def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str]):
                           else DEFAULT)
     if file_preset is not None:
         make_trainer_params(file_preset, {}, preset_source=f"{file}: trainer.preset")
-    make_trainer_params(preset, trainer_table, preset_source=blame(options, "trainer"), source=f"{file}: trainer")
+    try:
+        make_trainer_params(preset, trainer_table, preset_source=blame(options, "trainer"), source=f"{file}: trainer")
+    except InputError as exc:
+        raise _in_table(exc, file, "trainer") from None
     params = make_trainer_params(preset, {**trainer_table, **given}, preset_source=blame(options, "trainer"),
                                  source=blame(options, "trainer_params"))
     origins.update({f"trainer.{k}": f"{file}: trainer" for k in trainer_table})

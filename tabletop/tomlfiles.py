@@ -6,6 +6,8 @@ Shared by scenario files (``tabletop/scenarios/``) and suite files (``tabletop/s
 from __future__ import annotations
 
 import os
+import stat
+import sys
 import tomllib
 from typing import TYPE_CHECKING, Any
 
@@ -19,20 +21,140 @@ if TYPE_CHECKING:
 _PACKAGE_DIR = os.path.dirname(__file__)
 
 
-def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """The parsed file; ``InputError`` naming the file when it is missing, unreadable or not TOML."""
-    source = os.fspath(path)
+# Bounds on every TOML file the project reads (scenarios, suites, a suite's scenarios): docs/limits.md,
+# "Input files and numbers". The largest bundled file is a few KB; a suite listing every scenario of a
+# large study, or a scenario with 16 blocks and a hundred rules, stays well under 1 MiB.
+MAX_TOML_BYTES = 1 << 20
+# Tables and arrays inside each other: a scenario needs 3 levels ([[block]] -> table -> value), a suite's
+# [grid.trainer_params] lists 3; 32 is far beyond any real file and far below Python's recursion limit.
+MAX_TOML_DEPTH = 32
+
+_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a named pipe"), (stat.S_ISCHR, "a character device"),
+          (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+
+
+def not_regular(mode: int) -> str | None:
+    """What a file of this ``st_mode`` is when it is not a regular file (``"a folder"``), else None."""
+    if stat.S_ISREG(mode):
+        return None
+    return next((kind for test, kind in _KINDS if test(mode)), "not a regular file")
+
+
+def regular_file_error(path: str | os.PathLike[str]) -> str | None:
+    """Why ``path`` cannot be read as an input file (missing, a folder, a device...), or None."""
     try:
-        with open(path, encoding="utf-8") as file:
-            text = file.read()
+        kind = not_regular(os.stat(path).st_mode)
     except FileNotFoundError:
-        raise InputError(source, "", "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(source, "", f"cannot read: {exc}") from None
+        return "no such file"
+    except OSError as exc:
+        return f"cannot read: {exc.strerror or exc}"
+    return f"is {kind}, not a regular file" if kind else None
+
+
+def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The parsed file; ``InputError`` naming the file when it is missing, not a regular file, larger
+    than ``MAX_TOML_BYTES``, not UTF-8, not TOML, or nested deeper than ``MAX_TOML_DEPTH``."""
+    source = os.fspath(path)
+    data = _read_bytes(source)
+    body = data[3:] if data.startswith(b"\xef\xbb\xbf") else data  # a byte-order mark, as some editors write
     try:
-        return tomllib.loads(text)
+        text = body.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = body[:exc.start].count(b"\n") + 1
+        column = exc.start - (body.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise InputError(source, f"line {line}", f"not UTF-8 text (byte 0x{body[exc.start]:02x} at column {column})"
+                         ) from None
+    try:
+        parsed = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(source, "toml", str(exc)) from None
+    except RecursionError:
+        raise InputError(source, "toml", f"nested too deeply (at most {MAX_TOML_DEPTH} levels of tables "
+                                         "and arrays)") from None
+    except ValueError:  # tomllib's own faults are TOMLDecodeError: this is Python's int-from-text limit
+        raise InputError(source, "toml", f"an integer of more than {sys.get_int_max_str_digits()} digits"
+                         ) from None
+    deep = _too_deep(parsed)
+    if deep is not None:
+        raise InputError(source, deep, f"nested deeper than {MAX_TOML_DEPTH} levels of tables and arrays")
+    return parsed
+
+
+def _read_bytes(source: str) -> bytes:
+    """At most ``MAX_TOML_BYTES`` of a regular file; a FIFO, device or folder is refused unread."""
+    try:  # O_NONBLOCK: opening a named pipe must not wait for a writer; fstat judges what was opened
+        fd = os.open(source, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY | os.O_CLOEXEC)
+    except FileNotFoundError:
+        raise InputError(source, "", "no such file") from None
+    except OSError as exc:
+        raise InputError(source, "", f"cannot read: {exc.strerror or exc}") from None
+    try:
+        info = os.fstat(fd)
+        kind = not_regular(info.st_mode)
+        if kind is not None:
+            raise InputError(source, "", f"is {kind}, not a regular file")
+        if info.st_size > MAX_TOML_BYTES:
+            raise InputError(source, "", f"{info.st_size} bytes, more than the limit of {_LIMIT_TEXT}")
+        chunks: list[bytes] = []
+        size = 0
+        while size <= MAX_TOML_BYTES:  # the file may grow after fstat: never read more than the limit + 1
+            chunk = os.read(fd, MAX_TOML_BYTES + 1 - size)
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exc:
+        raise InputError(source, "", f"cannot read: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+    if size > MAX_TOML_BYTES:
+        raise InputError(source, "", f"more than the limit of {_LIMIT_TEXT}")
+    return b"".join(chunks)
+
+
+_LIMIT_TEXT = f"{MAX_TOML_BYTES >> 20} MiB"
+
+
+def _too_deep(data: dict[str, Any]) -> str | None:
+    """The top-level key under which tables and arrays nest deeper than ``MAX_TOML_DEPTH``, or None
+    (iterative: the data may be deeper than Python's recursion limit)."""
+    stack: list[tuple[Any, int, str]] = [(value, 1, key) for key, value in data.items()
+                                         if isinstance(value, (dict, list))]
+    while stack:
+        value, depth, top = stack.pop()
+        if depth > MAX_TOML_DEPTH:
+            return top
+        children = value.values() if isinstance(value, dict) else value
+        stack.extend((child, depth + 1, top) for child in children if isinstance(child, (dict, list)))
+    return None
+
+
+_ESCAPES = {'"': '\\"', "\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r", "\b": "\\b", "\f": "\\f"}
+
+
+def toml_value(value: Any, limit: int = 60) -> str:
+    """A value as TOML spells it (``true``, ``"text"``, ``[0, 1]``, ``inf``), cut to about ``limit``
+    characters: how error messages show what the user wrote."""
+    text = _spell(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def _spell(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value) if value.bit_length() < 4000 else f"<an integer of {value.bit_length()} bits>"
+    if isinstance(value, float):
+        return repr(value)  # inf, -inf and nan as TOML spells them
+    if isinstance(value, str):
+        return '"' + "".join(_ESCAPES.get(c, c if c.isprintable() else f"\\u{ord(c):04x}") for c in value[:200]) + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_spell(v) for v in list(value)[:20]) + (", ...]" if len(value) > 20 else "]")
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_spell(v)}" for k, v in list(value.items())[:20]) + "}"
+    if value is None:
+        return "(nothing)"
+    return str(value)
 
 
 def _bundled_files(folder: str) -> dict[str, str]:

@@ -34,8 +34,12 @@ from kb.files import atomic_write_json, atomic_write_text
 from tabletop.bench.executors import Executor, RunTask, make_executor
 from tabletop.bench.report import run_files, summary_markdown, write_plots
 from tabletop.bench.results import ResultsLog, select, write_parquet
-from tabletop.bench.suite import RunSpec, Suite, load_suite, run_timeout
+from tabletop.bench.suite import MAX_SEEDS, RunSpec, Suite, load_suite, run_timeout
 from tabletop.settings import RERUN_MODES, RunSettings
+
+# Workers of one sweep (--jobs): each is a process (local) or a Ray task slot. A machine or a small
+# cluster has far fewer cores than this; more would only start idle processes (docs/limits.md).
+MAX_JOBS = 1_024
 
 
 @dataclass(frozen=True)
@@ -76,8 +80,9 @@ def bench(options: BenchOptions) -> BenchOutcome:
     """``run_bench`` with the outcome as data."""
     if options.rerun not in RERUN_MODES:
         raise InputError("--rerun", options.rerun, f"must be one of {', '.join(RERUN_MODES)}")
-    if options.seeds is not None and options.seeds < 1:
-        raise InputError("--seeds", str(options.seeds), "must be at least 1")
+    for flag, value, high in (("--seeds", options.seeds, MAX_SEEDS), ("--jobs", options.jobs, MAX_JOBS)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= high):
+            raise InputError(flag, str(value), f"must be a whole number in [1, {high}]")
     if options.run_timeout_s is not None:
         run_timeout(options.run_timeout_s, str(options.run_timeout_s),
                     lambda where, message: InputError("--run-timeout", where, message))

@@ -22,8 +22,18 @@ from pathlib import Path
 from typing import Any
 
 from kb.errors import InputError
-from tabletop.settings import LEARN_MODES, LEARNERS, NO_TRAINER, PHYSICS_MODES, Choices, RunOptions
-from tabletop.tomlfiles import bundled, read_toml, resolve
+from tabletop.scenario import MAX_SCENARIO_NAME
+from tabletop.settings import (
+    LEARN_MODES,
+    LEARNERS,
+    MAX_SEED,
+    NO_TRAINER,
+    PHYSICS_MODES,
+    Choices,
+    RunOptions,
+    check_number,
+)
+from tabletop.tomlfiles import bundled, read_toml, regular_file_error, resolve, toml_value
 
 _TOP_LEVEL = {"name", "description", "scenarios", "seeds", "defaults", "grid", "condition", "run_timeout_s"}
 _SCALARS: dict[str, tuple[type, ...]] = {"trainer": (str,), "combiner": (str,), "physics": (str,),
@@ -34,6 +44,16 @@ _CONDITION_KEYS = {"name", *_SCALARS, *_TABLES}
 _CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS}
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.,=+-]*")
 DEFAULT_SEEDS = 3
+# The size of a sweep (docs/limits.md, "Input files and numbers"): bounds that no study reaches, chosen so
+# that a typo (seeds = 1000000000) is refused at load instead of filling memory with run specs.
+MAX_SEEDS = 10_000          # seeds per suite (a count K, a list, or --seeds K)
+MAX_SCENARIOS = 1_000       # entries of scenarios = [...]
+MAX_CONDITIONS = 1_000      # conditions, explicit and from the [grid] product together
+MAX_RUNS = 100_000          # scenarios x conditions x seeds
+# A run id, <scenario>__<condition>__s<seed>__<digest>, is a folder name (DIR/runs/<run id>/), at most 255
+# bytes on Linux: 64 (scenario) + 128 (condition) + 10 (seed < 2**32) + 6 (digest) + 7 = 215, 40 to spare.
+MAX_CONDITION_NAME = 128
+MAX_SUITE_NAME = 128
 MAX_RUN_TIMEOUT_S = 30 * 24 * 3600.0  # the worker's timers take no more (1e10 s overflows time_t)
 
 
@@ -91,8 +111,15 @@ class Suite:
     description: str = ""
     run_timeout_s: float | None = None       # a run still going after this long is stopped and recorded failed
 
-    def with_seed_count(self, count: int) -> Suite:
-        """The same suite with seeds 0..count-1 (``--seeds K``)."""
+    def with_seed_count(self, count: int, *, option: str = "--seeds") -> Suite:
+        """The same suite with seeds 0..count-1 (``--seeds K``); ``InputError`` naming ``option`` when
+        ``count`` is outside [1, ``MAX_SEEDS``] or the sweep would hold more than ``MAX_RUNS`` runs."""
+        def fail(where: str, message: str) -> InputError:
+            return InputError(option, where, message)
+
+        if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_SEEDS:
+            raise fail(toml_value(count), f"must be a whole number in [1, {MAX_SEEDS}]")
+        _check_size(len(self.scenarios), len(self.conditions), count, fail, str(count))
         return replace(self, seeds=tuple(range(count)))
 
     def runs(self) -> list[RunSpec]:
@@ -135,6 +162,8 @@ def suite_from_dict(data: Mapping[str, Any], source: str, *, base_dir: Path) -> 
     name = data.get("name")
     if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
         raise fail("name", "required; letters, digits and - _ . only")
+    if len(name) > MAX_SUITE_NAME:
+        raise fail("name", f"{len(name)} characters, more than {MAX_SUITE_NAME}")
     description = data.get("description", "")
     if not isinstance(description, str):
         raise fail("description", "must be a string")
@@ -156,6 +185,8 @@ def suite_from_dict(data: Mapping[str, Any], source: str, *, base_dir: Path) -> 
     explicit = data.get("condition", [])
     if not isinstance(explicit, list) or not all(isinstance(c, dict) for c in explicit):
         raise fail("condition", "must be an array of tables ([[condition]])")
+    if len(explicit) > MAX_CONDITIONS:
+        raise fail("condition", f"{len(explicit)} conditions, more than {MAX_CONDITIONS}")
     for i, entry in enumerate(explicit):
         where = f"condition[{i}]"
         _check_keys(entry, _CONDITION_KEYS, where, fail)
@@ -163,20 +194,31 @@ def suite_from_dict(data: Mapping[str, Any], source: str, *, base_dir: Path) -> 
             raise fail(f"{where}.name", "required")
         conditions.append((where, _merge(defaults, entry)))
     if "grid" in data:
-        conditions.extend(_grid(data["grid"], defaults, fail))
+        conditions.extend(_grid(data["grid"], defaults, fail, room=MAX_CONDITIONS - len(conditions)))
     if not conditions:
         conditions.append(("defaults", {"name": "default", **defaults}))
+    if len(conditions) > MAX_CONDITIONS:
+        raise fail("condition", f"{len(conditions)} conditions, more than {MAX_CONDITIONS}")
+    _check_size(len(scenarios), len(conditions), len(seeds), fail, "seeds")
 
     built: list[Condition] = []
     seen: dict[str, str] = {}
     for where, raw in conditions:
         condition = _condition(raw, where, fail)
         if condition.name in seen:
-            raise fail(f"{where}.name", f"duplicate condition name {condition.name!r} (also {seen[condition.name]})")
+            raise fail(f"{where}.name", f"duplicate condition name {toml_value(condition.name)} (also {seen[condition.name]})")
         seen[condition.name] = where
         built.append(condition)
     return Suite(name=name, source=source, scenarios=scenarios, conditions=tuple(built), seeds=seeds,
                  description=description, run_timeout_s=run_timeout(data.get("run_timeout_s"), "run_timeout_s", fail))
+
+
+def _check_size(scenarios: int, conditions: int, seeds: int, fail: Callable[[str, str], InputError], where: str
+                ) -> None:
+    runs = scenarios * conditions * seeds
+    if runs > MAX_RUNS:
+        raise fail(where, f"{scenarios} scenarios x {conditions} conditions x {seeds} seeds = {runs} runs, "
+                          f"more than {MAX_RUNS} in one sweep")
 
 
 def run_timeout(raw: Any, where: str, fail: Callable[[str, str], InputError]) -> float | None:
@@ -209,6 +251,8 @@ def _scenarios(raw: Any, base_dir: Path, fail: Callable[[str, str], InputError])
 
     if not isinstance(raw, list) or not raw or not all(isinstance(s, str) and s for s in raw):
         raise fail("scenarios", "required: a non-empty list of bundled scenario names or scenario files")
+    if len(raw) > MAX_SCENARIOS:
+        raise fail("scenarios", f"{len(raw)} entries, more than {MAX_SCENARIOS}")
     bundled = bundled_scenarios()
     out: list[tuple[str, str]] = []
     names: set[str] = set()
@@ -218,11 +262,14 @@ def _scenarios(raw: Any, base_dir: Path, fail: Callable[[str, str], InputError])
         else:
             path = (Path(entry) if Path(entry).is_absolute() else base_dir / entry).resolve()  # workers' cwd differs
             if not path.exists():
-                raise fail(f"scenarios[{i}]", f"{entry!r} is neither a bundled scenario "
+                raise fail(f"scenarios[{i}]", f"{toml_value(entry)} is neither a bundled scenario "
                                               f"({', '.join(sorted(bundled))}) nor a file")
+            problem = regular_file_error(path)  # /dev/zero, a named pipe, a folder: refused unread
+            if problem is not None:
+                raise fail(f"scenarios[{i}]", f"{toml_value(entry)} {problem}")
         scene = load_scene(path)  # a broken scenario fails the suite now, with its own file and field
         if scene.name in names:
-            raise fail(f"scenarios[{i}]", f"scenario {scene.name!r} listed twice")
+            raise fail(f"scenarios[{i}]", f"scenario {toml_value(scene.name)} listed twice")
         names.add(scene.name)
         out.append((scene.name, str(path)))
     return tuple(out)
@@ -230,16 +277,21 @@ def _scenarios(raw: Any, base_dir: Path, fail: Callable[[str, str], InputError])
 
 def _seeds(raw: Any, fail: Callable[[str, str], InputError]) -> tuple[int, ...]:
     if isinstance(raw, int) and not isinstance(raw, bool):
-        if raw < 1:
-            raise fail("seeds", "must be at least 1")
+        if not 1 <= raw <= MAX_SEEDS:  # before range(): a count of 10**9 would fill memory
+            raise fail("seeds", f"{toml_value(raw)}: a count of seeds must be in [1, {MAX_SEEDS}]")
         return tuple(range(raw))
     if (isinstance(raw, list) and raw and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in raw)
             and len(set(raw)) == len(raw)):
+        if len(raw) > MAX_SEEDS:
+            raise fail("seeds", f"{len(raw)} seeds, more than {MAX_SEEDS}")
+        for i, seed in enumerate(raw):
+            if seed > MAX_SEED:
+                raise fail(f"seeds[{i}]", f"{toml_value(seed)}: a seed must be in [0, {MAX_SEED}]")
         return tuple(raw)
     raise fail("seeds", "a count K (seeds 0..K-1) or a list of distinct non-negative integers")
 
 
-def _grid(raw: Any, defaults: Mapping[str, Any], fail: Callable[[str, str], InputError]
+def _grid(raw: Any, defaults: Mapping[str, Any], fail: Callable[[str, str], InputError], *, room: int
           ) -> list[tuple[str, dict[str, Any]]]:
     """The cartesian product of the ``[grid]`` lists, each combination one condition over the defaults."""
     if not isinstance(raw, dict) or not raw:
@@ -258,6 +310,12 @@ def _grid(raw: Any, defaults: Mapping[str, Any], fail: Callable[[str, str], Inpu
             if not isinstance(value, list) or not value:
                 raise fail(f"grid.{key}", "must be a non-empty list")
             axes.append((key, None, value))
+    size = 1
+    for _, _, values in axes:  # counted before the product is made: ten lists of ten are 10**10 conditions
+        size *= len(values)
+        if size > room:
+            raise fail("grid", f"the product of its lists and the {MAX_CONDITIONS - room} [[condition]] tables "
+                               f"make more than {MAX_CONDITIONS} conditions")
     varying = [axis for axis in axes if len(axis[2]) > 1]
     out: list[tuple[str, dict[str, Any]]] = []
     for combo in itertools.product(*(values for _, _, values in axes)):
@@ -286,7 +344,7 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
             raise fail(f"{where}.{key}", f"must be a {' or '.join(k.__name__ for k in kinds)}")
     for key, allowed in _CHOICES.items():
         if key in raw and raw[key] not in allowed:
-            raise fail(f"{where}.{key}", f"{raw[key]!r} is not one of {', '.join(allowed)}")
+            raise fail(f"{where}.{key}", f"{toml_value(raw[key])} is not one of {', '.join(allowed)}")
     tables: dict[str, dict[str, Any]] = {}
     for key in _TABLES:
         value = raw.get(key, {})
@@ -297,10 +355,15 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
     if trainer == NO_TRAINER:
         trainer = None
     if trainer is not None and trainer not in PRESETS:
-        raise fail(f"{where}.trainer", f"unknown trainer preset {trainer!r} (known: {NO_TRAINER}, {', '.join(PRESETS)})")
+        raise fail(f"{where}.trainer", f"unknown trainer preset {toml_value(trainer)} "
+                                       f"(known: {NO_TRAINER}, {', '.join(PRESETS)})")
+    for key in ("probe_trials", "physics_budget"):  # the ranges of tabletop.settings.RANGES
+        if key in raw:
+            try:
+                check_number(raw[key], key, key)
+            except InputError as exc:
+                raise fail(f"{where}.{key}", f"{exc.where}: {exc.message}") from None
     probe_trials = raw.get("probe_trials", 2)
-    if probe_trials < 1:
-        raise fail(f"{where}.probe_trials", "must be at least 1")
     combiner = raw.get("combiner", "env-only")
 
     def check(field_name: str, call: Callable[[], object]) -> None:
@@ -316,7 +379,11 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
     check("learning", lambda: learning_config(tables["learning"]))
     name = raw.get("name")  # last: a grid's name is made of its values, so a bad value is the real fault
     if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
-        raise fail(f"{where}.name", f"{name!r}: letters, digits and _ . , = + - only (it becomes a folder name)")
+        raise fail(f"{where}.name", f"{toml_value(name)}: letters, digits and _ . , = + - only "
+                                    "(it becomes a folder name)")
+    if len(name) > MAX_CONDITION_NAME:
+        raise fail(f"{where}.name", f"{len(name)} characters, more than {MAX_CONDITION_NAME} (it becomes part of "
+                                    f"a folder name, with the scenario's name of at most {MAX_SCENARIO_NAME})")
     return Condition(name=name, trainer=trainer, combiner=combiner, physics=raw.get("physics"),
                      learn=raw.get("learn"), learner=raw.get("learner"), physics_budget=raw.get("physics_budget"),
                      probe_trials=probe_trials, learning_params=tables["learning"],

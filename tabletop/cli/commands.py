@@ -20,6 +20,7 @@ import typer
 
 from kb.errors import InputError, SolveTimeout
 from tabletop.cli.exits import fail, interrupted
+from tabletop.settings import MAX_PROBE_TRIALS, MAX_SEED  # the ranges of numbers: docs/limits.md
 
 if TYPE_CHECKING:
     from tabletop.scenario import Scene
@@ -98,7 +99,7 @@ def _parse_params(items: list[str] | None, option: str) -> dict[str, str]:
 def run(
     scenario: str = typer.Argument(..., help="Scenario TOML file or bundled scenario name."),
     out: Path = typer.Option(..., "--out", help="Output folder."),
-    seed: int = typer.Option(0, "--seed", min=0),
+    seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED),
     trainer: str | None = typer.Option(None, "--trainer", help="Trainer preset (feedback/presets)."),
     combiner: str = typer.Option("env-only", "--combiner", help="Reward combiner name."),
     physics: str | None = typer.Option(None, "--physics",
@@ -136,7 +137,7 @@ def run(
 @app.command()
 def demo(
     out: Path = typer.Option(Path("runs/demo"), "--out"),
-    seed: int = typer.Option(0, "--seed", min=0),
+    seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED),
     rerun: str = typer.Option("save", "--rerun", help=RERUN_HELP),
 ) -> None:
     """``tabletop run`` on the bundled seed scenario (CONTRACT section 5)."""
@@ -151,7 +152,7 @@ def execute(
     scenario: str = typer.Argument(...),
     actions: str = typer.Option(..., "--actions", help='e.g. "put(b3,b2);put(b1,b3)"'),
     out: Path = typer.Option(..., "--out"),
-    seed: int = typer.Option(0, "--seed", min=0),
+    seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED),
     jitter: float | None = typer.Option(None, "--jitter", help="Placement jitter in metres (default: scenario or 0)."),
     rerun: str = typer.Option("off", "--rerun", help=RERUN_HELP),
 ) -> None:
@@ -177,8 +178,8 @@ def execute(
 def probe(
     scenario: str = typer.Argument(...),
     out: Path = typer.Option(..., "--out"),
-    trials: int = typer.Option(3, "--trials", min=1),
-    seed: int = typer.Option(0, "--seed", min=0),
+    trials: int = typer.Option(3, "--trials", min=1, max=MAX_PROBE_TRIALS),
+    seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED),
 ) -> None:
     """Find the truly forbidden puts over the scenario's [space] in physics; write truth.json."""
     from tabletop.probe import probe_to_dir
