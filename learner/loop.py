@@ -20,15 +20,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kb.cells import forbidden_pairs
 from kb.errors import SolveTimeout
 from kb.features import put_features
 from kb.knowledge_base import KnowledgeBase
 from kb.rules import format_rules
 from kb.types import TABLE, Action, Attributes, Block, Rule, State, put_error
 from learner.config import LearningConfig
+from learner.evidence import memory_cells, merge_rules, split_evidence, suspect_successes
 from learner.exploration import Explorer
-from learner.induction import candidate_literals, induce
+from learner.induction import induce
 from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.outcomes import OutcomeModel
 from learner.protocol import Environment, NullObserver, Observer, SceneLike
@@ -242,35 +242,13 @@ class ClosedLoop:
         self.learned = self._merge(rules)
 
     def _merge(self, rules: list[Rule]) -> list[Rule]:
-        """Drop learned rules that forbid nothing the known rules (or another kept rule) do not already,
-        among the attribute combinations of ``[space]`` and of the scene's own blocks."""
-        combos = [{"color": c, "shape": s, "size": z} for c, s, z in self._judged]
-        known_cells = forbidden_pairs(self.known, combos) if self.known else set()
-        cells = {r.text: forbidden_pairs([r], combos) for r in rules}
-        kept: list[Rule] = []
-        for rule in sorted(rules, key=lambda r: (-len(cells[r.text]), r.text)):
-            covered = set(known_cells).union(*(cells[k.text] for k in kept)) if kept else set(known_cells)
-            if cells[rule.text] <= covered:  # forbids nothing new in the space (or nothing at all)
-                continue
-            kept.append(rule)
-        return kept
+        return merge_rules(rules, self.known, self._judged)
 
     def _split_evidence(self, utility: UtilityTable | None = None) -> tuple[list[Cell], list[Cell], dict[Cell, int]]:
-        """(candidates, cells observed to succeed, failure counts of the cells observed to fail).
-
-        A cell is observed to fail when most of its physics trials failed, and to succeed
-        otherwise; candidates are Algorithm 1's strongly negative rows that are observed to fail.
-        """
+        """``evidence.split_evidence`` over this run's evidence and utility table."""
         successes, failures = self._evidence()
-        failing = {c: n for c, n in failures.items() if n > successes.get(c, 0)}
-        succeeding = [c for c, n in successes.items() if n > 0 and c not in failing]
         ranked = (utility or self.utility).candidates(self.config.threshold)
-        # a cell once a candidate stays one while physics still sees it fail: the KB grows, as the paper
-        # merges learned rules into it (a put the KB forbids is no longer tried, so its utility stops
-        # growing, and a relative threshold would otherwise drop it once new failures rank lower)
-        candidates = [c for c in dict.fromkeys([*ranked, *sorted(self._candidates, key=Cell.sort_key)])
-                      if c in failing]
-        return candidates, succeeding, failing
+        return split_evidence(successes, failures, ranked, self._candidates)
 
     def _verify_surprises(self) -> None:
         """Repeat in physics the few successes that stand against a general rule.
@@ -284,12 +262,7 @@ class ClosedLoop:
         if trials <= 1:
             return
         candidates, succeeding, _ = self._split_evidence()
-        suspects: set[Cell] = set()
-        for lit in candidate_literals(candidates):
-            covered = [c for c in candidates if lit.holds(c)]
-            blockers = [c for c in succeeding if lit.holds(c)]
-            if len(covered) >= 2 and 0 < len(blockers) <= max(1, len(covered) // 4):
-                suspects.update(blockers)
+        suspects = suspect_successes(candidates, succeeding)
         if self.relational:
             repeat = [((signature(ex[0]), ex[1], ex[2]), ev.count)
                       for _features, ev in self.model.items() if (ex := ev.example) is not None]
@@ -392,18 +365,7 @@ class ClosedLoop:
 
     def _evidence(self) -> tuple[dict[Cell, int], dict[Cell, int]]:
         """Observed successes and failures per cell, over every physics-executed put onto a block."""
-        if self.relational:
-            return self.model.cells()
-        successes: dict[Cell, int] = {}
-        failures: dict[Cell, int] = {}
-        for (sig, _state, action), record in self.memory.items():
-            if action.target == TABLE:
-                continue
-            blocks = {name: Block(name, c, s, z) for name, c, s, z in sig}
-            cell = Cell.of(action, blocks)
-            successes[cell] = successes.get(cell, 0) + record.successes
-            failures[cell] = failures.get(cell, 0) + record.failures
-        return successes, failures
+        return self.model.cells() if self.relational else memory_cells(self.memory)
 
     def _on_episode(self, _episode: int, reward: float) -> None:
         self._rewards.append(reward)
