@@ -9,10 +9,14 @@ human-reward model.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from kb.types import Action, Block, Goal, State, put_error
 from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.protocol import FAILURE_REWARD, Environment, NullObserver, Observer
+
+if TYPE_CHECKING:
+    from feedback import HumanModel, Trainer, Transition
 
 UNATTEMPTED_RETRIES = 1  # cached mode: re-executions of a put whose outcome was no evidence
 
@@ -37,9 +41,9 @@ class PhysicsBudget:
 class FeedbackHooks:
     """The trainer and the human-reward model of one scene (both from ``feedback``)."""
 
-    trainer: object     # feedback.Trainer
-    human: object       # feedback.HumanModel
-    transition_type: type  # feedback.Transition
+    trainer: Trainer
+    human: HumanModel
+    transition_type: type[Transition]  # the event the trainer judges (passed in: one owner of its fields)
 
 
 class TransitionSource:

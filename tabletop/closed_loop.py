@@ -10,6 +10,7 @@ The CLI and the bench runner call only these.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
@@ -22,15 +23,16 @@ from typing import Any
 import numpy as np
 
 from kb.errors import InputError
-from kb.files import atomic_path, atomic_write_json
-from kb.rules import save_rule_file
+from kb.files import atomic_paths, output_folder, write_error, write_synced
+from kb.rules import format_rules
 from kb.types import Block, Rule
 from learner.loop import ClosedLoop, LoopResult
 from learner.transitions import FeedbackHooks
 from tabletop.scenario import Scene
 from tabletop.settings import RunOptions, RunSettings, blame, resolve
 from tabletop.summary import RunSummary
-from tabletop.truth import TrainerWorld, score_rules
+from tabletop.trainer_world import TrainerWorld
+from tabletop.truth import score_rules
 
 
 @dataclass
@@ -140,35 +142,77 @@ def run_to_dir(scene: Scene, out: Path, run: RunOptions | RunSettings) -> dict[s
     return write_run(scene, out, run).summary
 
 
-def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings) -> RunResult:
-    """``run_to_dir`` with the whole result."""
-    from tabletop.telemetry import Telemetry
+RUN_FILES = ("learned.lp", "learning_curve.png", "summary.json", "run.rrd")
+RRD_TEMP = ".run.rrd.partial"  # the recording while it is written (rerun writes it as the run goes)
 
+
+def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings) -> RunResult:
+    """``run_to_dir`` with the whole result.
+
+    The folder is locked for the run (``kb.files.output_folder``: a second writer is refused) and
+    cleared of the temporary files a killed run left. The outputs appear together at the end:
+    written as temporary files, then renamed, ``summary.json`` last; a failed write (a full disk)
+    or an interrupt (Ctrl-C, SIGTERM) leaves none of them, no temporary file, and the folder as it
+    was (removed again when this run made it)."""
     out = Path(out)
     settings = _settings(scene, run)  # bad input fails here, before the folder exists
-    rerun = settings.rerun
-    rrd_tmp = out / ".run.rrd.partial"
-    try:  # before the folder too: a viewer that cannot start is bad input (save mode makes the folder)
-        telemetry = Telemetry(rerun, rrd_tmp if rerun == "save" else None, recording_id=settings.recording_id())
-    except ValueError as exc:
-        raise InputError(blame(settings.options, "rerun"), rerun, str(exc)) from None
-    out.mkdir(parents=True, exist_ok=True)
+    # a viewer that cannot start is bad input: found before the folder is made (save mode needs it)
+    telemetry = None if settings.rerun == "save" else _telemetry(settings, None, out)
     try:
-        run = run_scene(scene, settings, telemetry=telemetry)
-    except BaseException:  # a fault or Ctrl-C: no half recording left behind
-        telemetry.close()
+        with output_folder(out, RUN_FILES, fixed_temps=(RRD_TEMP,)):
+            result = _write_run(scene, out, settings, telemetry)
+    except BaseException:
+        if telemetry is not None:  # a viewer's, when the folder could not be had
+            with contextlib.suppress(Exception):
+                telemetry.close()
+        raise
+    return result
+
+
+def _write_run(scene: Scene, out: Path, settings: RunSettings, telemetry) -> RunResult:
+    """``write_run`` inside its locked folder."""
+    rerun = settings.rerun
+    rrd_tmp = out / RRD_TEMP
+    try:
+        if telemetry is None:
+            telemetry = _telemetry(settings, rrd_tmp, out)
+        result = run_scene(scene, settings, telemetry=telemetry)
+        _close(telemetry, out)
+        with atomic_paths(out / "learned.lp", out / "learning_curve.png", out / "summary.json") as (
+                rules_tmp, curve_tmp, summary_tmp):
+            write_synced(rules_tmp, format_rules(result.learned_rules))
+            _plot_curve(result.loop.episode_rewards, scene.name, curve_tmp, per_scene=settings.config.episodes)
+            write_synced(summary_tmp, json.dumps(result.summary, indent=2) + "\n")
+            if rerun == "save" and rrd_tmp.exists():
+                os.replace(rrd_tmp, out / "run.rrd")
+            elif rerun != "save":
+                (out / "run.rrd").unlink(missing_ok=True)  # an older run's recording would mislead
+    except BaseException:  # a fault, a failed write, Ctrl-C, SIGTERM: no half recording left behind
+        if telemetry is not None:
+            with contextlib.suppress(Exception):
+                telemetry.close()
         rrd_tmp.unlink(missing_ok=True)
         raise
-    telemetry.close()
-    if rerun == "save" and rrd_tmp.exists():
-        os.replace(rrd_tmp, out / "run.rrd")
-    elif rerun != "save":
-        (out / "run.rrd").unlink(missing_ok=True)  # an older run's recording would mislead
-    save_rule_file(out / "learned.lp", run.learned_rules)
-    _plot_curve(run.loop.episode_rewards, scene.name, out / "learning_curve.png",
-                per_scene=settings.config.episodes)
-    atomic_write_json(out / "summary.json", run.summary)
-    return run
+    return result
+
+
+def _telemetry(settings: RunSettings, path: Path | None, out: Path):
+    from tabletop.telemetry import Telemetry
+
+    try:
+        return Telemetry(settings.rerun, path, recording_id=settings.recording_id())
+    except ValueError as exc:
+        raise InputError(blame(settings.options, "rerun"), settings.rerun, str(exc)) from None
+    except RuntimeError as exc:  # rerun could not open the file (a full disk, a read-only folder)
+        raise write_error(exc, out / "run.rrd") from None
+
+
+def _close(telemetry, out: Path) -> None:
+    """Finish the recording; rerun's error on a file it could not write becomes that file's OSError."""
+    try:
+        telemetry.close()
+    except RuntimeError as exc:
+        raise write_error(exc, out / "run.rrd") from None
 
 
 def downsample(values: list[float], points: int) -> list[float]:
@@ -291,6 +335,10 @@ def _plot_curve(rewards: list[float], title: str, path: Path, *, per_scene: int)
     ax.set_ylabel("reward")
     ax.set_title(f"learning curve: {title}")
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png")
-    plt.close(fig)
+    try:
+        with open(path, "wb") as handle:  # a temporary name of write_run's: renamed with the others
+            fig.savefig(handle, format="png")
+            handle.flush()
+            os.fsync(handle.fileno())
+    finally:
+        plt.close(fig)
