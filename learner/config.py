@@ -112,7 +112,7 @@ def in_range(key: str, value: float) -> bool:
 
 
 def _spell(value: Any) -> str:
-    from feedback.coerce import toml_value  # only on the way to an error: the feedback package imports numpy
+    from kb.errors import toml_value
 
     return toml_value(value)
 

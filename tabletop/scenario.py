@@ -12,7 +12,7 @@ import os
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
-from kb.errors import InputError
+from kb.errors import InputError, toml_value
 from kb.types import (
     COLORS,
     NAME_RE,
@@ -28,7 +28,7 @@ from kb.types import (
     State,
     placement_error,
 )
-from tabletop.tomlfiles import bundled, locate, read_toml, resolve, toml_value
+from tabletop.tomlfiles import bundled, locate, read_toml, resolve
 
 if TYPE_CHECKING:
     from pathlib import Path

@@ -203,7 +203,7 @@ def check_number(value: Any, name: str, where: str) -> int:
     """``value`` when it is a whole number in ``RANGES[name]``, else ``InputError`` naming ``where``."""
     low, high = RANGES[name]
     if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        from tabletop.tomlfiles import toml_value
+        from kb.errors import toml_value
 
         extra = " (0: no limit)" if name == "physics_budget" else ""
         raise InputError(where, toml_value(value), f"must be a whole number in [{low}, {high}]{extra}")

@@ -129,32 +129,6 @@ def _too_deep(data: dict[str, Any]) -> str | None:
     return None
 
 
-_ESCAPES = {'"': '\\"', "\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r", "\b": "\\b", "\f": "\\f"}
-
-
-def toml_value(value: Any, limit: int = 60) -> str:
-    """A value as TOML spells it (``true``, ``"text"``, ``[0, 1]``, ``inf``), cut to about ``limit``
-    characters: how error messages show what the user wrote."""
-    text = _spell(value)
-    return text if len(text) <= limit else text[:limit] + "..."
-
-
-def _spell(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value) if value.bit_length() < 4000 else f"<an integer of {value.bit_length()} bits>"
-    if isinstance(value, float):
-        return repr(value)  # inf, -inf and nan as TOML spells them
-    if isinstance(value, str):
-        return '"' + "".join(_ESCAPES.get(c, c if c.isprintable() else f"\\u{ord(c):04x}") for c in value[:200]) + '"'
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_spell(v) for v in list(value)[:20]) + (", ...]" if len(value) > 20 else "]")
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{k} = {_spell(v)}" for k, v in list(value.items())[:20]) + "}"
-    if value is None:
-        return "(nothing)"
-    return str(value)
 
 
 def _bundled_files(folder: str) -> dict[str, str]:

@@ -21,7 +21,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from kb.errors import InputError
+from kb.errors import InputError, toml_value
 from tabletop.scenario import MAX_SCENARIO_NAME
 from tabletop.settings import (
     LEARN_MODES,
@@ -33,7 +33,7 @@ from tabletop.settings import (
     RunOptions,
     check_number,
 )
-from tabletop.tomlfiles import bundled, read_toml, regular_file_error, resolve, toml_value
+from tabletop.tomlfiles import bundled, read_toml, regular_file_error, resolve
 
 _TOP_LEVEL = {"name", "description", "scenarios", "seeds", "defaults", "grid", "condition", "run_timeout_s"}
 _SCALARS: dict[str, tuple[type, ...]] = {"trainer": (str,), "combiner": (str,), "physics": (str,),
