@@ -20,12 +20,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from tabletop.gym_registration import MAX_EPISODE_STEPS
 from tabletop.scenario import Scene
 from tabletop.sim.backend import composer
 from tabletop.sim.physics_loop import SettleConfig
 from tabletop.sim.task import make_task
 
-DEFAULT_MAX_PUTS = 50
+# one episode length for both adapters (composer's own time_limit counts physics seconds, and a put's
+# physics time varies with how long its blocks take to settle, so the task counts puts)
+DEFAULT_MAX_PUTS = MAX_EPISODE_STEPS
 
 
 def make_environment(scene: Scene, *, seed: int = 0, jitter: float = 0.0,
