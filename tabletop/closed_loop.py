@@ -11,6 +11,7 @@ The CLI and the bench runner call only these.
 from __future__ import annotations
 
 import contextlib
+import io
 import json
 import os
 import time
@@ -335,10 +336,9 @@ def _plot_curve(rewards: list[float], title: str, path: Path, *, per_scene: int)
     ax.set_ylabel("reward")
     ax.set_title(f"learning curve: {title}")
     fig.tight_layout()
+    image = io.BytesIO()
     try:
-        with open(path, "wb") as handle:  # a temporary name of write_run's: renamed with the others
-            fig.savefig(handle, format="png")
-            handle.flush()
-            os.fsync(handle.fileno())
+        fig.savefig(image, format="png")
     finally:
         plt.close(fig)
+    write_synced(path, image.getvalue())  # a temporary name of write_run's: renamed with the others

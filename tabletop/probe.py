@@ -29,7 +29,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from kb.files import atomic_write_json
+from kb.files import atomic_write_json, output_folder
 from kb.types import Action, Block, Goal, State
 from tabletop.scenario import Scene
 from tabletop.sim.params import physics_params
@@ -113,10 +113,9 @@ def probe(scene: Scene, *, trials: int = 3, seed: int = 0) -> dict:
 
 
 def probe_to_dir(scene: Scene, out: Path, *, trials: int = 3, seed: int = 0) -> dict:
-    """``probe`` and write ``out/truth.json`` atomically (temporary file, then rename)."""
+    """``probe`` and write ``out/truth.json`` atomically (temporary file, then rename): a failed write
+    leaves no file, and the folder is removed again when this call made it (``kb.files.output_folder``)."""
     truth = probe(scene, trials=trials, seed=seed)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    atomic_write_json(out / TRUTH_FILE, truth)
+    with output_folder(Path(out), (TRUTH_FILE,)) as folder:
+        atomic_write_json(folder / TRUTH_FILE, truth)
     return truth
-

@@ -13,8 +13,9 @@
    this suite's runs (``tabletop.bench.results``, ``tabletop.bench.report``);
 5. returns a report that says where all of it is.
 
-Ctrl-C ends the workers, leaves ``results.jsonl`` complete up to the last finished
-run, prints how to resume and re-raises ``KeyboardInterrupt`` (the CLI exits 130).
+Ctrl-C (and SIGTERM or SIGHUP, which the CLI turns into Ctrl-C) ends the workers, leaves
+``results.jsonl`` complete up to the last finished run, removes ``.bench.lock``, prints how to
+resume and re-raises ``KeyboardInterrupt`` (the CLI exits 130, 143 or 129).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from pathlib import Path
 from typing import Any, Self
 
 from kb.errors import InputError
-from kb.files import atomic_write_json, atomic_write_text
+from kb.files import atomic_write_json, atomic_write_text, remove_stale_temps
 from tabletop.bench.executors import Executor, RunTask, make_executor
 from tabletop.bench.report import run_files, summary_markdown, write_plots
 from tabletop.bench.results import ResultsLog, select, write_parquet
@@ -172,20 +173,51 @@ def _run_timeout(suite: Suite, options: BenchOptions) -> float | None:
     return options.run_timeout_s if options.run_timeout_s is not None else suite.run_timeout_s
 
 
+LOCK_FILE = ".bench.lock"
+
+
 @contextmanager
 def _folder_lock(out: Path) -> Iterator[None]:
     """Hold ``DIR/.bench.lock`` for the whole sweep: a second sweep into the same folder would duplicate runs.
 
-    The kernel drops the lock when the process ends, however it ends (``kill -9`` included).
+    The lock is ``flock`` on the file, which the kernel drops when the process ends, however it
+    ends: a lock file that ``kill -9`` leaves behind is an unlocked file, harmless, and the next
+    sweep (``--resume``) takes it over. The sweep removes the file when it ends (done, failed,
+    Ctrl-C, SIGTERM), unlinking it while still holding the lock; a sweep that opened the old file
+    meanwhile finds, once it holds the lock, that the path no longer names its file, and tries
+    again on the new one. Under the lock, the temporary files a killed sweep left in DIR and
+    DIR/plots are removed (no other writer can be there).
     """
-    with (out / ".bench.lock").open("w", encoding="utf-8") as handle:
+    path = out / LOCK_FILE
+    while True:
+        handle = path.open("a+", encoding="utf-8")  # "a+": opening never truncates a holder's file
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
+            handle.close()
             raise InputError("--out", str(out), "another tabletop bench is writing to this folder") from None
+        except BaseException:
+            handle.close()
+            raise
+        try:
+            same = os.stat(path).st_ino == os.fstat(handle.fileno()).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        handle.close()  # removed by the sweep that held it just before: lock the new file
+    try:
+        handle.truncate(0)
         handle.write(f"{os.getpid()}\n")
         handle.flush()
+        remove_stale_temps(out)
+        remove_stale_temps(out / "plots")
         yield
+    finally:
+        try:
+            path.unlink(missing_ok=True)
+        finally:
+            handle.close()
 
 
 def _write_manifest(path: Path, suite: Suite, specs: list[RunSpec], options: BenchOptions) -> None:

@@ -5,12 +5,14 @@ Each command only parses options and calls the Python API; heavy imports
 ``tabletop plan`` does not come here at all: ``tabletop.__main__`` sends it to the
 typer-free ``tabletop.cli.plan``; the ``plan`` entry below only lists it and forwards.
 
-Exit codes: 0 done, 2 bad input (one ``error:`` line on stderr), 1 internal failure.
+Exit codes (``tabletop.cli.exits``, docs/commands.md): 0 done, 2 bad input (one ``error:`` line on
+stderr), 1 internal failure or a failed write (one ``error:`` line), 130 Ctrl-C, 143 SIGTERM, 129 SIGHUP.
 """
 
 from __future__ import annotations
 
 import os
+import stat
 import sys
 import tempfile
 from pathlib import Path
@@ -19,7 +21,7 @@ from typing import TYPE_CHECKING
 import typer
 
 from kb.errors import InputError, SolveTimeout
-from tabletop.cli.exits import fail, interrupted
+from tabletop.cli.exits import fail, flush_streams, handle_signals, interrupted, signalled, write_failed
 from tabletop.settings import MAX_PROBE_TRIALS, MAX_SEED  # the ranges of numbers: docs/limits.md
 
 if TYPE_CHECKING:
@@ -47,25 +49,96 @@ def _scene(path: str, *, whole: bool = False):
     return scene
 
 
-def _out(path: Path) -> Path:
-    """An output folder: refused (exit 2) when it exists and is not a folder, or when nothing can be
-    written in it or made where it would go (checked, not made: nothing is written before the rest
-    of the input is judged)."""
-    if path.exists():
-        if not path.is_dir():
-            raise InputError("--out", str(path), "exists and is not a folder")
-        where, problem = path, "is not writable"
-    else:
-        where, problem = path.absolute().parent, "cannot be created"
-        while not where.exists():
-            where = where.parent
-        if not where.is_dir():
-            raise InputError("--out", str(path), f"{problem}: {where} is not a folder")
+NAME_MAX = 255    # bytes of one file name, where the file system does not say (pathconf)
+PATH_MAX = 4096   # bytes of a whole path, likewise
+OUT_RESERVE = 160  # of PATH_MAX, kept for what a command writes under --out (bench: runs/<run id>/...)
+_VIRTUAL_FS = ("proc", "sysfs", "cgroup", "cgroup2", "debugfs", "tracefs", "securityfs", "configfs",
+               "pstore", "bpf", "efivarfs", "fusectl", "binfmt_misc", "autofs", "mqueue", "hugetlbfs")
+
+
+def _out(text: str) -> Path:
+    """An output folder: refused (exit 2) when it is empty, a name in it is longer than the file system
+    takes, it exists and is not a folder, or nothing can be written in it or made where it would go
+    (checked, not made: nothing is written before the rest of the input is judged). Docs: limits.md."""
+    if text == "":
+        raise InputError("--out", "''", "is empty: name a folder (--out . for the current one)")
+    path = Path(text)
+    full = path.absolute()
+    length, longest = len(os.fsencode(str(full))), _pathconf(Path(full.anchor), "PC_PATH_MAX", PATH_MAX)
+    if length > longest - OUT_RESERVE:
+        raise InputError("--out", _short(str(path)), f"is {length} bytes long as an absolute path; at most "
+                                                     f"{longest - OUT_RESERVE} (of the system's {longest}, "
+                                                     f"{OUT_RESERVE} are kept for the files written in it)")
+    where = Path(full.anchor)  # the deepest folder of the path that exists
+    parts = full.parts[1:]
+    for i, part in enumerate(parts):
+        limit = _pathconf(where, "PC_NAME_MAX", NAME_MAX)
+        _check_name(path, part, limit)
+        step = where / part
+        try:
+            mode = os.stat(step).st_mode
+        except FileNotFoundError:
+            for name in parts[i + 1:]:  # made by the command: each must fit too
+                _check_name(path, name, limit)
+            break
+        except OSError as exc:  # e.g. a folder on the way that this user may not enter
+            raise InputError("--out", str(path), f"cannot be reached: {step}: {exc.strerror or exc}") from None
+        if not stat.S_ISDIR(mode):
+            if step == full:
+                raise InputError("--out", str(path), "exists and is not a folder")
+            raise InputError("--out", str(path), f"cannot be created: {step} is not a folder")
+        where = step
+    problem = "is not writable" if where == full else "cannot be created"
     try:  # a real attempt, gone at once: os.access says yes to root, and /proc refuses even root
         os.rmdir(tempfile.mkdtemp(prefix=".tabletop-out-", dir=where))
     except OSError as exc:
-        raise InputError("--out", str(path), f"{problem}: {where}: {exc.strerror or exc}") from None
+        fs = _file_system(where)
+        if fs in _VIRTUAL_FS:
+            reason = (f"{where}: the kernel's virtual {fs} file system, which holds no files or folders "
+                      f"of ours (choose a folder on a disk)")
+        else:
+            reason = f"{where}: {exc.strerror or exc}"
+        raise InputError("--out", str(path), f"{problem}: {reason}") from None
     return path
+
+
+def _check_name(path: Path, name: str, limit: int) -> None:
+    size = len(os.fsencode(name))
+    if size > limit:
+        raise InputError("--out", _short(str(path)), f"a name in it is {size} bytes long ({_short(name, 24)}); "
+                                                     f"names on this file system are at most {limit} bytes")
+
+
+def _short(text: str, keep: int = 60) -> str:
+    """``text`` for an error line: long ones shortened in the middle."""
+    return text if len(text) <= keep else f"{text[:keep // 2]}...{text[-keep // 4:]} ({len(text)} characters)"
+
+
+def _pathconf(where: Path, name: str, default: int) -> int:
+    try:
+        value = os.pathconf(where, name)
+    except (OSError, ValueError):
+        return default
+    return value if value > 0 else default
+
+
+def _file_system(where: Path) -> str | None:
+    """The type of the file system that holds ``where`` (Linux: /proc/self/mounts), or None."""
+    try:
+        real = os.path.realpath(where)
+        with open("/proc/self/mounts", encoding="utf-8", errors="replace") as mounts:
+            entries = [line.split() for line in mounts]
+    except OSError:
+        return None
+    best, kind = "", None
+    for fields in entries:
+        if len(fields) < 3:
+            continue
+        point = fields[1].replace("\\040", " ")
+        inside = real == point or real.startswith(point.rstrip("/") + "/")
+        if inside and len(point) >= len(best):
+            best, kind = point, fields[2]
+    return kind
 
 
 def _warn_unheard_trainer(trainer: str | None, combiner: str, scene: Scene) -> None:
@@ -98,7 +171,7 @@ def _parse_params(items: list[str] | None, option: str) -> dict[str, str]:
 @app.command()
 def run(
     scenario: str = typer.Argument(..., help="Scenario TOML file or bundled scenario name."),
-    out: Path = typer.Option(..., "--out", help="Output folder."),
+    out: str = typer.Option(..., "--out", help="Output folder.", metavar="DIR"),
     seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED),
     trainer: str | None = typer.Option(None, "--trainer", help="Trainer preset (feedback/presets)."),
     combiner: str = typer.Option("env-only", "--combiner", help="Reward combiner name."),
@@ -126,32 +199,33 @@ def run(
                          trainer_params=_parse_params(trainer_param, "--trainer-param"),
                          combiner_params=_parse_params(combiner_param, "--combiner-param"),
                          learn=learn, rerun=rerun, learner=learner, physics_budget=physics_budget)
-    out = _out(out)
+    folder = _out(out)
     settings = resolve(scene, options)  # bad input exits here, with its one line, before anything is written
     if settings.trainer is None:
         _warn_unheard_trainer(trainer, combiner, scene)
-    summary = run_to_dir(scene, out, settings)
-    _print_summary(summary, out)
+    summary = run_to_dir(scene, folder, settings)
+    _print_summary(summary, folder)
 
 
 @app.command()
 def demo(
-    out: Path = typer.Option(Path("runs/demo"), "--out"),
+    out: str = typer.Option("runs/demo", "--out", metavar="DIR"),
     seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED),
     rerun: str = typer.Option("save", "--rerun", help=RERUN_HELP),
 ) -> None:
     """``tabletop run`` on the bundled seed scenario (CONTRACT section 5)."""
     from tabletop.closed_loop import RunOptions, run_to_dir
 
-    summary = run_to_dir(_scene("seed-triangle"), _out(out), RunOptions(seed=seed, rerun=rerun))
-    _print_summary(summary, out)
+    folder = _out(out)
+    summary = run_to_dir(_scene("seed-triangle"), folder, RunOptions(seed=seed, rerun=rerun))
+    _print_summary(summary, folder)
 
 
 @app.command()
 def execute(
     scenario: str = typer.Argument(...),
     actions: str = typer.Option(..., "--actions", help='e.g. "put(b3,b2);put(b1,b3)"'),
-    out: Path = typer.Option(..., "--out"),
+    out: str = typer.Option(..., "--out", metavar="DIR"),
     seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED),
     jitter: float | None = typer.Option(None, "--jitter", help="Placement jitter in metres (default: scenario or 0)."),
     rerun: str = typer.Option("off", "--rerun", help=RERUN_HELP),
@@ -167,26 +241,29 @@ def execute(
             parsed.append(Action.parse(text))
         except ValueError as exc:
             raise InputError("--actions", f"action {i + 1}", str(exc)) from None
-    trace = execute_to_dir(scene, parsed, _out(out), seed=seed, jitter=jitter, rerun=rerun)
+    folder = _out(out)
+    trace = execute_to_dir(scene, parsed, folder, seed=seed, jitter=jitter, rerun=rerun)
     for step in trace["steps"]:
         mark = "ok  " if step["succeeded"] else "FAIL"
         typer.echo(f"{mark} {step['action']:<14} -> {' '.join(step['state_after'])}")
-    typer.echo(f"wrote {out / 'trace.json'}")
+    typer.echo(f"wrote {folder / 'trace.json'}")
 
 
 @app.command()
 def probe(
     scenario: str = typer.Argument(...),
-    out: Path = typer.Option(..., "--out"),
+    out: str = typer.Option(..., "--out", metavar="DIR"),
     trials: int = typer.Option(3, "--trials", min=1, max=MAX_PROBE_TRIALS),
     seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED),
 ) -> None:
     """Find the truly forbidden puts over the scenario's [space] in physics; write truth.json."""
     from tabletop.probe import probe_to_dir
 
-    truth = probe_to_dir(_scene(scenario, whole=True), _out(out), trials=trials, seed=seed)
+    scene = _scene(scenario, whole=True)
+    folder = _out(out)
+    truth = probe_to_dir(scene, folder, trials=trials, seed=seed)
     forbidden = sum(c["forbidden"] for c in truth["cells"])
-    typer.echo(f"{forbidden} of {len(truth['cells'])} cells forbidden; wrote {out / 'truth.json'}")
+    typer.echo(f"{forbidden} of {len(truth['cells'])} cells forbidden; wrote {folder / 'truth.json'}")
 
 
 @app.command(context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
@@ -205,7 +282,7 @@ def bench(
     jobs: int = typer.Option(1, "--jobs", min=1),
     executor: str = typer.Option("local", "--executor", help="local | ray"),
     address: str | None = typer.Option(None, "--address", help="Ray cluster address."),
-    out: Path = typer.Option(..., "--out"),
+    out: str = typer.Option(..., "--out", metavar="DIR"),
     resume: bool = typer.Option(False, "--resume", help="Skip runs already in DIR/results.jsonl."),
     rerun: str = typer.Option("save", "--rerun", help=RERUN_HELP),
     run_timeout: float | None = typer.Option(
@@ -240,6 +317,7 @@ def _print_summary(summary: dict, out: Path) -> None:
 
 
 def main() -> None:
+    handle_signals()  # SIGTERM, SIGHUP as Ctrl-C (here too for `python -m tabletop.cli`)
     try:
         code = app(standalone_mode=False)  # typer returns 130 here for a Ctrl-C inside a command
     except InputError as exc:
@@ -256,11 +334,18 @@ def main() -> None:
             sys.exit(2)
         message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
         fail(message, getattr(exc, "exit_code", 1) or 1)
-    if isinstance(code, int) and code:
-        if code == 130:
+    except OSError as exc:  # a write failed (a full disk, stdout to /dev/full): one line, as `plan` says it
+        if signalled() is not None:
             interrupted()
-        sys.exit(code)
-    sys.exit(0)
+        sys.exit(write_failed(exc))
+    except Exception:
+        if signalled() is not None:  # what an interrupt turned into on its way up (a library's own error)
+            interrupted()
+        raise
+    if code == 130:
+        interrupted()
+    failed = flush_streams()  # what stdout still buffers fails here, not in the interpreter's teardown
+    sys.exit(failed if failed is not None else code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":
