@@ -321,10 +321,15 @@ class RayExecutor:
                                        "configure_logging": False}
             if env:
                 options["runtime_env"] = {"env_vars": env}
+            # ray.init installs its own SIGTERM handler (sys.exit(15)); keep ours, which ends the sweep
+            # as Ctrl-C does (workers cancelled, the resume hint, exit 143)
+            term = signal.getsignal(signal.SIGTERM)
             if self.address:
                 ray.init(address=self.address, **options)
             else:
                 ray.init(num_cpus=self.jobs, **options)
+            if threading.current_thread() is threading.main_thread() and term is not None:
+                signal.signal(signal.SIGTERM, term)
         remote = ray.remote(num_cpus=1, max_retries=0)(execute_run)
         refs: dict[Any, RunTask] = {}
         try:

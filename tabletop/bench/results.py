@@ -27,6 +27,7 @@ __all__ = ["FAILED", "OK", "PARQUET_COLUMNS", "SUMMARY_FIELDS", "ResultsLog", "f
            "parquet_schema", "select", "write_parquet"]
 
 OK, FAILED = "ok", "failed"
+_HELD = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}  # tabletop.cli.exits.SIGNALS: what ends a sweep
 
 
 def ok_record(spec: RunSpec, summary: dict[str, Any], run_dir: str) -> dict[str, Any]:
@@ -91,11 +92,12 @@ class ResultsLog:
         return len(data) - keep
 
     def append(self, record: dict[str, Any]) -> None:
-        """One line, written, flushed and fsynced with Ctrl-C held back until it is on disk."""
+        """One line, written, flushed and fsynced with Ctrl-C (and SIGTERM, SIGHUP, which end a command as
+        Ctrl-C does) held back until it is on disk."""
         line = json.dumps(record, separators=(",", ":"), default=str) + "\n"
         held = threading.current_thread() is threading.main_thread()
         if held:
-            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+            signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
         try:
             with self.path.open("a", encoding="utf-8") as fh:
                 fh.write(line)
@@ -103,7 +105,7 @@ class ResultsLog:
                 os.fsync(fh.fileno())
         finally:
             if held:
-                signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+                signal.pthread_sigmask(signal.SIG_UNBLOCK, _HELD)
 
 
 def select(records: Iterable[dict[str, Any]], specs: Sequence[RunSpec]) -> list[dict[str, Any]]:
