@@ -10,10 +10,8 @@ The CLI and the bench runner call only these.
 
 from __future__ import annotations
 
-import contextlib
 import io
 import json
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -23,12 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from kb.errors import InputError
-from kb.files import atomic_paths, output_folder, write_error, write_synced
+from kb.files import atomic_paths, write_synced
 from kb.rules import format_rules
 from kb.types import Block, Rule
 from learner.loop import ClosedLoop, LoopResult
 from learner.transitions import FeedbackHooks
+from tabletop.recording import Recording
 from tabletop.scenario import Scene
 from tabletop.settings import RunOptions, RunSettings, blame, resolve
 from tabletop.summary import RunSummary
@@ -143,8 +141,7 @@ def run_to_dir(scene: Scene, out: Path, run: RunOptions | RunSettings) -> dict[s
     return write_run(scene, out, run).summary
 
 
-RUN_FILES = ("learned.lp", "learning_curve.png", "summary.json", "run.rrd")
-RRD_TEMP = ".run.rrd.partial"  # the recording while it is written (rerun writes it as the run goes)
+RUN_FILES = ("learned.lp", "learning_curve.png", "summary.json")  # and the recording
 
 
 def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings) -> RunResult:
@@ -157,63 +154,18 @@ def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings) -> RunResu
     was (removed again when this run made it)."""
     out = Path(out)
     settings = _settings(scene, run)  # bad input fails here, before the folder exists
-    # a viewer that cannot start is bad input: found before the folder is made (save mode needs it)
-    telemetry = None if settings.rerun == "save" else _telemetry(settings, None, out)
-    try:
-        with output_folder(out, RUN_FILES, fixed_temps=(RRD_TEMP,)):
-            result = _write_run(scene, out, settings, telemetry)
-    except BaseException:
-        if telemetry is not None:  # a viewer's, when the folder could not be had
-            with contextlib.suppress(Exception):
-                telemetry.close()
-        raise
-    return result
-
-
-def _write_run(scene: Scene, out: Path, settings: RunSettings, telemetry) -> RunResult:
-    """``write_run`` inside its locked folder."""
-    rerun = settings.rerun
-    rrd_tmp = out / RRD_TEMP
-    try:
-        if telemetry is None:
-            telemetry = _telemetry(settings, rrd_tmp, out)
-        result = run_scene(scene, settings, telemetry=telemetry)
-        _close(telemetry, out)
+    # a viewer that cannot start is bad input too: found before the folder is made
+    recording = Recording(settings.rerun, out, settings.recording_id(), blame=blame(settings.options, "rerun"))
+    with recording.writing(RUN_FILES) as rec:
+        result = run_scene(scene, settings, telemetry=rec.open())
+        rec.close()
         with atomic_paths(out / "learned.lp", out / "learning_curve.png", out / "summary.json") as (
                 rules_tmp, curve_tmp, summary_tmp):
             write_synced(rules_tmp, format_rules(result.learned_rules))
             _plot_curve(result.loop.episode_rewards, scene.name, curve_tmp, per_scene=settings.config.episodes)
             write_synced(summary_tmp, json.dumps(result.summary, indent=2) + "\n")
-            if rerun == "save" and rrd_tmp.exists():
-                os.replace(rrd_tmp, out / "run.rrd")
-            elif rerun != "save":
-                (out / "run.rrd").unlink(missing_ok=True)  # an older run's recording would mislead
-    except BaseException:  # a fault, a failed write, Ctrl-C, SIGTERM: no half recording left behind
-        if telemetry is not None:
-            with contextlib.suppress(Exception):
-                telemetry.close()
-        rrd_tmp.unlink(missing_ok=True)
-        raise
+            rec.commit()
     return result
-
-
-def _telemetry(settings: RunSettings, path: Path | None, out: Path):
-    from tabletop.telemetry import Telemetry
-
-    try:
-        return Telemetry(settings.rerun, path, recording_id=settings.recording_id())
-    except ValueError as exc:
-        raise InputError(blame(settings.options, "rerun"), settings.rerun, str(exc)) from None
-    except RuntimeError as exc:  # rerun could not open the file (a full disk, a read-only folder)
-        raise write_error(exc, out / "run.rrd") from None
-
-
-def _close(telemetry, out: Path) -> None:
-    """Finish the recording; rerun's error on a file it could not write becomes that file's OSError."""
-    try:
-        telemetry.close()
-    except RuntimeError as exc:
-        raise write_error(exc, out / "run.rrd") from None
 
 
 def downsample(values: list[float], points: int) -> list[float]:

@@ -13,19 +13,18 @@ and ``fault`` (null unless MuJoCo became unstable).
 
 from __future__ import annotations
 
-import contextlib
 import json
 from pathlib import Path
 
 from kb.errors import InputError
-from kb.files import atomic_path, output_folder, write_error, write_synced
+from kb.files import atomic_path, write_synced
 from kb.types import Action, State
+from tabletop.recording import Recording
 from tabletop.scenario import Scene
 from tabletop.sim.params import MAX_JITTER, physics_params
 from tabletop.sim.task import check_action
 
 TRACE_FILE = "trace.json"
-RRD_TEMP = ".run.rrd.partial"
 
 
 def execute(scene: Scene, actions: list[Action], *, seed: int = 0, jitter: float | None = None,
@@ -95,43 +94,13 @@ def execute_to_dir(scene: Scene, actions: list[Action], out: Path, *, seed: int 
     nothing is written on bad input, a failed write or an interrupt, and the folder is removed again
     when this call made it (``kb.files.output_folder``, which also locks it and clears a killed
     writer's temporary files)."""
-    from tabletop.telemetry import Telemetry, recording_id_for
+    from tabletop.telemetry import recording_id_for
 
     out = Path(out)
-
-    def telemetry_for(path: Path | None) -> Telemetry:
-        try:
-            return Telemetry(rerun, path, recording_id=recording_id_for(f"{scene.name}-execute", seed))
-        except ValueError as exc:
-            raise InputError("--rerun", rerun, str(exc)) from None
-        except RuntimeError as exc:  # rerun could not open the file (a full disk, a read-only folder)
-            raise write_error(exc, out / "run.rrd") from None
-
-    telemetry = None if rerun == "save" else telemetry_for(None)  # a viewer that cannot start: no folder
-    rrd_tmp = out / RRD_TEMP
-    try:
-        with output_folder(out, (TRACE_FILE, "run.rrd"), fixed_temps=(RRD_TEMP,)):
-            try:
-                if telemetry is None:
-                    telemetry = telemetry_for(rrd_tmp)
-                trace = execute(scene, actions, seed=seed, jitter=jitter, telemetry=telemetry)
-                try:
-                    telemetry.close()
-                except RuntimeError as exc:
-                    raise write_error(exc, out / "run.rrd") from None
-                with atomic_path(out / TRACE_FILE) as tmp:
-                    write_synced(tmp, json.dumps(trace, indent=2) + "\n")
-                    if rrd_tmp.exists():
-                        rrd_tmp.replace(out / "run.rrd")
-            except BaseException:  # bad input, a failed write, Ctrl-C: leave nothing half-written behind
-                if telemetry is not None:
-                    with contextlib.suppress(Exception):
-                        telemetry.close()
-                rrd_tmp.unlink(missing_ok=True)
-                raise
-    except BaseException:
-        if telemetry is not None:
-            with contextlib.suppress(Exception):
-                telemetry.close()
-        raise
+    with Recording(rerun, out, recording_id_for(f"{scene.name}-execute", seed)).writing((TRACE_FILE,)) as rec:
+        trace = execute(scene, actions, seed=seed, jitter=jitter, telemetry=rec.open())
+        rec.close()
+        with atomic_path(out / TRACE_FILE) as tmp:
+            write_synced(tmp, json.dumps(trace, indent=2) + "\n")
+            rec.commit()
     return trace
