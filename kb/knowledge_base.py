@@ -25,13 +25,21 @@ Two kinds of ground program:
   puts onto the table or onto a goal support): far fewer rules than externals
   for every state and goal needed, and faster (measured: docs/performance.md).
   Callers plan once per rule set and goal, so a kept program would rarely be
-  asked twice.
+  asked twice. For ``stack_all`` goals, blocks that nothing tells apart (same
+  attributes, alone on the table at the start, named by no rule) are taken in
+  name order (``symmetry.lp``): without it, 15 identical blocks time out.
+
+Bounds (``kb.limits``, docs/limits.md): a rule set whose estimated grounding
+exceeds ``MAX_GROUND_INSTANCES`` for the scene is refused (``InputError``) before
+anything is ground; every ``plan`` call ends within ``time_limit_s``
+(``SolveTimeout``) and looks no further than ``MAX_HORIZON`` steps.
 
 The step-zero program is rebuilt when the rules change.
 """
 
 from __future__ import annotations
 
+import itertools
 import re
 import time
 from collections import OrderedDict
@@ -43,6 +51,7 @@ import clingo
 
 from kb.bounds import moves_lower_bound
 from kb.errors import InputError, SolveTimeout
+from kb.limits import MAX_GROUND_INSTANCES, MAX_HORIZON, TIME_LIMIT_S
 from kb.program import encoding, rules_part, rules_read_step, rules_state_independent, scene_facts
 from kb.solving import solve_within
 from kb.types import (
@@ -99,7 +108,7 @@ class KnowledgeBase:
     """
 
     def __init__(self, blocks: Iterable[Block], rules: Iterable[Rule] = (), *,
-                 time_limit_s: float = 10.0, initial: State | None = None,
+                 time_limit_s: float = TIME_LIMIT_S, initial: State | None = None,
                  legal_cache_size: int = 65536) -> None:
         self._blocks = tuple(blocks)
         _check_blocks(self._blocks)
@@ -197,17 +206,14 @@ class KnowledgeBase:
         ``horizon`` = the bound). Rules that read the step get the largest number they
         mention added to the bound (waiting steps), but neither they, nor rules that
         read the state, nor rules that forbid a put onto the table make the bound a
-        proof (``complete=False``).
+        proof (``complete=False``). No bound exceeds ``kb.limits.MAX_HORIZON``.
         """
         self._check_state(state)
         relations, one_tower = self._goal_atoms(goal)
         independent = rules_state_independent(self._rules)
-        default = 2 * len(self._names)
-        if not independent:
-            default += max((int(n) for r in self._rules for n in re.findall(r"\b\d+\b", r.text)), default=0)
-        bound = default if max_horizon is None else int(max_horizon)
-        if bound < 0:
-            raise ValueError("max_horizon must be >= 0")
+        bound = _default_bound(len(self._names), self._rules) if max_horizon is None else int(max_horizon)
+        if not 0 <= bound <= MAX_HORIZON:
+            raise ValueError(f"max_horizon must be in 0..{MAX_HORIZON}")
         complete = independent and bound >= 2 * len(self._names) and not self._table_puts_ruled_out()
         start = time.perf_counter()
         planner = _Planner(self._blocks, self._rules, state, relations, one_tower, prune=independent,
@@ -230,6 +236,8 @@ class KnowledgeBase:
 
     def _install(self, rules: tuple[Rule, ...]) -> None:
         step_zero = None
+        if rules:
+            _check_grounding(len(self._names), rules)
         if rules:  # the domain alone has an answer set in every state _check_state accepts
             step_zero = _StepZero(self._blocks, rules)
             if not step_zero.consistent(self._initial):
@@ -369,16 +377,26 @@ class _Planner:
                  relations: tuple[tuple[str, str], ...], one_tower: bool, *, prune: bool,
                  fewest_puts: bool = False) -> None:
         self._n = len(blocks)
+        # stack_all: interchangeable blocks stand in name order in the final tower (symmetry.lp); when
+        # every block is one of them, that is the one tower to build, bottom to top in name order.
+        pairs = _interchangeable(blocks, rules, state) if one_tower else []
+        if len(pairs) == len(blocks) - 1 and len({b for pair in pairs for b in pair}) == len(blocks):
+            chain = [pairs[0][0], *(b for _, b in pairs)]
+            relations, one_tower, pairs = tuple(zip(chain, [TABLE, *chain[:-1]])), False, []
         self._state, self._relations, self._one_tower = state, relations, one_tower
         self._prune = prune
         self._fewest_puts = fewest_puts
         self._goal_prune = not rules
+        self._symmetry = bool(pairs)
         text = [scene_facts(blocks), encoding("domain"), encoding("sizes"), encoding("planning"), rules_part(rules)]
         if prune:
             text.append(encoding("prune"))
         if self._goal_prune:
             text.append(encoding("goal_prune"))
+        if self._symmetry:
+            text.append(encoding("symmetry"))
         text.append("#program base.\n")
+        text += [f"sym_next({a},{b}).\n" for a, b in pairs]
         text += [f"init({b},{loc}).\n" for b, loc in state.on]
         text += [f"goal_on({b},{loc}).\n" for b, loc in relations]
         if one_tower:
@@ -401,6 +419,8 @@ class _Planner:
                 parts.append(("minimal_puts", num))
         if self._prune:
             parts.append(("prune_check", num))
+        if self._symmetry:
+            parts.append(("symmetry", num))
         if self._goal_prune:
             parts.append(("goal_state", num))
             if t > 0:
@@ -453,6 +473,58 @@ class _Planner:
             if result.satisfiable:
                 return tuple(a for _, a in sorted(models[-1])), t
         return None, bound
+
+
+def _default_bound(blocks: int, rules: tuple[Rule, ...]) -> int:
+    """The planner's default horizon: twice the blocks, plus the largest number a rule mentions when
+    a rule reads the state or the step (waiting steps); at most ``MAX_HORIZON``."""
+    bound = 2 * blocks
+    if not rules_state_independent(rules):
+        bound += max((int(n) for r in rules for n in re.findall(r"\b\d+\b", r.text)), default=0)
+    return min(bound, MAX_HORIZON)
+
+
+def _check_grounding(blocks: int, rules: tuple[Rule, ...]) -> None:
+    """Refuse rules whose grounding in a plan call for ``blocks`` blocks would exceed ``MAX_GROUND_INSTANCES``
+    (estimated per step, summed over the rules, times the steps of the default horizon): clingo's
+    grounding cannot be interrupted, so the time limit could not end it."""
+    from kb.rules import ground_estimate
+
+    steps = _default_bound(blocks, rules) + 1
+    estimates = [(ground_estimate(rule, blocks, steps) * steps, rule) for rule in rules]
+    total = sum(e for e, _ in estimates)
+    if total > MAX_GROUND_INSTANCES:
+        worst, rule = max(estimates, key=lambda pair: pair[0])
+        share = "" if worst == total else f" (all {len(rules)} rules: about {total:,})"
+        text = rule.text if len(rule.text) <= 100 else rule.text[:97] + "..."
+        raise InputError(rule.origin or "rules", f"rule {text}",
+                         f"too large to ground: about {worst:,} instances over {steps} steps for {blocks} blocks"
+                         f"{share}, at most {MAX_GROUND_INSTANCES:,} for all rules; use fewer variables or bind "
+                         "them by more specific atoms")
+
+
+def _interchangeable(blocks: tuple[Block, ...], rules: tuple[Rule, ...], state: State) -> list[tuple[str, str]]:
+    """Consecutive pairs (in clingo's term order) of the blocks nothing tells apart: same attributes,
+    alone on the table in ``state``, named by no rule; none when a rule orders block names."""
+    named: frozenset[str] = frozenset()
+    if rules:
+        from kb.rules import names_apart
+
+        named, orders = names_apart(rules)
+        if orders:
+            return []
+    where = state.as_dict()
+    covered = {loc for _, loc in state.on}
+    classes: dict[tuple[str, str, str], list[str]] = {}
+    for b in blocks:
+        if where[b.name] == TABLE and b.name not in covered and b.name not in named:
+            classes.setdefault((b.color, b.shape, b.size), []).append(b.name)
+    pairs: list[tuple[str, str]] = []
+    for members in classes.values():
+        if len(members) > 1:
+            members.sort(key=clingo.Function)  # the term order of prune.lp's normal form
+            pairs += itertools.pairwise(members)
+    return pairs
 
 
 def _validated(rules: Iterable[Rule]) -> tuple[Rule, ...]:

@@ -19,7 +19,7 @@ from functools import cache
 from kb.types import Block, Rule
 
 STEP_PARAM = "kb_t"
-ENCODINGS = ("domain", "sizes", "planning", "legal", "prune", "goal_prune")
+ENCODINGS = ("domain", "sizes", "planning", "legal", "prune", "goal_prune", "symmetry")
 # Package data beside this module. A plain path, not importlib.resources: that module pulls in
 # zipfile and tempfile, a start-up cost of every `tabletop plan` (the package is always
 # installed as files: a wheel, or an editable install). os.path, not pathlib, for the same

@@ -7,7 +7,12 @@ code or change the domain:
 1. a lexical scan refuses every ``#`` directive (``#script``, ``#include``,
    ``#external``, ``#program``, ``#const``, ``#show``, aggregates such as
    ``#count``, ...) *before* clingo sees the text, because clingo's parser
-   would already open an ``#include``-d file;
+   would already open an ``#include``-d file; the same scan enforces the bounds
+   of ``kb.limits`` that clingo cannot take beyond: ASCII outside comments
+   (clingo's logger crashes on a non-ASCII character), integers within
+   ``MAX_RULE_INTEGER``, at most ``MAX_RULES`` statements of at most
+   ``MAX_RULE_CHARS`` characters each (a longer one can nest deeply enough to
+   crash clingo's parser);
 2. clingo's own parser (``clingo.ast.parse_string`` with a ``logger``) turns the
    text into statements, so syntax errors reach the user with clingo's message
    and the line;
@@ -19,15 +24,24 @@ code or change the domain:
 4. safety is clingo's: the rules are grounded alone in a scratch ``Control``
    and the "unsafe variables" error is turned into an :class:`InputError`.
 
+Checking one text ends within ``TIME_LIMIT_S`` or is refused. :func:`ground_estimate`
+bounds what a rule costs to ground for a scene (the knowledge base refuses a rule set
+above ``MAX_GROUND_INSTANCES``), and :func:`names_apart` tells the planner which blocks
+a rule set distinguishes by name (its symmetry breaking needs the others).
+
 Rule files keep ``%`` comment lines directly above a rule as the rule's
 provenance (``Rule.comments``); :func:`save_rule_file` writes them back.
 """
 
 from __future__ import annotations
 
+import os
 import re
+import stat
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import clingo
@@ -35,6 +49,16 @@ from clingo import ast
 
 from kb.errors import InputError
 from kb.files import atomic_write_text
+from kb.limits import (
+    MAX_BODY_LITERALS,
+    MAX_RULE_CHARS,
+    MAX_RULE_FILE_BYTES,
+    MAX_RULE_INTEGER,
+    MAX_RULE_VARIABLES,
+    MAX_RULES,
+    MAX_TEXT_LITERALS,
+    TIME_LIMIT_S,
+)
 from kb.types import COLORS, SHAPES, SIZES, Rule, block_comment_end
 
 # Body predicates of the vocabulary (CONTRACT section 2), by name and arity.
@@ -113,8 +137,19 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
 
     if "\x00" in text:  # clingo reads C strings: the rest of the text would silently vanish
         raise fail(text[:text.index("\x00")].count("\n") + 1, "a NUL character is not allowed in rule text")
-    _scan_directives(text, fail)
+    deadline = time.perf_counter() + TIME_LIMIT_S
+    # An integer out of range is reported after the checks of form (clingo's parser wraps it around
+    # without a word, and nothing here grounds before the report), so a rule that is wrong in form
+    # as well hears about its form first.
+    out_of_range = _scan(text, fail)
     statements = _parse(text, fail)
+    literals = 0
+    for node in statements:
+        if node.ast_type == ast.ASTType.Rule:
+            literals += len(node.body)
+            if literals > MAX_TEXT_LITERALS:
+                raise fail(node.location.begin.line, f"more than {MAX_TEXT_LITERALS} body literals in one text: "
+                                                     f"at most {MAX_TEXT_LITERALS} (all rules together)")
     lines = text.split("\n")  # clingo counts lines by '\n' only
     raw = text.encode("utf-8")
     starts = _line_starts(raw)
@@ -133,8 +168,11 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
         if kind != ast.ASTType.Rule:
             what = _STATEMENTS.get(kind, str(kind))
             raise fail(line, f"{what} is not allowed in rule files: only rules of the form {_RULE_FORM}")
-        step_term = _check_rule(node, lambda message, n=node: fail(n.location.begin.line, message))
+        if time.perf_counter() > deadline:
+            raise fail(line, f"checking the rules took longer than the time limit ({TIME_LIMIT_S:g} s)")
         rule_text = _slice(raw, starts, node.location)
+        _check_size(node, rule_text, lambda message, n=node: fail(n.location.begin.line, message))
+        step_term = _check_rule(node, lambda message, n=node: fail(n.location.begin.line, message))
         comments: tuple[str, ...] = ()
         if line not in comment_owner:
             comment_owner.add(line)
@@ -147,8 +185,12 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
                           _reads_step(node, step_term))
         rules.append(rule)
         shapes.append(shape)
+    if out_of_range is not None:
+        raise fail(*out_of_range)
     if rules:
         _check_safety(text, fail)
+        if time.perf_counter() > deadline:
+            raise fail(None, f"checking the rules took longer than the time limit ({TIME_LIMIT_S:g} s)")
     for rule, shape in zip(rules, shapes):
         _VALIDATED[rule.text] = shape
     return rules
@@ -168,26 +210,139 @@ def rule_shape(rule: Rule) -> RuleShape:
 
 
 def validate_rules(rules: Iterable[Rule]) -> tuple[Rule, ...]:
-    """Check every rule (vocabulary, form, safety); return them as a tuple, duplicates dropped."""
+    """Check every rule (vocabulary, form, safety, at most ``MAX_RULES``); return them as a tuple,
+    duplicates dropped."""
     seen: dict[str, Rule] = {}
     for rule in rules:
         if not isinstance(rule, Rule):
             raise TypeError(f"expected kb.types.Rule, got {type(rule).__name__}")
+        if rule.text not in seen and len(seen) == MAX_RULES:
+            raise InputError(rule.origin or "rules", f"rule {rule.text}",
+                             f"more than {MAX_RULES} rules: a knowledge base holds at most {MAX_RULES}")
         rule_shape(rule)
         seen.setdefault(rule.text, rule)
     return tuple(seen.values())
 
 
-def load_rule_file(path: str | Path) -> list[Rule]:
-    """Read a rule file; errors name the file and the line."""
-    path = Path(path)
+def read_rule_text(path: str | Path) -> str:
+    """The text of a rule file: a regular file of at most ``MAX_RULE_FILE_BYTES``, UTF-8.
+
+    Anything else is refused with one ``InputError`` before a byte is read: a device such as
+    ``/dev/zero`` would never end, a FIFO would block until a writer comes, a directory is no file.
+    The null device (``/dev/null``) reads as an empty file, as everywhere.
+    """
+    source = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        info = os.stat(path)
     except FileNotFoundError:
-        raise InputError(str(path), "", "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(str(path), "", f"cannot read: {exc}") from None
+        raise InputError(source, "", "no such file") from None
+    except OSError as exc:
+        raise InputError(source, "", f"cannot read: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(info.st_mode):
+        if _is_null_device(info):
+            return ""  # --kb /dev/null: no rules, as it reads
+        kind = "a directory" if stat.S_ISDIR(info.st_mode) else "not a regular file"
+        raise InputError(source, "", f"{kind}: a rule file must be a regular file")
+    if info.st_size > MAX_RULE_FILE_BYTES:
+        raise InputError(source, "", f"{info.st_size} bytes: a rule file may hold at most "
+                                     f"{MAX_RULE_FILE_BYTES} bytes (1 MiB)")
+    try:
+        # O_NONBLOCK: should the path have become a FIFO since the stat, opening it does not wait
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as handle:
+            if not stat.S_ISREG(os.fstat(handle.fileno()).st_mode):
+                raise InputError(source, "", "not a regular file: a rule file must be a regular file")
+            raw = handle.read(MAX_RULE_FILE_BYTES + 1)
+    except OSError as exc:
+        raise InputError(source, "", f"cannot read: {exc.strerror or exc}") from None
+    if len(raw) > MAX_RULE_FILE_BYTES:
+        raise InputError(source, "", f"a rule file may hold at most {MAX_RULE_FILE_BYTES} bytes (1 MiB)")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise InputError(source, f"line {line}", f"not UTF-8 text (byte 0x{raw[exc.start]:02x}): "
+                                                 "a rule file must be UTF-8 (ASCII outside comments)") from None
+
+
+def _is_null_device(info: os.stat_result) -> bool:
+    if not stat.S_ISCHR(info.st_mode):
+        return False
+    try:
+        null = os.stat(os.devnull)
+    except OSError:
+        return False
+    return stat.S_ISCHR(null.st_mode) and info.st_rdev == null.st_rdev
+
+
+def load_rule_file(path: str | Path) -> list[Rule]:
+    """Read a rule file (:func:`read_rule_text`); errors name the file and the line."""
+    text = read_rule_text(path)
     return parse_rules(text, source=str(path), origin=str(path))
+
+
+def ground_estimate(rule: Rule, blocks: int, steps: int) -> int:
+    """About how many ground instances ``rule`` has at one time step, for ``blocks`` blocks and
+    ``steps`` steps grounded so far (an upper estimate of clingo's work, not an exact count).
+
+    The head's step is fixed (the rules part binds it to the step being grounded). Each positive
+    body atom in turn (the one that adds the fewest bindings first, as clingo orders a body)
+    multiplies by the values its unbound variables can take: ``block/1`` the blocks, ``loc/1``
+    one more, ``step/1`` the steps, a static such as ``block_color(B,C)`` the blocks (one value
+    per block), ``smaller/2`` its three pairs, ``holds(on(B,L),J)`` the blocks times the
+    locations (times the steps when ``J`` is unbound); an equation ``V = term`` binds ``V``.
+    """
+    atoms, equations, head_step = _bindings(rule_shape(rule).text)
+    bound = {head_step}
+    total = 1
+
+    def settle() -> None:
+        changed = True
+        while changed:
+            changed = False
+            for var, needs in equations:
+                if var not in bound and needs <= bound:
+                    bound.add(var)
+                    changed = True
+
+    def factor(atom: tuple[str, tuple[str | None, ...]]) -> int:
+        name, args = atom
+        free = [a is not None and a not in bound for a in args]
+        if name == "block":
+            return blocks if free[0] else 1
+        if name == "loc":
+            return blocks + 1 if free[0] else 1
+        if name == "step":
+            return steps if free[0] else 1
+        if name == "smaller":
+            return 3 if any(free) else 1
+        if name == "holds":
+            per_step = (blocks if free[0] else 1) * (blocks + 1 if free[1] else 1)
+            return per_step * (steps if free[2] else 1)
+        return blocks if free[0] else 1  # a static: one value per block
+
+    settle()
+    remaining = list(atoms)
+    while remaining:
+        best = min(remaining, key=factor)
+        total *= max(1, factor(best))
+        bound.update(a for a in best[1] if a is not None)
+        remaining.remove(best)
+        settle()
+    return total
+
+
+def names_apart(rules: Iterable[Rule]) -> tuple[frozenset[str], bool]:
+    """What in ``rules`` can tell two blocks with the same attributes apart: the constants the rules
+    name (a block among them is told apart from every other), and whether a rule orders terms that
+    may be blocks (``X < Y``: then any two blocks are told apart by their names)."""
+    names: set[str] = set()
+    orders = False
+    for rule in rules:
+        constants, ordered = _name_use(rule_shape(rule).text)
+        names |= constants
+        orders = orders or ordered
+    return frozenset(names), orders
 
 
 def format_rules(rules: Iterable[Rule], header: Iterable[str] = ()) -> str:
@@ -211,40 +366,98 @@ def save_rule_file(path: str | Path, rules: Iterable[Rule], header: Iterable[str
 # --- the checks -------------------------------------------------------------------------------
 
 
-def _scan_directives(text: str, fail) -> None:
-    """Refuse any ``#`` outside strings and comments, before clingo parses (and includes) anything."""
-    i, n, line = 0, len(text), 1
-    while i < n:
-        ch = text[i]
-        if ch == "\n":
-            line += 1
-        elif ch == "%":
+# What the lexical scan stops at: comments, strings, '#', a statement's end, a number (not inside
+# a name such as b12 or X1), and any character outside printable ASCII, tab, newline and return.
+_SCAN_RE = re.compile(r"""%|"|#|\.|(?<![A-Za-z0-9_'])[0-9]+|[^\t\n\r\x20-\x7e]""")
+_STRING_RE = re.compile(r'"(?:[^"\\]|\\.)*"', re.DOTALL)
+_STRING_BAD_RE = re.compile(r"[^\t\n\r\x20-\x7e]")
+_SIGNIFICANT_RE = re.compile(r"\S")
+
+
+def _scan(text: str, fail) -> tuple[int, str] | None:
+    """Lexical checks before clingo sees the text (``kb.limits``): no ``#`` outside strings and
+    comments (clingo's parser would already open an ``#include``-d file); ASCII outside comments
+    (clingo's logger cannot report a non-ASCII character: a crash in C); no integer beyond
+    ``MAX_RULE_INTEGER``; at most ``MAX_RULES`` statements, each of at most ``MAX_RULE_CHARS``
+    characters without its comments (a longer one can nest terms deeply enough to crash clingo).
+    Returns the first integer out of range, as (line, message), for the caller to report."""
+    n = len(text)
+    out_of_range: tuple[int, str] | None = None
+    pos = 0
+    statements = 0
+    start: int | None = None  # where the current statement begins (its first character)
+    skipped = 0  # comment characters inside the current statement
+
+    def line_at(index: int) -> int:
+        return text.count("\n", 0, index) + 1
+
+    def check_length(index: int) -> None:
+        if start is not None and index - start - skipped > MAX_RULE_CHARS:
+            raise fail(line_at(start), f"a rule longer than {MAX_RULE_CHARS} characters is not allowed")
+
+    while True:
+        if start is None:
+            first = _SIGNIFICANT_RE.search(text, pos)
+            if first is None:
+                return out_of_range
+            if text[first.start()] != "%":
+                start, skipped = first.start(), 0
+        match = _SCAN_RE.search(text, pos)
+        if match is None:
+            check_length(n)
+            return out_of_range
+        i, token = match.start(), match.group()
+        check_length(i)
+        if token == "%":
             if text.startswith("%*", i):
                 end = block_comment_end(text, i)
                 if end < 0:
-                    raise fail(line, "unterminated block comment %* ... *%")
-                line += text.count("\n", i, end)
-                i = end
-                continue
-            end = text.find("\n", i)
-            i = n if end < 0 else end
-            continue
-        elif ch == '"':
-            j = i + 1
-            while j < n and text[j] != '"':
-                if text[j] == "\\":
-                    j += 1
-                elif text[j] == "\n":
-                    line += 1
-                j += 1
-            i = j + 1
-            continue
-        elif ch == "#":
-            word = re.match(r"#([A-Za-z_]*)", text[i:])
+                    raise fail(line_at(i), "unterminated block comment %* ... *%")
+            else:
+                end = text.find("\n", i)
+                end = n if end < 0 else end
+            if start is not None:
+                skipped += end - i
+            pos = end
+        elif token == '"':
+            string = _STRING_RE.match(text, i)
+            end = string.end() if string else n  # unterminated: clingo reports it
+            bad = _STRING_BAD_RE.search(text, i, end)
+            if bad:
+                raise fail(line_at(bad.start()), _character_message(bad.group()))
+            pos = end
+        elif token == "#":
+            word = re.match(r"#([A-Za-z_]*)", text[i:i + 64])
             name = "#" + (word.group(1) if word else "")
-            raise fail(line, f"{name} is not allowed in rule files: only rules of the form {_RULE_FORM} "
-                             "(no directives, aggregates or scripts)")
-        i += 1
+            raise fail(line_at(i), f"{name} is not allowed in rule files: only rules of the form {_RULE_FORM} "
+                                   "(no directives, aggregates or scripts)")
+        elif token == ".":
+            if text.startswith("..", i):  # an interval a..b: refused later, with its name
+                pos = i + 2
+                continue
+            statements += 1
+            if statements > MAX_RULES:
+                raise fail(line_at(i), f"more than {MAX_RULES} rules in one text: at most {MAX_RULES} are allowed")
+            start = None
+            pos = i + 1
+        elif token[0].isdigit():
+            too_long = len(token.lstrip("0")) > len(str(MAX_RULE_INTEGER))
+            if out_of_range is None and (too_long or int(token) > MAX_RULE_INTEGER):
+                shown = token if len(token) <= 24 else f"{token[:20]}... ({len(token)} digits)"
+                message = (f"the integer {shown} is out of range: integers in rules lie in "
+                           f"-{MAX_RULE_INTEGER}..{MAX_RULE_INTEGER} (steps; no plan is longer)")
+                out_of_range = (line_at(i), message)
+            pos = match.end()
+        else:
+            raise fail(line_at(i), _character_message(token))
+
+
+def _character_message(char: str) -> str:
+    code = f"U+{ord(char):04X}"
+    if ord(char) < 0x20 or ord(char) == 0x7F:
+        return f"the control character {code} is not allowed in rule text"
+    return (f"the non-ASCII character {code} is not allowed in rule text outside comments "
+            "(constants and names are ASCII)")
 
 
 def _reread(text: str) -> str | None:
@@ -282,6 +495,21 @@ def _first_error(messages: list[str], fallback: str) -> tuple[int | None, str]:
                 return int(match.group(1)), first[match.end():]
             return None, first
     return None, fallback
+
+
+# A variable as clingo reads one (outside strings): a word that starts with a capital letter.
+_VARIABLE_RE = re.compile(r"(?<![A-Za-z0-9_'])_*[A-Z][A-Za-z0-9_']*")
+_STRINGS_RE = re.compile(r'"(?:[^"\\]|\\.)*"')
+
+
+def _check_size(node: ast.AST, text: str, fail) -> None:
+    """At most ``MAX_BODY_LITERALS`` body literals and ``MAX_RULE_VARIABLES`` variables (kb.limits).
+    The variables are counted in the rule's text (a walk over clingo's AST costs far more)."""
+    if len(node.body) > MAX_BODY_LITERALS:
+        raise fail(f"a rule body of {len(node.body)} literals is not allowed: at most {MAX_BODY_LITERALS}")
+    count = len(set(_VARIABLE_RE.findall(_STRINGS_RE.sub('""', text))))
+    if count > MAX_RULE_VARIABLES:
+        raise fail(f"a rule with {count} variables is not allowed: at most {MAX_RULE_VARIABLES}")
 
 
 def _check_rule(node: ast.AST, fail) -> str:
@@ -445,6 +673,97 @@ def _check_safety(text: str, fail) -> None:
                            "positive body atom, e.g. block(X), loc(Y), step(I)") from None
         line, message = _first_error(messages, str(exc))
         raise fail(line, message) from None
+
+
+# --- what grounding and symmetry need to know about a rule ------------------------------------
+
+
+def _atom_args(symbol: ast.AST) -> tuple[str | None, ...]:
+    """The argument positions of a body atom: a variable's name, or None (a constant or a term
+    that binds nothing). ``holds(on(B,L),J)`` gives ``(B, L, J)``."""
+    args = list(symbol.arguments)
+    if symbol.name == "holds":
+        fluent = args[0]
+        args = [*fluent.arguments, args[1]]
+    return tuple(a.name if a.ast_type == ast.ASTType.Variable else None for a in args)
+
+
+@cache
+def _bindings(text: str) -> tuple[tuple[tuple[str, tuple[str | None, ...]], ...],
+                                  tuple[tuple[str, frozenset[str]], ...], str]:
+    """(positive body atoms with their argument variables, equations ``V = term`` as (V, variables
+    of term), the head's step variable) of a validated rule."""
+    (node,) = _rule_nodes(text)
+    head_step = str(node.head.atom.symbol.argument.arguments[1])
+    atoms: list[tuple[str, tuple[str | None, ...]]] = []
+    equations: list[tuple[str, frozenset[str]]] = []
+    for literal in node.body:
+        atom = literal.atom
+        if literal.sign != ast.Sign.NoSign:
+            continue
+        if atom.ast_type == ast.ASTType.SymbolicAtom:
+            atoms.append((atom.symbol.name, _atom_args(atom.symbol)))
+        elif atom.ast_type == ast.ASTType.Comparison and len(atom.guards) == 1 \
+                and atom.guards[0].comparison == ast.ComparisonOperator.Equal:
+            left, right = atom.term, atom.guards[0].term
+            for one, other in ((left, right), (right, left)):
+                if one.ast_type == ast.ASTType.Variable:
+                    equations.append((one.name, frozenset(_variables(other))))
+    return tuple(atoms), tuple(equations), head_step
+
+
+_ORDER_OPERATORS = frozenset({ast.ComparisonOperator.LessThan, ast.ComparisonOperator.LessEqual,
+                              ast.ComparisonOperator.GreaterThan, ast.ComparisonOperator.GreaterEqual})
+
+
+@cache
+def _name_use(text: str) -> tuple[frozenset[str], bool]:
+    """(the symbolic constants of a validated rule, whether it orders a term that may be a block)."""
+    (node,) = _rule_nodes(text)
+    constants = frozenset(re.findall(r"(?<![A-Za-z0-9_'\"])[a-z][A-Za-z0-9_']*", text))
+    head = node.head.atom.symbol.argument
+    steps = {str(head.arguments[1])}  # the variables that only ever hold steps
+    for literal in node.body:
+        atom = literal.atom
+        if atom.ast_type == ast.ASTType.SymbolicAtom and atom.symbol.name in ("step", "holds"):
+            last = atom.symbol.arguments[-1]
+            if last.ast_type == ast.ASTType.Variable:
+                steps.add(last.name)
+    orders = False
+    for literal in node.body:
+        atom = literal.atom
+        if atom.ast_type != ast.ASTType.Comparison:
+            continue
+        sides = [atom.term, *(g.term for g in atom.guards)]
+        if not any(g.comparison in _ORDER_OPERATORS for g in atom.guards):
+            continue
+        for side in sides:
+            if not (_variables(side) <= steps and not _has_symbolic_constant(side)):
+                orders = True
+    return constants, orders
+
+
+def _has_symbolic_constant(node: ast.AST) -> bool:
+    stack = [node]
+    while stack:
+        current = stack.pop()
+        if current.ast_type == ast.ASTType.SymbolicTerm and current.symbol.type != clingo.SymbolType.Number:
+            return True
+        if current.ast_type == ast.ASTType.Function:
+            return True
+        for key in current.child_keys:
+            child = getattr(current, key)
+            if isinstance(child, ast.AST):
+                stack.append(child)
+            elif child is not None:
+                stack.extend(c for c in child if isinstance(c, ast.AST))
+    return False
+
+
+def _rule_nodes(text: str) -> list[ast.AST]:
+    statements: list[ast.AST] = []
+    ast.parse_string(text, statements.append, logger=lambda code, message: None)
+    return [s for s in statements if s.ast_type == ast.ASTType.Rule]
 
 
 # --- text positions ---------------------------------------------------------------------------

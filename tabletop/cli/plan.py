@@ -57,6 +57,10 @@ def _horizon(text: str) -> int:
         _usage_error(f"--max-horizon: {text!r} is not an integer")
     if value < 0:
         _usage_error(f"--max-horizon: {value} is not >= 0")
+    from kb.limits import MAX_HORIZON  # constants only
+
+    if value > MAX_HORIZON:
+        _usage_error(f"--max-horizon: {value} is more than {MAX_HORIZON}, the longest plan the planner looks for")
     return value
 
 
@@ -126,17 +130,25 @@ def parse_args(argv: Sequence[str]) -> PlanArgs:
 def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (),
                  max_horizon: int | None = None) -> dict:
     """Load, plan, and answer as ``tabletop plan --json`` prints it."""
+    from kb.errors import InputError
     from kb.knowledge_base import KnowledgeBase
     from tabletop.scenario import load_scene, locate_scene
 
-    scene = load_scene(locate_scene(scenario))
+    scene_path = locate_scene(scenario)
+    scene = load_scene(scene_path)
     rules = list(scene.known_rules)
     if kb_files:
         from kb.rules import load_rule_file  # only with rule files (import cost: docs/performance.md)
 
         for path in kb_files:
             rules.extend(load_rule_file(path))
-    result = KnowledgeBase(scene.blocks, rules).plan(scene.initial, scene.goal, max_horizon=max_horizon)
+    try:
+        knowledge = KnowledgeBase(scene.blocks, rules)
+    except InputError as exc:  # a rule set the KB refuses (kb.limits): a scenario's rules are named by its file
+        if exc.source == "known":
+            raise InputError(scene_path, f"rules.known: {exc.where}", exc.message) from None
+        raise
+    result = knowledge.plan(scene.initial, scene.goal, max_horizon=max_horizon)
     # reachable: true (a plan), false (the KB proves there is none), null (none found within a bound
     # that is no proof: a --max-horizon cap, or rules that read the state or the step)
     reachable = True if result.reachable else (False if result.complete else None)
