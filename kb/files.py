@@ -32,6 +32,10 @@ def _umask() -> int:
 def _named(exc: OSError, path: Path, *temps: str, always: bool = False) -> OSError:
     """``exc`` naming ``path``, the file being written, rather than a temporary name (or none)."""
     if always or exc.filename is None or exc.filename in temps:
+        if exc.strerror is None:  # OSError("a message"): no errno to keep, only the text
+            import errno
+
+            return OSError(errno.EIO, str(exc) or type(exc).__name__, str(path))
         exc.filename = str(path)
         exc.filename2 = None
     return exc

@@ -274,7 +274,11 @@ def _rules(raw: Any, source: str, fail) -> tuple[tuple[Rule, ...], tuple[Rule, .
             raise fail(f"rules.{key}", "must be a list of strings")
         rules: list[Rule] = []
         if items:
+            from kb.limits import MAX_RULES
             from kb.rules import parse_rules  # imports a scene without rules skips (docs/performance.md)
+
+            if len(items) > MAX_RULES:  # before parsing: each entry is a text of its own
+                raise fail(f"rules.{key}", f"{len(items)} entries: at most {MAX_RULES} rules (docs/limits.md)")
         for i, text in enumerate(items):
             rules.extend(parse_rules(text, source=source, where=f"rules.{key}[{i}]", origin=key))
         out.append(tuple(rules))

@@ -217,3 +217,14 @@ def test_a_grid_too_large_is_refused_before_its_product_is_made(tmp_path):
     path = suite(tmp_path, f'scenarios = ["seed-triangle"]\nseeds = 1\n[grid.trainer_params]\n{axes}')
     error = api_refused(load_suite, str(path))
     assert error.where == "grid" and "more than 1000 conditions" in error.message
+
+
+# --- issue 17, item 5: 10,000 entries in a scenario's known rules ----------------------------------
+def test_ten_thousand_known_rule_entries_are_refused_before_they_are_parsed(tmp_path):
+    from kb.limits import MAX_RULES
+
+    rule = '"-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I)."'
+    path = scenario(tmp_path, "[rules]\nknown = [" + ", ".join([rule] * 10_000) + "]\n",
+                    text=SEED.split("[rules]")[0])
+    line = refused(["plan", str(path)])
+    assert "rules.known" in line and str(MAX_RULES) in line
