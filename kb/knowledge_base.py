@@ -64,7 +64,7 @@ from kb.types import (
     Goal,
     Rule,
     State,
-    placement_error,
+    check_state,
 )
 
 if TYPE_CHECKING:
@@ -262,12 +262,7 @@ class KnowledgeBase:
     def _check_state(self, state: State) -> None:
         if not isinstance(state, State):
             raise TypeError(f"expected kb.types.State, got {type(state).__name__}")
-        mapping = state.as_dict()
-        if len(mapping) != len(state.on) or set(mapping) != set(self._names):
-            raise ValueError(f"state {state} does not place exactly the blocks {', '.join(self._names)}")
-        fault = placement_error(mapping)
-        if fault is not None:
-            raise ValueError(f"state {state}: {fault[0]}: {fault[1]}")
+        check_state(state, self._names)  # the one state check (kb.types), as the simulator's
 
     def _check_action(self, action: Action) -> None:
         if action.block not in self._names:

@@ -18,11 +18,10 @@ from pathlib import Path
 
 from kb.errors import InputError
 from kb.files import atomic_path, write_synced
-from kb.types import Action, State
+from kb.types import Action, State, put_error
 from tabletop.recording import Recording
 from tabletop.scenario import Scene
 from tabletop.sim.params import MAX_JITTER, physics_params
-from tabletop.sim.task import check_action
 
 TRACE_FILE = "trace.json"
 
@@ -42,10 +41,9 @@ def execute(scene: Scene, actions: list[Action], *, seed: int = 0, jitter: float
         raise InputError("--jitter", "", f"must lie in [0, {MAX_JITTER}] metres, got {jitter}")
     everything_clear = State.all_on_table(scene.block_names)
     for i, action in enumerate(actions):  # names and self-puts, before any physics runs
-        try:
-            check_action(scene, everything_clear, action)
-        except ValueError as exc:
-            raise InputError("--actions", f"action {i + 1}", str(exc)) from None
+        reason = put_error(everything_clear, action)
+        if reason is not None:
+            raise InputError("--actions", f"action {i + 1}", reason)
     recording = telemetry is not None and telemetry.enabled
     frame = None
     if recording:
@@ -61,10 +59,10 @@ def execute(scene: Scene, actions: list[Action], *, seed: int = 0, jitter: float
     for i, action in enumerate(actions):
         if recording:
             telemetry.set_time(step=i)
-        try:
-            outcome = sim.execute(action)
-        except ValueError as exc:
-            raise InputError("--actions", f"action {i + 1}", f"{exc} (state: {sim.state})") from None
+        reason = put_error(sim.state, action)  # blocked where physics left the blocks
+        if reason is not None:
+            raise InputError("--actions", f"action {i + 1}", f"{reason} (state: {sim.state})")
+        outcome = sim.execute(action)
         if recording:
             telemetry.log_poses({**outcome.poses, "gripper": sim.gripper_pose()}, force=True)
             if not outcome.succeeded:

@@ -27,6 +27,7 @@ from kb.types import (
     Rule,
     State,
     placement_error,
+    put_error,
 )
 from tabletop.tomlfiles import bundled, locate, read_toml, resolve
 
@@ -313,10 +314,9 @@ def _check_plan_executable(plan: tuple[Action, ...], state: State, fail) -> None
     """The first plan must be executable as the robot believes the world works (clear blocks)."""
     for i, action in enumerate(plan):
         where = f"run.first_plan[{i}]"
-        if not state.is_clear(action.block):
-            raise fail(where, f"{action}: {action.block} has a block on it at that step")
-        if not state.is_clear(action.target):
-            raise fail(where, f"{action}: {action.target} has a block on it at that step")
+        reason = put_error(state, action)  # the gripper's own check (kb.types), at that step
+        if reason is not None:
+            raise fail(where, f"{reason} at that step")
         if state.location(action.block) == action.target:
             raise fail(where, f"{action}: {action.block} is already on {action.target}")
         state = state.apply(action)
