@@ -14,6 +14,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from kb.errors import toml_value
+
 TABLE = "table"
 
 COLORS: tuple[str, ...] = ("red", "blue", "green", "yellow", "orange", "purple", "white", "black")
@@ -161,7 +163,7 @@ def placement_error(mapping: Mapping[str, str]) -> tuple[str, str] | None:
     carried: dict[str, str] = {}
     for block, loc in mapping.items():
         if loc != TABLE and loc not in mapping:
-            return block, f"{loc!r} is neither {TABLE!r} nor a block"
+            return block, f"{toml_value(loc)} is neither \"{TABLE}\" nor a block"
         if loc == block:
             return block, "a block cannot rest on itself"
         if loc != TABLE:

@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from kb.errors import InputError
+from kb.errors import InputError, toml_value
 
 DEFAULT_SETTLE_CAP_S = 2.0
 MAX_JITTER = 0.05
@@ -42,7 +42,7 @@ def physics_params(params: dict[str, Any] | None, source: str = "<scenario>") ->
             return None
         value = raw[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InputError(source, f"physics.{key}", f"must be a number, got {value!r}")
+            raise InputError(source, f"physics.{key}", f"must be a number, got {toml_value(value)}")
         ok = (value >= low if low_inclusive else value > low) and value <= high
         if not ok:
             bound = "[" if low_inclusive else "("
@@ -53,6 +53,6 @@ def physics_params(params: dict[str, Any] | None, source: str = "<scenario>") ->
     cap = number("settle_cap_s", 0.0, MAX_SETTLE_CAP_S, False)
     early = raw.get("early_settle", True)
     if not isinstance(early, bool):
-        raise InputError(source, "physics.early_settle", f"must be true or false, got {early!r}")
+        raise InputError(source, "physics.early_settle", f"must be true or false, got {toml_value(early)}")
     return PhysicsParams(jitter=0.0 if jitter is None else jitter,
                          settle_cap_s=DEFAULT_SETTLE_CAP_S if cap is None else cap, early_settle=early)

@@ -20,7 +20,7 @@ from kb.types import (
 
 @pytest.mark.parametrize("mapping, fault", [
     ({"a": TABLE, "b": "a"}, None),
-    ({"a": "c"}, ("a", "'c' is neither 'table' nor a block")),
+    ({"a": "c"}, ("a", '"c" is neither "table" nor a block')),
     ({"a": "a"}, ("a", "a block cannot rest on itself")),
     ({"a": TABLE, "b": "a", "c": "a"}, ("c", "a already carries b")),
     ({"a": "b", "b": "a", "c": TABLE}, ("a", "cyclic: a, b never reach the table")),
