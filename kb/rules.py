@@ -39,7 +39,7 @@ import os
 import re
 import stat
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -633,20 +633,22 @@ def _reads_step(node: ast.AST, step_term: str) -> bool:
     return False
 
 
-def _variables(node: ast.AST) -> set[str]:
-    found: set[str] = set()
+def _nodes(node: ast.AST) -> Iterator[ast.AST]:
+    """Every node of a clingo AST below ``node`` (itself included), depth first."""
     stack = [node]
     while stack:
         current = stack.pop()
-        if current.ast_type == ast.ASTType.Variable:
-            found.add(current.name)
+        yield current
         for key in current.child_keys:
             child = getattr(current, key)
             if isinstance(child, ast.AST):
                 stack.append(child)
             elif child is not None:
                 stack.extend(c for c in child if isinstance(c, ast.AST))
-    return found
+
+
+def _variables(node: ast.AST) -> set[str]:
+    return {n.name for n in _nodes(node) if n.ast_type == ast.ASTType.Variable}
 
 
 def _check_safety(text: str, fail) -> None:
@@ -744,20 +746,8 @@ def _name_use(text: str) -> tuple[frozenset[str], bool]:
 
 
 def _has_symbolic_constant(node: ast.AST) -> bool:
-    stack = [node]
-    while stack:
-        current = stack.pop()
-        if current.ast_type == ast.ASTType.SymbolicTerm and current.symbol.type != clingo.SymbolType.Number:
-            return True
-        if current.ast_type == ast.ASTType.Function:
-            return True
-        for key in current.child_keys:
-            child = getattr(current, key)
-            if isinstance(child, ast.AST):
-                stack.append(child)
-            elif child is not None:
-                stack.extend(c for c in child if isinstance(c, ast.AST))
-    return False
+    return any((n.ast_type == ast.ASTType.SymbolicTerm and n.symbol.type != clingo.SymbolType.Number)
+               or n.ast_type == ast.ASTType.Function for n in _nodes(node))
 
 
 def _rule_nodes(text: str) -> list[ast.AST]:
