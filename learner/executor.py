@@ -1,9 +1,9 @@
 """Moved to ``learner.transitions`` (``Executor`` is now ``TransitionSource``); kept for one release."""
 
+import importlib
 import warnings
 
-from learner.transitions import *
-from learner.transitions import TransitionSource as Executor  # noqa: F401
-
-warnings.warn("learner.executor moved to learner.transitions (Executor is TransitionSource)", DeprecationWarning,
-              stacklevel=2)
+_new = importlib.import_module("learner.transitions")
+globals().update({k: v for k, v in vars(_new).items() if not k.startswith("__")})
+Executor = _new.TransitionSource
+warnings.warn("learner.executor moved to learner.transitions (Executor is TransitionSource)", DeprecationWarning, stacklevel=2)

@@ -91,7 +91,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
 
     loop = ClosedLoop(scene, make_env=make_env, known_rules=scene.known_rules, config=config,
                       rng=np.random.default_rng(loop_seed),
-                      make_feedback=make_feedback, combiner=settings.combiner, observer=observer)
+                      make_feedback=make_feedback, combiner=settings.combiner(), observer=observer)
     result = loop.run()
 
     precision, recall, f1 = score_rules(list(scene.known_rules) + result.learned_rules, scene, truth)

@@ -1,7 +1,24 @@
 """Moved to ``tabletop.bench.executors`` (the sweep pool); this path is kept for one release."""
 
+import importlib
 import warnings
 
-from tabletop.bench.executors import *
-
+# every name of the new module, the private ones too (``import *`` would keep only its __all__)
+globals().update({k: v for k, v in vars(importlib.import_module("tabletop.bench.executors")).items() if not k.startswith("__")})
 warnings.warn("tabletop.executors moved to tabletop.bench.executors", DeprecationWarning, stacklevel=2)
+
+
+def run_options(spec, rerun):
+    """Old: the ``RunOptions`` of one run of a sweep; now ``RunSpec.options(rerun)``."""
+    return spec.options(rerun)
+
+
+def what_ran(spec):
+    """Old: what a run would have had, for its failed record; now ``RunSettings.what_ran()``."""
+    from tabletop.scenario import load_scene
+    from tabletop.settings import resolve
+
+    try:
+        return resolve(load_scene(spec.scenario_path), spec.options("off")).what_ran()
+    except Exception:  # noqa: BLE001 - as before: the record then keeps the condition's own values
+        return {}

@@ -16,6 +16,7 @@ live here (learning's are ``learner.config``'s, re-exported).
 
 from __future__ import annotations
 
+import copy
 import json
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
@@ -121,11 +122,18 @@ class RunSettings:
     options: RunOptions
     config: LearningConfig
     physics: Mapping[str, Any]        # the simulator's keyword arguments (jitter, settle_cap_s, early_settle)
-    combiner: Any                     # a feedback.Combiner, fresh per run is not needed: combiners keep no state
+    combiner_spec: Any                # a feedback.Combiner as resolved; a run takes a copy (``combiner()``):
+                                      # combiners keep state across episodes (Adaptive's agreement counts)
     trainer: str | None               # the preset of the trainer that takes part (None: none, or it is not heard)
     trainer_params: Any = None        # its feedback.TrainerParams (None without a heard trainer)
     trainer_knows: tuple[int, ...] = ()  # the hidden rules that trainer was told
     origins: Mapping[str, str] = field(default_factory=dict)
+    unheard: str | None = None        # who named a trainer that takes no part ("--trainer noisy", ...)
+    condition: str = ""               # everything that decides what runs besides scene and seed, as text
+
+    def combiner(self) -> Any:
+        """A fresh copy of the resolved combiner for one run."""
+        return copy.deepcopy(self.combiner_spec)
 
     @property
     def seed(self) -> int:
@@ -157,15 +165,6 @@ class RunSettings:
         """``{"physics": mode, "trainer": preset or None}`` as ``summary.json`` reports them."""
         return {"physics": self.config.physics, "trainer": self.trainer}
 
-    @property
-    def condition(self) -> str:
-        """Everything that decides what runs besides scene and seed, as text (for the recording id)."""
-        heard = self.trainer is not None
-        return json.dumps({"learning": asdict(self.config), "physics": dict(self.physics),
-                           "combiner": repr(self.combiner),
-                           "trainer": repr(self.trainer_params) if heard else None,
-                           "probe_trials": self.probe_trials}, sort_keys=True, default=str)
-
     def recording_id(self) -> str:
         """Fixed by the scene, the seed and everything that decides what runs, as resolved, so a seed
         reproduces its recording and the conditions of one sweep never share an id."""
@@ -189,9 +188,16 @@ def resolve(scene: Scene, options: RunOptions) -> RunSettings:
                                                source=origins.get("trainer.knowledge", "trainer preset " + preset))
         except InputError as exc:
             raise _in_table(exc, _file(scene), "trainer") from None
-    return RunSettings(scenario=scene.name, options=options, config=config, physics=physics, combiner=combiner,
-                       trainer=preset if heard else None, trainer_params=trainer_params if heard else None,
-                       trainer_knows=knows if heard else (), origins=origins)
+    unheard = None
+    if trainer_params is not None and not heard and origins.get("trainer", DEFAULT) != DEFAULT:
+        unheard = f"{origins['trainer']} {preset}"
+    condition = json.dumps({"learning": asdict(config), "physics": dict(physics), "combiner": repr(combiner),
+                            "trainer": repr(trainer_params) if heard else None,
+                            "probe_trials": options.probe_trials}, sort_keys=True, default=str)
+    return RunSettings(scenario=scene.name, options=options, config=config, physics=physics,
+                       combiner_spec=combiner, trainer=preset if heard else None,
+                       trainer_params=trainer_params if heard else None, trainer_knows=knows if heard else (),
+                       origins=origins, unheard=unheard, condition=condition)
 
 
 def _check_choice(value: Any, allowed: tuple[str, ...], where: str) -> None:

@@ -14,12 +14,17 @@ from __future__ import annotations
 
 from typing import Any
 
-_RUNNER = ("BenchOptions", "BenchOutcome", "bench", "run_bench")
+_SUBMODULES = ("runner", "executors", "suite", "results", "report")
 
 
 def __getattr__(name: str) -> Any:
-    if name in _RUNNER:
-        import importlib
+    """The names of the runner module (``bench``, ``run_bench``, ``BenchOptions``...), as the module
+    ``tabletop/bench.py`` of earlier releases had them."""
+    import importlib
 
-        return getattr(importlib.import_module("tabletop.bench.runner"), name)
+    if name in _SUBMODULES:  # `from package import submodule` asks here first
+        return importlib.import_module(f"{__name__}.{name}")
+    runner = importlib.import_module("tabletop.bench.runner")
+    if not name.startswith("__") and hasattr(runner, name):
+        return getattr(runner, name)
     raise AttributeError(f"module 'tabletop.bench' has no attribute {name!r}")

@@ -153,19 +153,22 @@ def _resolve_runs(specs: list[RunSpec], rerun: str) -> dict[str, RunSettings]:
     scenes: dict[str, Any] = {}
     resolved: dict[tuple[str, str], RunSettings] = {}
     out: dict[str, RunSettings] = {}
-    unheard: dict[str, Any] = {}  # condition name -> the condition whose trainer takes no part
+    unheard: dict[str, str] = {}  # condition name -> who named the trainer that takes no part
     for spec in specs:
         key = (spec.scenario_path, spec.condition.name)
         if key not in resolved:
-            scene = scenes.setdefault(spec.scenario_path, load_scene(spec.scenario_path))
-            resolved[key] = resolve(scene, spec.options(rerun))
-            if spec.condition.trainer is not None and resolved[key].trainer is None:
-                unheard[spec.condition.name] = spec.condition
+            if spec.scenario_path not in scenes:
+                scenes[spec.scenario_path] = load_scene(spec.scenario_path)
+            resolved[key] = resolve(scenes[spec.scenario_path], spec.options(rerun))
+            if resolved[key].unheard is not None:
+                condition = spec.condition
+                unheard.setdefault(condition.name, f"trainer {condition.trainer}" if condition.trainer
+                                   else resolved[key].unheard)
         out[spec.run_id] = resolved[key].with_run(seed=spec.seed)
-    for name, condition in unheard.items():  # a grid of combiners x trainers crosses env-only with trainers
-        print(f"warning: condition {name}: trainer {condition.trainer} takes no part: combiner "
-              f"{condition.combiner} ignores feedback, so its runs repeat those without a trainer",
-              file=sys.stderr)
+    combiners = {s.condition.name: s.condition.combiner for s in specs}
+    for name, who in unheard.items():  # a grid of combiners x trainers crosses env-only with trainers
+        print(f"warning: condition {name}: {who} takes no part: combiner {combiners[name]} ignores feedback, "
+              f"so its runs repeat those without a trainer", file=sys.stderr)
     return out
 
 

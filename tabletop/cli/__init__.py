@@ -12,10 +12,17 @@ from __future__ import annotations
 
 from typing import Any
 
+_SUBMODULES = ("commands", "plan", "exits")
+
 
 def __getattr__(name: str) -> Any:
-    if name in ("app", "main"):
-        import importlib
+    """The names of the typer app's module (``app``, ``main``, the commands), as the module
+    ``tabletop/cli.py`` of earlier releases had them."""
+    import importlib
 
-        return getattr(importlib.import_module("tabletop.cli.commands"), name)
+    if name in _SUBMODULES:  # `from package import submodule` asks here first
+        return importlib.import_module(f"{__name__}.{name}")
+    commands = importlib.import_module("tabletop.cli.commands")
+    if not name.startswith("__") and hasattr(commands, name):
+        return getattr(commands, name)
     raise AttributeError(f"module 'tabletop.cli' has no attribute {name!r}")

@@ -16,16 +16,12 @@ import stat
 import sys
 import tempfile
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import typer
 
 from kb.errors import InputError, SolveTimeout
 from tabletop.cli.exits import fail, flush_streams, handle_signals, interrupted, signalled, write_failed
 from tabletop.settings import MAX_PROBE_TRIALS, MAX_SEED  # the ranges of numbers: docs/limits.md
-
-if TYPE_CHECKING:
-    from tabletop.scenario import Scene
 
 # rich_markup_mode=None: help texts are plain (a "[space]" table name is no markup tag)
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -141,23 +137,6 @@ def _file_system(where: Path) -> str | None:
     return kind
 
 
-def _warn_unheard_trainer(trainer: str | None, combiner: str, scene: Scene) -> None:
-    """A trainer named (with --trainer, or by the scenario's ``[trainer] preset``) with a combiner
-    that ignores feedback takes no part: say so, once."""
-    from feedback.combiners import COMBINER_CLASSES
-
-    named = f"--trainer {trainer}"
-    if trainer is None:
-        preset = scene.params.get("trainer", {}).get("preset")
-        if not isinstance(preset, str) or preset.lower() == "none":
-            return
-        named = f"{scene.source}: trainer.preset {preset}"
-    cls = COMBINER_CLASSES.get(combiner)
-    if cls is not None and not cls.uses_feedback:
-        typer.echo(f"warning: {named} takes no part: --combiner {combiner} ignores feedback "
-                   f"(choose one that uses it, e.g. --combiner policy-shaping)", err=True)
-
-
 def _parse_params(items: list[str] | None, option: str) -> dict[str, str]:
     params: dict[str, str] = {}
     for item in items or []:
@@ -201,8 +180,9 @@ def run(
                          learn=learn, rerun=rerun, learner=learner, physics_budget=physics_budget)
     folder = _out(out)
     settings = resolve(scene, options)  # bad input exits here, with its one line, before anything is written
-    if settings.trainer is None:
-        _warn_unheard_trainer(trainer, combiner, scene)
+    if settings.unheard is not None:  # a trainer named (--trainer, or the scenario's [trainer] preset) unheard
+        typer.echo(f"warning: {settings.unheard} takes no part: --combiner {combiner} ignores feedback "
+                   f"(choose one that uses it, e.g. --combiner policy-shaping)", err=True)
     summary = run_to_dir(scene, folder, settings)
     _print_summary(summary, folder)
 

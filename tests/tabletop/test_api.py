@@ -41,22 +41,42 @@ def test_run_refuses_unknown_options_and_bad_values_before_running():
         tabletop.run("seed-triangle", physics="sometimes")
 
 
-@pytest.mark.parametrize(("old", "new", "name"), [
-    ("tabletop.executors", "tabletop.bench.executors", "LocalExecutor"),
-    ("tabletop.suite", "tabletop.bench.suite", "load_suite"),
-    ("tabletop.results", "tabletop.bench.results", "write_parquet"),
-    ("tabletop.report", "tabletop.bench.report", "summary_markdown"),
-    ("tabletop.plan_command", "tabletop.cli.plan", "plan_payload"),
-    ("tabletop.exits", "tabletop.cli.exits", "fail"),
-    ("tabletop.trace", "tabletop.execute", "execute_to_dir"),
-    ("tabletop.run", "tabletop.closed_loop", "run_scene"),
+@pytest.mark.parametrize(("old", "new", "names"), [
+    ("tabletop.executors", "tabletop.bench.executors", ("LocalExecutor", "RunTask", "RunTimeout", "_time_limit")),
+    ("tabletop.suite", "tabletop.bench.suite", ("load_suite", "DEFAULT_SEEDS", "MAX_RUN_TIMEOUT_S", "run_timeout")),
+    ("tabletop.results", "tabletop.bench.results", ("write_parquet", "JSON_COLUMNS", "SUMMARY_FIELDS")),
+    ("tabletop.report", "tabletop.bench.report", ("summary_markdown", "METRICS")),
+    ("tabletop.plan_command", "tabletop.cli.plan", ("plan_payload", "run")),
+    ("tabletop.exits", "tabletop.cli.exits", ("fail", "interrupted")),
+    ("tabletop.trace", "tabletop.execute", ("execute_to_dir", "execute")),
+    ("tabletop.run", "tabletop.closed_loop", ("run_scene", "run_to_dir", "RunOptions", "check_run")),
+    ("learner.executor", "learner.transitions", ("PhysicsBudget", "FeedbackHooks")),
+    ("tabletop.sim.executor", "tabletop.sim.physics_loop", ("replay", "SettleConfig")),
 ])
-def test_the_old_module_paths_still_import_and_say_where_things_moved(old, new, name):
+def test_the_old_module_paths_still_import_and_say_where_things_moved(old, new, names):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         module = importlib.reload(importlib.import_module(old))
-    assert getattr(module, name) is getattr(importlib.import_module(new), name)
+    for name in names:
+        assert getattr(module, name) is getattr(importlib.import_module(new), name), name
     assert any(issubclass(w.category, DeprecationWarning) and new in str(w.message) for w in caught)
+
+
+def test_the_names_that_were_renamed_or_folded_keep_their_old_spelling():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        from learner.executor import Executor
+        from tabletop.executors import run_options, what_ran
+        from tabletop.sim.executor import Executor as SimExecutor
+        from tabletop.trace import check_action
+    from learner.transitions import TransitionSource
+    from tabletop.bench.suite import load_suite
+    from tabletop.sim.physics_loop import PhysicsLoop
+
+    assert Executor is TransitionSource and SimExecutor is PhysicsLoop and callable(check_action)
+    (spec,) = load_suite("quick").with_seed_count(1).runs()[:1]
+    assert run_options(spec, "off") == spec.options("off")
+    assert what_ran(spec) == {"physics": "cached", "trainer": None}
 
 
 def test_the_old_package_names_load_lazily():

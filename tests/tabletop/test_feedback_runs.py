@@ -49,3 +49,18 @@ def test_feedback_is_seeded(seed_scene):
     for s in (a, b):
         s.pop("wall_time_s"), s.pop("probe_time_s")
     assert a == b
+
+
+def test_one_resolved_settings_gives_the_same_run_twice(seed_scene):
+    """A combiner keeps state across episodes (adaptive's agreement counts): each run takes its own copy,
+    so the settings (and the recording id made of them) are the same after a run as before it."""
+    from tabletop.settings import resolve
+
+    settings = resolve(seed_scene, RunOptions(seed=3, trainer="noisy", combiner="adaptive", rerun="off",
+                                              learning_params={"episodes": 60, "variations": 1}))
+    before, spec = settings.recording_id(), repr(settings.combiner_spec)
+    first, second = (run_scene(seed_scene, settings).summary for _ in range(2))
+    assert repr(settings.combiner_spec) == spec  # the runs learned with copies
+    timing = {"wall_time_s", "probe_time_s"}
+    assert {k: v for k, v in first.items() if k not in timing} == {k: v for k, v in second.items() if k not in timing}
+    assert settings.recording_id() == before and first["feedback_signals"] > 0
