@@ -236,9 +236,8 @@ class KnowledgeBase:
 
     def _install(self, rules: tuple[Rule, ...]) -> None:
         step_zero = None
-        if rules:
-            _check_grounding(len(self._names), rules)
         if rules:  # the domain alone has an answer set in every state _check_state accepts
+            _check_grounding(len(self._names), rules)
             step_zero = _StepZero(self._blocks, rules)
             if not step_zero.consistent(self._initial):
                 # name the rule whose addition first leaves the initial state without an answer set

@@ -115,7 +115,7 @@ def probe(scene: Scene, *, trials: int = 3, seed: int = 0) -> dict:
 def probe_to_dir(scene: Scene, out: Path, *, trials: int = 3, seed: int = 0) -> dict:
     """``probe`` and write ``out/truth.json`` atomically (temporary file, then rename): a failed write
     leaves no file, and the folder is removed again when this call made it (``kb.files.output_folder``)."""
-    truth = probe(scene, trials=trials, seed=seed)
-    with output_folder(Path(out), (TRUTH_FILE,)) as folder:
+    with output_folder(Path(out), (TRUTH_FILE,)) as folder:  # first: a busy folder is refused before the physics
+        truth = probe(scene, trials=trials, seed=seed)
         atomic_write_json(folder / TRUTH_FILE, truth)
     return truth

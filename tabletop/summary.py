@@ -4,7 +4,7 @@ Each field carries its column kind in ``results.parquet``, whether CONTRACT sect
 its meaning and, for the fields the sweep report compares, its title and statistic there. Derived
 from it: ``SUMMARY_FIELDS`` (the contract's fields, which a failed run's record has as null),
 ``SUMMARY_COLUMNS`` (the parquet kinds), ``METRICS`` (the report's columns) and the field table
-of ``docs/outputs.md`` (``python -m tabletop.summary`` prints it; a test keeps the page in step).
+of ``docs/loop.md`` (``python -m tabletop.summary`` prints it; a test keeps the page in step).
 
 Kinds: ``str``, ``int`` (int64), ``float`` (double), ``bool``, ``strs`` (list<string>), ``floats``
 (list<double>) and ``json`` (the value as JSON text: objects, lists of lists, irregular rows).
@@ -96,7 +96,7 @@ METRICS: tuple[tuple[str, str, str], ...] = tuple(
 
 
 def markdown_table() -> str:
-    """The field table of ``docs/outputs.md``."""
+    """The field table of ``docs/loop.md``."""
     lines = ["| field | kind | CONTRACT | meaning |", "| --- | --- | --- | --- |"]
     lines += [f"| `{f.name}` | {f.metadata['kind']} | {'yes' if f.metadata['contract'] else ''} | "
               f"{f.metadata['meaning']} |" for f in fields(RunSummary)]

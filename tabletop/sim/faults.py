@@ -3,7 +3,7 @@
 A put watches MuJoCo's warning counters (``mjWARN_BADQACC``, ``BADQVEL``,
 ``BADQPOS``, ``CONTACTFULL``, ...) and the state for NaNs after every chunk of
 physics steps; on the first sign of trouble it stops with a ``PhysicsFault``
-whose message names the warning. ``executor.PhysicsLoop.guarded`` then restores
+whose message names the warning. ``physics_loop.PhysicsLoop.guarded`` then restores
 the state from before the put, and the task reports a failed action with that
 reason in ``PutOutcome.fault``.
 

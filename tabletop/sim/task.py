@@ -45,8 +45,7 @@ from tabletop.sim.put import ScriptedPut
 
 
 def check_action(scene: Scene, state: State, action: Action) -> None:
-    """Old spelling of ``kb.types.check_put(state, action)`` (``scene`` is unused), kept while
-    ``tabletop.trace`` still imports it from here."""
+    """Old spelling of ``kb.types.check_put(state, action)`` (``scene`` is unused), kept for one release."""
     check_put(state, action)
 
 

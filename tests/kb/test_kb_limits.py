@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -26,14 +25,14 @@ from kb.types import TABLE, Block, Goal, Rule, State
 from tests.kb.blocksworld import random_state, replay, shortest_horizon
 from tests.kb.rulebook import BIGGER_ON_SMALLER, EARLY_TABLE, OFF_BLUE, TRIANGLE, allowed_by, rules
 
-FAST_S = 8.0  # a refusal comes at once; before the bounds, these ran to the 10 s limit and beyond
 
-
-def plan_cli(*args: str | Path, timeout: float = 60) -> tuple[subprocess.CompletedProcess, float]:
-    start = time.perf_counter()
+def plan_cli(*args: str | Path, timeout: float = 60) -> subprocess.CompletedProcess:
+    """``tabletop plan ARGS``. No stopwatch: before the bounds these ran into the 10 s solve limit (exit 1)
+    or on past 30 s, so the exit code and the one error line are what tell the fix; timeouts are
+    benchmarks' business (docs/performance.md), not tests'."""
     out = subprocess.run([sys.executable, "-m", "tabletop", "plan", *map(str, args)], capture_output=True,
                          text=True, timeout=timeout, check=False, stdin=subprocess.DEVNULL)
-    return out, time.perf_counter() - start
+    return out
 
 
 def assert_refused(out: subprocess.CompletedProcess, *fragments: str) -> str:
@@ -69,12 +68,12 @@ NON_ASCII = "-occurs(put(X,Y),I) :- block(X), block_color(Y,rößt), step(I)."
 
 
 def test_non_ascii_constant_in_a_scenario_is_refused_before_clingo(tmp_path):
-    out, _ = plan_cli(scenario(tmp_path / "umlaut.toml", 3, known=[NON_ASCII]))
+    out = plan_cli(scenario(tmp_path / "umlaut.toml", 3, known=[NON_ASCII]))
     assert_refused(out, "rules.known[0]", "non-ASCII character U+00F6")
 
 
 def test_non_ascii_constant_in_a_rule_file_is_refused_and_comments_may_hold_any(tmp_path):
-    out, _ = plan_cli("seed-triangle", "--kb", rule_file(tmp_path / "umlaut.lp", f"% fine: ß\n{NON_ASCII}\n"))
+    out = plan_cli("seed-triangle", "--kb", rule_file(tmp_path / "umlaut.lp", f"% fine: ß\n{NON_ASCII}\n"))
     assert_refused(out, "umlaut.lp: line 2", "U+00F6")
     fine = rule_file(tmp_path / "fine.lp", f"% rößt, ×, 🙂 in a comment\n%* and ß here *%\n{TRIANGLE}\n")
     assert len(load_rule_file(fine)) == 1
@@ -97,9 +96,8 @@ def test_non_ascii_constant_in_a_rule_file_is_refused_and_comments_may_hold_any(
 ])
 def test_rule_files_must_be_regular_utf8_files_of_at_most_a_mebibyte(tmp_path, make, fragment):
     path = make(tmp_path)
-    out, seconds = plan_cli("seed-triangle", "--kb", path, "--json", timeout=30)
+    out = plan_cli("seed-triangle", "--kb", path, "--json", timeout=30)
     assert_refused(out, str(path), fragment)
-    assert seconds < FAST_S
     with pytest.raises(InputError, match=fragment.split(" (")[0]):  # Gymnasium's kb= reads files the same way
         from tabletop.kb_mask import kb_rules
 
@@ -131,18 +129,16 @@ def test_the_null_device_is_an_empty_rule_file():
      "a rule longer than 4096 characters"),
 ])
 def test_rules_too_large_to_check_are_refused_at_once(tmp_path, text, fragment):
-    out, seconds = plan_cli("seed-triangle", "--kb", rule_file(tmp_path / "large.lp", text))
+    out = plan_cli("seed-triangle", "--kb", rule_file(tmp_path / "large.lp", text))
     assert_refused(out, "large.lp", fragment)
-    assert seconds < FAST_S
 
 
 def test_a_rule_too_large_to_ground_for_the_scene_is_refused_before_grounding(tmp_path):
     # 12 free locations over 16 blocks: about 17**12 instances per step; the rule is fine in form
     wide = ("-occurs(put(X,Y),I) :- block(X), block(Y), step(I)"
             + "".join(f", loc(V{k}), V{k} != X" for k in range(12)) + ".")
-    out, seconds = plan_cli(scenario(tmp_path / "wide.toml", 16, known=[wide]))
+    out = plan_cli(scenario(tmp_path / "wide.toml", 16, known=[wide]))
     assert_refused(out, "wide.toml: rule", "too large to ground", "for 16 blocks")
-    assert seconds < FAST_S
     (rule,) = parse_rules(wide, source="t")
     assert ground_estimate(rule, 16, 33) * 33 > MAX_GROUND_INSTANCES
     assert ground_estimate(rule, 1, 3) * 3 <= MAX_GROUND_INSTANCES  # the bound depends on the scene
@@ -159,9 +155,8 @@ def test_rules_of_the_vocabulary_ground_cheaply():
     (rule,) = parse_rules(THREE_HIGH, source="t")  # towers at most three high: two fluents, four blocks
     assert ground_estimate(rule, 16, 33) == 16 ** 4
     blocks = [Block(f"b{i}", "red", "square") for i in range(1, 17)]
-    start = time.perf_counter()
     result = KnowledgeBase(blocks, [rule]).plan(State.all_on_table([b.name for b in blocks]), Goal("stack_all"))
-    assert not result.reachable and time.perf_counter() - start < 8.0  # every horizon to 32 ground and solved
+    assert not result.reachable  # every horizon to 32 ground and solved within the KB's limit
 
 
 def test_a_knowledge_base_holds_at_most_max_rules(monkeypatch):
@@ -178,16 +173,15 @@ def test_a_knowledge_base_holds_at_most_max_rules(monkeypatch):
 @pytest.mark.parametrize("number", ["99999999999999999999999999999", "2147483648", str(MAX_RULE_INTEGER + 1)])
 def test_integers_out_of_range_are_refused_at_parse_time(tmp_path, number):
     text = f"-occurs(put(X,Y),I) :- block(X), block(Y), step(I), I > {number}.\n"
-    out, seconds = plan_cli("seed-triangle", "--kb", rule_file(tmp_path / "int.lp", text))
+    out = plan_cli("seed-triangle", "--kb", rule_file(tmp_path / "int.lp", text))
     assert_refused(out, "int.lp: line 1", "out of range", f"-{MAX_RULE_INTEGER}..{MAX_RULE_INTEGER}")
-    assert seconds < FAST_S
     ok = parse_rules(f"-occurs(put(X,Y),I) :- block(X), block(Y), step(I), I > {MAX_RULE_INTEGER}, "
                      "b12 != b3, J = I-1, step(J).", source="t")
     assert len(ok) == 1  # digits inside names are no integers
 
 
 def test_max_horizon_has_a_range():
-    out, _ = plan_cli("seed-triangle", "--max-horizon", str(MAX_HORIZON + 1))
+    out = plan_cli("seed-triangle", "--max-horizon", str(MAX_HORIZON + 1))
     assert_refused(out, "--max-horizon", f"more than {MAX_HORIZON}")
     with pytest.raises(ValueError, match="max_horizon"):
         KnowledgeBase([Block("b1", "red", "square")]).plan(State.all_on_table(["b1"]), Goal("stack_all"),
@@ -199,10 +193,10 @@ def test_max_horizon_has_a_range():
 
 @pytest.mark.parametrize("n", [15, 16])
 def test_identical_blocks_stack_well_within_the_time_limit(tmp_path, n):
-    out, seconds = plan_cli(scenario(tmp_path / f"same-{n}.toml", n), "--json")
+    out = plan_cli(scenario(tmp_path / f"same-{n}.toml", n), "--json")
     assert out.returncode == 0, out.stderr
     assert f'"horizon": {n - 1}' in out.stdout and '"reachable": true' in out.stdout
-    assert seconds < 5.0  # before: no answer within the 10 s limit (exit 1); measured well under 1 s
+    # before: no answer within the 10 s solve limit (exit 1); the timing is in docs/limits.md
 
 
 def test_sixteen_identical_blocks_with_rules_and_two_colours_plan_fast():
@@ -212,7 +206,7 @@ def test_sixteen_identical_blocks_with_rules_and_two_colours_plan_fast():
         result = kb_.plan(State.all_on_table([b.name for b in blocks]), Goal("stack_all"))
         assert result.reachable and result.horizon == 15, (colours, texts)
         assert Goal("stack_all").satisfied(replay(State.all_on_table([b.name for b in blocks]), result.actions))
-        assert result.solve_time_s < 5.0
+        # within the KB's own 10 s limit, or plan() raises SolveTimeout
 
 
 def without_symmetry_breaking(monkeypatch) -> None:

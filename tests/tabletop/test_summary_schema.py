@@ -7,7 +7,7 @@ from dataclasses import fields
 from pathlib import Path
 
 from tabletop.bench.report import METRICS
-from tabletop.bench.results import PARQUET_COLUMNS, failed_record
+from tabletop.bench.results import failed_record
 from tabletop.summary import SUMMARY_FIELDS, RunSummary, markdown_table
 
 ROOT = Path(__file__).parents[2]
@@ -22,11 +22,27 @@ def test_the_contract_fields_come_first_in_the_contracts_order():
     assert tuple(names[:len(CONTRACT_FIELDS)]) == CONTRACT_FIELDS == SUMMARY_FIELDS
 
 
-def test_every_summary_field_is_a_parquet_column_of_its_kind_and_metrics_are_fields():
-    columns = dict(PARQUET_COLUMNS)
-    for f in fields(RunSummary):
-        assert columns[f.name] == f.metadata["kind"]
-    assert {name for name, _, _ in METRICS} <= set(columns)
+def test_a_real_summary_fits_the_declared_kinds(tmp_path: Path):
+    """A run's summary.json written to results.parquet keeps the fixed schema: every value is of the kind
+    RunSummary declares for it (a mismatch would fall back to a JSON-text column with a warning)."""
+    import warnings
+
+    import pyarrow.parquet as pq
+
+    from tabletop.bench.results import ok_record, parquet_schema, write_parquet
+    from tabletop.bench.suite import suite_from_dict
+    from tabletop.closed_loop import RunOptions, run_scene
+    from tabletop.scenario import load_scene
+
+    suite = suite_from_dict({"name": "s", "scenarios": ["seed-triangle"], "seeds": 1}, "s.toml", base_dir=tmp_path)
+    (spec,) = suite.runs()
+    summary = run_scene(load_scene(spec.scenario_path),
+                        RunOptions(rerun="off", learning_params={"episodes": 30, "variations": 0})).summary
+    assert list(summary) == [f.name for f in fields(RunSummary)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        write_parquet([ok_record(spec, summary, "runs/x")], tmp_path / "r.parquet")
+    assert pq.read_schema(tmp_path / "r.parquet").equals(parquet_schema())
     assert [title for _, title, _ in METRICS][:3] == ["rule F1", "first plan ok", "final plan ok"]
 
 
