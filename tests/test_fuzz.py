@@ -4,9 +4,11 @@ Each case mutates a real input a few times (a line dropped, doubled or swapped, 
 hostile one, the text cut short, a non-ASCII or invalid byte, a directive, a deep nesting) and checks
 what a user would see:
 
-* the command (``tabletop plan``, in a subprocess, in an empty folder) exits 0 or 2;
+* the command (``tabletop plan``, or ``tabletop execute`` into an output folder, in a subprocess, in an
+  empty folder) exits 0 or 2;
 * on 2, stderr is exactly one ``error:`` line; never a Python traceback;
-* nothing is left in the folder but the input;
+* nothing is left in the folder but the input (and, when ``execute`` succeeded, its output folder holding
+  exactly ``trace.json``);
 * loading and resolving the same file in-process raises nothing but ``InputError``.
 
 The cases are fixed by their seed, so a failure names a reproducible input (it is printed).
@@ -35,7 +37,9 @@ HOSTILE = ("-1", "0", "99999999999999999999999999999", "1e309", "nan", "true", '
 RULE_HOSTILE = ("r\u00f6\u00dft", "99999999999999999999999999999", "#include \"x\".", "#script (python) x #end.",
                 "@f(X)", "not not", ":-", "((", "X" * 300, "block_color(Y," + "z" * 50 + ")", ". .",
                 ", ".join(f"block(V{i})" for i in range(300)), "&sum{X}", "#show.", "\x00")
-CASES_PER_KIND = {"scenario": 120, "rules": 70, "suite": 50}
+CASES_PER_KIND = {"scenario": 120, "rules": 70, "suite": 50, "execute": 16}
+ACTIONS = ("put(b1,b2)", "put(b2,b1)", "put(b3,b1)", "put(b1,table)", "put(b9,b1)", "put(b1,b1)", "put(B1,b2)",
+           "put(b1,b2", "", ";;", "put(b1,b2);put(b2,b1)", "put(\u00f6,b1)", "put(b1," + "x" * 300 + ")")
 TIMEOUT_S = 60
 
 
@@ -152,3 +156,27 @@ def test_a_mutated_suite_loads_or_is_refused_with_an_input_error(case: int, tmp_
     except InputError as exc:
         assert "\n" not in exc.line()
     assert {p.name for p in tmp_path.iterdir()} == {path.name}
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("case", cases("execute"))
+def test_a_mutated_scenario_and_actions_execute_or_are_refused_leaving_nothing(case: int, tmp_path: Path):
+    """The writing path: a refused ``execute`` leaves no output folder, a finished one exactly its trace."""
+    rng = random.Random(f"execute-{case}")
+    source = rng.choice(SCENARIOS)
+    path = tmp_path / "mutant.toml"
+    text = source.read_text(encoding="utf-8")
+    if rng.random() < 0.4:  # a valid input now and then, so the write itself is exercised
+        path.write_text(text, encoding="utf-8")
+        actions = rng.choice(("put(b1,b2)", "put(b2,b1)", "put(b3,b1)"))
+    else:
+        write_bytes(path, mutate(text, rng, HOSTILE) if rng.random() < 0.5 else text, rng)
+        actions = ";".join(rng.choice(ACTIONS) for _ in range(rng.randint(1, 3)))
+    what = f"case {case} (from {source.name}, actions {actions!r}): {path.read_bytes()[:2000]!r}"
+    proc = _tabletop(["execute", path.name, "--actions", actions, "--out", "out", "--rerun", "off"], tmp_path)
+    assert_clean_end(proc, tmp_path, {path.name, "out"}, what)
+    out = tmp_path / "out"
+    if proc.returncode == 0:
+        assert sorted(p.name for p in out.iterdir()) == ["trace.json"], what
+    else:
+        assert not out.exists(), what
