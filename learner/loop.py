@@ -55,6 +55,7 @@ class LoopResult:
     episodes: int = 0
     feedback_signals: int = 0
     episode_rewards: list[float] = field(default_factory=list)
+    episode_goals: list[bool | None] = field(default_factory=list)  # None: a plug-in learner did not say
     utility_rows: list[tuple[str, float]] = field(default_factory=list)
     rounds: int = 0
     plans: list[list[str]] = field(default_factory=list)
@@ -113,6 +114,7 @@ class ClosedLoop:
         self._feedback: dict[Signature, FeedbackHooks] = {}
         self._episode = 0
         self._rewards: list[float] = []
+        self._goals: list[bool | None] = []
         self._faults: list[str] = []
         self._sources: list[TransitionSource] = []
         self._unproven = False  # the last planning ended without a proof (timeout or incomplete bound)
@@ -205,6 +207,7 @@ class ClosedLoop:
                                     n_blocks=len(blocks), combiner=self.combiner, human=human,
                                     on_episode=self._on_episode, **extra)
             self._sources.append(source)
+            self._goals.extend(getattr(policy, "episode_goals", None) or [None] * policy.episodes)
             table.add_policy(policy.q, blocks, per_state=self.relational)
             first = self._episode - policy.episodes
             self.observer.log_series("learning/curves/reward", range(first, self._episode),
@@ -385,6 +388,7 @@ class ClosedLoop:
         result.episodes = self._episode
         result.feedback_signals = sum(int(h.trainer.signals_given) for h in self._feedback.values())
         result.episode_rewards = list(self._rewards)
+        result.episode_goals = list(self._goals)
         result.utility_rows = self.utility.rows()
         result.faults = self._faults + [f for ex in self._sources for f in ex.faults]
         return result

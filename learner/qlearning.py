@@ -33,6 +33,7 @@ class Policy:
 
     q: dict[State, dict[Action, float]] = field(default_factory=lambda: defaultdict(dict))
     episode_rewards: list[float] = field(default_factory=list)
+    episode_goals: list[bool] = field(default_factory=list)  # whether each episode ended in the goal
     episodes: int = 0
 
     def value(self, state: State, action: Action) -> float:
@@ -150,6 +151,7 @@ def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]
             source.end_episode()
             combiner.end_episode()
             policy.episode_rewards.append(total)
+            policy.episode_goals.append(goal.satisfied(state))
             policy.episodes += 1
             if on_episode is not None:
                 on_episode(episode, total)

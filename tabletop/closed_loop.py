@@ -117,6 +117,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
         # comparable across seeds; the variations after it differ from seed to seed
         learning_curve=downsample(result.episode_rewards[:config.episodes], 50),
         learning_curve_episodes=min(config.episodes, len(result.episode_rewards)),
+        episodes_to_goal=episodes_to_goal(result.episode_goals[:config.episodes]),
         utility_table=[[label, value] for label, value in result.utility_rows[:12]],
     ).as_dict()
     return RunResult(summary, result.learned_rules, result)
@@ -166,6 +167,22 @@ def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings) -> RunResu
             write_synced(summary_tmp, json.dumps(result.summary, indent=2) + "\n")
             rec.commit()
     return result
+
+
+GOAL_WINDOW = 10  # episodes in a row that must all reach the goal for it to count as reached reliably
+
+
+def episodes_to_goal(goals: list[bool | None], window: int = GOAL_WINDOW) -> int | None:
+    """The first episode (1-based) from which the goal was reached in ``window`` episodes in a row;
+    None when that never happened, or when the learner did not say which episodes reached it."""
+    run = 0
+    for i, reached in enumerate(goals):
+        if reached is None:
+            return None
+        run = run + 1 if reached else 0
+        if run == window:
+            return i - window + 2
+    return None
 
 
 def downsample(values: list[float], points: int) -> list[float]:

@@ -66,7 +66,9 @@ class RunSummary:
     physics_budget: int = _field("int", "MuJoCo puts learning could spend (0: no limit)")
     physics_budget_reached: bool = _field("bool", "learning stopped at the budget")
     predicted_puts: int = _field("int", "puts the relational outcome model settled without physics")
-    trials_to_rules: int | None = _field("int", "physics trials until the rules first scored the final F1")
+    trials_to_rules: int | None = _field("int", "physics trials until the rules first scored the final F1; null: "
+                                                "never (the report averages over the runs that got there)",
+                                         metric=(9, "trials to rules", "mean"))
     rounds: int = _field("int", "learn-revise-replan rounds")
     faults: list[str] = _field("strs", "physics faults caught and recorded")
     plans: list[dict[str, Any]] = _field("json", "every plan executed, with its outcome")
@@ -76,6 +78,9 @@ class RunSummary:
     learning_curve: list[float] = _field("floats", "reward per episode on the scenario's own scene "
                                                    "(at most 50 chunk means)")
     learning_curve_episodes: int = _field("int", "episodes behind `learning_curve`")
+    episodes_to_goal: int | None = _field("int", "on the scenario's own scene, the first episode from which the "
+                                                 "goal was reached 10 episodes in a row; null: never",
+                                          metric=(10, "episodes to goal", "mean"))
     utility_table: list[list[Any]] = _field("json", "the 12 most negative rows of Algorithm 1's table")
 
     def as_dict(self) -> dict[str, Any]:

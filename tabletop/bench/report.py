@@ -123,7 +123,8 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
     lines = [f"# Benchmark `{suite}`", "",
              (f"{len(records)} of {planned} planned runs recorded: {ok} ok, {len(records) - ok} failed. "
               "Values are means (rates for plan success) with 95% intervals in brackets: Student-t for means, "
-              "Wilson for rates; over the runs with status ok."), ""]
+              "Wilson for rates; over the runs with status ok (trials to rules and episodes to goal: over "
+              "those that got there)."), ""]
     header = ["scenario", "condition", "runs ok"] + [title for _, title, _ in METRICS]
     lines += _table(header, [[scenario, condition, f"{_ok(rs)}/{len(rs)}", *_cells(rs)]
                              for (scenario, condition), rs in groups(records).items()])
@@ -157,6 +158,15 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     lines = ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"]
     lines += ["| " + " | ".join(row) + " |" for row in rows]
     return lines
+
+
+BAR_PLOTS: tuple[tuple[str, str, str], ...] = (
+    ("rule_f1", "rule F1", "mean"), ("physics_trials", "physics trials", "mean"),
+    ("final_plan_succeeded", "final plan success rate", "rate"),
+    # what a robot's owner pays: trials until the rules, blocks dropped, episodes until the goal holds
+    ("trials_to_rules", "physics trials to the rules", "mean"), ("physics_failures", "physics failures", "mean"),
+    ("episodes_to_goal", "episodes until the goal is reached reliably", "mean"),
+)
 
 
 def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
@@ -202,8 +212,7 @@ def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
         written.append(_save(fig, folder / f"learning_curve_{_slug(scenario)}.png"))
         plt.close(fig)
 
-    for field, title, kind in (("rule_f1", "rule F1", "mean"), ("physics_trials", "physics trials", "mean"),
-                               ("final_plan_succeeded", "final plan success rate", "rate")):
+    for field, title, kind in BAR_PLOTS:
         fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(scenarios) * max(1, len(conditions)) / 3), 4), dpi=100)
         width = 0.8 / max(1, len(conditions))
         for j, condition in enumerate(conditions):

@@ -60,3 +60,13 @@ def test_the_docs_table_is_the_schemas():
     found = re.search(r"<!-- summary-fields[^>]*-->\n(.*?)<!-- /summary-fields -->", page, re.DOTALL)
     assert found, "docs/loop.md lost its generated summary table"
     assert found.group(1) == markdown_table(), "regenerate it with: python -m tabletop.summary"
+
+
+def test_episodes_to_goal_is_the_first_of_ten_goal_episodes_in_a_row():
+    from tabletop.closed_loop import episodes_to_goal
+
+    assert episodes_to_goal([False] * 3 + [True] * 10) == 4
+    assert episodes_to_goal([True] * 9 + [False] + [True] * 10) == 11
+    assert episodes_to_goal([True] * 9) is None
+    assert episodes_to_goal([True] * 5 + [None] + [True] * 10) is None  # a learner that did not say
+    assert episodes_to_goal([True] * 4, window=2) == 1
