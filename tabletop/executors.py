@@ -1,11 +1,8 @@
 """Moved to ``tabletop.bench.executors`` (the sweep pool); this path is kept for one release."""
 
-import importlib
-import warnings
+from tabletop.shims import moved
 
-# every name of the new module, the private ones too (``import *`` would keep only its __all__)
-globals().update({k: v for k, v in vars(importlib.import_module("tabletop.bench.executors")).items() if not k.startswith("__")})
-warnings.warn("tabletop.executors moved to tabletop.bench.executors", DeprecationWarning, stacklevel=2)
+moved(globals(), __name__, "tabletop.bench.executors")
 
 
 def run_options(spec, rerun):

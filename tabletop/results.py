@@ -1,8 +1,5 @@
 """Moved to ``tabletop.bench.results`` (results.jsonl and results.parquet); this path is kept for one release."""
 
-import importlib
-import warnings
+from tabletop.shims import moved
 
-# every name of the new module, the private ones too (``import *`` would keep only its __all__)
-globals().update({k: v for k, v in vars(importlib.import_module("tabletop.bench.results")).items() if not k.startswith("__")})
-warnings.warn("tabletop.results moved to tabletop.bench.results", DeprecationWarning, stacklevel=2)
+moved(globals(), __name__, "tabletop.bench.results")

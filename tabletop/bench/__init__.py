@@ -12,19 +12,7 @@ works; the names load on first use, so importing a submodule stays cheap.
 
 from __future__ import annotations
 
-from typing import Any
+from tabletop.shims import forward
 
-_SUBMODULES = ("runner", "executors", "suite", "results", "report")
-
-
-def __getattr__(name: str) -> Any:
-    """The names of the runner module (``bench``, ``run_bench``, ``BenchOptions``...), as the module
-    ``tabletop/bench.py`` of earlier releases had them."""
-    import importlib
-
-    if name in _SUBMODULES:  # `from package import submodule` asks here first
-        return importlib.import_module(f"{__name__}.{name}")
-    runner = importlib.import_module("tabletop.bench.runner")
-    if not name.startswith("__") and hasattr(runner, name):
-        return getattr(runner, name)
-    raise AttributeError(f"module 'tabletop.bench' has no attribute {name!r}")
+# the names of the module ``tabletop/bench.py`` of earlier releases, from ``tabletop.bench.runner``
+__getattr__ = forward(__name__, "tabletop.bench.runner", ("runner", "executors", "suite", "results", "report"))

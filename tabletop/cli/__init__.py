@@ -10,19 +10,7 @@ the names load on first use, so ``tabletop plan`` never imports typer.
 
 from __future__ import annotations
 
-from typing import Any
+from tabletop.shims import forward
 
-_SUBMODULES = ("commands", "plan", "exits")
-
-
-def __getattr__(name: str) -> Any:
-    """The names of the typer app's module (``app``, ``main``, the commands), as the module
-    ``tabletop/cli.py`` of earlier releases had them."""
-    import importlib
-
-    if name in _SUBMODULES:  # `from package import submodule` asks here first
-        return importlib.import_module(f"{__name__}.{name}")
-    commands = importlib.import_module("tabletop.cli.commands")
-    if not name.startswith("__") and hasattr(commands, name):
-        return getattr(commands, name)
-    raise AttributeError(f"module 'tabletop.cli' has no attribute {name!r}")
+# the names of the module ``tabletop/cli.py`` of earlier releases, from ``tabletop.cli.commands``
+__getattr__ = forward(__name__, "tabletop.cli.commands", ("commands", "plan", "exits"))
