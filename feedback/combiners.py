@@ -24,6 +24,16 @@ Sources:
   reliability of human and environmental feedback online; the ``adaptive`` combiner
   weighs H by how often its sign has agreed with the environment's reward.
 
+The weight of H: H lies in [-1, 1], the environment's rewards in [-100, 100]. Reward shaping,
+Q-augmentation, action biasing and ``adaptive`` take ``beta`` relative to the reward magnitude by
+default (``beta_relative = true``: H enters as ``beta * 100 * H``), so that the trainer can move a
+decision; ``beta_relative = false`` is Knox & Stone's absolute form. Control sharing's ``beta`` is a
+probability and policy shaping has none.
+
+Exploration: ``action_probabilities`` takes an optional ``explore`` distribution for its epsilon
+part (uniform when absent); the relational learner passes its explorer's choice there, so policy
+shaping's feedback labels weigh exploratory puts too (Griffith et al. multiply the whole policy).
+
 Combiners are small mutable objects (their annealed weight and agreement counts
 change during a run); their parameters are dataclass fields with defaults.
 """
@@ -72,6 +82,7 @@ class Combiner:
     """False only for ``env-only``: the learner may skip the trainer entirely."""
 
     episodes: int = field(default=0, init=False)
+    reward_scale: float = field(default=1.0, init=False)
 
     def target_reward(self, env_reward: float, h: float) -> float:
         """The reward in the Q-learning target."""
@@ -82,18 +93,25 @@ class Combiner:
         (q,) = _aligned(q)
         return q
 
-    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float) -> Array:
+    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float,
+                             explore: Array | None = None) -> Array:
         """The behaviour policy over the legal actions (arrays aligned with them)."""
         q, h, delta = _aligned(q, h, delta)
-        return epsilon_greedy(q, epsilon)
+        return epsilon_greedy(q, epsilon, explore)
 
     def observe(self, env_reward: float, h: float, had_feedback: bool) -> None:
         """Called once per physics-executed learning step with the step's env reward and H(s, a)."""
 
-    def start_learning(self) -> None:
+    def start_learning(self, reward_scale: float = 1.0) -> None:
         """Called when a Q-learning run starts (one per scene and round): the annealing schedule
         restarts with it, as the exploration schedule does. What a combiner learned about the
-        trainer (``adaptive``'s agreement counts) is kept: it is the same trainer."""
+        trainer (``adaptive``'s agreement counts) is kept: it is the same trainer.
+
+        ``reward_scale`` is the magnitude of the environment's rewards (the learner passes
+        ``learner.protocol.REWARD_SCALE``, 100): a relative ``beta`` is measured in it."""
+        if not reward_scale > 0:
+            raise ValueError(f"reward_scale must be > 0, got {reward_scale}")
+        self.reward_scale = reward_scale
         self.episodes = 0
 
     def end_episode(self) -> None:
@@ -130,9 +148,10 @@ class HumanOnly(Combiner):
     def target_reward(self, env_reward: float, h: float) -> float:
         return h
 
-    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float) -> Array:
+    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float,
+                             explore: Array | None = None) -> Array:
         q, h, delta = _aligned(q, h, delta)
-        return epsilon_greedy(h, epsilon)
+        return epsilon_greedy(h, epsilon, explore)
 
 
 @dataclass
@@ -160,39 +179,64 @@ class _Annealed(Combiner):
 
 
 @dataclass
-class RewardShaping(_Annealed):
+class _Weighted(_Annealed):
+    """An annealed combiner that adds ``beta`` H to a reward or a value.
+
+    H lies in [-1, 1] and the environment's rewards are +-100 (goal, failure): an absolute
+    ``beta = 1`` makes the trainer a tie-breaker. By default ``beta`` is therefore relative to the
+    reward magnitude: H enters as ``beta_now * reward_scale * H``, so ``beta = 1`` weighs a
+    trainer's "no" like a failure and its "yes" like the goal. ``beta_relative = false`` keeps
+    Knox & Stone's absolute form (``beta_now * H``).
+    """
+
+    beta_relative: bool = True
+    """Measure ``beta`` in units of the environment's reward magnitude (true) or absolutely (false)."""
+
+    @property
+    def h_weight(self) -> float:
+        """The factor H is multiplied by now: annealed beta, in reward units when relative."""
+        return self.beta_now * (self.reward_scale if self.beta_relative else 1.0)
+
+    def describe(self) -> dict[str, object]:
+        return {**super().describe(), "h_weight": self.h_weight}
+
+
+@dataclass
+class RewardShaping(_Weighted):
     """Knox & Stone 2010/2012 reward shaping: the target uses R + beta H; acting is epsilon-greedy on Q."""
 
     name: ClassVar[str] = "reward-shaping"
 
     def target_reward(self, env_reward: float, h: float) -> float:
-        return env_reward + self.beta_now * h
+        return env_reward + self.h_weight * h
 
 
 @dataclass
-class QAugmentation(_Annealed):
+class QAugmentation(_Weighted):
     """Knox & Stone 2012 Q-augmentation: Q + beta H both in the target's max and in action choice."""
 
     name: ClassVar[str] = "q-augmentation"
 
     def bootstrap_values(self, q: Array, h: Array) -> Array:
         q, h = _aligned(q, h)
-        return q + self.beta_now * h
+        return q + self.h_weight * h
 
-    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float) -> Array:
+    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float,
+                             explore: Array | None = None) -> Array:
         q, h, delta = _aligned(q, h, delta)
-        return epsilon_greedy(q + self.beta_now * h, epsilon)
+        return epsilon_greedy(q + self.h_weight * h, epsilon, explore)
 
 
 @dataclass
-class ActionBiasing(_Annealed):
+class ActionBiasing(_Weighted):
     """Knox & Stone 2012 action biasing: Q + beta H in action choice only; Q learns from R alone."""
 
     name: ClassVar[str] = "action-biasing"
 
-    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float) -> Array:
+    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float,
+                             explore: Array | None = None) -> Array:
         q, h, delta = _aligned(q, h, delta)
-        return epsilon_greedy(q + self.beta_now * h, epsilon)
+        return epsilon_greedy(q + self.h_weight * h, epsilon, explore)
 
 
 @dataclass
@@ -212,9 +256,10 @@ class ControlSharing(_Annealed):
         if self.beta > 1.0:
             raise ParamError("beta", f"is a probability here and must lie in [0, 1], got {self.beta}")
 
-    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float) -> Array:
+    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float,
+                             explore: Array | None = None) -> Array:
         q, h, delta = _aligned(q, h, delta)
-        q_policy = epsilon_greedy(q, epsilon)
+        q_policy = epsilon_greedy(q, epsilon, explore)
         if not (np.any(h != 0) or np.any(delta != 0)):
             return q_policy
         beta = self.beta_now
@@ -246,10 +291,11 @@ class PolicyShaping(Combiner):
         if self.temperature <= 0:
             raise ParamError("temperature", f"must be > 0, got {self.temperature}")
 
-    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float) -> Array:
+    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float,
+                             explore: Array | None = None) -> Array:
         q, h, delta = _aligned(q, h, delta)
         if self.q_policy == "epsilon-greedy":
-            q_policy = epsilon_greedy(q, epsilon)
+            q_policy = epsilon_greedy(q, epsilon, explore)
         else:
             q_policy = boltzmann(q, self.temperature)
         combined = q_policy * feedback_optimality(delta, self.consistency)
@@ -258,7 +304,7 @@ class PolicyShaping(Combiner):
 
 
 @dataclass
-class Adaptive(_Annealed):
+class Adaptive(_Weighted):
     """Action biasing whose weight is learned: how often H's sign has agreed with the environment.
 
     Each physics-executed step (the learner does not call ``observe`` for replays from
@@ -268,7 +314,7 @@ class Adaptive(_Annealed):
     prior the agreement rate is ``a = (agreements + prior) / (comparisons + 2 prior)``;
     the weight of H is ``w = max(0, 2a - 1)`` (agreement above chance; a trainer that
     is right half the time or less gets no say), or ``a`` itself when
-    ``chance_corrected`` is false. Acting is epsilon-greedy on ``Q + beta_now * w * H``;
+    ``chance_corrected`` is false. Acting is epsilon-greedy on ``Q + h_weight * w * H``;
     Q learns from R alone, so a bad trainer can slow learning but not corrupt Q.
     In the spirit of Sridharan 2011's online estimate of the relative reliability of
     human and environmental feedback.
@@ -309,9 +355,10 @@ class Adaptive(_Annealed):
         self.comparisons += 1
         self.agreements += int((h > 0) == (env > 0))
 
-    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float) -> Array:
+    def action_probabilities(self, q: Array, h: Array, delta: Array, epsilon: float,
+                             explore: Array | None = None) -> Array:
         q, h, delta = _aligned(q, h, delta)
-        return epsilon_greedy(q + self.beta_now * self.weight * h, epsilon)
+        return epsilon_greedy(q + self.h_weight * self.weight * h, epsilon, explore)
 
     def describe(self) -> dict[str, object]:
         return {**super().describe(), "agreements": self.agreements, "comparisons": self.comparisons,

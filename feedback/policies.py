@@ -26,12 +26,17 @@ def greedy(values: np.ndarray) -> np.ndarray:
     return mask / mask.sum()
 
 
-def epsilon_greedy(values: np.ndarray, epsilon: float) -> np.ndarray:
-    """With probability ``epsilon`` a uniformly random action, else a best one."""
+def epsilon_greedy(values: np.ndarray, epsilon: float, explore: np.ndarray | None = None) -> np.ndarray:
+    """With probability ``epsilon`` an exploratory action, else a best one.
+
+    The exploratory action is uniformly random, or drawn from ``explore`` (a probability vector
+    aligned with ``values``: the relational learner's explorer says where exploring is worth it).
+    """
     if not 0.0 <= epsilon <= 1.0:
         raise ValueError(f"epsilon must lie in [0, 1], got {epsilon}")
-    n = len(values)
-    return epsilon / n + (1.0 - epsilon) * greedy(values)
+    if explore is None:
+        return epsilon / len(values) + (1.0 - epsilon) * greedy(values)
+    return epsilon * np.asarray(explore, dtype=float) + (1.0 - epsilon) * greedy(values)
 
 
 def boltzmann(values: np.ndarray, temperature: float) -> np.ndarray:

@@ -7,9 +7,16 @@ lean to one sign (bias), it may get the sign wrong (consistency), and its signal
 arrives some steps late, when the learner can only spread it over the recent
 steps (TAMER's credit assignment, Knox & Stone 2009).
 
-Randomness: exactly five uniforms are drawn per observed step, whatever happens,
+Advice before the act (``advise``): before a put runs, the trainer may say "no" to it, when it
+believes the put will fail (``foresee``: what physics alone does and the hidden rules it knows)
+and, with ``1 - advice_consistency``, wrongly. A veto is a signal the robot heeds: the put is
+not made, and the learner folds the "no" into its human model like any -1.
+
+Randomness: exactly six uniforms are drawn per observed step, whatever happens,
 so two trainers with the same seed but different parameters see the same random
-numbers on the same steps (common random numbers for paired comparisons).
+numbers on the same steps (common random numbers for paired comparisons). Advice
+draws two per put it is asked about, from its own stream (spawned from the
+trainer's generator, which that leaves untouched), and only when ``advice > 0``.
 """
 
 from __future__ import annotations
@@ -35,7 +42,8 @@ from kb.types import Action, Goal, State
 __all__ = ["ALIASES", "DEFAULT_PRESET", "PRESETS", "ParamError", "Trainer", "TrainerParams",
            "make_trainer_params"]
 
-_DRAWS_PER_STEP = 5  # attention, myopia, bias, consistency, delay
+_DRAWS_PER_STEP = 6  # attention, myopia, equal, bias, consistency, delay
+_PROGRESS = ("closer", "farther")  # the judgments about progress alone, which "equal" may drop
 
 
 @dataclass(frozen=True)
@@ -56,18 +64,24 @@ class Trainer:
 
     ``distance(state)`` is the optimal number of puts from ``state`` to the goal under
     the true dynamics (``None`` when unreachable); ``forbidden(action, state)`` says a
-    hidden rule the trainer knows (``params.knowledge``) forbids the put. Both are
-    built by the caller; without them the trainer judges outcomes only.
+    hidden rule the trainer knows (``params.knowledge``) forbids the put; ``foresee(action,
+    state)`` says the trainer believes the put will fail (physics it knows, or a known rule),
+    for its advice. All are built by the caller; without them the trainer judges outcomes
+    only and gives no advice.
     """
 
     def __init__(self, params: TrainerParams, goal: Goal, rng: np.random.Generator,
                  distance: Callable[[State], int | None] | None = None,
-                 forbidden: Callable[[Action, State], bool] | None = None) -> None:
+                 forbidden: Callable[[Action, State], bool] | None = None,
+                 foresee: Callable[[Action, State], bool] | None = None) -> None:
         self.params = params
         self.goal = goal
         self._rng = rng
+        self._advice_rng = rng.spawn(1)[0]
         self._distance = distance
         self._forbidden = forbidden
+        self._foresee = foresee
+        self.vetoes = 0  # puts the trainer said "no" to before they were made
         self._recent: deque[Transition] = deque(maxlen=params.credit_window)
         self._pending: list[_Pending] = []
         self._position = 0  # observed steps in the current episode
@@ -87,7 +101,7 @@ class Trainer:
 
     def observe(self, transition: Transition) -> list[FeedbackEvent]:
         """Watch one executed put; return the events delivered during it (possibly about earlier steps)."""
-        u_attend, u_myopic, u_bias, u_consistent, u_delay = self._rng.random(_DRAWS_PER_STEP)
+        u_attend, u_myopic, u_equal, u_bias, u_consistent, u_delay = self._rng.random(_DRAWS_PER_STEP)
         params = self.params
         attending = u_attend < params.probability_at(self.observed)
         self.observed += 1
@@ -97,6 +111,8 @@ class Trainer:
         if attending:
             judgment = judge(transition, myopic=u_myopic < params.myopia, goal=self.goal,
                              distance=self._distance, forbidden=self._forbidden)
+            if judgment.reason in _PROGRESS and u_equal < params.equal:
+                judgment = Judgment(0, "equal")  # no preference: one put's progress is too small to press for
             signal = self._decide(judgment, u_bias, u_consistent)
             if signal is not None:
                 sign, biased = signal
@@ -105,6 +121,29 @@ class Trainer:
                 self._pending.append(_Pending(position, position + delay, transition.step, sign,
                                               judgment.sign, judgment.reason, biased))
         return self._deliver(lambda pending: pending.due <= position)
+
+    def advise(self, step: int, state: State, action: Action) -> FeedbackEvent | None:
+        """Before ``action`` is made in ``state``: the trainer's "no" (a -1 event for the put), or None.
+
+        With probability ``advice`` (times the attention fatigue leaves) the trainer speaks up; it
+        is right with probability ``advice_consistency`` (always, about a put a rule it knows
+        forbids, when ``certain_of_knowledge``): right is a "no" to a put it believes will fail and
+        silence about one it believes will succeed.
+        """
+        params = self.params
+        if params.advice <= 0 or self._foresee is None:
+            return None
+        u_attend, u_right = self._advice_rng.random(2)
+        if u_attend >= params.advice * params.attention_at(self.observed):
+            return None
+        doomed = self._foresee(action, state)
+        certain = params.certain_of_knowledge and self._forbidden is not None and self._forbidden(action, state)
+        if doomed != (certain or u_right < params.advice_consistency):
+            return None  # a doomed put it rightly stops is the case doomed == right
+        self.vetoes += 1
+        self._signals.append(Signal(step=step, delivered_step=step, delay=0, sign=-1, correct=-1 if doomed else 0,
+                                    reason="advice", biased=False))
+        return FeedbackEvent(delivered_step=step, step=step, state=state, action=action, value=-1.0)
 
     def end_episode(self) -> list[FeedbackEvent]:
         """Deliver every pending signal now, at the episode's last step, and start afresh."""

@@ -89,6 +89,25 @@ class TrainerParams:
     put failed / the goal holds) and not the progress towards the goal: B-Pref's
     myopic teacher (Lee et al. 2021). 1 is a fully myopic trainer."""
 
+    equal: float = 0.0
+    """Probability, per step judged only by its progress (closer to the goal or farther), that
+    the trainer sees no difference worth a press and stays silent: B-Pref's "equal" teacher
+    (Lee et al. 2021), which states no preference when two segments' returns are close,
+    calibrated per step (one put's progress is the small difference; a failure or the goal is not)."""
+
+    advice: float = 0.0
+    """Advice before the act: probability that the trainer, watching the robot about to make a
+    put, speaks up about it (before fatigue, which tires advice as it tires feedback). A person
+    standing at the table says "no" to a put it believes will fail: what physics alone does
+    (it has watched blocks before) and the hidden rules it knows. The robot then does not make
+    that put; a vetoed put runs no physics and is never evidence for rule induction, but the
+    learner's human model takes the "no" as a -1 label (``docs/feedback.md``, "Advice before the act")."""
+
+    advice_consistency: float = 1.0
+    """Probability that advice, when given, is right: a "no" to a put the trainer believes will
+    fail, and silence about one it believes will succeed. With ``1 - advice_consistency`` it gets
+    it wrong: it lets a doomed put go, or says "no" to a good one."""
+
     knowledge: tuple[int, ...] | str = ()
     """Which of the scenario's hidden rules the trainer knows: indices into its
     ``[rules] hidden`` list, or ``"all"``. The caller turns them into the ``forbidden``
@@ -115,10 +134,14 @@ class TrainerParams:
             if any(not isinstance(i, int) or isinstance(i, bool) or i < 0 for i in self.knowledge):
                 raise ParamError("knowledge", f"rule indices are integers >= 0, got {toml_value(list(self.knowledge))}")
 
+    def attention_at(self, observed: int) -> float:
+        """The share of attention fatigue leaves after ``observed`` steps (1 when rested)."""
+        decay = (1.0 - self.fatigue) ** observed
+        return self.fatigue_floor + (1.0 - self.fatigue_floor) * decay
+
     def probability_at(self, observed: int) -> float:
         """The feedback probability after ``observed`` steps (fatigue applied)."""
-        decay = (1.0 - self.fatigue) ** observed
-        return self.feedback_probability * (self.fatigue_floor + (1.0 - self.fatigue_floor) * decay)
+        return self.feedback_probability * self.attention_at(observed)
 
     @property
     def delay_mean(self) -> float:
@@ -160,6 +183,9 @@ RANGES: dict[str, tuple[float, float]] = {
     "credit_window": (1, MAX_DELAY_STEPS),
     "bias": (-1.0, 1.0),
     "myopia": (0.0, 1.0),
+    "equal": (0.0, 1.0),
+    "advice": (0.0, 1.0),
+    "advice_consistency": (0.0, 1.0),
 }
 _OPEN_HIGH = {"fatigue"}  # a fatigue of 1 silences the trainer after one step
 
@@ -190,6 +216,9 @@ _PARSERS: dict[str, Callable[[object], object]] = {
     "credit_window": to_int,
     "bias": to_float,
     "myopia": to_probability,
+    "equal": to_probability,
+    "advice": to_probability,
+    "advice_consistency": to_probability,
     "knowledge": to_index_set,
     "certain_of_knowledge": to_bool,
 }
@@ -201,14 +230,23 @@ ALIASES: dict[str, tuple[str, ...]] = {
 }
 """Short names accepted in overrides, each setting the listed fields to one value."""
 
+COMPLEMENTS: dict[str, str] = {
+    "skip": "feedback_probability",  # B-Pref's skip rate: silent on a step with this probability
+    "mistake": "consistency",        # B-Pref's mistake rate: a judged signal's sign flipped
+}
+"""B-Pref's names (Lee et al. 2021) for the complements of two fields: ``skip = 0.3`` sets
+``feedback_probability = 0.7``, ``mistake = 0.1`` sets ``consistency = 0.9``."""
+
 PRESETS: dict[str, TrainerParams] = {
     # Griffith et al. 2013's ideal trainer; knows every hidden rule.
-    "oracle": TrainerParams(knowledge="all"),
+    "oracle": TrainerParams(knowledge="all", advice=1.0),
     # The default: a well-meaning non-expert. Gives feedback on half the steps it has an
     # opinion about and tires slowly, is right 80% of the time, sometimes a step late,
     # leans a little positive, judges only the outcome a quarter of the time.
+    # It speaks up before a put it believes will fail as often and as reliably as it gives feedback.
     "non-expert": TrainerParams(feedback_probability=0.5, fatigue=0.002, fatigue_floor=0.2, consistency=0.8,
-                                delay_min=0, delay_max=1, credit_window=2, bias=0.1, myopia=0.25),
+                                delay_min=0, delay_max=1, credit_window=2, bias=0.1, myopia=0.25,
+                                advice=0.5, advice_consistency=0.8),
     # Rare but right: Griffith et al.'s reduced-frequency condition.
     "sparse": TrainerParams(feedback_probability=0.1),
     # Always there, barely better than chance: Griffith et al.'s reduced-consistency condition.
@@ -219,10 +257,20 @@ PRESETS: dict[str, TrainerParams] = {
     # Praises a lot, as Thomaz & Breazeal's participants did.
     "biased": TrainerParams(feedback_probability=0.5, consistency=0.8, bias=0.5),
     # More often wrong than right (consistency well below 0.5).
-    "adversarial": TrainerParams(feedback_probability=0.5, consistency=0.2),
+    "adversarial": TrainerParams(feedback_probability=0.5, consistency=0.2, advice=0.5, advice_consistency=0.2),
     # Single irrationalities, for ablations.
     "delayed": TrainerParams(delay_min=1, delay_max=3, credit_window=4),
     "myopic": TrainerParams(myopia=1.0),
+    # B-Pref's scripted teachers (Lee et al. 2021), calibrated per step at B-Pref's own rates: each
+    # departs from the ideal trainer in one way.
+    "skip": TrainerParams(feedback_probability=0.9),     # skips 10% of the steps (B-Pref's skip)
+    "equal": TrainerParams(equal=0.1),                   # no preference on 10% of the progress steps
+    "mistake": TrainerParams(consistency=0.9),           # flips 10% of its labels (B-Pref's mistake)
+    # Cederborg et al. 2015: real teachers left about 30% of the steps without feedback; otherwise
+    # the non-expert.
+    "cederborg": TrainerParams(feedback_probability=0.7, fatigue=0.002, fatigue_floor=0.2, consistency=0.8,
+                               delay_min=0, delay_max=1, credit_window=2, bias=0.1, myopia=0.25,
+                               advice=0.7, advice_consistency=0.8),
 }
 
 
@@ -241,19 +289,24 @@ def make_trainer_params(preset: str | None, overrides: Mapping[str, str | float 
         raise InputError(preset_source, name, f"unknown trainer preset; choose one of {', '.join(PRESETS)}")
     fields: dict[str, object] = {}
     for key, raw in overrides.items():
-        targets = ALIASES.get(key, (key,))
+        targets = ALIASES.get(key, (COMPLEMENTS.get(key, key),))
         if targets[0] not in _PARSERS:
-            known = ", ".join([*_PARSERS, *ALIASES])
+            known = ", ".join([*_PARSERS, *ALIASES, *COMPLEMENTS])
             raise InputError(source, key, f"unknown trainer parameter; known: {known}")
         try:
             value = _PARSERS[targets[0]](raw)
         except ValueError as exc:
             raise InputError(source, key, str(exc)) from None
+        if key in COMPLEMENTS:
+            if not 0.0 <= value <= 1.0:  # nan is in no range
+                raise InputError(source, key, f"must lie in [0, 1], got {toml_value(value)}")
+            value = 1.0 - value
         for target in targets:
             fields[target] = value
     try:
         return dataclasses.replace(PRESETS[name], **fields)
     except ParamError as exc:
         where = exc.field if exc.field in overrides else next(
-            (k for k, t in ALIASES.items() if k in overrides and exc.field in t), exc.field)
+            (k for k, t in [*ALIASES.items(), *((c, (f,)) for c, f in COMPLEMENTS.items())]
+             if k in overrides and exc.field in t), exc.field)
         raise InputError(source, where, exc.message) from None

@@ -62,11 +62,27 @@ class Explorer:
                 score += 1  # confirms them (or refutes all at once)
         return score
 
-    def explore(self, features: Sequence[PutFeatures], rng: np.random.Generator) -> int:
-        """The index of the exploratory choice among the legal puts described by ``features``."""
+    def _best(self, features: Sequence[PutFeatures]) -> np.ndarray | None:
+        """Focused: the indices of the most informative puts (None: none is informative, or epsilon)."""
         if self.mode == "focused":
             scores = np.array([self.score(f) for f in features])
             if scores.max(initial=0) > 0:
-                best = np.flatnonzero(scores == scores.max())
-                return int(best[int(rng.integers(len(best)))])
+                return np.flatnonzero(scores == scores.max())
+        return None
+
+    def explore(self, features: Sequence[PutFeatures], rng: np.random.Generator) -> int:
+        """The index of the exploratory choice among the legal puts described by ``features``."""
+        best = self._best(features)
+        if best is not None:
+            return int(best[int(rng.integers(len(best)))])
         return int(rng.integers(len(features)))
+
+    def distribution(self, features: Sequence[PutFeatures]) -> np.ndarray:
+        """The distribution ``explore`` draws from, for a combiner to weigh (``epsilon_greedy``'s ``explore``)."""
+        best = self._best(features)
+        p = np.zeros(len(features))
+        if best is None:
+            p[:] = 1.0 / len(features)
+        else:
+            p[best] = 1.0 / len(best)
+        return p

@@ -31,6 +31,7 @@ class Observed:
     goal_reached: bool
     fault: str | None = None
     physical: bool = True   # False: not evidence (physics could not attempt it, or became unstable)
+    vetoed: bool = False    # the trainer said "no" before the put: it was not made (never stored)
 
     @classmethod
     def from_outcome(cls, outcome) -> Observed:

@@ -18,6 +18,7 @@ from kb.types import Action, Block, Goal, State
 GOAL_REWARD = 100.0
 FAILURE_REWARD = -100.0  # a put without its intended effect, whatever state it ends in
 STEP_REWARD = -1.0  # a step cost, so shorter plans earn more
+REWARD_SCALE = max(abs(GOAL_REWARD), abs(FAILURE_REWARD))  # what a relative beta is measured in (feedback.combiners)
 
 
 class Outcome(Protocol):

@@ -4,7 +4,8 @@ States are block configurations, actions the puts that ``KnowledgeBase.legal_act
 allows in them; an episode runs from the scene's initial state to the goal or
 the step cap. Exploration is epsilon-greedy with a linear decay
 (``LearningConfig.epsilon``); with a combiner, action choice and the learning
-target mix in the human-reward model as the combiner says.
+target mix in the human-reward model as the combiner says. A put the trainer's advice
+stopped (``Observed.vetoed``) takes a step of the episode and updates nothing.
 
 ``q_learning`` is the loop both learners share; what the values are keyed by, how a put
 is chosen and how a value is updated is its ``Values``. ``TabularValues`` is the paper's
@@ -24,6 +25,7 @@ import numpy as np
 from feedback import make_combiner
 from kb.types import Action, Goal, State
 from learner.config import LearningConfig
+from learner.protocol import REWARD_SCALE
 from learner.transitions import BudgetSpent, TransitionSource
 
 
@@ -114,7 +116,7 @@ def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]
     gives the values learned so far as Algorithm 1 reads them (called only when needed).
     """
     combiner = combiner if combiner is not None else make_combiner("env-only", {})
-    combiner.start_learning()  # beta anneals within this run, as epsilon does
+    combiner.start_learning(reward_scale=REWARD_SCALE)  # beta anneals within this run, as epsilon does
     policy = Policy()
     cap = config.step_cap(n_blocks)
     try:
@@ -133,6 +135,8 @@ def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]
                 h, delta = human_rows(human, state, actions)
                 action = actions[values.choose(state, actions, q, h, delta, epsilon, combiner, rng)]
                 observed = source.step(state, action)
+                if observed.vetoed:  # the trainer said "no" first: nothing happened, nothing to learn from
+                    continue
                 reward = observed.reward
                 h_value = human.h(state, action) if human is not None else 0.0
                 target = combiner.target_reward(reward, h_value)

@@ -34,7 +34,7 @@ from kb.types import Action, Block, Goal, State
 from learner.config import LearningConfig
 from learner.exploration import Explorer
 from learner.memory import Observed, TransitionMemory
-from learner.outcomes import OutcomeModel, apply_role
+from learner.outcomes import OutcomeModel, apply_role, literals_of
 from learner.protocol import Environment, Observer
 from learner.qlearning import Policy, Progress, q_learning
 from learner.transitions import FeedbackHooks, PhysicsBudget, TransitionSource
@@ -103,6 +103,8 @@ def learn_relational(initial: State, goal: Goal, legal: Callable[[State], list[A
     """Q-learning over relational features for one scene; stops early, with what it learned so far,
     when the physics budget runs out (``source.budget.reached``)."""
     values = RelationalValues(source, goal, legal, explorer, config.alpha)
+    if human is not None:  # the trainer's H kept by the put's features, generalised over their literals
+        human.key, human.features = values.feedback_key, values.feedback_features
     return q_learning(initial, goal, legal, source, config, rng, values, n_blocks=n_blocks, combiner=combiner,
                       human=human, on_episode=on_episode, on_progress=on_progress)
 
@@ -143,9 +145,25 @@ class RelationalValues:
 
     def choose(self, state, actions, q, h, delta, epsilon, combiner, rng) -> int:
         self.visited[state] = None
+        features = self.describe(state, actions)[1]
+        if h.any() or delta.any():  # the trainer's feedback weighs exploring too (policy shaping's labels)
+            explore = self.explorer.distribution(features)
+            return int(rng.choice(len(actions), p=combiner.action_probabilities(q, h, delta, epsilon, explore)))
+        # without feedback on these puts the same distribution, drawn in two steps (as runs without a
+        # trainer always were, so they repeat exactly)
         if rng.random() < epsilon:  # explore: uniformly, or where the explanations are tested
-            return self.explorer.explore(self.describe(state, actions)[1], rng)
+            return self.explorer.explore(features, rng)
         return int(rng.choice(len(actions), p=combiner.action_probabilities(q, h, delta, 0.0)))
+
+    def feedback_key(self, state: State, action: Action) -> tuple:
+        """What the human model keeps the trainer's feedback by: the put's features (moved and target
+        attributes, the target's support and level, whether it builds the goal), not the state."""
+        return self.describe(state, self.legal(state))[2][action][1:6]
+
+    def feedback_features(self, state: State, action: Action) -> frozenset:
+        """What H-hat generalises over: the rule language's literals of the put, and whether it builds the goal."""
+        features = self.source.features(state, action)
+        return literals_of(features) | {("goal_support", features.goal_support)}
 
     def update(self, state: State, action: Action, target: float) -> None:
         key = self.describe(state, self.legal(state))[2][action]

@@ -4,6 +4,10 @@
 runs only transitions the memory has never seen. After each physics-executed
 put the trainer (if any) watches and may give feedback; its events go to the
 human-reward model.
+
+Before a put would run in MuJoCo, a trainer that gives advice (``Trainer.advise``) may say
+"no": the robot heeds it, the put is not made (no physics trial, no memory, no evidence) and the
+step returns a ``vetoed`` observation; the "no" goes to the human-reward model as a -1.
 """
 
 from __future__ import annotations
@@ -67,6 +71,7 @@ class TransitionSource:
         self._realised: dict[State, State] = {}
         self._step = 0
         self.replayed = False  # whether the last step was a replay from memory (no trainer watched it)
+        self.vetoes = 0  # puts the trainer's advice stopped
 
     def start_episode(self, initial: State) -> None:
         if self.mode == "every-step":
@@ -100,6 +105,8 @@ class TransitionSource:
             observed = Observed(state, FAILURE_REWARD, False, False, None, physical=False)
             self.memory.store(self.sig, state, action, observed)
             return observed
+        if self.feedback is not None and (veto := self._advice(state, action)) is not None:
+            return veto
         outcome = self.env.execute(action)
         self.budget.spent += 1
         self.physics_state = outcome.state_after
@@ -114,6 +121,17 @@ class TransitionSource:
             self._deliver(self.feedback.trainer.observe(transition))
         self._step += 1
         return observed
+
+    def _advice(self, state: State, action: Action) -> Observed | None:
+        """The trainer's "no" before the put, as a vetoed observation (None: go ahead)."""
+        advise = getattr(self.feedback.trainer, "advise", None)  # a plug-in trainer need not advise
+        event = advise(self._step, state, action) if advise is not None else None
+        if event is None:
+            return None
+        self._deliver([event])
+        self.vetoes += 1
+        self.replayed = True  # no physics ran and nobody watched an act
+        return Observed(state, 0.0, False, False, None, physical=False, vetoed=True)
 
     def _deliver(self, events: list) -> None:
         if events:

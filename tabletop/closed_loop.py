@@ -107,6 +107,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
         physics_failures=result.physics_failures,
         probe_time_s=round(probe_time, 3),
         exploration=config.exploration if config.learner_kind == "relational" else None,
+        rule_source=config.rule_source,
         learning_trials=result.learning_trials, physics_budget=result.physics_budget,
         physics_budget_reached=result.physics_budget_reached, predicted_puts=result.predicted_puts,
         trials_to_rules=trials_to_rules(result.rule_history, f1, scene, truth),
@@ -219,9 +220,10 @@ def _feedback(scene: Scene, settings: RunSettings, truth: dict, seed: np.random.
     world = TrainerWorld(scene, physical, settings.trainer_knows)
 
     def make_feedback(blocks: tuple[Block, ...]) -> FeedbackHooks:
-        distance, forbidden = world.for_blocks(blocks)
+        view = world.for_blocks(blocks)
         rng = np.random.default_rng(seed.spawn(1)[0])  # one stream per scene, in creation order
-        trainer = Trainer(params, scene.goal, rng, distance=distance, forbidden=forbidden)
+        trainer = Trainer(params, scene.goal, rng, distance=view.distance, forbidden=view.forbidden,
+                          foresee=view.foresee)
         return FeedbackHooks(trainer=trainer, human=HumanModel(), transition_type=Transition)
 
     return make_feedback

@@ -3,16 +3,27 @@
 The simulated trainer is a person who has watched blocks before: it knows what physics alone does
 (a probe with the hidden rules switched off) and the hidden rules it was told
 (``TrainerParams.knowledge``), not the others. From that model it computes the optimal distance to
-the goal by breadth-first search, and which puts it believes forbidden.
+the goal by breadth-first search, which puts a rule it knows forbids, and which puts it believes
+will fail (physics or a known rule), the ones its advice says "no" to.
 """
 
 from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Iterable
+from typing import NamedTuple
 
 from kb.types import TABLE, Action, Block, Goal, State
 from tabletop.truth import rule_cells, truth_cells
+
+
+class TrainerView(NamedTuple):
+    """What the trainer judges a put by, for one scene: its distance to the goal, whether a rule it
+    knows forbids it (``feedback.judgment``), and whether it believes the put will fail (its advice)."""
+
+    distance: Callable[[State], int | None]
+    forbidden: Callable[[Action, State], bool]
+    foresee: Callable[[Action, State], bool]
 
 
 class TrainerWorld:
@@ -26,8 +37,8 @@ class TrainerWorld:
         self.believed = truth_cells(physical_truth) | self.known_cells
         self.goal: Goal = scene.goal
 
-    def for_blocks(self, blocks: tuple[Block, ...]
-                   ) -> tuple[Callable[[State], int | None], Callable[[Action, State], bool]]:
+    def for_blocks(self, blocks: tuple[Block, ...]) -> TrainerView:
+        """The trainer's judgments for one assignment of attributes to the blocks."""
         attrs = {b.name: b.attrs for b in blocks}
 
         def fails(action: Action) -> bool:
@@ -43,7 +54,7 @@ class TrainerWorld:
                 memo[state] = _bfs(state, self.goal, fails, limit=2 * len(blocks))
             return memo[state]
 
-        return distance, forbidden
+        return TrainerView(distance, forbidden, lambda action, _state: fails(action))
 
 
 def _bfs(start: State, goal: Goal, fails: Callable[[Action], bool], *, limit: int) -> int | None:

@@ -10,7 +10,7 @@ import pytest
 
 from feedback.combiners import COMBINERS, make_combiner
 from feedback.trainer import PRESETS
-from feedback.trainer_params import ALIASES, TrainerParams
+from feedback.trainer_params import ALIASES, COMPLEMENTS, TrainerParams
 
 SECTION = Path(__file__).resolve().parents[2] / "docs" / "feedback.md"  # the feedback manual
 
@@ -30,10 +30,12 @@ def table_rows(header: str) -> dict[str, list[str]]:
 def test_preset_table_matches_presets() -> None:
     rows = table_rows("| preset |")
     assert set(rows) == set(PRESETS)
-    for name, (l_, fatigue, c, delay, window, bias, myopia, knowledge) in rows.items():
+    for name, (l_, fatigue, c, delay, window, bias, myopia, equal, advice, knowledge) in rows.items():
         p = PRESETS[name]
-        assert (float(l_), float(c), float(bias), float(myopia), int(window)) == \
-            (p.feedback_probability, p.consistency, p.bias, p.myopia, p.credit_window), name
+        assert (float(l_), float(c), float(bias), float(myopia), int(window), float(equal)) == \
+            (p.feedback_probability, p.consistency, p.bias, p.myopia, p.credit_window, p.equal), name
+        shown_advice = "—" if p.advice == 0 else f"{p.advice:g} ({p.advice_consistency:g})"
+        assert advice == shown_advice, name
         assert float(fatigue.split()[0]) == p.fatigue, name
         lo, _, hi = delay.partition("-")
         assert (int(lo), int(hi or lo)) == (p.delay_min, p.delay_max), name
@@ -68,3 +70,6 @@ def test_parameter_table_lists_every_trainer_parameter_and_alias() -> None:
     for alias, targets in ALIASES.items():
         cell = next(c for c, ns in named.items() if targets[0] in ns)
         assert f"(alias `{alias}`" in cell, (alias, cell)
+    for name, target in COMPLEMENTS.items():
+        cell = next(c for c, ns in named.items() if target in ns)
+        assert f"`{name}` = 1 −" in cell, (name, cell)

@@ -122,3 +122,49 @@ def test_silent_trainer_says_nothing() -> None:
     trainer = Trainer(TrainerParams(feedback_probability=0.0, bias=1.0), GOAL, np.random.default_rng(0))
     assert feed(trainer, sample(200)) == []
     assert trainer.signals_given == 0 and trainer.observed == 200
+
+
+# -- advice before the act -------------------------------------------------------------------------
+
+DOOMED = Action("b1", "b3")  # the put this test's trainer believes will fail
+GOOD = Action("b1", TABLE)
+
+
+def advised(params: TrainerParams, action: Action, n: int = 4000, seed: int = 5, **kwargs) -> int:
+    trainer = Trainer(params, GOAL, np.random.default_rng(seed), DISTANCE.get,
+                      foresee=lambda a, _s: a == DOOMED, **kwargs)
+    return sum(trainer.advise(i, PAIR, action) is not None for i in range(n))
+
+
+@pytest.mark.parametrize(("advice", "consistency"), [(1.0, 1.0), (0.5, 0.8), (0.5, 0.2)])
+def test_advice_says_no_to_doomed_puts_at_its_rate_and_wrongly_to_good_ones(advice: float,
+                                                                           consistency: float) -> None:
+    params = TrainerParams(advice=advice, advice_consistency=consistency)
+    n = 4000
+    for action, p in ((DOOMED, advice * consistency), (GOOD, advice * (1 - consistency))):
+        hits = advised(params, action, n)
+        se = (p * (1 - p) / n) ** 0.5
+        assert abs(hits / n - p) <= 4 * se + 1e-12, (action, hits / n, p)
+
+
+def test_a_veto_is_a_minus_one_label_and_a_signal_and_advice_leaves_the_feedback_stream_alone() -> None:
+    params = dataclasses.replace(PRESETS["non-expert"], advice=1.0, advice_consistency=1.0)
+    trainer = Trainer(params, GOAL, np.random.default_rng(2), DISTANCE.get, foresee=lambda a, _s: a == DOOMED)
+    event = trainer.advise(7, PAIR, DOOMED)
+    assert event == FeedbackEvent(delivered_step=7, step=7, state=PAIR, action=DOOMED, value=-1.0)
+    assert trainer.vetoes == 1 and trainer.signals[-1].reason == "advice" and trainer.signals[-1].correct == -1
+    assert trainer.advise(8, PAIR, GOOD) is None
+    quiet = Trainer(dataclasses.replace(params, advice=0.0), GOAL, np.random.default_rng(2), DISTANCE.get)
+    assert feed(trainer, sample(200))[: 50] != [] and \
+        feed(Trainer(params, GOAL, np.random.default_rng(2), DISTANCE.get), sample(200)) == feed(quiet, sample(200))
+
+
+def test_no_advice_without_a_model_of_what_fails() -> None:
+    trainer = Trainer(TrainerParams(advice=1.0), GOAL, np.random.default_rng(0), DISTANCE.get)
+    assert trainer.advise(0, PAIR, DOOMED) is None and trainer.vetoes == 0
+
+
+def test_a_rule_it_knows_makes_its_advice_certain() -> None:
+    params = TrainerParams(advice=1.0, advice_consistency=0.0)
+    assert advised(params, DOOMED, 200, forbidden=lambda a, _s: a == DOOMED) == 200
+    assert advised(params, DOOMED, 200) == 0

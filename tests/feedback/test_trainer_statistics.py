@@ -69,12 +69,12 @@ def test_rates_errors_bias_and_delay_match_parameters(preset: str) -> None:
     params = dataclasses.replace(PRESETS[preset], fatigue=0.0)  # fatigue has its own test below
     transitions, signals = run(params, seed=sorted(PRESETS).index(preset))
     steps = categories(transitions)
-    p, b, m, c = params.feedback_probability, abs(params.bias), params.myopia, params.consistency
+    p, b, m, c, e = params.feedback_probability, abs(params.bias), params.myopia, params.consistency, params.equal
 
     outcome, progress, neutral = steps["outcome"], steps["progress"], steps["neutral"]
     assert_rate(sum(t.step in signals for t, _ in outcome), len(outcome), p, "feedback rate on outcomes")
-    assert_rate(sum(t.step in signals for t, _ in progress), len(progress), p * (b + (1 - b) * (1 - m)),
-                "feedback rate on progress (myopia)")
+    assert_rate(sum(t.step in signals for t, _ in progress), len(progress), p * (b + (1 - b) * (1 - m) * (1 - e)),
+                "feedback rate on progress (myopia, equal)")
     assert_rate(sum(t.step in signals for t, _ in neutral), len(neutral), p * b, "bias rate on neutral steps")
     assert all(signals[t.step].sign == bias_sign(params) for t, _ in neutral if t.step in signals)
 
