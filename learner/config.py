@@ -54,6 +54,12 @@ class LearningConfig:
     exploration: str = "focused"
     """Relational learner: ``focused`` (explore the puts that test the explanations of observed
     failures first, ``learner.exploration``) or ``epsilon`` (uniform)."""
+    rule_source: str = "gated"
+    """What rule induction learns from (docs/learner.md, "Ablations of the rule learner"): ``gated``
+    (Algorithm 1's strongly negative rows that physics observed to fail; no rule covers a cell observed
+    to succeed), ``physics`` (every cell physics observed to fail, no utility table; the same gate) or
+    ``utility`` (Algorithm 1 as the paper writes it: the strongly negative rows alone; no rule covers a
+    row of the table that is not one; no physics gate, no verification trials)."""
     physics_budget: int = 0
     """MuJoCo puts learning may spend in a run (exploration and verification; plan executions are
     not counted); once spent, learning stops and the rules learned so far are kept. 0: no limit."""
@@ -77,7 +83,9 @@ PHYSICS_MODES = ("cached", "every-step")
 LEARN_MODES = ("always", "after-failure")
 LEARNERS = ("relational", "tabular")
 EXPLORATIONS = ("focused", "epsilon")
-_CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS}
+RULE_SOURCES = ("gated", "physics", "utility")
+_CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS,
+            "rule_source": RULE_SOURCES}
 
 
 # The range of every number of the [learning] table, (low, high), both included (alpha excludes 0):

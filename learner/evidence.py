@@ -6,6 +6,8 @@ Pure functions over the loop's evidence, so the closed loop (``learner.loop``) o
   (the relational learner's ``OutcomeModel.cells`` answers the same question);
 * ``split_evidence``: candidates, cells observed to succeed, failure counts of the cells observed
   to fail;
+* ``rule_evidence``: what induction covers, what it may not cover, and the failure counts it breaks
+  ties with, per rule source (``learner.config.RULE_SOURCES``: ``gated``, ``physics``, ``utility``);
 * ``suspect_successes``: the few successes that stand against a general rule and deserve more
   physics trials before they block it;
 * ``merge_rules``: learned rules that forbid something new, beyond the known rules and each other.
@@ -17,6 +19,7 @@ from collections.abc import Iterable, Mapping, Sequence
 
 from kb.cells import forbidden_pairs
 from kb.types import TABLE, Attributes, Block, Cell, Rule
+from learner.config import RULE_SOURCES
 from learner.induction import candidate_literals
 from learner.memory import TransitionMemory
 
@@ -47,10 +50,67 @@ def split_evidence(successes: Mapping[Cell, int], failures: Mapping[Cell, int], 
     grows, as the paper merges learned rules into it (a put the KB forbids is no longer tried, so its
     utility stops growing, and a relative threshold would otherwise drop it once new failures rank lower).
     """
-    failing = {c: n for c, n in failures.items() if n > successes.get(c, 0)}
+    failing = failing_cells(successes, failures)
     succeeding = [c for c, n in successes.items() if n > 0 and c not in failing]
     candidates = [c for c in dict.fromkeys([*ranked, *sorted(sticky, key=Cell.sort_key)]) if c in failing]
     return candidates, succeeding, failing
+
+
+def failing_cells(successes: Mapping[Cell, int], failures: Mapping[Cell, int]) -> Counts:
+    """The failure counts of the cells observed to fail: most of their physics trials failed."""
+    return {c: n for c, n in failures.items() if n > successes.get(c, 0)}
+
+
+def physics_evidence(successes: Mapping[Cell, int], failures: Mapping[Cell, int]
+                     ) -> tuple[list[Cell], list[Cell], Counts]:
+    """Rules from physics outcomes alone (no utility table): (every cell onto a block observed to fail,
+    the cells observed to succeed, the failure counts of the cells observed to fail)."""
+    failing = failing_cells(successes, failures)
+    succeeding = [c for c, n in successes.items() if n > 0 and c not in failing]
+    candidates = sorted((c for c in failing if c.target is not None), key=Cell.sort_key)
+    return candidates, succeeding, failing
+
+
+def utility_evidence(utility: Mapping[Cell, float], ranked: Iterable[Cell], sticky: Iterable[Cell] = ()
+                     ) -> tuple[list[Cell], list[Cell], Counts]:
+    """Algorithm 1 as the paper writes it (the utility table alone, no physics outcome read):
+    (the strongly negative rows ``ranked``, then the ``sticky`` earlier candidates; every other row
+    onto a block of the summed table, which no rule may cover; no failure counts).
+
+    An earlier candidate stays one, as in ``split_evidence``, since the paper merges learned rules
+    into the KB for good; here nothing but the table decides that it was one."""
+    candidates = [c for c in dict.fromkeys([*ranked, *sorted(sticky, key=Cell.sort_key)]) if c.target is not None]
+    chosen = set(candidates)
+    blockers = sorted((c for c in utility if c.target is not None and c not in chosen), key=Cell.sort_key)
+    return candidates, blockers, {}
+
+
+# What a rule may not cover under each rule source, as the rules' comments in learned.lp say it.
+BLOCKED_BY = {"gated": "cell observed to succeed", "physics": "cell observed to succeed",
+              "utility": "row of the utility table above the threshold"}
+
+
+def rule_evidence(source: str, successes: Mapping[Cell, int], failures: Mapping[Cell, int],
+                  utility: Mapping[Cell, float], ranked: Iterable[Cell], sticky: Iterable[Cell] = ()
+                  ) -> tuple[list[Cell], list[Cell], Counts]:
+    """(candidates, blockers, failure counts) for ``induction.induce`` under a rule source.
+
+    * ``gated`` (the default): ``split_evidence``: Algorithm 1's strongly negative rows that physics
+      observed to fail; blockers are the cells observed to succeed;
+    * ``physics``: ``physics_evidence``: every cell physics observed to fail; the same blockers;
+    * ``utility``: ``utility_evidence``: the strongly negative rows alone; blockers are the table's
+      other rows onto a block; no failure counts (ties go to the larger negative utility).
+
+    ``successes`` and ``failures`` count physics trials per cell, ``utility`` is the summed table,
+    ``ranked`` its strongly negative rows (``UtilityTable.candidates``), ``sticky`` earlier candidates.
+    """
+    if source == "gated":
+        return split_evidence(successes, failures, ranked, sticky)
+    if source == "physics":
+        return physics_evidence(successes, failures)
+    if source == "utility":
+        return utility_evidence(utility, ranked, sticky)
+    raise ValueError(f"unknown rule source {source!r} (known: {', '.join(RULE_SOURCES)})")
 
 
 def suspect_successes(candidates: Sequence[Cell], succeeding: Sequence[Cell]) -> set[Cell]:

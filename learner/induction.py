@@ -5,15 +5,23 @@ Y: an attribute value of X or Y (``Y shape = triangle``), or a relation between
 them (same/different colour, shape or size; X smaller/larger than Y). The
 learner does not know which attributes matter: every literal is a candidate.
 
-Induction is a greedy cover. The cells to cover are Algorithm 1's candidates
-that physics confirmed (most of their physics trials failed): trainer feedback
-can rank and focus the candidates but never create one. A conjunction is
-admissible when it covers no cell observed to succeed (at least half of its
-trials succeeded). Repeatedly the
+Induction is a greedy cover of candidate cells by conjunctions that cover no
+*blocker* cell. What the candidates and the blockers are is the rule source's
+(``learner.config.LearningConfig.rule_source``, ``learner.evidence.rule_evidence``):
+
+* ``gated`` (the default): the candidates are Algorithm 1's candidates that physics
+  confirmed (most of their physics trials failed): trainer feedback can rank and
+  focus the candidates but never create one; the blockers are the cells observed to
+  succeed (at least half of their trials succeeded);
+* ``physics``: every cell physics observed to fail, no utility table; the same blockers;
+* ``utility``: Algorithm 1 as the paper writes it: the table's strongly negative
+  rows, whatever physics saw; the blockers are the table's other rows onto a block.
+
+Repeatedly the
 admissible conjunction covering most uncovered candidates is taken, preferring
 fewer literals (the most general rule); ties go to the conjunction explaining
-more of the observed failures, then to the larger total negative utility, then
-to a fixed literal order. The result generalises across
+more of the observed failures (none under ``utility``), then to the larger total
+negative utility, then to a fixed literal order. The result generalises across
 groundings, as the paper's "nothing can be placed on a triangle".
 """
 
@@ -86,6 +94,7 @@ class Induced:
     covered: tuple[Cell, ...]          # candidate cells it covers
     utility: float                     # summed utility of those cells
     failures: int                      # observed failures among covered cells
+    blocked_by: str = "cell observed to succeed"  # what it covers none of (the blockers of ``induce``)
 
     def covers(self, cell: Cell) -> bool:
         return all(lit.holds(cell) for lit in self.literals)
@@ -95,7 +104,7 @@ class Induced:
         comments = (
             f"learned in round {round_}: {' and '.join(l.describe() for l in self.literals)}",
             (f"utility {self.utility:+.1f} over {len(self.covered)} candidate cells; "
-             f"support {self.failures} observed failures; covers no cell observed to succeed; scenes {scenes}"),
+             f"support {self.failures} observed failures; covers no {self.blocked_by}; scenes {scenes}"),
             f"covers: {cells}",
         )
         return Rule(asp_rule(self.literals), origin="learned", comments=comments)
@@ -124,10 +133,13 @@ def asp_rule(literals: Sequence[Literal]) -> str:
 
 
 def induce(candidates: Sequence[Cell], succeeded: Iterable[Cell], utility: Mapping[Cell, float],
-           failures: Mapping[Cell, int], *, max_literals: int = 3) -> list[Induced]:
+           failures: Mapping[Cell, int], *, max_literals: int = 3,
+           blocked_by: str = "cell observed to succeed") -> list[Induced]:
     """Greedy cover of ``candidates`` by the most general conjunctions that cover no ``succeeded`` cell.
 
-    ``failures`` counts observed failures per cell (every cell physics saw fail,
+    ``succeeded`` are the blockers: the cells observed to succeed, or under the ``utility`` rule
+    source the utility table's rows that are no candidates; ``blocked_by`` names them in the rules'
+    comments. ``failures`` counts observed failures per cell (every cell physics saw fail,
     not only the candidates): between conjunctions that cover the same candidates
     with as few literals, the one that explains more observed failures wins, so
     "target is a triangle" beats "target is red" when blue triangles failed too.
@@ -165,7 +177,7 @@ def induce(candidates: Sequence[Cell], succeeded: Iterable[Cell], utility: Mappi
             break  # the rest cannot be covered without contradicting an observed success
         covered = tuple(sorted((c for c in todo if all(l.holds(c) for l in best)), key=Cell.sort_key))
         chosen.append(Induced(best, covered, sum(utility.get(c, 0.0) for c in covered),
-                              sum(failures.get(c, 0) for c in covered)))
+                              sum(failures.get(c, 0) for c in covered), blocked_by))
         uncovered -= set(covered)
     return _drop_subsumed(chosen)
 

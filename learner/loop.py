@@ -5,6 +5,8 @@
         for the scene and ``variations`` random re-attributions of its blocks:
             Q-learning over the KB's legal actions  ->  Algorithm 1's utility table
         summed table -> candidate cells -> physics-confirmed -> induced rules
+        (``config.rule_source``: ``gated`` as above, ``physics`` outcomes alone, or
+        ``utility``: the table alone, as the paper writes Algorithm 1)
         KB := known rules + learned rules
     replan from the initial state; execute; stop on success, on a KB that
     proves the goal unreachable, or after ``max_rounds``.
@@ -26,7 +28,7 @@ from kb.knowledge_base import KnowledgeBase
 from kb.rules import format_rules
 from kb.types import TABLE, Action, Attributes, Block, Rule, State, put_error
 from learner.config import LearningConfig
-from learner.evidence import memory_cells, merge_rules, split_evidence, suspect_successes
+from learner.evidence import BLOCKED_BY, memory_cells, merge_rules, rule_evidence, suspect_successes
 from learner.exploration import Explorer
 from learner.induction import induce
 from learner.memory import Observed, Signature, TransitionMemory, signature
@@ -220,12 +222,14 @@ class ClosedLoop:
         self._induce(round_)
 
     def _rules_now(self, table: UtilityTable) -> tuple[str, ...]:
-        """The rules induction would give from the evidence so far (no verification trials)."""
+        """The rules induction would give from the evidence so far, under the config's rule source
+        (no verification trials)."""
         utility = UtilityTable()
         utility.merge(self.utility)
         utility.merge(table)
-        candidates, succeeding, failing = self._split_evidence(utility)
-        induced = induce(candidates, succeeding, utility.utility, failing, max_literals=self.config.max_literals)
+        candidates, blockers, failing = self._split_evidence(utility)
+        induced = induce(candidates, blockers, utility.utility, failing, max_literals=self.config.max_literals,
+                         blocked_by=BLOCKED_BY[self.config.rule_source])
         rules = self._merge([r.rule(scenes=utility.scenes, round_=0) for r in induced])
         return tuple(sorted(r.text for r in rules))
 
@@ -234,13 +238,16 @@ class ClosedLoop:
 
         A cell counts as observed to succeed when at least half of its physics trials
         succeeded, and as confirmed failing when most of them failed: physics with
-        contact noise can, rarely, balance a block where it normally falls.
+        contact noise can, rarely, balance a block where it normally falls. That is the
+        ``gated`` rule source; ``physics`` takes every cell confirmed failing as a candidate,
+        ``utility`` the table's strongly negative rows with its other rows as blockers and no
+        verification (``evidence.rule_evidence``).
         """
         self._verify_surprises()
-        candidates, succeeding, failing = self._split_evidence()
+        candidates, blockers, failing = self._split_evidence()
         self._candidates.update(candidates)
-        induced = induce(candidates, succeeding, self.utility.utility, failing,
-                         max_literals=self.config.max_literals)
+        induced = induce(candidates, blockers, self.utility.utility, failing,
+                         max_literals=self.config.max_literals, blocked_by=BLOCKED_BY[self.config.rule_source])
         rules = [r.rule(scenes=self.utility.scenes, round_=round_) for r in induced]
         self.learned = self._merge(rules)
 
@@ -248,10 +255,12 @@ class ClosedLoop:
         return merge_rules(rules, self.known, self._judged)
 
     def _split_evidence(self, utility: UtilityTable | None = None) -> tuple[list[Cell], list[Cell], dict[Cell, int]]:
-        """``evidence.split_evidence`` over this run's evidence and utility table."""
+        """(candidates, blockers, failure counts): ``evidence.rule_evidence`` under the config's rule
+        source, over this run's evidence and utility table."""
         successes, failures = self._evidence()
-        ranked = (utility or self.utility).candidates(self.config.threshold)
-        return split_evidence(successes, failures, ranked, self._candidates)
+        table = utility or self.utility
+        return rule_evidence(self.config.rule_source, successes, failures, table.utility,
+                             table.candidates(self.config.threshold), self._candidates)
 
     def _verify_surprises(self) -> None:
         """Repeat in physics the few successes that stand against a general rule.
@@ -259,10 +268,11 @@ class ClosedLoop:
         Contact physics can, rarely, balance a block where it normally slides off. When
         a single literal covers several candidates and is blocked only by a few successes
         (at most a quarter as many, and at least one), each blocking put is executed again (up to
-        ``verify_trials`` trials in all) so the majority of real outcomes decides.
+        ``verify_trials`` trials in all) so the majority of real outcomes decides. Not under the
+        ``utility`` rule source: no physics outcome gates its rules.
         """
         trials = self.config.verify_trials
-        if trials <= 1:
+        if trials <= 1 or self.config.rule_source == "utility":
             return
         candidates, succeeding, _ = self._split_evidence()
         suspects = suspect_successes(candidates, succeeding)

@@ -23,7 +23,15 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from typing import TYPE_CHECKING, Any
 
 from kb.errors import InputError
-from learner.config import EXPLORATIONS, LEARN_MODES, LEARNERS, PHYSICS_MODES, LearningConfig, learning_config
+from learner.config import (
+    EXPLORATIONS,
+    LEARN_MODES,
+    LEARNERS,
+    PHYSICS_MODES,
+    RULE_SOURCES,
+    LearningConfig,
+    learning_config,
+)
 from learner.config import RANGES as LEARNING_RANGES
 
 if TYPE_CHECKING:
@@ -48,8 +56,8 @@ MAX_PROBE_TRIALS = RANGES["probe_trials"][1]
 Params = tuple[tuple[str, Any], ...]
 PARAM_FIELDS = ("learning_params", "trainer_params", "combiner_params")
 
-__all__ = ["EXPLORATIONS", "LEARNERS", "LEARN_MODES", "PHYSICS_MODES", "RERUN_MODES", "Choices", "RunOptions",
-           "RunSettings", "frozen_params", "plain_params", "resolve"]
+__all__ = ["EXPLORATIONS", "LEARNERS", "LEARN_MODES", "PHYSICS_MODES", "RERUN_MODES", "RULE_SOURCES", "Choices",
+           "RunOptions", "RunSettings", "frozen_params", "plain_params", "resolve"]
 
 
 def frozen_params(table: Mapping[str, Any] | Params) -> Params:
@@ -75,6 +83,7 @@ class Choices:
     physics: str | None = None         # cached | every-step; None: the scenario's [learning], else cached
     learn: str | None = None           # always | after-failure; None: the scenario's [learning], else always
     learner: str | None = None         # relational | tabular; None: the scenario's [learning], else relational
+    rule_source: str | None = None     # gated | physics | utility; None: the scenario's [learning], else gated
     physics_budget: int | None = None  # MuJoCo puts learning may spend (0: no limit); None: [learning]'s
     probe_trials: int = 2              # physics trials per cell when scoring against the probe
     learning_params: Params = ()
@@ -104,7 +113,7 @@ class RunOptions(Choices):
 
 
 _FLAGS = {"trainer": "--trainer", "combiner": "--combiner", "physics": "--physics", "learn": "--learn",
-          "learner": "--learner", "physics_budget": "--physics-budget", "probe_trials": "probe_trials",
+          "learner": "--learner", "rule_source": "--rule-source", "physics_budget": "--physics-budget", "probe_trials": "probe_trials",
           "rerun": "--rerun", "seed": "--seed", "learning_params": "learning options",
           "trainer_params": "--trainer-param", "combiner_params": "--combiner-param"}
 
@@ -218,7 +227,8 @@ def check_number(value: Any, name: str, where: str) -> int:
 
 def _check_choices(options: RunOptions) -> None:
     """The modes and numbers, checked before any table is read (a bad flag is reported before a bad file)."""
-    for name, allowed in (("physics", PHYSICS_MODES), ("learn", LEARN_MODES), ("learner", LEARNERS)):
+    for name, allowed in (("physics", PHYSICS_MODES), ("learn", LEARN_MODES), ("learner", LEARNERS),
+                          ("rule_source", RULE_SOURCES)):
         if getattr(options, name) is not None:
             _check_choice(getattr(options, name), allowed, blame(options, name))
     _check_choice(options.rerun, RERUN_MODES, blame(options, "rerun"))
@@ -244,7 +254,7 @@ def _learning(scene: Scene, options: RunOptions, origins: dict[str, str]) -> Lea
     source = f"{_file(scene)}: learning"
     config = learning_config(table, source=source)
     origins.update({f"learning.{k}": source for k in table})
-    chosen = {k: getattr(options, k) for k in ("physics", "learn", "learner", "physics_budget")
+    chosen = {k: getattr(options, k) for k in ("physics", "learn", "learner", "rule_source", "physics_budget")
               if getattr(options, k) is not None}
     given = plain_params(options.learning_params)
     config = learning_config({**given, **chosen}, source=blame(options, "learning_params"), base=config)

@@ -62,6 +62,8 @@ class RunSummary:
     # the extras
     probe_time_s: float = _field("float", "time of the scoring probe (cached per process)")
     exploration: str | None = _field("str", "the relational learner's exploration; null for tabular")
+    rule_source: str = _field("str", "what rules were learned from: `gated` (Algorithm 1's rows that physics saw "
+                                     "fail), `physics` (physics alone) or `utility` (the table alone)")
     learning_trials: int = _field("int", "of `physics_trials`, those learning spent")
     physics_budget: int = _field("int", "MuJoCo puts learning could spend (0: no limit)")
     physics_budget_reached: bool = _field("bool", "learning stopped at the budget")

@@ -29,6 +29,7 @@ from tabletop.settings import (
     MAX_SEED,
     NO_TRAINER,
     PHYSICS_MODES,
+    RULE_SOURCES,
     Choices,
     RunOptions,
     check_number,
@@ -37,11 +38,11 @@ from tabletop.tomlfiles import bundled, read_toml, regular_file_error, resolve
 
 _TOP_LEVEL = {"name", "description", "scenarios", "seeds", "defaults", "grid", "condition", "run_timeout_s"}
 _SCALARS: dict[str, tuple[type, ...]] = {"trainer": (str,), "combiner": (str,), "physics": (str,),
-                                         "learn": (str,), "learner": (str,), "probe_trials": (int,),
-                                         "physics_budget": (int,)}
+                                         "learn": (str,), "learner": (str,), "rule_source": (str,),
+                                         "probe_trials": (int,), "physics_budget": (int,)}
 _TABLES = ("learning", "trainer_params", "combiner_params")
 _CONDITION_KEYS = {"name", *_SCALARS, *_TABLES}
-_CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS}
+_CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "rule_source": RULE_SOURCES}
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.,=+-]*")
 DEFAULT_SEEDS = 3
 # The size of a sweep (docs/limits.md, "Input files and numbers"): bounds that no study reaches, chosen so
@@ -73,7 +74,7 @@ class Condition(Choices):
         out = {"name": self.name, "trainer": self.trainer, "combiner": self.combiner, "physics": self.physics,
                "learn": self.learn, "probe_trials": self.probe_trials, "learning": dict(self.learning_params),
                "trainer_params": dict(self.trainer_params), "combiner_params": dict(self.combiner_params)}
-        for key in ("learner", "physics_budget"):  # only when chosen: the run ids of older sweeps stay as they were
+        for key in ("learner", "rule_source", "physics_budget"):  # only when chosen: the run ids of older sweeps stay as they were
             if getattr(self, key) is not None:
                 out[key] = getattr(self, key)
         return out
@@ -385,7 +386,8 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
         raise fail(f"{where}.name", f"{len(name)} characters, more than {MAX_CONDITION_NAME} (it becomes part of "
                                     f"a folder name, with the scenario's name of at most {MAX_SCENARIO_NAME})")
     return Condition(name=name, trainer=trainer, combiner=combiner, physics=raw.get("physics"),
-                     learn=raw.get("learn"), learner=raw.get("learner"), physics_budget=raw.get("physics_budget"),
+                     learn=raw.get("learn"), learner=raw.get("learner"), rule_source=raw.get("rule_source"),
+                     physics_budget=raw.get("physics_budget"),
                      probe_trials=probe_trials, learning_params=tables["learning"],
                      trainer_params=tables["trainer_params"], combiner_params=tables["combiner_params"])
 

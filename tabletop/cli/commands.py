@@ -163,6 +163,9 @@ def run(
     rerun: str = typer.Option("save", "--rerun", help=RERUN_HELP),
     learner: str | None = typer.Option(None, "--learner",
                                        help="relational | tabular (default: the scenario's [learning], else relational)"),
+    rule_source: str | None = typer.Option(None, "--rule-source",
+                                           help="gated | physics | utility: what rules are learned from "
+                                                "(default: the scenario's [learning], else gated)"),
     physics_budget: int | None = typer.Option(None, "--physics-budget",
                                               help="MuJoCo puts learning may spend, then it stops (0: no limit; "
                                                    "default: the scenario's [learning], else 0)"),
@@ -177,7 +180,8 @@ def run(
     options = RunOptions(seed=seed, physics=physics, trainer=trainer, combiner=combiner,
                          trainer_params=_parse_params(trainer_param, "--trainer-param"),
                          combiner_params=_parse_params(combiner_param, "--combiner-param"),
-                         learn=learn, rerun=rerun, learner=learner, physics_budget=physics_budget)
+                         learn=learn, rerun=rerun, learner=learner, rule_source=rule_source,
+                         physics_budget=physics_budget)
     folder = _out(out)
     settings = resolve(scene, options)  # bad input exits here, with its one line, before anything is written
     if settings.unheard is not None:  # a trainer named (--trainer, or the scenario's [trainer] preset) unheard
