@@ -1,77 +1,162 @@
-"""Trainer presets x combiners on three bundled scenarios, against ``env-only`` in the same run.
+"""What a simulated trainer adds, against env-only in the same run: combiners, teachers and ablations.
 
-For each (preset, combiner) and scenario, over ``--seeds`` seeds it prints the
-mean rule precision (feedback must never make the robot adopt a wrong rule) and the
-median episodes until the (epsilon-greedy) learner reaches the goal reliably in
-training (the first episode after which 10 episodes in a row reach the goal), physics
-trials, feedback signals (the human's effort) and rule F1.
+For each scenario (by default the 6- and 8-block scaling scenes) and seed it runs:
 
-    .venv/bin/python benchmarks/bench_feedback.py [--seeds 5] [--episodes 150] [--variations 4]
-        [--presets non-expert adversarial ...] [--combiners env-only reward-shaping ...]
+* ``env-only`` (no trainer), the baseline every other row is compared with, seed by seed;
+* every combiner in ``--combiners`` with the ``--trainer`` preset (default ``non-expert``);
+* every combiner with the ``adversarial`` trainer: feedback must never make the robot adopt a
+  wrong rule (rule precision must stay 1.0);
+* the rule-learner ablations with env-only: rules from physics alone (``rule_source = physics``)
+  and Algorithm 1 as the paper writes it (``rule_source = utility``).
+
+It prints, per row, the means over seeds with Student-t 95% intervals of physics trials until the
+learned rules first reach their final F1 (``trials_to_rules``), physics failures during the run,
+physics trials, feedback signals (button presses and vetoes: the human's effort), rule precision
+and F1, and final-plan successes; then, per row, the paired change against env-only (same seeds)
+of trials-to-rules and physics failures with its 95% interval, and whether the issue's target
+(at least 30% fewer, at most 100 feedback signals per run) is met.
+
+    .venv/bin/python benchmarks/bench_feedback.py [--seeds 5] [--jobs 2] [--scenarios scale-6 scale-8]
+        [--trainer non-expert] [--combiners policy-shaping action-biasing ...] [--no-adversarial]
+        [--no-ablations]
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 
 from feedback import COMBINERS, PRESETS
+from tabletop.bench.report import mean_interval
 from tabletop.closed_loop import RunOptions, run_scene
 from tabletop.scenario import load_scene, resolve_scene_path
 
-SCENARIOS = ("seed-triangle", "hidden-color", "hidden-same-color")
+SCENARIOS = ("scale-6", "scale-8")
+FEEDBACK_COMBINERS = [c for c in COMBINERS if c != "env-only"]
+METRICS = ("trials_to_rules", "physics_failures", "physics_trials", "feedback_signals", "rule_precision", "rule_f1")
+TARGET = 0.30          # the issue's target: at least 30% fewer trials to the rules or physics failures
+MAX_SIGNALS = 100      # ... using at most 100 feedback signals per run
 
 
-def episodes_to_goal(rewards: list[float], window: int = 10) -> int | None:
-    """First episode from which ``window`` consecutive episodes end at the goal (positive return)."""
-    run = 0
-    for i, r in enumerate(rewards):
-        run = run + 1 if r > 0 else 0
-        if run == window:
-            return i - window + 2
-    return None
+@dataclass(frozen=True)
+class Row:
+    label: str
+    combiner: str
+    trainer: str | None
+    rule_source: str | None = None
 
 
-def main() -> None:
+def rows(args: argparse.Namespace) -> list[Row]:
+    out = [Row("env-only", "env-only", None)]
+    out += [Row(f"{c} / {args.trainer}", c, args.trainer) for c in args.combiners]
+    if args.adversarial:
+        out += [Row(f"{c} / adversarial", c, "adversarial") for c in args.combiners]
+    if args.ablations:
+        out += [Row(f"env-only, rules from {s}", "env-only", None, s) for s in ("physics", "utility")]
+    return out
+
+
+def run_one(task: tuple[str, Row, int]) -> tuple[str, Row, int, dict]:
+    scenario, row, seed = task
+    scene = load_scene(resolve_scene_path(scenario))
+    options = RunOptions(seed=seed, combiner=row.combiner, trainer=row.trainer, rule_source=row.rule_source,
+                         rerun="off")
+    summary = run_scene(scene, options).summary
+    return scenario, row, seed, {m: summary.get(m) for m in (*METRICS, "final_plan_succeeded")}
+
+
+def cell(values: list[float | None], digits: int = 1) -> str:
+    present = [float(v) for v in values if v is not None]
+    if not present:
+        return "-"
+    est = mean_interval(present)
+    missing = f" ({len(values) - len(present)} none)" if len(present) < len(values) else ""
+    if est.low is None:
+        return f"{est.mean:.{digits}f}{missing}"
+    return f"{est.mean:.{digits}f} [{est.low:.{digits}f}, {est.high:.{digits}f}]{missing}"
+
+
+def change(results: dict[int, dict], base: dict[int, dict], metric: str) -> tuple[str, float | None]:
+    """Paired relative change against env-only on the same seeds: mean difference / env-only mean."""
+    seeds = [s for s in results if results[s][metric] is not None and base.get(s, {}).get(metric) is not None]
+    if len(seeds) < 2:
+        return "-", None
+    reference = statistics.mean(base[s][metric] for s in seeds)
+    if reference == 0:
+        return "-", None
+    est = mean_interval([results[s][metric] - base[s][metric] for s in seeds])
+    rel = est.mean / reference
+    return f"{100 * rel:+.0f}% [{100 * est.low / reference:+.0f}, {100 * est.high / reference:+.0f}]", rel
+
+
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
-    parser.add_argument("--episodes", type=int, default=150)
-    parser.add_argument("--variations", type=int, default=4)
+    parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--scenarios", nargs="*", default=list(SCENARIOS))
-    parser.add_argument("--presets", nargs="*", default=["non-expert", "noisy", "adversarial"])
-    parser.add_argument("--combiners", nargs="*", default=list(COMBINERS))
+    parser.add_argument("--trainer", default="non-expert")
+    parser.add_argument("--combiners", nargs="*", default=["policy-shaping", "action-biasing", "q-augmentation",
+                                                         "reward-shaping", "adaptive"])
+    parser.add_argument("--no-adversarial", dest="adversarial", action="store_false")
+    parser.add_argument("--no-ablations", dest="ablations", action="store_false")
     args = parser.parse_args()
-    unknown = [p for p in args.presets if p not in PRESETS]
-    if unknown:
-        parser.error(f"unknown presets {unknown}; known: {sorted(PRESETS)}")
-    params = {"episodes": args.episodes, "variations": args.variations}
+    if args.trainer not in PRESETS:
+        parser.error(f"unknown trainer {args.trainer!r}; known: {', '.join(PRESETS)}")
+    bad = [c for c in args.combiners if c not in FEEDBACK_COMBINERS]
+    if bad:
+        parser.error(f"unknown or feedback-free combiners {bad}; choose from {', '.join(FEEDBACK_COMBINERS)}")
+    if args.seeds < 2:
+        parser.error("--seeds must be at least 2 (95% intervals)")
 
-    header = (f"{'scenario':<18} {'trainer':<12} {'combiner':<16} {'ep->goal':>8} {'trials':>7} "
-              f"{'signals':>8} {'prec':>5} {'F1':>5} {'final ok':>8}")
-    print(header)
-    print("-" * len(header))
-    conditions = [(None, "env-only")] + [(p, c) for p in args.presets for c in args.combiners if c != "env-only"]
-    for name in args.scenarios:
-        scene = load_scene(resolve_scene_path(name))
-        for preset, combiner in conditions:
-            eps, trials, signals, precs, f1s, oks = [], [], [], [], [], []
-            for seed in range(args.seeds):
-                run = run_scene(scene, RunOptions(seed=seed, trainer=preset, combiner=combiner, rerun="off",
-                                                  learning_params=params))
-                s = run.summary
-                reached = episodes_to_goal(run.loop.episode_rewards[: args.episodes])
-                eps.append(reached if reached is not None else args.episodes + 1)
-                trials.append(s["physics_trials"])
-                signals.append(s["feedback_signals"])
-                precs.append(s["rule_precision"])
-                f1s.append(s["rule_f1"])
-                oks.append(s["final_plan_succeeded"])
-            print(f"{name:<18} {preset or '-':<12} {combiner:<16} {statistics.median(eps):>8.0f} "
-                  f"{statistics.median(trials):>7.0f} {statistics.median(signals):>8.0f} "
-                  f"{statistics.mean(precs):>5.2f} {statistics.mean(f1s):>5.2f} {sum(oks):>4}/{len(oks)}")
-    print(f"ep->goal: median over {args.seeds} seeds of the first episode of the scenario's own scene after which "
-          f"10 episodes in a row reach the goal ({args.episodes + 1} = never).")
+    plan = rows(args)
+    tasks = [(scenario, row, seed) for scenario in args.scenarios for row in plan for seed in range(1, args.seeds + 1)]
+    print(f"{len(tasks)} runs ({len(args.scenarios)} scenarios x {len(plan)} rows x {args.seeds} seeds), "
+          f"{args.jobs} workers", flush=True)
+    started = time.perf_counter()
+    results: dict[tuple[str, Row], dict[int, dict]] = {}
+    with ProcessPoolExecutor(args.jobs) as pool:
+        for scenario, row, seed, record in pool.map(run_one, tasks):
+            results.setdefault((scenario, row), {})[seed] = record
+    wall = time.perf_counter() - started
+
+    met: list[str] = []
+    for scenario in args.scenarios:
+        print(f"\n## {scenario}: means over seeds 1-{args.seeds} [95% interval]\n")
+        header = f"| row | {' | '.join(METRICS)} | final ok |"
+        print(header)
+        print("|" + " --- |" * (len(METRICS) + 2))
+        for row in plan:
+            records = results[(scenario, row)]
+            cells = [cell([r[m] for r in records.values()], 2 if m.startswith("rule") else 1) for m in METRICS]
+            ok = sum(bool(r["final_plan_succeeded"]) for r in records.values())
+            print(f"| {row.label} | {' | '.join(cells)} | {ok}/{len(records)} |")
+        base = results[(scenario, plan[0])]
+        print(f"\nPaired change against env-only (same seeds; target: <= -{100 * TARGET:.0f}% with at most "
+              f"{MAX_SIGNALS} signals per run)\n")
+        print("| row | trials to rules | physics failures | max signals | target |")
+        print("| --- | --- | --- | --- | --- |")
+        for row in plan[1:]:
+            records = results[(scenario, row)]
+            to_rules, rel_rules = change(records, base, "trials_to_rules")
+            failures, rel_fail = change(records, base, "physics_failures")
+            signals = max(r["feedback_signals"] or 0 for r in records.values())
+            hit = (signals <= MAX_SIGNALS and row.trainer == args.trainer
+                   and any(r is not None and r <= -TARGET for r in (rel_rules, rel_fail)))
+            if hit:
+                met.append(f"{scenario}: {row.label}")
+            print(f"| {row.label} | {to_rules} | {failures} | {signals} | {'met' if hit else '-'} |")
+        adversarial = [r for r in plan if r.trainer == "adversarial"]
+        if adversarial:
+            worst = min(min(rec["rule_precision"] for rec in results[(scenario, r)].values()) for r in adversarial)
+            print(f"\nLowest rule precision under the adversarial trainer, any combiner, any seed: {worst:.2f}")
+    print(f"\nTarget met by: {', '.join(met) if met else 'no combiner'}")
+    print(f"wall time {wall:.0f} s for {len(tasks)} runs")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

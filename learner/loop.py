@@ -68,6 +68,7 @@ class LoopResult:
     physics_budget: int = 0
     physics_budget_reached: bool = False
     predicted_puts: int = 0            # relational learner: puts answered by the outcome model
+    advice_vetoes: int = 0             # puts the trainer's advice stopped before physics (never evidence)
     # (physics trials so far, the rules induction would give then): at an episode's end every
     # CHECKPOINT_TRIALS physics trials or more, and after each scene
     rule_history: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)
@@ -394,6 +395,7 @@ class ClosedLoop:
         result.physics_budget = self.budget.limit
         result.physics_budget_reached = self.budget.reached
         result.predicted_puts = sum(getattr(ex, "predicted", 0) for ex in self._sources)
+        result.advice_vetoes = sum(getattr(ex, "vetoes", 0) for ex in self._sources)
         result.rule_history = list(self._history)
         result.episodes = self._episode
         result.feedback_signals = sum(int(h.trainer.signals_given) for h in self._feedback.values())

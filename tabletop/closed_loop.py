@@ -110,6 +110,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
         rule_source=config.rule_source,
         learning_trials=result.learning_trials, physics_budget=result.physics_budget,
         physics_budget_reached=result.physics_budget_reached, predicted_puts=result.predicted_puts,
+        advice_vetoes=result.advice_vetoes,
         trials_to_rules=trials_to_rules(result.rule_history, f1, scene, truth),
         rounds=result.rounds, faults=result.faults, plans=result.plans,
         known_rules=[r.text for r in scene.known_rules],

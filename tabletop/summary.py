@@ -68,6 +68,7 @@ class RunSummary:
     physics_budget: int = _field("int", "MuJoCo puts learning could spend (0: no limit)")
     physics_budget_reached: bool = _field("bool", "learning stopped at the budget")
     predicted_puts: int = _field("int", "puts the relational outcome model settled without physics")
+    advice_vetoes: int = _field("int", "puts the trainer's advice stopped before physics (counted in feedback_signals too)")
     trials_to_rules: int | None = _field("int", "physics trials until the rules first scored the final F1; null: "
                                                 "never (the report averages over the runs that got there)",
                                          metric=(9, "trials to rules", "mean"))

@@ -50,3 +50,24 @@ def test_arrays_align_with_actions() -> None:
     np.testing.assert_allclose(delta, [0.5, -2])  # credit-weighted: a half-credited press is half a label
     model.update([event(S, UP, 0.0)])  # carries nothing
     assert model.count(S, UP) == 1
+
+
+def test_features_generalise_h_to_puts_never_labelled() -> None:
+    """Labels on puts onto triangles say something about another put onto a triangle (TAMER's
+    function approximation); the table keeps them apart."""
+    features = {  # the test's stand-in for the rule literals of each put
+        Action("a", "t1"): {"y triangle", "x red"}, Action("b", "t1"): {"y triangle", "x blue"},
+        Action("a", "s1"): {"y square", "x red"}, Action("b", "s1"): {"y square", "x blue"},
+        Action("c", "t2"): {"y triangle", "x green"}, Action("c", "s2"): {"y square", "x green"},
+    }
+    generalising = HumanModel(features=lambda _s, a: features[a])
+    table = HumanModel()
+    labels = [FeedbackEvent(0, i, S, a, -1.0 if "triangle" in str(features[a]) else 1.0)
+              for i, a in enumerate(list(features)[:4])]
+    for model in (generalising, table):
+        model.update(labels)
+    unseen_triangle, unseen_square = Action("c", "t2"), Action("c", "s2")
+    assert generalising.h(S, unseen_triangle) < -0.3 < 0.3 < generalising.h(S, unseen_square)
+    assert table.h(S, unseen_triangle) == table.h(S, unseen_square) == 0.0
+    h, delta = generalising.arrays(S, [unseen_triangle, Action("a", "t1")])
+    assert h[0] < 0 and delta.tolist() == [0.0, -1.0]  # Griffith's Delta stays a count per labelled put

@@ -54,6 +54,11 @@ def test_typed_toml_overrides() -> None:
     (None, {"knowledge": "[0,x]"}, "--trainer-param", "knowledge", "rule indices"),
     (None, {"knowledge": "-1"}, "--trainer-param", "knowledge", ">= 0"),
     (None, {"certain_of_knowledge": "maybe"}, "--trainer-param", "certain_of_knowledge", "true or false"),
+    (None, {"advice": "1.5"}, "--trainer-param", "advice", "[0, 1]"),
+    (None, {"advice_consistency": "-0.1"}, "--trainer-param", "advice_consistency", "[0, 1]"),
+    (None, {"equal": "often"}, "--trainer-param", "equal", "expected a number"),
+    (None, {"skip": "1.5"}, "--trainer-param", "skip", "[0, 1]"),
+    (None, {"mistake": "nan"}, "--trainer-param", "mistake", "finite"),
 ])
 def test_bad_trainer_input_is_an_input_error(preset: str | None, overrides: dict, source: str, where: str,
                                              fragment: str) -> None:
@@ -110,6 +115,8 @@ def test_combiner_parameters_from_strings_and_values() -> None:
     ("policy-shaping", {"temperature": "0"}, "--combiner-param", "temperature", "> 0"),
     ("adaptive", {"prior": "0"}, "--combiner-param", "prior", "> 0"),
     ("adaptive", {"chance_corrected": "sometimes"}, "--combiner-param", "chance_corrected", "true or false"),
+    ("action-biasing", {"beta_relative": "perhaps"}, "--combiner-param", "beta_relative", "true or false"),
+    ("control-sharing", {"beta_relative": "true"}, "--combiner-param", "beta_relative", "unknown parameter"),
 ])
 def test_bad_combiner_input_is_an_input_error(name: str, params: dict, source: str, where: str,
                                               fragment: str) -> None:
@@ -117,3 +124,12 @@ def test_bad_combiner_input_is_an_input_error(name: str, params: dict, source: s
         make_combiner(name, params)
     assert (info.value.source, info.value.where) == (source, where)
     assert fragment in info.value.message
+
+
+def test_b_pref_rates_set_the_complements_of_feedback_probability_and_consistency() -> None:
+    params = make_trainer_params("oracle", {"skip": "0.3", "mistake": 0.1, "equal": "0.2"})
+    assert params.feedback_probability == pytest.approx(0.7) and params.consistency == pytest.approx(0.9)
+    assert params.equal == 0.2
+    assert PRESETS["cederborg"].feedback_probability == pytest.approx(0.7)
+    assert (PRESETS["skip"].feedback_probability, PRESETS["mistake"].consistency, PRESETS["equal"].equal) == \
+        (0.9, 0.9, 0.1)

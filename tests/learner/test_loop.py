@@ -207,3 +207,56 @@ def test_a_learner_of_ones_own_replaces_q_learning():
                         learn=my_learner).run()
     assert calls == [3] * 7  # the scene and its six variations
     assert [r.text for r in result.learned_rules] == [TRIANGLE_RULE]
+
+
+class VetoingTrainer(CountingTrainer):
+    """Says "no" before every put onto a triangle (what the symbolic physics makes fail)."""
+
+    def __init__(self, blocks):
+        super().__init__()
+        self.shapes = {b.name: b.shape for b in blocks}
+        self.vetoed: list[Action] = []
+
+    def advise(self, step, state, action):
+        from feedback import FeedbackEvent
+
+        if action.target != "table" and self.shapes[action.target] == "triangle":
+            self.vetoed.append(action)
+            self.signals_given += 1
+            return FeedbackEvent(delivered_step=step, step=step, state=state, action=action, value=-1.0)
+        return None
+
+
+def on_triangle_by_name(blocks):
+    shapes = {b.name: b.shape for b in blocks}
+    return lambda moved, target: shapes[target.name] == "triangle"
+
+
+def test_a_vetoed_put_runs_no_physics_and_is_never_evidence():
+    from feedback import HumanModel, Transition, make_combiner
+    from learner.transitions import FeedbackHooks
+
+    trainers: list[VetoingTrainer] = []
+    executed: list[Action] = []
+
+    class Watched(SymbolicEnv):
+        def execute(self, action):
+            if action.target != "table" and self.blocks[action.target].shape == "triangle":
+                executed.append(action)
+            return super().execute(action)
+
+    def make_feedback(blocks):
+        trainers.append(VetoingTrainer(blocks))
+        return FeedbackHooks(trainer=trainers[-1], human=HumanModel(), transition_type=Transition)
+
+    loop = ClosedLoop(SEED, make_env=lambda blocks: Watched(blocks, SEED.goal, on_triangle),
+                      config=LearningConfig(episodes=40, variations=1), make_feedback=make_feedback,
+                      combiner=make_combiner("policy-shaping", {}))
+    result = loop.run()
+    vetoed = [a for t in trainers for a in t.vetoed]
+    assert vetoed and result.advice_vetoes == len(vetoed)
+    # every put onto a triangle that physics saw was a plan's (plans get no advice); learning made none
+    plan_steps = {step for plan in result.plans for step in plan}
+    assert executed and all(str(a) in plan_steps for a in executed)
+    _successes, failures = loop._evidence()
+    assert sum(failures.values()) == len(result.failures)  # the plans' failures are the only failing evidence

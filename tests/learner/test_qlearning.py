@@ -77,13 +77,41 @@ def test_a_dead_end_and_the_step_cap_do_not_bootstrap_from_nothing():
 
 
 def test_reward_shaping_adds_beta_h_and_beta_restarts_with_each_learning_run():
-    shaping = make_combiner("reward-shaping", {"beta": 1.0, "beta_decay": 0.5})
+    shaping = make_combiner("reward-shaping", {"beta": 1.0, "beta_decay": 0.5, "beta_relative": False})
     first = learn(chain, combiner=shaping, human=OneSignalHuman())
     # episode 1 (beta 1): Q(S0,A1) = .5 (-1 + 1 + .8 * 0) = 0; episode 2 (beta .5): .5 (-0.5 + .8 * 50) = 19.75
     assert first.value(S0, A1) == pytest.approx(19.75)
     assert shaping.beta_now == pytest.approx(0.25)
     second = learn(chain, combiner=shaping, human=OneSignalHuman())  # the next scene: beta starts at 1 again
     assert second.value(S0, A1) == pytest.approx(19.75)
+
+
+def test_a_relative_beta_is_measured_in_the_reward_magnitude():
+    relative = make_combiner("reward-shaping", {"beta": 0.01, "beta_decay": 0.5})  # 0.01 x 100 = 1
+    absolute = make_combiner("reward-shaping", {"beta": 1.0, "beta_decay": 0.5, "beta_relative": False})
+    values = [learn(chain, combiner=c, human=OneSignalHuman()).value(S0, A1) for c in (relative, absolute)]
+    assert values[0] == pytest.approx(values[1]) == pytest.approx(19.75)
+    full = learn(chain, combiner=make_combiner("reward-shaping", {"beta": 1.0, "beta_decay": 0.5}),
+                 human=OneSignalHuman())
+    # episode 1: .5 (-1 + 100) = 49.5; episode 2 (beta .5 x 100): 49.5 + .5 (-1 + 50 + .8 * 50 - 49.5) = 69.25
+    assert full.value(S0, A1) == pytest.approx(69.25)
+
+
+def test_a_vetoed_put_updates_nothing_and_takes_a_step():
+    from learner.memory import Observed
+
+    class Vetoing(ChainExecutor):
+        def step(self, state, action):
+            if state == S0 and not getattr(self, "vetoed_once", False):
+                self.vetoed_once = True
+                self.replayed = True
+                return Observed(state, 0.0, False, False, None, physical=False, vetoed=True)
+            return super().step(state, action)
+
+    config = LearningConfig(alpha=0.5, gamma=0.8, episodes=1, max_steps=2)
+    policy = learn_policy(S0, GOAL, chain, Vetoing(), config, np.random.default_rng(0), n_blocks=2)
+    # the veto took the first of the two steps: one put made, from S0, nothing learned about the veto itself
+    assert policy.value(S0, A1) == pytest.approx(-0.5) and policy.value(S1, A2) == 0.0
 
 
 def test_adaptive_counts_physics_executed_steps_not_replays():

@@ -54,7 +54,7 @@ def summary(spec, f1: float, ok: bool, curve: list[float], faults: list[str] | N
             "truly_forbidden_cells": 12, "cells": 36, "learning_curve": curve,
             "learning_curve_episodes": len(curve), "utility_table": [["block_shape(Y,triangle)", -1.0]],
             "exploration": "focused", "learning_trials": 10, "physics_budget": 0, "physics_budget_reached": False,
-            "predicted_puts": 250, "trials_to_rules": 8, "episodes_to_goal": 12, "rule_source": "gated"}
+            "predicted_puts": 250, "trials_to_rules": 8, "episodes_to_goal": 12, "rule_source": "gated", "advice_vetoes": 0}
 
 
 def test_torn_last_line_is_ignored_and_cut_before_appending(tmp_path: Path, specs):
