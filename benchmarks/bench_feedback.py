@@ -24,11 +24,13 @@ of trials-to-rules and physics failures with its 95% interval, and whether the i
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 from feedback import COMBINERS, PRESETS
 from tabletop.bench.report import mean_interval
@@ -73,11 +75,8 @@ def cell(values: list[float | None], digits: int = 1) -> str:
     present = [float(v) for v in values if v is not None]
     if not present:
         return "-"
-    est = mean_interval(present)
     missing = f" ({len(values) - len(present)} none)" if len(present) < len(values) else ""
-    if est.low is None:
-        return f"{est.mean:.{digits}f}{missing}"
-    return f"{est.mean:.{digits}f} [{est.low:.{digits}f}, {est.high:.{digits}f}]{missing}"
+    return mean_interval(present).text(digits) + missing
 
 
 def change(results: dict[int, dict], base: dict[int, dict], metric: str) -> tuple[str, float | None]:
@@ -89,7 +88,7 @@ def change(results: dict[int, dict], base: dict[int, dict], metric: str) -> tupl
     if reference == 0:
         return "-", None
     est = mean_interval([results[s][metric] - base[s][metric] for s in seeds])
-    rel = est.mean / reference
+    rel = est.value / reference
     return f"{100 * rel:+.0f}% [{100 * est.low / reference:+.0f}, {100 * est.high / reference:+.0f}]", rel
 
 
@@ -103,6 +102,8 @@ def main() -> int:
                                                          "reward-shaping", "adaptive"])
     parser.add_argument("--no-adversarial", dest="adversarial", action="store_false")
     parser.add_argument("--no-ablations", dest="ablations", action="store_false")
+    parser.add_argument("--records", type=Path, default=Path("runs/bench_feedback.jsonl"),
+                        help="each finished run is appended here (one JSON line), so none is lost")
     args = parser.parse_args()
     if args.trainer not in PRESETS:
         parser.error(f"unknown trainer {args.trainer!r}; known: {', '.join(PRESETS)}")
@@ -118,14 +119,24 @@ def main() -> int:
           f"{args.jobs} workers", flush=True)
     started = time.perf_counter()
     results: dict[tuple[str, Row], dict[int, dict]] = {}
-    with ProcessPoolExecutor(args.jobs) as pool:
+    args.records.parent.mkdir(parents=True, exist_ok=True)
+    with ProcessPoolExecutor(args.jobs) as pool, args.records.open("a") as log:
         for scenario, row, seed, record in pool.map(run_one, tasks):
             results.setdefault((scenario, row), {})[seed] = record
+            log.write(json.dumps({"scenario": scenario, **asdict(row), "seed": seed, **record}) + "\n")
+            log.flush()
     wall = time.perf_counter() - started
+    report(results, plan, args.scenarios, args.seeds, args.trainer)
+    print(f"wall time {wall:.0f} s for {len(tasks)} runs; records in {args.records}")
+    return 0
 
+
+def report(results: dict[tuple[str, Row], dict[int, dict]], plan: list[Row], scenarios: list[str], seeds: int,
+           trainer: str) -> list[str]:
+    """Print the tables; return the rows that met the target."""
     met: list[str] = []
-    for scenario in args.scenarios:
-        print(f"\n## {scenario}: means over seeds 1-{args.seeds} [95% interval]\n")
+    for scenario in scenarios:
+        print(f"\n## {scenario}: means over seeds 1-{seeds} [95% interval]\n")
         header = f"| row | {' | '.join(METRICS)} | final ok |"
         print(header)
         print("|" + " --- |" * (len(METRICS) + 2))
@@ -144,7 +155,7 @@ def main() -> int:
             to_rules, rel_rules = change(records, base, "trials_to_rules")
             failures, rel_fail = change(records, base, "physics_failures")
             signals = max(r["feedback_signals"] or 0 for r in records.values())
-            hit = (signals <= MAX_SIGNALS and row.trainer == args.trainer
+            hit = (signals <= MAX_SIGNALS and row.trainer == trainer
                    and any(r is not None and r <= -TARGET for r in (rel_rules, rel_fail)))
             if hit:
                 met.append(f"{scenario}: {row.label}")
@@ -154,8 +165,7 @@ def main() -> int:
             worst = min(min(rec["rule_precision"] for rec in results[(scenario, r)].values()) for r in adversarial)
             print(f"\nLowest rule precision under the adversarial trainer, any combiner, any seed: {worst:.2f}")
     print(f"\nTarget met by: {', '.join(met) if met else 'no combiner'}")
-    print(f"wall time {wall:.0f} s for {len(tasks)} runs")
-    return 0
+    return met
 
 
 if __name__ == "__main__":

@@ -1,0 +1,38 @@
+"""benchmarks/bench_feedback.py's tables from made-up records (the runs themselves are the benchmark's)."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_feedback.py"
+
+
+def load():
+    spec = importlib.util.spec_from_file_location("bench_feedback", BENCH)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+def record(rules: float, failures: float, signals: int = 0, precision: float = 1.0) -> dict:
+    return {"trials_to_rules": rules, "physics_failures": failures, "physics_trials": 100, "feedback_signals": signals,
+            "rule_precision": precision, "rule_f1": 1.0, "final_plan_succeeded": True}
+
+
+def test_the_report_prints_intervals_and_finds_who_met_the_target(capsys) -> None:
+    bench = load()
+    base, good, bad = (bench.Row("env-only", "env-only", None), bench.Row("q / non-expert", "q", "non-expert"),
+                       bench.Row("q / adversarial", "q", "adversarial"))
+    results = {
+        ("s", base): {1: record(20, 20), 2: record(22, 24), 3: record(18, 22)},
+        ("s", good): {1: record(19, 12, 40), 2: record(21, 14, 50), 3: record(17, 13, 45)},
+        ("s", bad): {1: record(25, 22, 40, 0.9), 2: record(None, 23, 50), 3: record(20, 21, 45)},
+    }
+    met = bench.report(results, [base, good, bad], ["s"], 3, "non-expert")
+    out = capsys.readouterr().out
+    assert met == ["s: q / non-expert"]
+    assert "20.0 [" in out and "(1 none)" in out  # a mean with its interval; a run that never got there
+    assert "Lowest rule precision under the adversarial trainer, any combiner, any seed: 0.90" in out
