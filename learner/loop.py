@@ -18,7 +18,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -369,7 +369,12 @@ class ClosedLoop:
             return None  # nobody listens (no combiner is env-only): the trainer would only cost effort
         sig = signature(blocks)
         if sig not in self._feedback:
-            self._feedback[sig] = self.make_feedback(blocks)
+            hooks = self.make_feedback(blocks)
+            if self.relational and self._feedback:
+                # the relational learner's H is over attribute literals, which mean the same in every
+                # variation: one human model for them all (each variation still has its own trainer)
+                hooks = replace(hooks, human=next(iter(self._feedback.values())).human)
+            self._feedback[sig] = hooks
         return self._feedback[sig]
 
     def _variation(self) -> tuple[Block, ...]:
