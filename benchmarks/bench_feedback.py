@@ -7,12 +7,15 @@ For each scenario (by default the 6- and 8-block scaling scenes) and seed it run
 * every combiner with the ``adversarial`` trainer: feedback must never make the robot adopt a
   wrong rule (rule precision must stay 1.0);
 * the rule-learner ablations with env-only: rules from physics alone (``rule_source = physics``)
-  and Algorithm 1 as the paper writes it (``rule_source = utility``).
+  and Algorithm 1 as the paper writes it (``rule_source = utility``), on these scenarios and on
+  ``--ablation-scenarios`` (by default two 3-block scenes, where the sources differ; on the scaling
+  scenes the relational learner's candidates are exactly the cells physics saw fail, so they tie).
 
 It prints, per row, the means over seeds with Student-t 95% intervals of physics trials until the
 learned rules first reach their final F1 (``trials_to_rules``), physics failures during the run,
-physics trials, feedback signals (button presses and vetoes: the human's effort), rule precision
-and F1, and final-plan successes; then, per row, the paired change against env-only (same seeds)
+physics trials, feedback signals (button presses and vetoes: the human's effort), episodes until
+the goal is reached reliably in training (over the runs that got there; "none" counts the others),
+rule precision and F1, and final-plan successes; then, per row, the paired change against env-only (same seeds)
 of trials-to-rules and physics failures with its 95% interval, and whether the issue's target
 (at least 30% fewer, at most 100 feedback signals per run) is met.
 
@@ -38,8 +41,10 @@ from tabletop.closed_loop import RunOptions, run_scene
 from tabletop.scenario import load_scene, resolve_scene_path
 
 SCENARIOS = ("scale-6", "scale-8")
+ABLATION_SCENARIOS = ("seed-triangle", "hidden-color")  # 3-block scenes where the rule sources differ
 FEEDBACK_COMBINERS = [c for c in COMBINERS if c != "env-only"]
-METRICS = ("trials_to_rules", "physics_failures", "physics_trials", "feedback_signals", "rule_precision", "rule_f1")
+METRICS = ("trials_to_rules", "physics_failures", "physics_trials", "feedback_signals", "episodes_to_goal",
+           "rule_precision", "rule_f1")
 TARGET = 0.30          # the issue's target: at least 30% fewer trials to the rules or physics failures
 MAX_SIGNALS = 100      # ... using at most 100 feedback signals per run
 
@@ -52,14 +57,15 @@ class Row:
     rule_source: str | None = None
 
 
-def rows(args: argparse.Namespace) -> list[Row]:
+def rows(args: argparse.Namespace, scenario: str) -> list[Row]:
     out = [Row("env-only", "env-only", None)]
+    ablations = [Row(f"env-only, rules from {s}", "env-only", None, s) for s in ("physics", "utility")]
+    if scenario not in args.scenarios:  # an ablation scenario
+        return out + ablations
     out += [Row(f"{c} / {args.trainer}", c, args.trainer) for c in args.combiners]
     if args.adversarial:
         out += [Row(f"{c} / adversarial", c, "adversarial") for c in args.combiners]
-    if args.ablations:
-        out += [Row(f"env-only, rules from {s}", "env-only", None, s) for s in ("physics", "utility")]
-    return out
+    return out + (ablations if args.ablations else [])
 
 
 def run_one(task: tuple[str, Row, int]) -> tuple[str, Row, int, dict]:
@@ -102,6 +108,7 @@ def main() -> int:
                                                          "reward-shaping", "adaptive"])
     parser.add_argument("--no-adversarial", dest="adversarial", action="store_false")
     parser.add_argument("--no-ablations", dest="ablations", action="store_false")
+    parser.add_argument("--ablation-scenarios", nargs="*", default=list(ABLATION_SCENARIOS))
     parser.add_argument("--records", type=Path, default=Path("runs/bench_feedback.jsonl"),
                         help="each finished run is appended here (one JSON line), so none is lost")
     args = parser.parse_args()
@@ -113,10 +120,11 @@ def main() -> int:
     if args.seeds < 2:
         parser.error("--seeds must be at least 2 (95% intervals)")
 
-    plan = rows(args)
-    tasks = [(scenario, row, seed) for scenario in args.scenarios for row in plan for seed in range(1, args.seeds + 1)]
-    print(f"{len(tasks)} runs ({len(args.scenarios)} scenarios x {len(plan)} rows x {args.seeds} seeds), "
-          f"{args.jobs} workers", flush=True)
+    scenarios = list(dict.fromkeys([*args.scenarios, *(args.ablation_scenarios if args.ablations else [])]))
+    plans = {scenario: rows(args, scenario) for scenario in scenarios}
+    tasks = [(scenario, row, seed) for scenario in scenarios for row in plans[scenario]
+             for seed in range(1, args.seeds + 1)]
+    print(f"{len(tasks)} runs ({len(scenarios)} scenarios, {args.seeds} seeds), {args.jobs} workers", flush=True)
     started = time.perf_counter()
     results: dict[tuple[str, Row], dict[int, dict]] = {}
     args.records.parent.mkdir(parents=True, exist_ok=True)
@@ -126,16 +134,16 @@ def main() -> int:
             log.write(json.dumps({"scenario": scenario, **asdict(row), "seed": seed, **record}) + "\n")
             log.flush()
     wall = time.perf_counter() - started
-    report(results, plan, args.scenarios, args.seeds, args.trainer)
+    report(results, plans, args.seeds, args.trainer)
     print(f"wall time {wall:.0f} s for {len(tasks)} runs; records in {args.records}")
     return 0
 
 
-def report(results: dict[tuple[str, Row], dict[int, dict]], plan: list[Row], scenarios: list[str], seeds: int,
+def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, list[Row]], seeds: int,
            trainer: str) -> list[str]:
     """Print the tables; return the rows that met the target."""
     met: list[str] = []
-    for scenario in scenarios:
+    for scenario, plan in plans.items():
         print(f"\n## {scenario}: means over seeds 1-{seeds} [95% interval]\n")
         header = f"| row | {' | '.join(METRICS)} | final ok |"
         print(header)
@@ -163,7 +171,10 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plan: list[Row], sce
         adversarial = [r for r in plan if r.trainer == "adversarial"]
         if adversarial:
             worst = min(min(rec["rule_precision"] for rec in results[(scenario, r)].values()) for r in adversarial)
-            print(f"\nLowest rule precision under the adversarial trainer, any combiner, any seed: {worst:.2f}")
+            lowered = [f"{r.label} seed {s}" for r in adversarial for s, rec in results[(scenario, r)].items()
+                       if rec["rule_precision"] < base[s]["rule_precision"]]
+            print(f"\nUnder the adversarial trainer: lowest rule precision {worst:.2f}; runs whose precision is below "
+                  f"env-only's on the same seed: {', '.join(lowered) if lowered else 'none'}")
     print(f"\nTarget met by: {', '.join(met) if met else 'no combiner'}")
     return met
 

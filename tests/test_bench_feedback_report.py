@@ -19,7 +19,7 @@ def load():
 
 def record(rules: float, failures: float, signals: int = 0, precision: float = 1.0) -> dict:
     return {"trials_to_rules": rules, "physics_failures": failures, "physics_trials": 100, "feedback_signals": signals,
-            "rule_precision": precision, "rule_f1": 1.0, "final_plan_succeeded": True}
+            "episodes_to_goal": None, "rule_precision": precision, "rule_f1": 1.0, "final_plan_succeeded": True}
 
 
 def test_the_report_prints_intervals_and_finds_who_met_the_target(capsys) -> None:
@@ -31,8 +31,9 @@ def test_the_report_prints_intervals_and_finds_who_met_the_target(capsys) -> Non
         ("s", good): {1: record(19, 12, 40), 2: record(21, 14, 50), 3: record(17, 13, 45)},
         ("s", bad): {1: record(25, 22, 40, 0.9), 2: record(None, 23, 50), 3: record(20, 21, 45)},
     }
-    met = bench.report(results, [base, good, bad], ["s"], 3, "non-expert")
+    met = bench.report(results, {"s": [base, good, bad]}, 3, "non-expert")
     out = capsys.readouterr().out
     assert met == ["s: q / non-expert"]
     assert "20.0 [" in out and "(1 none)" in out  # a mean with its interval; a run that never got there
-    assert "Lowest rule precision under the adversarial trainer, any combiner, any seed: 0.90" in out
+    assert "lowest rule precision 0.90; runs whose precision is below env-only's on the same seed: " \
+           "q / adversarial seed 1" in out
