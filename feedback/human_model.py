@@ -46,13 +46,15 @@ class HumanModel:
     """Running per-(state, action) estimates of the human's feedback."""
 
     def __init__(self, prior_weight: float = 0.0, key: Callable[[State, Action], Hashable] | None = None,
-                 features: Callable[[State, Action], Iterable[Hashable]] | None = None, ridge: float = 1.0) -> None:
+                 features: Callable[[State, Action], Iterable[Hashable]] | None = None, ridge: float = 1.0,
+                 keys: Callable[[State, Sequence[Action]], Sequence[Hashable]] | None = None) -> None:
         if prior_weight < 0:
             raise ValueError(f"prior_weight must be >= 0, got {prior_weight}")
         if ridge <= 0:
             raise ValueError(f"ridge must be > 0, got {ridge}")
         self.prior_weight = prior_weight
         self.key: Callable[[State, Action], Hashable] = key or _pair
+        self.keys = keys  # optional: the keys of a state's puts at once (the same as ``key`` on each)
         self.features = features
         self.ridge = ridge
         self._stats: dict[Hashable, _Stats] = {}
@@ -143,8 +145,8 @@ class HumanModel:
         h, delta = np.zeros(len(actions)), np.zeros(len(actions))
         if not self._stats:
             return h, delta
-        for i, action in enumerate(actions):
-            key = self.key(state, action)
+        keys = self.keys(state, actions) if self.keys is not None else [self.key(state, a) for a in actions]
+        for i, (action, key) in enumerate(zip(actions, keys)):
             stats = self._stats.get(key)
             if self.features is not None:
                 h[i] = self._generalised(key, state, action)

@@ -104,7 +104,7 @@ def learn_relational(initial: State, goal: Goal, legal: Callable[[State], list[A
     when the physics budget runs out (``source.budget.reached``)."""
     values = RelationalValues(source, goal, legal, explorer, config.alpha)
     if human is not None:  # the trainer's H kept by the put's features, generalised over their literals
-        human.key, human.features = values.feedback_key, values.feedback_features
+        human.key, human.keys, human.features = values.feedback_key, values.feedback_keys, values.feedback_features
     return q_learning(initial, goal, legal, source, config, rng, values, n_blocks=n_blocks, combiner=combiner,
                       human=human, on_episode=on_episode, on_progress=on_progress)
 
@@ -159,6 +159,10 @@ class RelationalValues:
         """What the human model keeps the trainer's feedback by: the put's features (moved and target
         attributes, the target's support and level, whether it builds the goal), not the state."""
         return self.describe(state, self.legal(state))[2][action][1:6]
+
+    def feedback_keys(self, state: State, actions: list[Action]) -> list[tuple]:
+        """``feedback_key`` of each of a state's legal puts, from one description of the state."""
+        return [k[1:6] for k in self.describe(state, actions)[0]]
 
     def feedback_features(self, state: State, action: Action) -> frozenset:
         """What H-hat generalises over: the rule language's literals of the put, and whether it builds the goal."""
