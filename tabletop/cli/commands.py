@@ -294,8 +294,11 @@ def _print_summary(summary: dict, out: Path) -> None:
         final = "succeeded" if summary["final_plan_succeeded"] else "FAILED"
         typer.echo(f"final plan {' '.join(summary['final_plan']) or '(empty)'}: {final}")
     budget = "  (physics budget reached)" if summary.get("physics_budget_reached") else ""
+    vetoes = summary.get("advice_vetoes") or 0
+    heard = (f"  feedback {summary['feedback_signals']} signals" + (f" ({vetoes} vetoes)" if vetoes else "")
+             if summary.get("feedback_signals") else "")
     typer.echo(f"rule F1 {summary['rule_f1']:.2f}  physics trials {summary['physics_trials']} "
-               f"({summary['physics_failures']} failed)  episodes {summary['episodes']}  "
+               f"({summary['physics_failures']} failed)  episodes {summary['episodes']}{heard}  "
                f"{summary['wall_time_s']:.1f} s  [{summary['learner']} learner]{budget}")
     typer.echo(f"wrote {out}")
 
