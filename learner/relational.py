@@ -29,7 +29,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from kb.features import PutFeatures, StateView, attributes, put_features
+from kb.features import PutFeatures, StateView, attributes
 from kb.types import Action, Block, Goal, State
 from learner.config import LearningConfig
 from learner.exploration import Explorer
@@ -57,9 +57,15 @@ class RelationalSource(TransitionSource):
         self.attributes = attributes(self.blocks)  # shared by the features of every state
         self.model = model
         self.predicted = 0   # puts answered by the model
+        self._views: dict[State, StateView] = {}  # states met again reuse their view (bounded)
 
     def features(self, state: State, action: Action) -> PutFeatures:
-        return put_features(self.blocks, state, action, self.goal)
+        view = self._views.get(state)
+        if view is None:
+            if len(self._views) >= DESCRIBED_STATES:
+                self._views.clear()
+            view = self._views[state] = StateView(self.attributes, state, self.goal)
+        return view.features(action)
 
     def step(self, state: State, action: Action) -> Observed:
         features = self.features(state, action)
