@@ -239,7 +239,7 @@ COMPLEMENTS: dict[str, str] = {
 
 PRESETS: dict[str, TrainerParams] = {
     # Griffith et al. 2013's ideal trainer; knows every hidden rule.
-    "oracle": TrainerParams(knowledge="all", advice=1.0),
+    "oracle": TrainerParams(knowledge="all"),
     # The default: a well-meaning non-expert. Gives feedback on half the steps it has an
     # opinion about and tires slowly, is right 80% of the time, sometimes a step late,
     # leans a little positive, judges only the outcome a quarter of the time.

@@ -7,7 +7,9 @@ human-reward model.
 
 Before a put would run in MuJoCo, a trainer that gives advice (``Trainer.advise``) may say
 "no": the robot heeds it, the put is not made (no physics trial, no memory, no evidence) and the
-step returns a ``vetoed`` observation; the "no" goes to the human-reward model as a -1.
+step returns a ``vetoed`` observation; the "no" goes to the human-reward model as a -1. The robot
+remembers it: choosing the same put in the same layout again returns the veto without asking
+(a person is not asked twice about one put, and a "no" is one press).
 """
 
 from __future__ import annotations
@@ -72,6 +74,7 @@ class TransitionSource:
         self._step = 0
         self.replayed = False  # whether the last step was a replay from memory (no trainer watched it)
         self.vetoes = 0  # puts the trainer's advice stopped
+        self._vetoed: set[tuple[State, Action]] = set()  # ... remembered, so the trainer is asked once
 
     def start_episode(self, initial: State) -> None:
         if self.mode == "every-step":
@@ -91,6 +94,9 @@ class TransitionSource:
                 self.replayed = True
                 return record.replayed
         self.replayed = False
+        if self.feedback is not None and put_error(state, action) is None \
+                and (veto := self._advice(state, action)) is not None:
+            return veto  # decided before any physics: a vetoed put costs no reset either
         # cached: every memorised transition is observed from the same clean layout of its state
         # (after a failure a block may lie toppled, which the symbolic state does not show);
         # every-step: physics goes on from wherever the last put left the blocks, as in the paper.
@@ -105,8 +111,6 @@ class TransitionSource:
             observed = Observed(state, FAILURE_REWARD, False, False, None, physical=False)
             self.memory.store(self.sig, state, action, observed)
             return observed
-        if self.feedback is not None and (veto := self._advice(state, action)) is not None:
-            return veto
         outcome = self.env.execute(action)
         self.budget.spent += 1
         self.physics_state = outcome.state_after
@@ -124,12 +128,14 @@ class TransitionSource:
 
     def _advice(self, state: State, action: Action) -> Observed | None:
         """The trainer's "no" before the put, as a vetoed observation (None: go ahead)."""
-        advise = getattr(self.feedback.trainer, "advise", None)  # a plug-in trainer need not advise
-        event = advise(self._step, state, action) if advise is not None else None
-        if event is None:
-            return None
-        self._deliver([event])
-        self.vetoes += 1
+        if (state, action) not in self._vetoed:
+            advise = getattr(self.feedback.trainer, "advise", None)  # a plug-in trainer need not advise
+            event = advise(self._step, state, action) if advise is not None else None
+            if event is None:
+                return None
+            self._deliver([event])
+            self._vetoed.add((state, action))
+            self.vetoes += 1
         self.replayed = True  # no physics ran and nobody watched an act
         return Observed(state, 0.0, False, False, None, physical=False, vetoed=True)
 
