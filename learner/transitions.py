@@ -8,8 +8,9 @@ human-reward model.
 Before a put would run in MuJoCo, a trainer that gives advice (``Trainer.advise``) may say
 "no": the robot heeds it, the put is not made (no physics trial, no memory, no evidence) and the
 step returns a ``vetoed`` observation; the "no" goes to the human-reward model as a -1. The robot
-remembers it: choosing the same put in the same layout again returns the veto without asking
-(a person is not asked twice about one put, and a "no" is one press).
+remembers it for the episode: choosing the same put in the same layout again returns the veto
+without asking (a "no" is one press); the next episode may ask again, so a wrong "no" does not
+close a way to the goal for good.
 """
 
 from __future__ import annotations
@@ -74,9 +75,10 @@ class TransitionSource:
         self._step = 0
         self.replayed = False  # whether the last step was a replay from memory (no trainer watched it)
         self.vetoes = 0  # puts the trainer's advice stopped
-        self._vetoed: set[tuple[State, Action]] = set()  # ... remembered, so the trainer is asked once
+        self._vetoed: set[tuple[State, Action]] = set()  # ... in this episode, so the trainer is asked once
 
     def start_episode(self, initial: State) -> None:
+        self._vetoed.clear()
         if self.mode == "every-step":
             self.physics_state = self.env.reset(initial)
 
