@@ -112,10 +112,16 @@ def probe(scene: Scene, *, trials: int = 3, seed: int = 0) -> dict:
             "wall_time_s": round(time.perf_counter() - started, 3)}
 
 
-def probe_to_dir(scene: Scene, out: Path, *, trials: int = 3, seed: int = 0) -> dict:
+def probe_to_dir(scene: Scene, out: Path, *, trials: int = 3, seed: int = 0, transitions: bool = True) -> dict:
     """``probe`` and write ``out/truth.json`` atomically (temporary file, then rename): a failed write
-    leaves no file, and the folder is removed again when this call made it (``kb.files.output_folder``)."""
+    leaves no file, and the folder is removed again when this call made it (``kb.files.output_folder``).
+    With ``transitions``, the file also holds the transition truth of CONTRACT 6b under
+    ``"transitions"`` (``tabletop.transition_probe.probe_transitions``, same trials and seed)."""
     with output_folder(Path(out), (TRUTH_FILE,)) as folder:  # first: a busy folder is refused before the physics
         truth = probe(scene, trials=trials, seed=seed)
+        if transitions:
+            from tabletop.transition_probe import probe_transitions
+
+            truth["transitions"] = probe_transitions(scene, trials=trials, seed=seed)
         atomic_write_json(folder / TRUTH_FILE, truth)
     return truth

@@ -1,0 +1,381 @@
+"""The ground truth over transitions (CONTRACT sections 6b, 6c): which puts physics and the hidden
+rules really forbid in a state, and where the moved block really ends.
+
+What is probed:
+
+* block sets: the scenario's own blocks, then ``VARIATIONS`` attribute variations (every block
+  keeps its name and gets a colour, shape and size drawn from the scene's ``[space]``, seeded;
+  duplicates dropped), as Algorithm 1 draws them;
+* states of each block set: every blocks-world state up to ``FULL_STATES_UP_TO`` blocks (13 of
+  3 blocks, 73 of 4, 501 of 5), beyond that ``SAMPLED_STATES`` distinct ones drawn (seeded) so that
+  every number of towers from 2 to n is as likely; only states with two towers or more (else no
+  put onto a block exists), and only states whose towers physics can hold: each tower of two or
+  more blocks is laid out alone on the table (``trials`` times, stopped once the majority is
+  decided) and stands when it reads back as laid out in a majority (a block on a triangle slides
+  off: states with one are dropped);
+* transitions: in each state, every put of a clear block onto another clear block (not onto the
+  table).
+
+A transition is *truly forbidden* when x does not stay on y in a majority of ``trials`` puts
+(``success_rate < 0.5``; a tie counts as allowed, as in ``tabletop.probe``); its ``outcome`` is
+the state after the most frequent outcome (ties: one that left x on y first).
+
+Physics is shared where it cannot differ: colour never changes the physics (only the hidden
+rules' verdicts), so the physics of a put is keyed by the moved block's geometry (shape, size), the
+geometries of the tower under and including the target (bottom to top) and the hidden rules'
+verdict in that state (``kb.transitions.TransitionJudge``: one ground program per block set, one
+solve per state). Each key is executed ``trials`` times in MuJoCo, seeded, with the probe's jitter
+(``tabletop.probe.PROBE_JITTER``): x on the table beside the target tower, every other block of the
+model parked on the floor far from the table (as ``tabletop.probe`` does with cells). The model is
+one with every geometry of the space as often as the scene has blocks when that is at most
+``UNIVERSAL_MODEL_BLOCKS`` blocks (one compile hosts every key), else the block set's own. The
+outcome read back is mapped onto every transition of the key (where x and each tower block ended).
+So x starts from the table even where it stands on a tower in the state (an assumption: lifting
+the top block off a tower leaves the rest as it was), and the other towers of the state take no
+part.
+
+Caps (the cost of a run's scoring): states are taken in order (the own block set's, shuffled,
+then the variations' in turn) while the transitions stay within ``MAX_TRANSITIONS`` and the
+physics keys within ``MAX_KEYS``; a state that would pass either is skipped. So any scene costs at
+most ``MAX_KEYS * trials`` puts plus the tower layouts, however many states it has. The figures of
+one probe (``physics_trials``, ``layouts``, ``keys``, ``wall_time_s``, the states kept, dropped as
+unstable and skipped by the caps) come with the result; docs/loop.md ("Scoring over transitions")
+has measured ones.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections import Counter
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from kb.transitions import OutcomePredictor, TransitionJudge, forbidden_transitions, split_rules
+from kb.types import TABLE, Action, Block, Goal, Rule, State
+from tabletop.probe import PROBE_JITTER
+from tabletop.scenario import Scene
+from tabletop.sim.params import physics_params
+from tabletop.truth import precision_recall_f1
+
+FULL_STATES_UP_TO = 5   # every state of up to this many blocks
+SAMPLED_STATES = 200    # states drawn per block set beyond that
+VARIATIONS = 10         # attribute variations of the scene's blocks, besides the blocks themselves
+MAX_TRANSITIONS = 3000  # transitions probed at most
+MAX_KEYS = 100          # distinct put physics at most (each executed `trials` times)
+UNIVERSAL_MODEL_BLOCKS = 12  # a model with every geometry of the space as often as the scene has blocks, if this small
+LAYOUT_ATTEMPTS = 3     # layouts tried per trial before a tower that fell as laid out counts as a failure
+
+Geometry = tuple[str, str]  # shape, size
+
+
+@dataclass(frozen=True)
+class PutKey:
+    """What decides a transition's physics: the moved geometry, the target tower's geometries
+    (bottom to top, the target last) and the hidden rules' verdict in the state."""
+
+    moved: Geometry
+    tower: tuple[Geometry, ...]
+    forbidden_by_rules: bool
+
+
+@dataclass(frozen=True)
+class _Transition:
+    blocks: int            # index of the block set
+    state: State
+    action: Action
+    tower: tuple[str, ...]  # the target's tower, bottom to top (the target last)
+    key: PutKey
+
+
+def all_states(names: Sequence[str]) -> Iterator[State]:
+    """Every blocks-world state of ``names`` (towers on the table), each once."""
+    for towers in _partitions(list(names)):
+        yield _state(towers)
+
+
+def _partitions(names: list[str]) -> Iterator[list[list[str]]]:
+    if not names:
+        yield []
+        return
+    first, rest = names[0], names[1:]
+    for towers in _partitions(rest):
+        yield [*towers, [first]]
+        for i, tower in enumerate(towers):
+            for at in range(len(tower) + 1):
+                yield [*towers[:i], [*tower[:at], first, *tower[at:]], *towers[i + 1:]]
+
+
+def _state(towers: Sequence[Sequence[str]]) -> State:
+    return State(tuple((b, TABLE if i == 0 else tower[i - 1]) for tower in towers for i, b in enumerate(tower)))
+
+
+def sample_states(names: Sequence[str], count: int, rng: np.random.Generator) -> list[State]:
+    """``count`` distinct states of ``names`` with two towers or more (fewer if there are not that
+    many), drawn so that every number of towers from 2 to n is as likely: then a random order of the
+    blocks cut into that many towers at random. States with many towers hold the most transitions
+    and their short towers share physics; a uniform draw over all states would mostly give a few
+    tall towers (of 10 blocks, 3 or 4)."""
+    n = len(names)
+    found: dict[State, None] = {}
+    if n < 2:
+        return []
+    for _ in range(count * 20):
+        if len(found) >= count:
+            break
+        k = int(rng.integers(2, n + 1))
+        order = [names[i] for i in rng.permutation(n)]
+        cuts = sorted(int(c) + 1 for c in rng.choice(n - 1, size=k - 1, replace=False))
+        bounds = [0, *cuts, n]
+        found.setdefault(_state([order[a:b] for a, b in itertools.pairwise(bounds)]))
+    return list(found)
+
+
+def block_sets(scene: Scene, variations: int, rng: np.random.Generator) -> list[tuple[Block, ...]]:
+    """The scene's blocks, then up to ``variations`` distinct attribute variations from ``[space]``."""
+    combos = [(c["color"], c["shape"], c["size"]) for c in scene.space.combinations()]
+    sets: dict[tuple[Block, ...], None] = {tuple(scene.blocks): None}
+    for _ in range(variations):
+        picks = rng.integers(len(combos), size=len(scene.blocks))
+        sets.setdefault(tuple(Block(b.name, *combos[int(i)]) for b, i in zip(scene.blocks, picks)))
+    return list(sets)
+
+
+def _puts(state: State) -> list[tuple[Action, tuple[str, ...]]]:
+    """Every put of a clear block onto another clear block, with the target's tower."""
+    towers = state.towers()
+    return [(Action(a[-1], b[-1]), tuple(b)) for a in towers for b in towers if a is not b]
+
+
+def probe_transitions(scene: Scene, *, trials: int = 2, seed: int = 0, variations: int = VARIATIONS,
+                      sampled_states: int = SAMPLED_STATES, max_transitions: int = MAX_TRANSITIONS,
+                      max_keys: int = MAX_KEYS) -> dict:
+    """The transition truth: ``{"block_sets": [[block, ...], ...], "rows": [...], ...figures}``.
+
+    A row: ``blocks`` (index into ``block_sets``), ``state`` and ``outcome`` (sorted ``on(B,L)``
+    atoms), ``action``, ``forbidden``, ``success_rate``, ``trials``.
+    """
+    if trials < 1:
+        raise ValueError(f"trials must be >= 1, got {trials}")
+    started = time.perf_counter()
+    plan_seq, sim_seq = np.random.SeedSequence([seed, 6]).spawn(2)
+    rng = np.random.default_rng(plan_seq)
+    sets = block_sets(scene, variations, rng)
+    geometry = [{b.name: (b.shape, b.size) for b in blocks} for blocks in sets]
+    bench = _Bench(scene, sets, sim_seq, trials)
+
+    seen: set[tuple[Geometry, tuple[Geometry, ...]]] = set()  # the keys' geometries, either verdict
+    chosen: list[_Transition] = []
+    keys: dict[PutKey, _Transition] = {}
+    kept = dropped = skipped = 0
+
+    def candidates(index: int) -> Iterator[list[_Transition] | None]:
+        """The block set's states in a seeded order, each as its puts; ``None`` for a state the caps
+        rule out by its geometries alone (before the hidden rules' verdicts are asked)."""
+        blocks = sets[index]
+        names = [b.name for b in blocks]
+        states = (list(all_states(names)) if len(names) <= FULL_STATES_UP_TO
+                  else sample_states(names, sampled_states, rng))
+        states = [s for s in states if len(s.towers()) > 1]
+        judge = TransitionJudge(blocks, scene.hidden_rules)
+        where = geometry[index]
+        for i in rng.permutation(len(states)):
+            state = states[int(i)]
+            puts = _puts(state)
+            shapes = {(where[a.block], tuple(where[b] for b in tower)) for a, tower in puts}
+            if len(chosen) + len(puts) > max_transitions or len(keys) + len(shapes - seen) > max_keys:
+                yield None
+                continue
+            yield [_Transition(index, state, action, tower,
+                               PutKey(where[action.block], tuple(where[b] for b in tower), judge.forbids(state, action)))
+                   for action, tower in puts]
+
+    for group in itertools.chain(candidates(0), _interleave([candidates(i) for i in range(1, len(sets))])):
+        if len(chosen) >= max_transitions:
+            break
+        if group is None or len(keys) + len({t.key for t in group} - keys.keys()) > max_keys:
+            skipped += 1
+            continue
+        index, state = group[0].blocks, group[0].state
+        if not all(bench.stands(index, tuple(geometry[index][b] for b in tower)) for tower in state.towers()):
+            dropped += 1
+            continue
+        kept += 1
+        chosen += group
+        for t in group:
+            keys.setdefault(t.key, t)
+            seen.add((t.key.moved, t.key.tower))
+
+    results = {key: bench.put(t.blocks, key) for key, t in keys.items()}
+    rows = []
+    for t in chosen:
+        rate, relative = results[t.key]
+        rows.append({"blocks": t.blocks, "state": t.state.atoms(), "action": str(t.action),
+                     "forbidden": rate < 0.5, "success_rate": rate, "trials": trials,
+                     "outcome": _apply_relative(t, relative).atoms()})
+    return {"block_sets": [[b.attributes() | {"name": b.name} for b in blocks] for blocks in sets],
+            "rows": rows, "seed": seed, "jitter": PROBE_JITTER, "states": kept, "states_dropped": dropped,
+            "states_skipped": skipped, "keys": len(keys), "physics_trials": len(keys) * trials,
+            "layouts": bench.layouts, "models": len(bench.sims), "wall_time_s": round(time.perf_counter() - started, 3)}
+
+
+def _interleave(iterators: Sequence[Iterator]) -> Iterator:
+    """One item of each in turn, until all are exhausted."""
+    live = list(iterators)
+    done = object()
+    while live:
+        for it in list(live):
+            item = next(it, done)
+            if item is done:
+                live.remove(it)
+            else:
+                yield item
+
+
+class _Bench:
+    """The probe's physics: simulators of block sets, each key run on one that has blocks of its
+    geometries (a new simulator, of the key's own block set, only when none has: building a model
+    costs more than a put)."""
+
+    def __init__(self, scene: Scene, sets: Sequence[tuple[Block, ...]], seeds: np.random.SeedSequence,
+                 trials: int) -> None:
+        self._scene, self._sets, self._seeds, self._trials = scene, sets, seeds, trials
+        self._settings = physics_params(scene.params.get("physics"), scene.source)
+        self.sims: list = []  # (simulator, {name: geometry})
+        geometries = sorted({(c["shape"], c["size"]) for c in scene.space.combinations()})
+        copies = len(scene.blocks)
+        if len(geometries) * copies <= UNIVERSAL_MODEL_BLOCKS:  # one model hosts every key
+            self._new_sim(tuple(Block(f"g{i}_{k}", "red", *g) for i, g in enumerate(geometries)
+                                for k in range(copies)))
+        self._stands: dict[tuple[Geometry, ...], bool] = {}
+        self.layouts = 0
+
+    def _host(self, index: int, wanted: Sequence[Geometry]) -> tuple[object, list[str]]:
+        """A simulator and distinct blocks of it with the ``wanted`` geometries, in order."""
+        for sim, geos in self.sims:
+            free = dict(geos)
+            names = []
+            for g in wanted:
+                name = next((n for n, h in free.items() if h == g), None)
+                if name is None:
+                    break
+                names.append(name)
+                del free[name]
+            else:
+                return sim, names
+        self._new_sim(self._sets[index])
+        return self._host(index, wanted)
+
+    def _new_sim(self, blocks: tuple[Block, ...]) -> None:
+        from tabletop.sim.simulator import Simulator
+
+        scene = self._scene
+        bench = Scene(name=f"{scene.name}-transitions", blocks=blocks,
+                      initial=State.all_on_table(b.name for b in blocks), goal=Goal("stack_all"),
+                      space=scene.space, source=scene.source)  # no hidden rules: the key gives the verdict
+        sim = Simulator(bench,
+                        seed=int(self._seeds.spawn(1)[0].generate_state(1)[0]), jitter=PROBE_JITTER,
+                        settle_cap_s=self._settings.settle_cap_s, early_settle=self._settings.early_settle)
+        self.sims.append((sim, {b.name: (b.shape, b.size) for b in blocks}))
+
+    def stands(self, index: int, tower: tuple[Geometry, ...]) -> bool:
+        """Whether a tower of these geometries (bottom to top) stands when laid out alone: in a
+        majority of ``trials`` layouts (stopped once decided); a tower on one that falls falls."""
+        if len(tower) < 2:
+            return True
+        if any(self._stands.get(tower[:k]) is False for k in range(2, len(tower))):
+            self._stands[tower] = False
+        if tower not in self._stands:
+            sim, names = self._host(index, tower)
+            everyone = sim.scene.block_names
+            want = State(tuple((b, TABLE) for b in everyone if b not in names) + _state([names]).on)
+            parked = [b for b in everyone if b not in names]
+            ok = failed = 0
+            while ok * 2 <= self._trials and failed * 2 < self._trials:
+                if sim.reset(want, home=names, parked=parked) == want:
+                    ok += 1
+                else:
+                    failed += 1
+                self.layouts += 1
+            self._stands[tower] = ok * 2 > self._trials
+        return self._stands[tower]
+
+    def put(self, index: int, key: PutKey) -> tuple[float, dict[int, int | None]]:
+        """Execute the key's put ``trials`` times: x on the table beside the tower, the rest parked.
+        The success rate and the most frequent outcome, relative: participant (0 the moved block,
+        1.. the tower bottom to top) -> the participant it rests on (``None``: the table)."""
+        sim, members = self._host(index, [key.moved, *key.tower])
+        x, target, tower = members[0], members[-1], members[1:]
+        everyone = sim.scene.block_names
+        parked = [b for b in everyone if b not in members]
+        laid = State(tuple((b, TABLE) for b in everyone if b not in tower) + _state([tower]).on)
+        outcomes: Counter[tuple] = Counter()
+        successes = 0
+        for _ in range(self._trials):
+            for _attempt in range(LAYOUT_ATTEMPTS):
+                after = sim.reset(laid, home=members, parked=parked)
+                if after == laid:
+                    after = sim.execute_as_if(Action(x, target), forbidden=key.forbidden_by_rules).state_after
+                    break
+            # else the tower fell as it was laid out, each time (it stood in the stand check): x stays put
+            where = after.as_dict()
+            outcomes[tuple(members.index(where[m]) if where[m] in members else None for m in members)] += 1
+            successes += where[x] == target
+        last = len(members) - 1
+        best = max(outcomes.items(), key=lambda kv: (kv[1], kv[0][0] == last))
+        return successes / self._trials, dict(enumerate(best[0]))
+
+
+def _apply_relative(t: _Transition, relative: dict[int, int | None]) -> State:
+    members = [t.action.block, *t.tower]
+    mapping = t.state.as_dict()
+    for i, on in relative.items():
+        mapping[members[i]] = TABLE if on is None else members[on]
+    return State.from_mapping(mapping)
+
+
+# --- scoring ------------------------------------------------------------------------------------
+
+def _blocks(truth: dict) -> list[tuple[Block, ...]]:
+    return [tuple(Block(b["name"], b["color"], b["shape"], b["size"]) for b in blocks)
+            for blocks in truth["block_sets"]]
+
+
+def _parse_state(atoms: Sequence[str]) -> State:
+    return State(tuple(tuple(a[3:-1].split(",")) for a in atoms))  # "on(B,L)"
+
+
+def score_transitions(rules: Sequence[Rule], truth: dict, *, learned: Sequence[Rule] | None = None
+                      ) -> dict[str, float | None]:
+    """``transition_precision``, ``transition_recall``, ``transition_f1`` of ``rules`` against the
+    transition truth (``probe_transitions``), and ``outcome_accuracy``: the share of its transitions
+    where the causal laws of ``rules`` predict the state physics produced (CONTRACT 6c); ``None``
+    when ``learned`` (default: ``rules``) holds no causal law."""
+    rules = list(rules)
+    executability, causal = split_rules(rules)
+    learned_causal = causal if learned is None else split_rules(learned)[1]
+    sets = _blocks(truth)
+    by_set: dict[int, list[tuple[int, State, Action]]] = {}
+    for i, row in enumerate(truth["rows"]):
+        by_set.setdefault(row["blocks"], []).append((i, _parse_state(row["state"]), Action.parse(row["action"])))
+    predicted: set[int] = set()
+    correct = 0
+    for index, items in by_set.items():
+        queries = [(s, a) for _, s, a in items]
+        for (i, _s, _a), verdict in zip(items, forbidden_transitions(sets[index], executability, queries)):
+            if verdict:
+                predicted.add(i)
+        if learned_causal:
+            predictor = OutcomePredictor(sets[index], causal)
+            for i, state, action in items:
+                guess = predictor.predict(state, action)
+                correct += guess is not None and guess.atoms() == truth["rows"][i]["outcome"]
+    actual = {i for i, row in enumerate(truth["rows"]) if row["forbidden"]}
+    precision, recall, f1 = precision_recall_f1(predicted, actual)
+    accuracy = round(correct / len(truth["rows"]), 4) if learned_causal and truth["rows"] else None
+    if learned_causal and not truth["rows"]:
+        accuracy = 1.0
+    return {"transition_precision": precision, "transition_recall": recall, "transition_f1": f1,
+            "outcome_accuracy": accuracy}
