@@ -20,7 +20,13 @@ code or change the domain:
    ``-occurs(put(X,Y),I) :- body.``, whose body uses only ``block/1``,
    ``loc/1``, ``step/1``, the statics ``block_color/2``, ``block_shape/2``,
    ``block_size/2``, ``smaller/2``, the fluent ``holds(on(_,_),_)``,
-   comparisons and default negation;
+   comparisons and default negation; or a causal law of section 2c,
+   ``holds(on(X,L),I+1) :- occurs(put(X,Y),I), body.``: the head moves the
+   put's own block X one step on, ``L`` is ``table`` or a variable the body
+   binds as a location (``holds(on(Y,L),I)``, ``loc(L)``, ``block(L)``, or Y),
+   ``occurs`` appears once, positive, with three distinct variables, and the
+   body reads the state only at the put's step ``I`` (or the start, step 0), so
+   a law never reads what it causes;
 4. safety is clingo's: the rules are grounded alone in a scratch ``Control``
    and the "unsafe variables" error is turned into an :class:`InputError`.
 
@@ -70,6 +76,8 @@ BODY_PREDICATES: frozenset[tuple[str, int]] = frozenset({
 _VOCABULARY_TEXT = ("block/1, loc/1, step/1, block_color/2, block_shape/2, block_size/2, "
                     "smaller/2, holds(on(_,_),_)")
 _RULE_FORM = "-occurs(put(X,Y),I) :- <body>."
+_LAW_FORM = "holds(on(X,L),I+1) :- occurs(put(X,Y),I), <body>."
+_FORMS = f"executability rules {_RULE_FORM} or causal laws {_LAW_FORM}"
 # The values an attribute may take, by body predicate (its value arguments: the second, or both of smaller/2).
 _ATTRIBUTE_VALUES: dict[str, tuple[str, tuple[str, ...]]] = {
     "block_color": ("colour", COLORS), "block_shape": ("shape", SHAPES),
@@ -111,13 +119,16 @@ class RuleShape:
     pruning constraints. ``reads_step`` is true when the rule may judge one put
     differently at two steps in the same state (a step appears other than in
     ``step(I)``, ``holds(F,I)`` and ``holds(F,0)``): then a shortest plan may
-    have to wait.
+    have to wait. ``law`` is true for a causal law (CONTRACT section 2c); its
+    ``step_term`` is the step of its ``occurs(put(X,Y),I)``, and it is never
+    state independent (it changes what a put does).
     """
 
     text: str
     step_term: str
     state_independent: bool
     reads_step: bool
+    law: bool = False
 
 
 # Memo of rule texts that passed every check (pure: the checks depend on the text only).
@@ -167,12 +178,12 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
             raise fail(line, "#program is not allowed in rule files")
         if kind != ast.ASTType.Rule:
             what = _STATEMENTS.get(kind, str(kind))
-            raise fail(line, f"{what} is not allowed in rule files: only rules of the form {_RULE_FORM}")
+            raise fail(line, f"{what} is not allowed in rule files: only {_FORMS}")
         if time.perf_counter() > deadline:
             raise fail(line, f"checking the rules took longer than the time limit ({TIME_LIMIT_S:g} s)")
         rule_text = _slice(raw, starts, node.location)
         _check_size(node, rule_text, lambda message, n=node: fail(n.location.begin.line, message))
-        step_term = _check_rule(node, lambda message, n=node: fail(n.location.begin.line, message))
+        step_term, law = _check_rule(node, lambda message, n=node: fail(n.location.begin.line, message))
         comments: tuple[str, ...] = ()
         if line not in comment_owner:
             comment_owner.add(line)
@@ -181,8 +192,8 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
         if _reread(rule.text) != str(node):  # the one-line text is what clingo gets later: it must mean the same
             raise fail(line, "this rule reads differently on one line (a comment inside it?); "
                              "write it without comments inside")
-        shape = RuleShape(rule.text, step_term, _state_independent(node, step_term),
-                          _reads_step(node, step_term))
+        shape = RuleShape(rule.text, step_term, not law and _state_independent(node, step_term),
+                          _reads_step(node, step_term), law)
         rules.append(rule)
         shapes.append(shape)
     if out_of_range is not None:
@@ -316,7 +327,7 @@ def ground_estimate(rule: Rule, blocks: int, steps: int) -> int:
             return steps if free[0] else 1
         if name == "smaller":
             return 3 if any(free) else 1
-        if name == "holds":
+        if name in ("holds", "occurs"):  # holds(on(B,L),J); a law's occurs(put(X,Y),I)
             per_step = (blocks if free[0] else 1) * (blocks + 1 if free[1] else 1)
             return per_step * (steps if free[2] else 1)
         return blocks if free[0] else 1  # a static: one value per block
@@ -429,7 +440,7 @@ def _scan(text: str, fail) -> tuple[int, str] | None:
         elif token == "#":
             word = re.match(r"#([A-Za-z_]*)", text[i:i + 64])
             name = "#" + (word.group(1) if word else "")
-            raise fail(line_at(i), f"{name} is not allowed in rule files: only rules of the form {_RULE_FORM} "
+            raise fail(line_at(i), f"{name} is not allowed in rule files: only {_FORMS} "
                                    "(no directives, aggregates or scripts)")
         elif token == ".":
             if text.startswith("..", i):  # an interval a..b: refused later, with its name
@@ -512,29 +523,36 @@ def _check_size(node: ast.AST, text: str, fail) -> None:
         raise fail(f"a rule with {count} variables is not allowed: at most {MAX_RULE_VARIABLES}")
 
 
-def _check_rule(node: ast.AST, fail) -> str:
-    """Check head and body of one rule; return the head's step term."""
+def _check_rule(node: ast.AST, fail) -> tuple[str, bool]:
+    """Check head and body of one rule; return the head's step term (a law's: its put's step) and
+    whether the rule is a causal law."""
     head = node.head
     if head.ast_type != ast.ASTType.Literal:
         what = _REFUSED_NODES.get(head.ast_type, "this head")
-        raise fail(f"{what} are not allowed: only executability rules {_RULE_FORM}")
+        raise fail(f"{what} are not allowed: only {_FORMS}")
     if head.sign != ast.Sign.NoSign:
-        raise fail(f"a head cannot be negated with 'not': only executability rules {_RULE_FORM}")
+        raise fail(f"a head cannot be negated with 'not': only {_FORMS}")
     atom = head.atom
     if atom.ast_type == ast.ASTType.BooleanConstant:
         raise fail(f"integrity constraints are not allowed: write the rule as {_RULE_FORM}")
     if atom.ast_type != ast.ASTType.SymbolicAtom:
-        raise fail(f"only executability rules {_RULE_FORM} are allowed")
+        raise fail(f"only {_FORMS} are allowed")
     symbol = atom.symbol
-    if not (symbol.ast_type == ast.ASTType.UnaryOperation and symbol.operator_type == ast.UnaryOperator.Minus
-            and symbol.argument.ast_type == ast.ASTType.Function and symbol.argument.name == "occurs"
-            and len(symbol.argument.arguments) == 2 and not symbol.argument.external):
-        raise fail(f"a rule may only derive -occurs(put(X,Y),I); found head {symbol}")
-    action, step = symbol.argument.arguments
-    if not (action.ast_type == ast.ASTType.Function and action.name == "put" and len(action.arguments) == 2):
-        raise fail(f"the action in the head must be put(X,Y); found {action}")
-    if step.ast_type != ast.ASTType.Variable:
-        raise fail(f"the step in the head must be a variable bound by step(I); found {step}")
+    if symbol.ast_type == ast.ASTType.Function and symbol.name == "holds" and not symbol.external:
+        step = _check_law_head(node, fail)
+        law = True
+    else:
+        if not (symbol.ast_type == ast.ASTType.UnaryOperation and symbol.operator_type == ast.UnaryOperator.Minus
+                and symbol.argument.ast_type == ast.ASTType.Function and symbol.argument.name == "occurs"
+                and len(symbol.argument.arguments) == 2 and not symbol.argument.external):
+            raise fail(f"a rule may only derive -occurs(put(X,Y),I), or as a causal law {_LAW_FORM}; "
+                       f"found head {symbol}")
+        action, step = symbol.argument.arguments
+        if not (action.ast_type == ast.ASTType.Function and action.name == "put" and len(action.arguments) == 2):
+            raise fail(f"the action in the head must be put(X,Y); found {action}")
+        if step.ast_type != ast.ASTType.Variable:
+            raise fail(f"the step in the head must be a variable bound by step(I); found {step}")
+        law = False
     _check_terms(head, fail)
     for literal in node.body:
         if literal.ast_type != ast.ASTType.Literal:
@@ -547,8 +565,90 @@ def _check_rule(node: ast.AST, fail) -> str:
         if body_atom.ast_type != ast.ASTType.SymbolicAtom:
             what = _REFUSED_NODES.get(body_atom.ast_type, str(body_atom.ast_type))
             raise fail(f"{what} are not allowed in rule bodies")
+        if law and _is_occurs(body_atom.symbol):
+            continue  # the law's put, checked by _check_law_head
         _check_body_atom(body_atom.symbol, fail)
-    return str(step)
+        if law and body_atom.symbol.name == "holds":
+            when = body_atom.symbol.arguments[1]
+            if str(when) not in (str(step), "0"):
+                raise fail(f"a causal law reads the state at its put's step {step} (or at 0), not at {when}: "
+                           f"found {body_atom.symbol}")
+    return str(step), law
+
+
+def _is_occurs(symbol: ast.AST) -> bool:
+    return symbol.ast_type == ast.ASTType.Function and symbol.name == "occurs"
+
+
+def _check_law_head(node: ast.AST, fail) -> ast.AST:
+    """Check a causal law's head ``holds(on(X,L),I+1)`` against its one ``occurs(put(X,Y),I)``
+    (CONTRACT section 2c); return the put's step variable ``I``."""
+    symbol = node.head.atom.symbol
+    puts = [lit for lit in node.body if lit.ast_type == ast.ASTType.Literal
+            and lit.atom.ast_type == ast.ASTType.SymbolicAtom and _is_occurs(lit.atom.symbol)]
+    if not puts:
+        raise fail(f"a rule may only derive -occurs(put(X,Y),I), or as a causal law {_LAW_FORM}; "
+                   f"found head {symbol} without occurs(put(X,Y),I) in the body")
+    if len(puts) > 1:
+        raise fail(f"a causal law has one occurs(put(X,Y),I) in its body; found {len(puts)}")
+    (put_literal,) = puts
+    occurs = put_literal.atom.symbol
+    if put_literal.sign != ast.Sign.NoSign:
+        raise fail(f"the put of a causal law must be positive, occurs(put(X,Y),I); found {put_literal}")
+    action = occurs.arguments[0] if len(occurs.arguments) == 2 else None
+    if not (action is not None and action.ast_type == ast.ASTType.Function and action.name == "put"
+            and len(action.arguments) == 2 and not action.external
+            and all(t.ast_type == ast.ASTType.Variable for t in (*action.arguments, occurs.arguments[1]))):
+        raise fail(f"the put of a causal law must be occurs(put(X,Y),I) with variables X, Y, I; found {occurs}")
+    x, y = (str(t) for t in action.arguments)
+    i = str(occurs.arguments[1])
+    if len({x, y, i}) < 3 or "_" in (x, y, i):
+        raise fail(f"the put of a causal law must be occurs(put(X,Y),I) with three distinct named variables; "
+                   f"found {occurs}")
+    fluent = symbol.arguments[0] if len(symbol.arguments) == 2 else None
+    if not (fluent is not None and fluent.ast_type == ast.ASTType.Function and fluent.name == "on"
+            and len(fluent.arguments) == 2):
+        raise fail(f"a causal law's head must be holds(on(X,L),I+1); found {symbol}")
+    moved, where = fluent.arguments
+    if str(moved) != x:
+        raise fail(f"a causal law says where the put's own block {x} lands: its head must be "
+                   f"holds(on({x},L),{i}+1), not {symbol} (it would move another block)")
+    when = symbol.arguments[1]
+    if not (when.ast_type == ast.ASTType.BinaryOperation and when.operator_type == ast.BinaryOperator.Plus
+            and str(when.left) == i and when.right.ast_type == ast.ASTType.SymbolicTerm
+            and when.right.symbol.type == clingo.SymbolType.Number and when.right.symbol.number == 1):
+        raise fail(f"a causal law's head is the step after its put: holds(on({x},L),{i}+1), not {symbol}")
+    if where.ast_type == ast.ASTType.SymbolicTerm and str(where) == "table":
+        return occurs.arguments[1]
+    if where.ast_type != ast.ASTType.Variable or str(where) == "_":
+        raise fail(f"the location in a causal law's head must be table or a variable the body binds; "
+                   f"found {where} in {symbol}")
+    name = str(where)
+    if name == x:
+        raise fail(f"a causal law cannot put {x} on itself: {symbol}")
+    if name == i:
+        raise fail(f"the location {name} in {symbol} is the put's step, not a location")
+    if name != y and not any(_binds_location(lit, name) for lit in node.body):
+        raise fail(f"the location {name} in {symbol} is bound by no body atom as a location: bind it, "
+                   f"e.g. holds(on({y},{name}),{i}) (where {y} stands) or loc({name})")
+    return occurs.arguments[1]
+
+
+def _binds_location(literal: ast.AST, name: str) -> bool:
+    """Whether a positive body literal binds variable ``name`` as a location: ``block(L)``,
+    ``loc(L)``, or either place of ``holds(on(B,L),_)``."""
+    if literal.ast_type != ast.ASTType.Literal or literal.sign != ast.Sign.NoSign:
+        return False
+    atom = literal.atom
+    if atom.ast_type != ast.ASTType.SymbolicAtom or atom.symbol.ast_type != ast.ASTType.Function:
+        return False
+    symbol = atom.symbol
+    if symbol.name in ("block", "loc") and len(symbol.arguments) == 1:
+        return str(symbol.arguments[0]) == name
+    if symbol.name == "holds" and len(symbol.arguments) == 2:
+        fluent = symbol.arguments[0]
+        return fluent.ast_type == ast.ASTType.Function and any(str(a) == name for a in fluent.arguments)
+    return False
 
 
 def _check_body_atom(symbol: ast.AST, fail) -> None:
@@ -559,7 +659,8 @@ def _check_body_atom(symbol: ast.AST, fail) -> None:
     key = (symbol.name, len(symbol.arguments))
     if key not in BODY_PREDICATES:
         if symbol.name == "occurs":
-            raise fail("occurs/2 may only appear in the head, as -occurs(put(X,Y),I)")
+            raise fail("occurs/2 may only appear in the head, as -occurs(put(X,Y),I), or once in the body "
+                       f"of a causal law {_LAW_FORM}")
         raise fail(f"{symbol.name}/{len(symbol.arguments)} is not in the vocabulary ({_VOCABULARY_TEXT})")
     # A constant no scenario can give a block (scenario files accept only these values) makes a
     # rule that can never fire: a typo such as block_shape(Y,triangel), refused rather than kept.
@@ -621,6 +722,8 @@ def _reads_step(node: ast.AST, step_term: str) -> bool:
         return True
     for literal in node.body:
         atom = literal.atom
+        if atom.ast_type == ast.ASTType.SymbolicAtom and atom.symbol.name == "occurs":
+            continue  # a causal law's put (validated: occurs(put(X,Y),I) with I the step term)
         if atom.ast_type == ast.ASTType.SymbolicAtom and atom.symbol.name in ("step", "holds"):
             *others, step = atom.symbol.arguments
             if any(step_term in _variables(a) for a in others):
@@ -682,9 +785,10 @@ def _check_safety(text: str, fail) -> None:
 
 def _atom_args(symbol: ast.AST) -> tuple[str | None, ...]:
     """The argument positions of a body atom: a variable's name, or None (a constant or a term
-    that binds nothing). ``holds(on(B,L),J)`` gives ``(B, L, J)``."""
+    that binds nothing). ``holds(on(B,L),J)`` gives ``(B, L, J)``, a law's ``occurs(put(X,Y),I)``
+    ``(X, Y, I)``."""
     args = list(symbol.arguments)
-    if symbol.name == "holds":
+    if symbol.name in ("holds", "occurs"):
         fluent = args[0]
         args = [*fluent.arguments, args[1]]
     return tuple(a.name if a.ast_type == ast.ASTType.Variable else None for a in args)
@@ -696,7 +800,7 @@ def _bindings(text: str) -> tuple[tuple[tuple[str, tuple[str | None, ...]], ...]
     """(positive body atoms with their argument variables, equations ``V = term`` as (V, variables
     of term), the head's step variable) of a validated rule."""
     (node,) = _rule_nodes(text)
-    head_step = str(node.head.atom.symbol.argument.arguments[1])
+    head_step = _head_step(node)
     atoms: list[tuple[str, tuple[str | None, ...]]] = []
     equations: list[tuple[str, frozenset[str]]] = []
     for literal in node.body:
@@ -723,8 +827,7 @@ def _name_use(text: str) -> tuple[frozenset[str], bool]:
     """(the symbolic constants of a validated rule, whether it orders a term that may be a block)."""
     (node,) = _rule_nodes(text)
     constants = frozenset(re.findall(r"(?<![A-Za-z0-9_'\"])[a-z][A-Za-z0-9_']*", text))
-    head = node.head.atom.symbol.argument
-    steps = {str(head.arguments[1])}  # the variables that only ever hold steps
+    steps = {_head_step(node)}  # the variables that only ever hold steps
     for literal in node.body:
         atom = literal.atom
         if atom.ast_type == ast.ASTType.SymbolicAtom and atom.symbol.name in ("step", "holds"):
@@ -743,6 +846,20 @@ def _name_use(text: str) -> tuple[frozenset[str], bool]:
             if not (_variables(side) <= steps and not _has_symbolic_constant(side)):
                 orders = True
     return constants, orders
+
+
+def _head_step(node: ast.AST) -> str:
+    """The step variable of a validated rule: its head's ``I``, or a causal law's put's ``I``."""
+    symbol = node.head.atom.symbol
+    if symbol.ast_type == ast.ASTType.UnaryOperation:  # -occurs(put(X,Y),I)
+        return str(symbol.argument.arguments[1])
+    return str(_law_put(node).arguments[1])
+
+
+def _law_put(node: ast.AST) -> ast.AST:
+    """The ``occurs(put(X,Y),I)`` atom of a validated causal law."""
+    return next(lit.atom.symbol for lit in node.body
+                if lit.atom.ast_type == ast.ASTType.SymbolicAtom and _is_occurs(lit.atom.symbol))
 
 
 def _has_symbolic_constant(node: ast.AST) -> bool:
@@ -785,3 +902,68 @@ def _comments_above(lines: list[str], line: int) -> tuple[str, ...]:
         found.append(body.removeprefix(" "))
         index -= 1
     return tuple(reversed(found))
+
+
+# --- causal laws ------------------------------------------------------------------------------
+
+
+def is_law(rule: Rule) -> bool:
+    """Whether ``rule`` is a causal law (CONTRACT section 2c), validated first."""
+    return rule_shape(rule).law
+
+
+def split_laws(rules: Iterable[Rule]) -> tuple[tuple[Rule, ...], tuple[Rule, ...]]:
+    """(the executability rules, the causal laws) of ``rules``, each in the given order."""
+    rules = tuple(rules)
+    laws = tuple(r for r in rules if is_law(r))
+    return tuple(r for r in rules if not is_law(r)), laws
+
+
+def dormant(law: Rule, rules: Iterable[Rule]) -> bool:
+    """Whether one of the executability rules ``rules`` forbids every put ``law`` speaks of, read off
+    the text: a rule ``-occurs(put(X,Y),I) :- B.`` with the law's own ``X``, ``Y``, ``I`` whose body
+    literals ``B`` are all among the law's (as the laws ``learner.causal`` writes: the body of the
+    executability rule they explain, plus what binds the location). Such a law never fires on a put
+    a plan can make, so planning may leave it out; it still predicts (``KnowledgeBase.predict``)."""
+    if not is_law(law):
+        return False
+    return any(_covers(rule_shape(rule).text, rule_shape(law).text) for rule in rules if not is_law(rule))
+
+
+@cache
+def _covers(rule_text: str, law_text: str) -> bool:
+    (law,) = _rule_nodes(law_text)
+    put = _law_put(law)
+    names = tuple(str(t) for t in (*put.arguments[0].arguments, put.arguments[1]))
+    body = {str(lit) for lit in law.body if not (lit.atom.ast_type == ast.ASTType.SymbolicAtom
+                                                 and _is_occurs(lit.atom.symbol))}
+    (rule,) = _rule_nodes(rule_text)
+    occurs = rule.head.atom.symbol.argument
+    head = tuple(str(t) for t in (*occurs.arguments[0].arguments, occurs.arguments[1]))
+    return head == names and {str(lit) for lit in rule.body} <= body
+
+
+def executability_parts(rule: Rule) -> tuple[str, str, str, tuple[str, ...]] | None:
+    """``(X, Y, I, body literals)`` of an executability rule ``-occurs(put(X,Y),I) :- body.`` whose
+    put is three variables, each literal as clingo prints it; None for a law or a rule with a constant
+    in its put (``put(X,table)``). What ``learner.causal`` builds a law's body from."""
+    shape = rule_shape(rule)
+    if shape.law:
+        return None
+    return _executability_parts(shape.text)
+
+
+@cache
+def _executability_parts(text: str) -> tuple[str, str, str, tuple[str, ...]] | None:
+    (node,) = _rule_nodes(text)
+    occurs = node.head.atom.symbol.argument
+    terms = (*occurs.arguments[0].arguments, occurs.arguments[1])
+    if not all(t.ast_type == ast.ASTType.Variable for t in terms) or len({str(t) for t in terms}) < 3:
+        return None
+    x, y, i = (str(t) for t in terms)
+    return x, y, i, tuple(str(lit) for lit in node.body)
+
+
+def variables_of(rule: Rule) -> frozenset[str]:
+    """The variable names of a rule (its text outside strings)."""
+    return frozenset(_VARIABLE_RE.findall(_STRINGS_RE.sub('""', rule_shape(rule).text)))

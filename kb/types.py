@@ -349,6 +349,12 @@ class Rule:
     def __str__(self) -> str:
         return self.text
 
+    @property
+    def is_law(self) -> bool:
+        """A causal law (CONTRACT section 2c, head ``holds(on(X,L),I+1)``), not an executability rule;
+        read off the text (``kb.rules`` validates the form)."""
+        return self.text.startswith("holds")
+
 
 @dataclass(frozen=True)
 class Cell:
