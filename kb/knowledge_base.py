@@ -1,8 +1,10 @@
 """The knowledge base: the one class that owns clingo ``Control`` objects.
 
 ``KnowledgeBase`` holds a scene's blocks and the known or learned rules and
-answers three questions in the types of ``kb.types``: which puts are legal in a
-state, whether one put is forbidden, and what a shortest plan to a goal is.
+answers four questions in the types of ``kb.types``: which puts are legal in a
+state, whether one put is forbidden, what a put leaves (``predict``: the intended
+effect, unless a learned causal law of CONTRACT section 2c says otherwise), and
+what a shortest plan to a goal is.
 No clingo object leaves this module: symbols are copied into ``Action`` values
 inside ``on_model``.
 
@@ -35,6 +37,15 @@ anything is ground; every ``plan`` call ends within ``time_limit_s``
 (``SolveTimeout``) and looks no further than ``MAX_HORIZON`` steps.
 
 The step-zero program is rebuilt when the rules change.
+
+Causal laws (CONTRACT section 2c) change what a put does, not whether it may be made, so the
+step-zero program leaves them out. A third program, ground once per rule set when first asked,
+answers ``predict``. The planner takes a law only when it can fire on a put a plan may make: a
+law is *dormant* when an executability rule with the law's put and a subset of its body forbids
+every put it speaks of (``kb.rules.dormant``; the laws ``learner.causal`` learns are of this kind),
+and planning with dormant laws alone is planning without them (same program, same speed, the
+same completeness proof). Active laws switch the pruning of ``prune.lp`` off (its commuting and
+merging arguments assume the intended effect) and make the default bound no proof.
 """
 
 from __future__ import annotations
@@ -52,7 +63,7 @@ import clingo
 from kb.bounds import moves_lower_bound
 from kb.errors import InputError, SolveTimeout
 from kb.limits import MAX_GROUND_INSTANCES, MAX_HORIZON, TIME_LIMIT_S
-from kb.program import encoding, rules_part, rules_read_step, rules_state_independent, scene_facts
+from kb.program import encoding, laws_part, rules_part, rules_read_step, rules_state_independent, scene_facts
 from kb.solving import solve_within
 from kb.types import (
     NAME_RE,
@@ -65,6 +76,7 @@ from kb.types import (
     Rule,
     State,
     check_state,
+    put_error,
 )
 
 if TYPE_CHECKING:
@@ -130,8 +142,19 @@ class KnowledgeBase:
 
     @property
     def rules(self) -> tuple[Rule, ...]:
-        """The known and learned rules (not the domain encoding), in the order added."""
+        """The known and learned rules (not the domain encoding), in the order added: executability
+        rules and causal laws."""
         return self._rules
+
+    @property
+    def laws(self) -> tuple[Rule, ...]:
+        """The causal laws among the rules (CONTRACT section 2c), in the order added."""
+        return self._laws
+
+    @property
+    def planning_laws(self) -> tuple[Rule, ...]:
+        """The causal laws planning takes: those no executability rule makes dormant (``kb.rules.dormant``)."""
+        return self._active_laws
 
     def add_rules(self, rules: Iterable[Rule]) -> None:
         """Add rules (validated again); refuse a set that leaves the initial state inconsistent."""
@@ -174,6 +197,43 @@ class KnowledgeBase:
         rank = self._step_zero.rank.get(action)
         return rank is not None and rank in answer[2]
 
+    # --- outcomes --------------------------------------------------------------------------
+
+    def predict(self, state: State, action: Action) -> State | None:
+        """The state ``action`` leaves ``state`` in, as the KB predicts it (CONTRACT section 2c).
+
+        The intended effect ``on(block, target)``, unless learned causal laws derive where the block
+        lands (``holds(on(block,L),1)`` from ``occurs(put(block,target),0)`` and the state at step 0):
+        then on ``L``. Whether a rule forbids the put is not asked (a prediction is for any put the
+        gripper can attempt: ``put_error`` refuses the rest with ``ValueError``). ``None`` when the laws
+        predict no state of the vocabulary: two laws disagree on ``L``, or ``L`` is a block that carries
+        another (planning treats such a put as impossible).
+        """
+        self._check_state(state)
+        self._check_action(action)
+        reason = put_error(state, action)
+        if reason is not None:
+            raise ValueError(reason)
+        if not self._laws:
+            return state.apply(action)
+        key = (state, action)
+        if key in self._predictions:
+            return self._predictions[key]
+        if self._predictor is None:
+            self._predictor = _Predictor(self._blocks, self._laws)
+        places = self._predictor.landing(state, action)
+        if not places:
+            outcome: State | None = state.apply(action)
+        elif len(places) == 1 and _free_for(state, action.block, places[0]):
+            outcome = state.apply(Action(action.block, places[0]))
+        else:
+            outcome = None
+        if self._cache_size:
+            self._predictions[key] = outcome
+            if len(self._predictions) > self._cache_size:
+                self._predictions.popitem(last=False)
+        return outcome
+
     def _query(self, state: State) -> _Answer:
         if not isinstance(state, State):
             raise TypeError(f"expected kb.types.State, got {type(state).__name__}")
@@ -210,14 +270,15 @@ class KnowledgeBase:
         """
         self._check_state(state)
         relations, one_tower = self._goal_atoms(goal)
-        independent = rules_state_independent(self._rules)
-        bound = _default_bound(len(self._names), self._rules) if max_horizon is None else int(max_horizon)
+        planning = self._exec_rules + self._active_laws
+        independent = rules_state_independent(planning)
+        bound = _default_bound(len(self._names), planning) if max_horizon is None else int(max_horizon)
         if not 0 <= bound <= MAX_HORIZON:
             raise ValueError(f"max_horizon must be in 0..{MAX_HORIZON}")
         complete = independent and bound >= 2 * len(self._names) and not self._table_puts_ruled_out()
         start = time.perf_counter()
-        planner = _Planner(self._blocks, self._rules, state, relations, one_tower, prune=independent,
-                           fewest_puts=rules_read_step(self._rules))
+        planner = _Planner(self._blocks, self._exec_rules, state, relations, one_tower, prune=independent,
+                           fewest_puts=rules_read_step(planning), laws=self._active_laws)
         actions, horizon = planner.plan(bound, deadline=start + self.time_limit_s, limit_s=self.time_limit_s)
         elapsed = time.perf_counter() - start
         if actions is None:
@@ -227,7 +288,7 @@ class KnowledgeBase:
     def _table_puts_ruled_out(self) -> bool:
         """Whether a rule forbids some block's put onto the table (for state-independent rules:
         in one state means in every state, so the state with every block on the table decides)."""
-        if not self._rules:
+        if not self._exec_rules:
             return False
         ruled_out = self._query(State.all_on_table(self._names))[2]
         return any(self._step_zero.actions[rank].target == TABLE for rank in ruled_out)
@@ -236,26 +297,37 @@ class KnowledgeBase:
 
     def _install(self, rules: tuple[Rule, ...]) -> None:
         step_zero = None
-        if rules:  # the domain alone has an answer set in every state _check_state accepts
+        exec_rules: tuple[Rule, ...] = ()
+        laws: tuple[Rule, ...] = ()
+        active: tuple[Rule, ...] = ()
+        if rules:
+            from kb.rules import dormant, split_laws
+
             _check_grounding(len(self._names), rules)
-            step_zero = _StepZero(self._blocks, rules)
+            exec_rules, laws = split_laws(rules)
+            active = tuple(law for law in laws if not dormant(law, exec_rules))
+        if exec_rules:  # the domain alone has an answer set in every state _check_state accepts; laws never change it
+            step_zero = _StepZero(self._blocks, exec_rules)
             if not step_zero.consistent(self._initial):
                 # name the rule whose addition first leaves the initial state without an answer set
-                culprit = next((r for k, r in enumerate(rules, 1)
-                                if not _StepZero(self._blocks, rules[:k]).consistent(self._initial)), None)
+                culprit = next((r for k, r in enumerate(exec_rules, 1)
+                                if not _StepZero(self._blocks, exec_rules[:k]).consistent(self._initial)), None)
                 source = culprit.origin if culprit else "rules"
                 where = f"rule {culprit.text}" if culprit else ""
                 raise InputError(source, where, f"with the rules before it, this leaves the initial state "
                                                 f"{self._initial} without an answer set (inconsistent)")
         self._rules = rules
+        self._exec_rules, self._laws, self._active_laws = exec_rules, laws, active
         self._step_zero_program = step_zero
         self._cache: OrderedDict[State, _Answer] = OrderedDict()
+        self._predictor: _Predictor | None = None
+        self._predictions: OrderedDict[tuple[State, Action], State | None] = OrderedDict()
 
     @property
     def _step_zero(self) -> _StepZero:
         """Ground on the first query (``plan`` alone never needs it without rules)."""
         if self._step_zero_program is None:
-            self._step_zero_program = _StepZero(self._blocks, self._rules)
+            self._step_zero_program = _StepZero(self._blocks, self._exec_rules)
         return self._step_zero_program
 
     def _check_state(self, state: State) -> None:
@@ -369,20 +441,23 @@ class _Planner:
 
     def __init__(self, blocks: tuple[Block, ...], rules: tuple[Rule, ...], state: State,
                  relations: tuple[tuple[str, str], ...], one_tower: bool, *, prune: bool,
-                 fewest_puts: bool = False) -> None:
+                 fewest_puts: bool = False, laws: tuple[Rule, ...] = ()) -> None:
         self._n = len(blocks)
         # stack_all: interchangeable blocks stand in name order in the final tower (symmetry.lp); when
         # every block is one of them, that is the one tower to build, bottom to top in name order.
-        pairs = _interchangeable(blocks, rules, state) if one_tower else []
+        pairs = _interchangeable(blocks, rules + laws, state) if one_tower else []
         if len(pairs) == len(blocks) - 1 and len({b for pair in pairs for b in pair}) == len(blocks):
             chain = [pairs[0][0], *(b for _, b in pairs)]
             relations, one_tower, pairs = tuple(zip(chain, [TABLE, *chain[:-1]])), False, []
         self._state, self._relations, self._one_tower = state, relations, one_tower
         self._prune = prune
         self._fewest_puts = fewest_puts
-        self._goal_prune = not rules
+        self._goal_prune = not rules and not laws
+        self._laws = bool(laws)
         self._symmetry = bool(pairs)
         text = [scene_facts(blocks), encoding("domain"), encoding("sizes"), encoding("planning"), rules_part(rules)]
+        if laws:
+            text.append(laws_part(laws))
         if prune:
             text.append(encoding("prune"))
         if self._goal_prune:
@@ -407,6 +482,8 @@ class _Planner:
                      ("check", num)]
         else:
             parts = [("step", num), ("state", num), ("state_constraint", num), ("rules", num), ("check", num)]
+            if self._laws:
+                parts += [("laws", num), ("effect", num)]
             if self._prune:
                 parts.append(("prune", num))
             if self._fewest_puts:
@@ -467,6 +544,60 @@ class _Planner:
             if result.satisfiable:
                 return tuple(a for _, a in sorted(models[-1])), t
         return None, bound
+
+
+class _Predictor:
+    """The causal laws at one step, ground once; the state and the put are switched through externals."""
+
+    def __init__(self, blocks: tuple[Block, ...], laws: tuple[Rule, ...]) -> None:
+        names = [b.name for b in blocks]
+        text = scene_facts(blocks) + encoding("domain") + encoding("sizes") + encoding("predict") + laws_part(laws)
+        self._ctl = clingo.Control(_CLINGO_ARGS)
+        self._ctl.add("base", [], text)
+        self._ctl.ground([("base", []), ("predict", []), ("laws", [clingo.Number(1)])])
+        atoms = self._ctl.symbolic_atoms
+        pairs = [(b, loc) for b in names for loc in [TABLE, *names] if b != loc]
+        self._init = {pair: atoms[clingo.Function("init", [clingo.Function(p) for p in pair])].literal
+                      for pair in pairs}
+        self._put = {pair: atoms[clingo.Function("kb_put", [clingo.Function(p) for p in pair])].literal
+                     for pair in pairs}
+        self._true: set[tuple[str, str]] = set()
+        self._action: tuple[str, str] | None = None
+
+    def landing(self, state: State, action: Action) -> list[str]:
+        """Where the laws say ``action`` leaves its block, sorted (empty: no law fires)."""
+        want = set(state.on)
+        for key in self._true - want:
+            self._ctl.assign_external(self._init[key], False)
+        for key in want - self._true:
+            self._ctl.assign_external(self._init[key], True)
+        self._true = want
+        put = (action.block, action.target)
+        if self._action != put:
+            if self._action is not None:
+                self._ctl.assign_external(self._put[self._action], False)
+            self._ctl.assign_external(self._put[put], True)
+            self._action = put
+        found: set[str] = set()
+
+        def on_model(model: clingo.Model) -> None:
+            for sym in model.symbols(shown=True):
+                if sym.name == "kb_effect" and str(sym.arguments[0]) == action.block:
+                    found.add(str(sym.arguments[1]))
+
+        # stratified (laws read only step 0, which the externals fix): one answer set, by propagation
+        self._ctl.solve(on_model=on_model)
+        return sorted(found)
+
+
+def _free_for(state: State, block: str, location: str) -> bool:
+    """Whether ``block`` can rest on ``location`` after moving: the table, or a block other than itself
+    that carries nothing but ``block``."""
+    if location == TABLE:
+        return True
+    if location == block or location not in state.blocks:
+        return False
+    return all(b == block for b, loc in state.on if loc == location)
 
 
 def _default_bound(blocks: int, rules: tuple[Rule, ...]) -> int:

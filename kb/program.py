@@ -8,6 +8,12 @@ time step: the head ``-occurs(put(X,Y),I)`` becomes ``kb_ruled_out(put(X,Y),I)``
 with ``I = kb_t`` added to the body, and ``-occurs`` follows from ``kb_ruled_out``.
 The separate head predicate lets the knowledge base tell what the rules forbid
 apart from what the domain's executability conditions forbid.
+
+Causal laws (CONTRACT section 2c) go to their own part ``laws(kb_t)``: the head
+``holds(on(X,L),I+1)`` becomes ``kb_effect(X,L,kb_t)`` with ``I = kb_t-1`` added to
+the body, so a law is instantiated with the put it speaks of (``occurs(_,kb_t-1)``,
+ground in the planner's ``step(kb_t)``); ``domain.lp`` turns ``kb_effect`` into the
+outcome, overriding the intended effect.
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ from functools import cache
 from kb.types import Block, Rule
 
 STEP_PARAM = "kb_t"
-ENCODINGS = ("domain", "sizes", "planning", "legal", "prune", "goal_prune", "symmetry")
+ENCODINGS = ("domain", "sizes", "planning", "legal", "prune", "goal_prune", "symmetry", "predict")
 # Package data beside this module. A plain path, not importlib.resources: that module pulls in
 # zipfile and tempfile, a start-up cost of every `tabletop plan` (the package is always
 # installed as files: a wheel, or an editable install). os.path, not pathlib, for the same
@@ -46,11 +52,23 @@ def scene_facts(blocks: Iterable[Block]) -> str:
 
 
 def rules_part(rules: Iterable[Rule]) -> str:
-    """The program part ``rules(kb_t)``: every rule, instantiated for the step ``kb_t`` only."""
+    """The program part ``rules(kb_t)``: every executability rule, instantiated for the step ``kb_t``
+    only (causal laws are left out: ``laws_part``)."""
     lines = [f"#program rules({STEP_PARAM}).",
              f"-occurs(A,{STEP_PARAM}) :- kb_ruled_out(A,{STEP_PARAM})."]
     for rule in rules:
-        lines.append(_rewrite(rule))
+        if not rule.is_law:
+            lines.append(_rewrite(rule))
+    return "\n".join(lines) + "\n"
+
+
+def laws_part(rules: Iterable[Rule]) -> str:
+    """The program part ``laws(kb_t)``: every causal law, deriving ``kb_effect(X,L,kb_t)`` from the put
+    at ``kb_t-1`` (executability rules are left out: ``rules_part``)."""
+    lines = [f"#program laws({STEP_PARAM})."]
+    for rule in rules:
+        if rule.is_law:
+            lines.append(_rewrite(rule))
     return "\n".join(lines) + "\n"
 
 
@@ -61,7 +79,13 @@ def _rewrite_text(text: str) -> str:
     statements: list[ast.AST] = []
     ast.parse_string(text, statements.append)
     (node,) = [s for s in statements if s.ast_type == ast.ASTType.Rule]
-    occurs = node.head.atom.symbol.argument
+    head = node.head.atom.symbol
+    if head.ast_type == ast.ASTType.Function:  # a causal law: holds(on(X,L),I+1) :- occurs(put(X,Y),I), ...
+        moved, where = head.arguments[0].arguments
+        step = head.arguments[1].left
+        body = [str(literal) for literal in node.body] + [f"{step} = {STEP_PARAM}-1"]
+        return f"kb_effect({moved},{where},{STEP_PARAM}) :- {'; '.join(body)}."
+    occurs = head.argument
     action, step = occurs.arguments
     body = [str(literal) for literal in node.body] + [f"{step} = {STEP_PARAM}"]
     return f"kb_ruled_out({action},{step}) :- {'; '.join(body)}."
