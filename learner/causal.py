@@ -1,0 +1,279 @@
+"""Causal laws from the outcomes of failed puts (CONTRACT section 2c): where a put leaves the block.
+
+An executability rule says *that* a put fails; physics also showed *how*: where the moved block
+ended. ``learn_laws`` turns each learned executability rule into the causal law that predicts it,
+from the failures the rule covers (every failed put physics observed that the rule forbids, in its
+own state among its own blocks, as ``KnowledgeBase.rules_forbid`` judges it):
+
+* the failures' *roles* (``learner.outcomes.failure_role``) agree: one law with the rule's body and
+  the head of that role,
+
+  - ``table``:   ``holds(on(X,table),I+1) :- occurs(put(X,Y),I), <body>.``
+  - ``support``: ``holds(on(X,L),I+1) :- occurs(put(X,Y),I), holds(on(Y,L),I), <body>.`` (X ends
+    where the target stands)
+  - ``origin``:  ``holds(on(X,L),I+1) :- occurs(put(X,Y),I), holds(on(X,L),I), <body>.`` (X stays);
+
+* they disagree: each role whose failures one literal of the rule language tells apart from all the
+  rule's other failures gets its own law, the rule's body plus that literal. The literals tried, in
+  this order: where the target stands (``holds(on(Y,table),I)``, or on a block), then the
+  attributes of Y, of X, and their relations (``learner.induction.candidate_literals``). A role no
+  single literal separates gets no law, nor do failures that ended elsewhere (role None: another
+  block moved, or the block ended somewhere no role names): the KB then keeps predicting the
+  intended effect there, which is wrong, but no law claims what physics did not show consistently.
+
+A law needs ``min_support`` observed failures. Its ``%`` comments give the rule it explains and its
+evidence, as learned executability rules have theirs. Since a law has its rule's body (plus at most
+two literals), the rule forbids every put the law speaks of: the law is *dormant* for planning
+(``kb.rules.dormant``), which keeps planning as fast and complete as without it, and it predicts
+(``KnowledgeBase.predict``) what a forbidden put would do, which is what outcome scoring asks.
+
+Inputs, from either learner (adapters below): ``failures_from_model`` reads the relational
+learner's ``OutcomeModel`` (one example put per abstract transition, its failures by role);
+``failures_from_memory`` reads the tabular ``TransitionMemory`` (every concrete put, the role of
+its latest failure).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass
+
+from kb.errors import InputError
+from kb.knowledge_base import KnowledgeBase
+from kb.rules import executability_parts, parse_rules, variables_of
+from kb.types import TABLE, Action, Block, Cell, Rule, State
+from learner.induction import Literal, candidate_literals
+from learner.memory import TransitionMemory
+from learner.outcomes import OutcomeModel, failure_role
+
+ROLES = ("table", "support", "origin")
+ENDING = {"table": "on the table", "support": "where the target stood", "origin": "back where the block was",
+          None: "elsewhere"}
+
+
+@dataclass(frozen=True)
+class Failure:
+    """Failed puts physics observed: one concrete put (``action`` in ``state`` among ``blocks``), where
+    the moved block ended (``role``: ``table``, ``support``, ``origin``, or None for anywhere else or
+    when other blocks moved too) and how many physics trials failed so."""
+
+    blocks: tuple[Block, ...]
+    state: State
+    action: Action
+    role: str | None
+    count: int = 1
+
+
+# --- adapters ---------------------------------------------------------------------------------
+
+
+def failures_from_model(model: OutcomeModel) -> list[Failure]:
+    """The relational learner's failures: per abstract transition with failures onto a block, its
+    example put with each role's failure count (``Evidence.roles``)."""
+    found: list[Failure] = []
+    for features, evidence in model.items():
+        if features.target is None or evidence.failures == 0 or evidence.example is None:
+            continue
+        blocks, state, action = evidence.example
+        for role, count in sorted(evidence.roles.items(), key=lambda item: str(item[0])):
+            if count > 0:
+                found.append(Failure(tuple(blocks), state, action, role, count))
+    return found
+
+
+def failures_from_memory(memory: TransitionMemory) -> list[Failure]:
+    """The tabular learner's failures: every concrete put onto a block that failed in physics, with the
+    role of its latest failure (the memory keeps that one only) for all its failed trials."""
+    found: list[Failure] = []
+    for (sig, state, action), record in memory.items():
+        if action.target == TABLE or record.failures == 0 or record.last_failure is None:
+            continue
+        blocks = tuple(Block(name, color, shape, size) for name, color, shape, size in sig)
+        role = failure_role(state, action, record.last_failure.next_state)
+        found.append(Failure(blocks, state, action, role, record.failures))
+    return found
+
+
+# --- learning ---------------------------------------------------------------------------------
+
+
+def learn_laws(failures: Iterable[Failure], rules: Iterable[Rule], *, min_support: int = 1) -> list[Rule]:
+    """The causal laws (``Rule``, origin ``learned``) of the executability ``rules`` from the observed
+    ``failures``, in the order of the rules (see the module docstring). Causal laws among ``rules``,
+    and rules with a constant in their put, are passed over."""
+    failures = [f for f in failures if f.action.target != TABLE and f.count > 0]
+    min_support = max(1, int(min_support))
+    judge = _Coverage()
+    laws: list[Rule] = []
+    seen: set[str] = set()
+    for rule in rules:
+        parts = executability_parts(rule)
+        if parts is None:
+            continue
+        covered = [f for f in failures if judge.forbids(rule, f)]
+        for law in _laws_for(rule, parts, covered, min_support):
+            if law is not None and law.text not in seen:
+                seen.add(law.text)
+                laws.append(law)
+    return laws
+
+
+class _Coverage:
+    """Whether a rule forbids a failed put in its own state: one knowledge base per rule and scene."""
+
+    def __init__(self) -> None:
+        self._kbs: dict[tuple[str, tuple[Block, ...]], KnowledgeBase | None] = {}
+
+    def forbids(self, rule: Rule, failure: Failure) -> bool:
+        key = (rule.text, tuple(sorted(failure.blocks)))
+        if key not in self._kbs:
+            try:
+                self._kbs[key] = KnowledgeBase(failure.blocks, [rule])
+            except (InputError, ValueError):  # a rule too large for the scene, or blocks no scene has
+                self._kbs[key] = None
+        kb = self._kbs[key]
+        if kb is None:
+            return False
+        try:
+            return kb.rules_forbid(failure.action, failure.state)
+        except ValueError:  # a state outside the vocabulary: no evidence
+            return False
+
+
+def _laws_for(rule: Rule, parts: tuple[str, str, str, tuple[str, ...]], covered: list[Failure],
+              min_support: int) -> Iterator[Rule | None]:
+    by_role: dict[str | None, int] = {}
+    for f in covered:
+        by_role[f.role] = by_role.get(f.role, 0) + f.count
+    total = sum(by_role.values())
+    if not covered:
+        return
+    if len(by_role) == 1 and None not in by_role:
+        (role,) = by_role
+        if total >= min_support:
+            yield _law(rule, parts, role, None, covered, f"support {_failures(total)} "
+                       f"({_puts(covered)}), all ending {ENDING[role]}")
+        return
+    fresh = _Fresh(variables_of(rule))
+    for role in ROLES:
+        mine = [f for f in covered if f.role == role]
+        if sum(f.count for f in mine) < min_support:
+            continue
+        others = [f for f in covered if f.role != role]
+        literal = _separating(mine, others, parts)
+        if literal is None:
+            continue
+        rest = ", ".join(f"{n} {ENDING[r]}" for r, n in sorted(by_role.items(), key=lambda i: str(i[0])) if r != role)
+        yield _law(rule, parts, role, (literal, fresh), mine,
+                   f"support {_failures(sum(f.count for f in mine))} ({_puts(mine)}) where "
+                   f"{_describe(literal)}, all ending {ENDING[role]}; the rule's other failures: {rest}")
+
+
+def _failures(n: int) -> str:
+    return f"{n} observed failure{'s' if n != 1 else ''}"
+
+
+def _puts(failures: Sequence[Failure]) -> str:
+    n = len({(tuple(sorted(f.blocks)), f.state, f.action) for f in failures})
+    return f"{n} put{'s' if n != 1 else ''}"
+
+
+# A literal that tells failures apart: one of learner.induction's, or where the target stands.
+Split = Literal | tuple[str, str]
+SUPPORT_TABLE, SUPPORT_BLOCK = ("support", "table"), ("support", "block")
+
+
+def _cell(f: Failure) -> Cell:
+    attrs = {b.name: b.attrs for b in f.blocks}
+    return Cell(attrs[f.action.block], attrs[f.action.target])
+
+
+def _support(f: Failure) -> tuple[str, str]:
+    return SUPPORT_TABLE if f.state.location(f.action.target) == TABLE else SUPPORT_BLOCK
+
+
+def _holds(literal: Split, f: Failure) -> bool:
+    if isinstance(literal, Literal):
+        return literal.holds(_cell(f))
+    return _support(f) == literal
+
+
+def _separating(mine: list[Failure], others: list[Failure], parts) -> Split | None:
+    """The first literal true of every failure in ``mine`` and of none in ``others``."""
+    options: list[Split] = [SUPPORT_TABLE, SUPPORT_BLOCK, *candidate_literals([_cell(f) for f in mine])]
+    for literal in options:
+        if all(_holds(literal, f) for f in mine) and not any(_holds(literal, f) for f in others):
+            return literal
+    return None
+
+
+def _describe(literal: Split) -> str:
+    if isinstance(literal, Literal):
+        return literal.describe()
+    return "the target stands on the table" if literal == SUPPORT_TABLE else "the target stands on a block"
+
+
+class _Fresh:
+    """Variable names the rule does not use."""
+
+    def __init__(self, used: Iterable[str]) -> None:
+        self._used = set(used)
+
+    def __call__(self, stem: str) -> str:
+        name, n = stem, 0
+        while name in self._used:
+            n += 1
+            name = f"{stem}{n}"
+        self._used.add(name)
+        return name
+
+
+def _literal_text(literal: Split, x: str, y: str, i: str, fresh: _Fresh) -> str:
+    if not isinstance(literal, Literal):
+        if literal == SUPPORT_TABLE:
+            return f"holds(on({y},table),{i})"
+        below = fresh("B")
+        return f"holds(on({y},{below}),{i}), block({below})"
+    if literal.kind in ("x", "y"):
+        return f"block_{literal.attr}({x if literal.kind == 'x' else y},{literal.value})"
+    v1, v2 = fresh("V"), fresh("V")
+    test = {"same": f"{v1} = {v2}", "diff": f"{v1} != {v2}", "smaller": f"smaller({v1},{v2})",
+            "larger": f"smaller({v2},{v1})"}[literal.kind]
+    return f"block_{literal.attr}({x},{v1}), block_{literal.attr}({y},{v2}), {test}"
+
+
+def law_text(parts: tuple[str, str, str, tuple[str, ...]], role: str, extra: str = "",
+             used: Iterable[str] = ()) -> str:
+    """The causal law of ``role`` over an executability rule's parts (``kb.rules.executability_parts``),
+    with ``extra`` body literals placed before the rule's body."""
+    x, y, i, body = parts
+    head, bind = "table", ""
+    if role != "table":
+        where = _Fresh([*used, x, y, i])("L")
+        head = where
+        bind = f"holds(on({y if role == 'support' else x},{where}),{i}), "
+    extra = f"{extra}, " if extra else ""
+    return f"holds(on({x},{head}),{i}+1) :- occurs(put({x},{y}),{i}), {bind}{extra}{', '.join(body)}."
+
+
+def _law(rule: Rule, parts, role: str, split: tuple[Split, _Fresh] | None, covered: Sequence[Failure],
+         evidence: str) -> Rule | None:
+    """The law, or None when its text is no valid law (a rule body that reads the state at a step
+    other than its put's: a law may not)."""
+    x, y, i, _body = parts
+    used = set(variables_of(rule))
+    extra = ""
+    if split is not None:
+        literal, fresh = split
+        extra = _literal_text(literal, x, y, i, fresh)
+        used |= fresh._used
+    text = law_text(parts, role, extra, used)
+    try:
+        (law,) = parse_rules(text, source="learned", origin="learned")  # validated as any rule file's laws
+    except InputError:
+        return None
+    examples = "; ".join(sorted({f"{f.action} in {f.state}" for f in covered})[:2])
+    comments = (f"causal law: where a put ends that this rule forbids: {rule.text}",
+                evidence,
+                f"e.g. {examples}")
+    return Rule(law.text, origin="learned", comments=comments)
