@@ -28,19 +28,21 @@ solve per state). Each key is executed ``trials`` times in MuJoCo, seeded, with 
 (``tabletop.probe.PROBE_JITTER``): x on the table beside the target tower, every other block of the
 model parked on the floor far from the table (as ``tabletop.probe`` does with cells). The model is
 one with every geometry of the space as often as the scene has blocks when that is at most
-``UNIVERSAL_MODEL_BLOCKS`` blocks (one compile hosts every key), else the block set's own. The
+``UNIVERSAL_MODEL_BLOCKS`` blocks (one compile hosts every key), else block sets' own (the first
+set's whose state needs it, then another's where a key needs geometries no model has). The
 outcome read back is mapped onto every transition of the key (where x and each tower block ended).
 So x starts from the table even where it stands on a tower in the state (an assumption: lifting
 the top block off a tower leaves the rest as it was), and the other towers of the state take no
 part.
 
-Caps (the cost of a run's scoring): states are taken in order (the own block set's, shuffled,
-then the variations' in turn) while the transitions stay within ``MAX_TRANSITIONS`` and the
-physics keys within ``MAX_KEYS``; a state that would pass either is skipped. So any scene costs at
-most ``MAX_KEYS * trials`` puts plus the tower layouts, however many states it has. The figures of
-one probe (``physics_trials``, ``layouts``, ``keys``, ``wall_time_s``, the states kept, dropped as
-unstable and skipped by the caps) come with the result; docs/loop.md ("Scoring over transitions")
-has measured ones.
+Caps (the cost of a run's scoring): at most ``MAX_TRANSITIONS`` transitions, ``MAX_KEYS`` physics
+keys and ``MAX_MODELS`` compiled models. States are taken first in a seeded order (the own block
+set's, then the variations' in turn) until ``SEEDED_SHARE`` of the keys are used, then those that
+need the fewest new keys per transition (ties in the seeded order) until nothing more fits; a state
+that would pass a cap is skipped whole. So any scene costs at most ``MAX_KEYS * trials`` puts plus
+the tower layouts, however many states it has. The figures of one probe (``physics_trials``,
+``layouts``, ``keys``, ``models``, ``wall_time_s``, the states kept, dropped as unstable and skipped
+by the caps) come with the result; docs/loop.md ("Scoring over transitions") has measured ones.
 """
 
 from __future__ import annotations
@@ -64,7 +66,9 @@ FULL_STATES_UP_TO = 5   # every state of up to this many blocks
 SAMPLED_STATES = 200    # states drawn per block set beyond that
 VARIATIONS = 10         # attribute variations of the scene's blocks, besides the blocks themselves
 MAX_TRANSITIONS = 3000  # transitions probed at most
-MAX_KEYS = 100          # distinct put physics at most (each executed `trials` times)
+MAX_KEYS = 80           # distinct put physics at most (each executed `trials` times)
+SEEDED_SHARE = 0.5      # of MAX_KEYS, spent in the seeded order before the states needing the fewest new keys
+MAX_MODELS = 3          # simulators (compiled models) at most; a state whose physics none hosts is skipped
 UNIVERSAL_MODEL_BLOCKS = 12  # a model with every geometry of the space as often as the scene has blocks, if this small
 LAYOUT_ATTEMPTS = 3     # layouts tried per trial before a tower that fell as laid out counts as a failure
 
@@ -79,6 +83,14 @@ class PutKey:
     moved: Geometry
     tower: tuple[Geometry, ...]
     forbidden_by_rules: bool
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    index: int                                      # the block set
+    state: State
+    puts: list[tuple[Action, tuple[str, ...]]]      # with the target's tower
+    shapes: frozenset[tuple[Geometry, tuple[Geometry, ...]]]  # the puts' geometries
 
 
 @dataclass(frozen=True)
@@ -166,47 +178,67 @@ def probe_transitions(scene: Scene, *, trials: int = 2, seed: int = 0, variation
     geometry = [{b.name: (b.shape, b.size) for b in blocks} for blocks in sets]
     bench = _Bench(scene, sets, sim_seq, trials)
 
-    seen: set[tuple[Geometry, tuple[Geometry, ...]]] = set()  # the keys' geometries, either verdict
-    chosen: list[_Transition] = []
-    keys: dict[PutKey, _Transition] = {}
-    kept = dropped = skipped = 0
-
-    def candidates(index: int) -> Iterator[list[_Transition] | None]:
-        """The block set's states in a seeded order, each as its puts; ``None`` for a state the caps
-        rule out by its geometries alone (before the hidden rules' verdicts are asked)."""
-        blocks = sets[index]
+    # every candidate state, in a seeded order: the own block set's, then the variations' in turn
+    per_set = []
+    for index, blocks in enumerate(sets):
         names = [b.name for b in blocks]
         states = (list(all_states(names)) if len(names) <= FULL_STATES_UP_TO
                   else sample_states(names, sampled_states, rng))
         states = [s for s in states if len(s.towers()) > 1]
-        judge = TransitionJudge(blocks, scene.hidden_rules)
         where = geometry[index]
+        found = []
         for i in rng.permutation(len(states)):
             state = states[int(i)]
             puts = _puts(state)
-            shapes = {(where[a.block], tuple(where[b] for b in tower)) for a, tower in puts}
-            if len(chosen) + len(puts) > max_transitions or len(keys) + len(shapes - seen) > max_keys:
-                yield None
-                continue
-            yield [_Transition(index, state, action, tower,
-                               PutKey(where[action.block], tuple(where[b] for b in tower), judge.forbids(state, action)))
-                   for action, tower in puts]
+            found.append(_Candidate(index, state, puts, frozenset(
+                (where[a.block], tuple(where[b] for b in tower)) for a, tower in puts)))
+        per_set.append(found)
+    judges = [TransitionJudge(blocks, scene.hidden_rules) for blocks in sets]
 
-    for group in itertools.chain(candidates(0), _interleave([candidates(i) for i in range(1, len(sets))])):
-        if len(chosen) >= max_transitions:
-            break
-        if group is None or len(keys) + len({t.key for t in group} - keys.keys()) > max_keys:
-            skipped += 1
-            continue
-        index, state = group[0].blocks, group[0].state
-        if not all(bench.stands(index, tuple(geometry[index][b] for b in tower)) for tower in state.towers()):
+    seen: set[tuple[Geometry, tuple[Geometry, ...]]] = set()  # the keys' geometries, either verdict
+    chosen: list[_Transition] = []
+    keys: dict[PutKey, _Transition] = {}
+    dropped = 0
+
+    def take(c: _Candidate, key_cap: int) -> bool | None:
+        """Take the state if it fits the caps and stands: True taken, False dropped, None skipped."""
+        nonlocal dropped
+        if len(chosen) + len(c.puts) > max_transitions or len(keys) + len(c.shapes - seen) > key_cap:
+            return None  # by its geometries alone, before the hidden rules' verdicts are asked
+        where = geometry[c.index]
+        group = [_Transition(c.index, c.state, action, tower, PutKey(
+            where[action.block], tuple(where[b] for b in tower), judges[c.index].forbids(c.state, action)))
+            for action, tower in c.puts]
+        new = {t.key for t in group} - keys.keys()
+        if len(keys) + len(new) > key_cap:
+            return None
+        if not bench.hostable(c.index, [[k.moved, *k.tower] for k in new]
+                              + [[where[b] for b in tower] for tower in c.state.towers()]):
+            return None  # its physics would need one more model than MAX_MODELS
+        if not all(bench.stands(c.index, tuple(where[b] for b in tower)) for tower in c.state.towers()):
             dropped += 1
-            continue
-        kept += 1
-        chosen += group
+            return False
+        chosen.extend(group)
         for t in group:
             keys.setdefault(t.key, t)
             seen.add((t.key.moved, t.key.tower))
+        return True
+
+    # first in the seeded order, up to a share of the keys; then the states that need the fewest
+    # new keys per transition first (ties in the seeded order), until nothing more fits
+    remaining = [c for c in itertools.chain(per_set[0], _interleave([iter(x) for x in per_set[1:]]))
+                 if take(c, int(max_keys * SEEDED_SHARE)) is None]
+    progress = True
+    while progress and remaining:
+        remaining.sort(key=lambda c: len(c.shapes - seen) / len(c.puts))
+        progress, left = False, []
+        for c in remaining:
+            taken = take(c, max_keys)
+            if taken is None:
+                left.append(c)
+            progress = progress or bool(taken)
+        remaining = left
+    kept, skipped = len({(t.blocks, t.state) for t in chosen}), len(remaining)
 
     results = {key: bench.put(t.blocks, key) for key, t in keys.items()}
     rows = []
@@ -252,8 +284,8 @@ class _Bench:
         self._stands: dict[tuple[Geometry, ...], bool] = {}
         self.layouts = 0
 
-    def _host(self, index: int, wanted: Sequence[Geometry]) -> tuple[object, list[str]]:
-        """A simulator and distinct blocks of it with the ``wanted`` geometries, in order."""
+    def _find(self, wanted: Sequence[Geometry]) -> tuple[object, list[str]] | None:
+        """A simulator and distinct blocks of it with the ``wanted`` geometries, in order; None: none has."""
         for sim, geos in self.sims:
             free = dict(geos)
             names = []
@@ -265,8 +297,25 @@ class _Bench:
                 del free[name]
             else:
                 return sim, names
+        return None
+
+    def hostable(self, index: int, needs: Sequence[Sequence[Geometry]]) -> bool:
+        """Whether these needs of block set ``index`` can run: on the models there are, else on the set's
+        own model, built now while there are fewer than ``MAX_MODELS``."""
+        if all(self._find(n) is not None for n in needs if len(n) > 1):
+            return True
+        if len(self.sims) >= MAX_MODELS:
+            return False
         self._new_sim(self._sets[index])
-        return self._host(index, wanted)
+        return True
+
+    def _host(self, index: int, wanted: Sequence[Geometry]) -> tuple[object, list[str]]:
+        found = self._find(wanted)
+        if found is None:
+            self._new_sim(self._sets[index])  # its own blocks have the wanted geometries
+            found = self._find(wanted)
+            assert found is not None
+        return found
 
     def _new_sim(self, blocks: tuple[Block, ...]) -> None:
         from tabletop.sim.simulator import Simulator
