@@ -31,6 +31,7 @@ from tabletop.scenario import Scene
 from tabletop.settings import RunOptions, RunSettings, blame, resolve
 from tabletop.summary import RunSummary
 from tabletop.trainer_world import TrainerWorld
+from tabletop.transition_probe import score_transitions
 from tabletop.truth import score_rules
 
 
@@ -57,10 +58,11 @@ def check_run(scene: Scene, options: RunOptions) -> dict[str, Any]:
 
 
 def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) -> RunResult:
-    """Run the closed loop on ``scene`` and score its rules against the probed truth.
+    """Run the closed loop on ``scene`` and score its rules against the probed truth: over cells
+    (CONTRACT 6) and over transitions (6b, with the outcome accuracy of 6c).
 
-    ``wall_time_s`` is the closed loop's own time; the scoring probe (cached per
-    process) is reported apart as ``probe_time_s``.
+    ``wall_time_s`` is the closed loop's own time; the scoring probes (cached per
+    process) are reported apart as ``probe_time_s``.
     """
     from tabletop.sim.simulator import Simulator  # MuJoCo only when a run really starts
 
@@ -70,6 +72,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
 
     probe_start = time.perf_counter()
     truth = probe_truth(scene, settings.probe_trials, settings.seed)
+    transitions = transition_truth(scene, settings.probe_trials, settings.seed)
     probe_time = time.perf_counter() - probe_start
     start = time.perf_counter()
     make_feedback = _feedback(scene, settings, truth, trainer_seed)
@@ -95,6 +98,8 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
     result = loop.run()
 
     precision, recall, f1 = score_rules(list(scene.known_rules) + result.learned_rules, scene, truth)
+    over_transitions = score_transitions(list(scene.known_rules) + result.learned_rules, transitions,
+                                         learned=result.learned_rules)
     summary = RunSummary(
         scenario=scene.name, seed=settings.seed, physics=config.physics, trainer=settings.trainer,
         combiner=settings.options.combiner,
@@ -104,7 +109,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
         goal_reachable=result.goal_reachable, rule_precision=precision, rule_recall=recall, rule_f1=f1,
         physics_trials=result.physics_trials, episodes=result.episodes, feedback_signals=result.feedback_signals,
         wall_time_s=round(time.perf_counter() - start, 3), learner=result.learner,
-        physics_failures=result.physics_failures,
+        physics_failures=result.physics_failures, **over_transitions,
         probe_time_s=round(probe_time, 3),
         exploration=config.exploration if config.learner_kind == "relational" else None,
         rule_source=config.rule_source,
@@ -115,6 +120,8 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
         rounds=result.rounds, faults=result.faults, plans=result.plans,
         known_rules=[r.text for r in scene.known_rules],
         truly_forbidden_cells=sum(c["forbidden"] for c in truth["cells"]), cells=len(truth["cells"]),
+        truly_forbidden_transitions=sum(r["forbidden"] for r in transitions["rows"]),
+        transitions=len(transitions["rows"]),
         # the scenario's own scene in the first learning phase (the paper's Figures 2 and 3),
         # comparable across seeds; the variations after it differ from seed to seed
         learning_curve=downsample(result.episode_rewards[:config.episodes], 50),
@@ -204,6 +211,18 @@ def _probe_cached(scene: Scene, trials: int, seed: int) -> str:
 def probe_truth(scene: Scene, trials: int, seed: int) -> dict[str, Any]:
     """The probed truth for scoring; cached per scene so repeated runs in a process probe once."""
     return json.loads(_probe_cached(scene, trials, seed))
+
+
+@lru_cache(maxsize=32)
+def _transitions_cached(scene: Scene, trials: int, seed: int) -> str:
+    from tabletop.transition_probe import probe_transitions
+    return json.dumps(probe_transitions(scene, trials=trials, seed=seed))
+
+
+def transition_truth(scene: Scene, trials: int, seed: int) -> dict[str, Any]:
+    """The probed transitions for scoring (CONTRACT 6b, 6c; ``tabletop.transition_probe``); cached per
+    scene as ``probe_truth`` is."""
+    return json.loads(_transitions_cached(scene, trials, seed))
 
 
 def _feedback(scene: Scene, settings: RunSettings, truth: dict, seed: np.random.SeedSequence

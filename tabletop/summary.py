@@ -37,30 +37,39 @@ class RunSummary:
     combiner: str = _field("str", "the reward combiner", contract=True)
     first_plan: list[str] | None = _field("strs", "the first plan executed", contract=True)
     first_plan_succeeded: bool = _field("bool", "observed in physics", contract=True,
-                                        metric=(2, "first plan ok", "rate"))
+                                        metric=(4, "first plan ok", "rate"))
     failures: list[dict[str, Any]] = _field("json", "each observed failure: `{action, expected, observed}`",
                                             contract=True)
     learned_rules: list[str] = _field("strs", "the rules in `learned.lp`", contract=True)
     final_plan: list[str] | None = _field("strs", "the last plan executed; null when none exists", contract=True)
     final_plan_succeeded: bool = _field("bool", "observed in physics", contract=True,
-                                        metric=(3, "final plan ok", "rate"))
+                                        metric=(5, "final plan ok", "rate"))
     goal_reachable: bool = _field("bool", "false when the final KB proves that no plan exists", contract=True)
     rule_precision: float = _field("float", "learned + known rules against the probed truth", contract=True)
     rule_recall: float = _field("float", "learned + known rules against the probed truth", contract=True)
     rule_f1: float = _field("float", "learned + known rules against the probed truth", contract=True,
                             metric=(1, "rule F1", "mean"))
     physics_trials: int = _field("int", "puts executed in MuJoCo during the run", contract=True,
-                                 metric=(4, "physics trials", "mean"))
-    episodes: int = _field("int", "Q-learning episodes", contract=True, metric=(6, "episodes", "mean"))
+                                 metric=(6, "physics trials", "mean"))
+    episodes: int = _field("int", "Q-learning episodes", contract=True, metric=(8, "episodes", "mean"))
     feedback_signals: int = _field("int", "trainer feedback events used", contract=True,
-                                   metric=(7, "feedback signals", "mean"))
+                                   metric=(9, "feedback signals", "mean"))
     wall_time_s: float = _field("float", "the closed loop's time (the scoring probe apart)", contract=True,
-                                metric=(8, "wall time s", "mean"))
+                                metric=(10, "wall time s", "mean"))
     learner: str = _field("str", "`relational` or `tabular`", contract=True)
     physics_failures: int = _field("int", "of `physics_trials`, the puts that failed", contract=True,
-                                   metric=(5, "physics failures", "mean"))
+                                   metric=(7, "physics failures", "mean"))
+    transition_precision: float = _field("float", "learned + known rules against the probed transitions "
+                                                  "(CONTRACT 6b)", contract=True)
+    transition_recall: float = _field("float", "learned + known rules against the probed transitions "
+                                               "(CONTRACT 6b)", contract=True)
+    transition_f1: float = _field("float", "learned + known rules against the probed transitions (CONTRACT 6b)",
+                                  contract=True, metric=(2, "transition F1", "mean"))
+    outcome_accuracy: float | None = _field("float", "share of the probed transitions whose outcome the causal "
+                                                     "laws predict (CONTRACT 6c); null: no causal law learned",
+                                            contract=True, metric=(3, "outcome accuracy", "mean"))
     # the extras
-    probe_time_s: float = _field("float", "time of the scoring probe (cached per process)")
+    probe_time_s: float = _field("float", "time of the scoring probes, cells and transitions (cached per process)")
     exploration: str | None = _field("str", "the relational learner's exploration; null for tabular")
     rule_source: str = _field("str", "what rules were learned from: `gated` (Algorithm 1's rows that physics saw "
                                      "fail), `physics` (physics alone) or `utility` (the table alone)")
@@ -71,19 +80,21 @@ class RunSummary:
     advice_vetoes: int = _field("int", "puts the trainer's advice stopped before physics (counted in feedback_signals too)")
     trials_to_rules: int | None = _field("int", "physics trials until the rules first scored the final F1; null: "
                                                 "never (the report averages over the runs that got there)",
-                                         metric=(9, "trials to rules", "mean"))
+                                         metric=(11, "trials to rules", "mean"))
     rounds: int = _field("int", "learn-revise-replan rounds")
     faults: list[str] = _field("strs", "physics faults caught and recorded")
     plans: list[dict[str, Any]] = _field("json", "every plan executed, with its outcome")
     known_rules: list[str] = _field("strs", "the scenario's known rules")
     truly_forbidden_cells: int = _field("int", "attribute cells the probe found forbidden")
     cells: int = _field("int", "attribute cells the probe tried")
+    truly_forbidden_transitions: int = _field("int", "transitions the transition probe found forbidden")
+    transitions: int = _field("int", "transitions the transition probe tried (CONTRACT 6b)")
     learning_curve: list[float] = _field("floats", "reward per episode on the scenario's own scene "
                                                    "(at most 50 chunk means)")
     learning_curve_episodes: int = _field("int", "episodes behind `learning_curve`")
     episodes_to_goal: int | None = _field("int", "on the scenario's own scene, the first episode from which the "
                                                  "goal was reached 10 episodes in a row; null: never",
-                                          metric=(10, "episodes to goal", "mean"))
+                                          metric=(12, "episodes to goal", "mean"))
     utility_table: list[list[Any]] = _field("json", "the 12 most negative rows of Algorithm 1's table")
 
     def as_dict(self) -> dict[str, Any]:

@@ -2,15 +2,17 @@
 
 Per scenario and condition, over the seeds whose run finished (status ``ok``):
 
-* rule F1, physics trials, episodes, feedback events and wall time: the mean and a
-  Student-t 95% confidence interval of the mean (none for a single run), clipped to the
-  metric's range (F1 in [0, 1], counts and times >= 0);
+* rule F1 (over cells), transition F1 and outcome accuracy (over transitions, CONTRACT 6b, 6c;
+  outcome accuracy over the runs that learned a causal law), physics trials, episodes, feedback
+  events and wall time: the mean and a Student-t 95% confidence interval of the mean (none for a
+  single run), clipped to the metric's range (F1 and accuracy in [0, 1], counts and times >= 0);
 * success of the first plan (before learning) and of the final plan (after it): the
   rate and a Wilson 95% score interval, which stays inside [0, 1] for small counts.
 
 The plots: a learning curve per scenario (the mean over seeds of each condition's
 ``learning_curve``, with its 95% band), and bars per condition and scenario of rule
-F1, physics trials and final-plan success, with 95% intervals as error bars.
+F1, transition F1, physics trials and final-plan success (and the costs below), with 95%
+intervals as error bars.
 """
 
 from __future__ import annotations
@@ -88,7 +90,8 @@ def rate_interval(flags: Sequence[bool]) -> Estimate:
     return Estimate(p, min(p, max(0.0, centre - half)), max(p, min(1.0, centre + half)), n)  # p inside, despite rounding
 
 
-_RANGE = {"rule_f1": (0.0, 1.0)}  # every other metric is a count or a duration: >= 0
+# shares in [0, 1]; every other metric is a count or a duration: >= 0
+_RANGE = {"rule_f1": (0.0, 1.0), "transition_f1": (0.0, 1.0), "outcome_accuracy": (0.0, 1.0)}
 
 
 def estimate(records: Sequence[dict[str, Any]], field: str, kind: str) -> Estimate:
@@ -150,7 +153,8 @@ def _ok(records: Sequence[dict[str, Any]]) -> int:
 
 
 def _cells(records: Sequence[dict[str, Any]]) -> list[str]:
-    digits = {"rule_f1": 2, "first_plan_succeeded": 2, "final_plan_succeeded": 2, "wall_time_s": 1}
+    digits = {"rule_f1": 2, "transition_f1": 2, "outcome_accuracy": 2, "first_plan_succeeded": 2,
+              "final_plan_succeeded": 2, "wall_time_s": 1}
     return [estimate(records, field, kind).text(digits.get(field, 1)) for field, _, kind in METRICS]
 
 
@@ -161,7 +165,8 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 BAR_PLOTS: tuple[tuple[str, str, str], ...] = (
-    ("rule_f1", "rule F1", "mean"), ("physics_trials", "physics trials", "mean"),
+    ("rule_f1", "rule F1", "mean"), ("transition_f1", "transition F1", "mean"),
+    ("physics_trials", "physics trials", "mean"),
     ("final_plan_succeeded", "final plan success rate", "rate"),
     # what a robot's owner pays: trials until the rules, blocks dropped, episodes until the goal holds
     ("trials_to_rules", "physics trials to the rules", "mean"), ("physics_failures", "physics failures", "mean"),

@@ -14,7 +14,8 @@ ROOT = Path(__file__).parents[2]
 CONTRACT_FIELDS = ("scenario", "seed", "physics", "trainer", "combiner", "first_plan", "first_plan_succeeded",
                    "failures", "learned_rules", "final_plan", "final_plan_succeeded", "goal_reachable",
                    "rule_precision", "rule_recall", "rule_f1", "physics_trials", "episodes", "feedback_signals",
-                   "wall_time_s", "learner", "physics_failures")
+                   "wall_time_s", "learner", "physics_failures", "transition_precision", "transition_recall",
+                   "transition_f1", "outcome_accuracy")
 
 
 def test_the_contract_fields_come_first_in_the_contracts_order():
@@ -43,7 +44,12 @@ def test_a_real_summary_fits_the_declared_kinds(tmp_path: Path):
         warnings.simplefilter("error")
         write_parquet([ok_record(spec, summary, "runs/x")], tmp_path / "r.parquet")
     assert pq.read_schema(tmp_path / "r.parquet").equals(parquet_schema())
-    assert [title for _, title, _ in METRICS][:3] == ["rule F1", "first plan ok", "final plan ok"]
+    assert [title for _, title, _ in METRICS][:5] == ["rule F1", "transition F1", "outcome accuracy", "first plan ok",
+                                                      "final plan ok"]
+    for name in ("transition_precision", "transition_recall", "transition_f1"):
+        assert 0.0 <= summary[name] <= 1.0
+    assert summary["outcome_accuracy"] is None or 0.0 <= summary["outcome_accuracy"] <= 1.0
+    assert 0 <= summary["truly_forbidden_transitions"] <= summary["transitions"]
 
 
 def test_a_failed_record_has_every_contract_field(tmp_path: Path):

@@ -49,9 +49,11 @@ def summary(spec, f1: float, ok: bool, curve: list[float], faults: list[str] | N
             "final_plan": ["put(b3,b1)"], "final_plan_succeeded": ok, "goal_reachable": True,
             "rule_precision": f1, "rule_recall": f1, "rule_f1": f1, "physics_trials": 12, "episodes": 60,
             "feedback_signals": 0, "wall_time_s": 1.5, "learner": "relational", "physics_failures": 3,
+            "transition_precision": f1, "transition_recall": 1.0, "transition_f1": f1, "outcome_accuracy": None,
             "probe_time_s": 0.25, "rounds": 1,
             "faults": faults or [], "plans": [["put(b3,b2)"], ["put(b3,b1)"]], "known_rules": known or [],
-            "truly_forbidden_cells": 12, "cells": 36, "learning_curve": curve,
+            "truly_forbidden_cells": 12, "cells": 36, "truly_forbidden_transitions": 28, "transitions": 146,
+            "learning_curve": curve,
             "learning_curve_episodes": len(curve), "utility_table": [["block_shape(Y,triangle)", -1.0]],
             "exploration": "focused", "learning_trials": 10, "physics_budget": 0, "physics_budget_reached": False,
             "predicted_puts": 250, "trials_to_rules": 8, "episodes_to_goal": 12, "rule_source": "gated", "advice_vetoes": 0}
