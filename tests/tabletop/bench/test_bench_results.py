@@ -194,12 +194,14 @@ def test_summary_and_plots_from_records(tmp_path: Path, specs):
     row = next(line for line in text.splitlines() if line.startswith(f"| {specs[0].scenario} | "
                                                                      f"{specs[0].condition.name} |"))
     assert "| 2/2 | 0.55 [" in row  # F1 mean of 0.5 and 0.6 with its interval
+    assert "| runs ok | rule F1 | transition F1 | outcome accuracy |" in text
+    assert "| 2/2 | 0.55 [0.00, 1.00] | 0.55 [0.00, 1.00] | – |" in row  # no causal law: no accuracy
     assert "RuntimeError: boom \\| bang" in text
     assert "learned.lp, run.rrd, learning_curve.png" in text  # --rerun save, the default
     quiet = summary_markdown(records, suite="unit", planned=len(specs), out=tmp_path, rerun="off")
     assert "run.rrd" not in quiet and "(summary.json, learned.lp, learning_curve.png)" in quiet
     written = write_plots(records, tmp_path / "plots")
     names = {p.name for p in written}
-    assert {"rule_f1.png", "physics_trials.png", "final_plan_succeeded.png"} <= names
+    assert {"rule_f1.png", "transition_f1.png", "physics_trials.png", "final_plan_succeeded.png"} <= names
     assert any(n.startswith("learning_curve_") for n in names)
     assert all(p.stat().st_size > 1000 for p in written)
