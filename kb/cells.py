@@ -23,10 +23,10 @@ import clingo
 
 from kb.program import encoding
 from kb.rules import validate_rules
-from kb.types import NAME_RE, Rule
+from kb.types import NAME_RE, Cell, Rule
 
 ATTRIBUTES = ("color", "shape", "size")
-_X, _Y = "kb_x", "kb_y"
+_X, _Y, _Z = "kb_x", "kb_y", "kb_z"
 
 
 def forbidden_pairs(rules: Iterable[Rule], combos: Sequence[Mapping[str, str]]) -> set[tuple[int, int]]:
@@ -78,6 +78,73 @@ def _program(rules: tuple[Rule, ...], combos: list[Mapping[str, str]]) -> str:
         f"block_size({_Y},Z) :- kb_pick_y(K), combo(K,_,_,Z).",
         f":- not -occurs(put({_X},{_Y}),0).",
         "#show kb_pick_x/1. #show kb_pick_y/1.",
+    ]
+    lines += [rule.text for rule in rules]
+    return "\n".join(lines) + "\n"
+
+
+def forbidden_cells(rules: Iterable[Rule], cells: Sequence[Cell]) -> set[int]:
+    """The indices of ``cells`` (``kb.types.Cell``, onto a block) whose put the rules forbid, with the
+    target standing where the cell says (CONTRACT section 2b): on the table, or on a block ``kb_z``
+    with the cell's support attributes, itself on a chain of blocks ``kb_w1, ...`` (no attributes)
+    down to the table, so the target stands at the cell's level; the moved block stands on the table.
+
+    One ground program and one solve, as ``forbidden_pairs``; puts onto the table are never forbidden here.
+    """
+    rules = validate_rules(rules)
+    cells = list(cells)
+    onto = [i for i, c in enumerate(cells) if c.target is not None]
+    if not rules or not onto:
+        return set()
+    ctl = clingo.Control(["--warn=none", "--models=0"])
+    ctl.add("base", [], _context_program(rules, cells, onto))
+    ctl.ground([("base", [])])
+    found: set[int] = set()
+
+    def on_model(model: clingo.Model) -> None:
+        for sym in model.symbols(shown=True):
+            if sym.name == "kb_pick":
+                found.add(sym.arguments[0].number)
+
+    ctl.solve(on_model=on_model)
+    return found
+
+
+def _context_program(rules: tuple[Rule, ...], cells: list[Cell], onto: list[int]) -> str:
+    for i in onto:
+        for which, attrs in (("moved", cells[i].moved), ("target", cells[i].target),
+                             ("support", None if cells[i].support == "table" else cells[i].support)):
+            for attr, value in zip(ATTRIBUTES, attrs or ()):
+                if not isinstance(value, str) or not NAME_RE.fullmatch(value):
+                    raise ValueError(f"cell {i}: {which} {attr} {value!r} is not an attribute value")
+    deepest = max(cells[i].level for i in onto)
+    lines = [encoding("sizes"), "#program base."]
+    for i in onto:
+        cell = cells[i]
+        lines.append(f"kb_cell({i}). kb_level({i},{cell.level}).")
+        blocks = [(_X, cell.moved), (_Y, cell.target)]
+        if cell.support != "table":
+            blocks.append((_Z, cell.support))
+        for name, (color, shape, size) in blocks:
+            lines.append(f"kb_attrs({i},{name},{color},{shape},{size}).")
+    lines += [f"kb_chain({n},kb_w{n})." for n in range(1, deepest - 1)]
+    lines += [
+        "1 { kb_pick(K) : kb_cell(K) } 1.",
+        f"block({_X}). block({_Y}). loc(table). loc(B) :- block(B). step(0).",
+        f"block({_Z}) :- kb_pick(K), kb_level(K,L), L >= 2.",
+        "block(W) :- kb_pick(K), kb_level(K,L), kb_chain(N,W), N <= L-2.",
+        f"holds(on({_X},table),0).",
+        f"holds(on({_Y},table),0) :- kb_pick(K), kb_level(K,1).",
+        f"holds(on({_Y},{_Z}),0) :- kb_pick(K), kb_level(K,L), L >= 2.",
+        f"holds(on({_Z},table),0) :- kb_pick(K), kb_level(K,2).",
+        f"holds(on({_Z},kb_w1),0) :- kb_pick(K), kb_level(K,L), L >= 3.",
+        "holds(on(W,W2),0) :- kb_pick(K), kb_level(K,L), kb_chain(N,W), kb_chain(N+1,W2), N+1 <= L-2.",
+        "holds(on(W,table),0) :- kb_pick(K), kb_level(K,L), kb_chain(N,W), N = L-2.",
+        "block_color(B,C) :- kb_pick(K), kb_attrs(K,B,C,_,_).",
+        "block_shape(B,S) :- kb_pick(K), kb_attrs(K,B,_,S,_).",
+        "block_size(B,Z) :- kb_pick(K), kb_attrs(K,B,_,_,Z).",
+        f":- not -occurs(put({_X},{_Y}),0).",
+        "#show kb_pick/1.",
     ]
     lines += [rule.text for rule in rules]
     return "\n".join(lines) + "\n"

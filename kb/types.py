@@ -358,21 +358,47 @@ class Rule:
 
 @dataclass(frozen=True)
 class Cell:
-    """The properties of a put: the moved block's and the target's attributes (``target`` None: the table).
+    """The properties of a put: the moved block's and the target's attributes (``target`` None: the table),
+    and where the target stands (CONTRACT section 2b): ``support`` is ``"table"`` or the attributes of
+    the block below it, ``level`` its place in its tower (1 on the table). A put onto the table has
+    ``support`` None and ``level`` 0; ``Cell(moved, target)`` is a put onto a block on the table, the
+    cells of rule scoring (CONTRACT section 6).
 
     The unit of Algorithm 1's utility table, of rule scoring and of the outcome evidence.
     """
 
     moved: Attributes
     target: Attributes | None
+    support: Attributes | str | None = TABLE
+    level: int = 1
+
+    def __post_init__(self) -> None:
+        if self.target is None:
+            object.__setattr__(self, "support", None)
+            object.__setattr__(self, "level", 0)
 
     @classmethod
-    def of(cls, action: Action, blocks: Mapping[str, Block]) -> Cell:
-        target = None if action.target == TABLE else blocks[action.target].attrs
-        return cls(blocks[action.block].attrs, target)
+    def of(cls, action: Action, blocks: Mapping[str, Block], state: State | None = None) -> Cell:
+        """The cell of ``action``; with ``state``, where its target stands (else on the table)."""
+        if action.target == TABLE:
+            return cls(blocks[action.block].attrs, None)
+        target = blocks[action.target].attrs
+        if state is None:
+            return cls(blocks[action.block].attrs, target)
+        on = state.as_dict()
+        below, level, at = on[action.target], 1, on[action.target]
+        while at != TABLE:
+            level, at = level + 1, on[at]
+        return cls(blocks[action.block].attrs, target, TABLE if below == TABLE else blocks[below].attrs, level)
+
+    @property
+    def on_table(self) -> bool:
+        """Whether the target is a block standing on the table (the cells of CONTRACT section 6)."""
+        return self.target is not None and self.support == TABLE
 
     def sort_key(self) -> tuple:
-        return (self.moved, self.target or ("", "", ""))
+        support = ("", "", "") if self.support is None else ("",) * 3 if self.support == TABLE else self.support
+        return (self.moved, self.target or ("", "", ""), self.level, support)
 
     def relations(self) -> dict[str, str]:
         """same/different colour, shape, size and the size order (moved vs target)."""
@@ -389,5 +415,6 @@ class Cell:
         if self.target is None:
             return f"{moved} -> table"
         rel = self.relations()
-        return (f"{moved} -> {' '.join(self.target)} "
+        where = "" if self.support == TABLE else f" on {' '.join(self.support)} (level {self.level})"
+        return (f"{moved} -> {' '.join(self.target)}{where} "
                 f"({rel['color']} color, {rel['shape']} shape, {rel['size']} size)")

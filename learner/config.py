@@ -60,6 +60,11 @@ class LearningConfig:
     to succeed), ``physics`` (every cell physics observed to fail, no utility table; the same gate) or
     ``utility`` (Algorithm 1 as the paper writes it: the strongly negative rows alone; no rule covers a
     row of the table that is not one; no physics gate, no verification trials)."""
+    rule_language: str = "state"
+    """What a learned rule may read: ``state`` (the attributes of X and Y, their relations, and where Y
+    stands: on the table or a block, the block below it, its level; CONTRACT section 2b) or
+    ``attributes`` (the paper's language: the attributes of X and Y and their relations alone;
+    evidence is then pooled over where the target stands)."""
     physics_budget: int = 0
     """MuJoCo puts learning may spend in a run (exploration and verification; plan executions are
     not counted); once spent, learning stops and the rules learned so far are kept. 0: no limit."""
@@ -84,8 +89,9 @@ LEARN_MODES = ("always", "after-failure")
 LEARNERS = ("relational", "tabular")
 EXPLORATIONS = ("focused", "epsilon")
 RULE_SOURCES = ("gated", "physics", "utility")
+RULE_LANGUAGES = ("state", "attributes")
 _CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS,
-            "rule_source": RULE_SOURCES}
+            "rule_source": RULE_SOURCES, "rule_language": RULE_LANGUAGES}
 
 
 # The range of every number of the [learning] table, (low, high), both included (alpha excludes 0):

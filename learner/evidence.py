@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 
-from kb.cells import forbidden_pairs
+from kb.cells import forbidden_cells, forbidden_pairs
 from kb.types import TABLE, Attributes, Block, Cell, Rule
 from learner.config import RULE_SOURCES
 from learner.induction import candidate_literals
@@ -26,18 +26,32 @@ from learner.memory import TransitionMemory
 Counts = dict[Cell, int]
 
 
-def memory_cells(memory: TransitionMemory) -> tuple[Counts, Counts]:
-    """Observed successes and failures per cell, over every physics-executed put onto a block."""
+def memory_cells(memory: TransitionMemory, context: bool = True) -> tuple[Counts, Counts]:
+    """Observed successes and failures per cell, over every physics-executed put onto a block (cells
+    tell where the target stood unless ``context`` is false)."""
     successes: Counts = {}
     failures: Counts = {}
-    for (sig, _state, action), record in memory.items():
+    for (sig, state, action), record in memory.items():
         if action.target == TABLE:
             continue
         blocks = {name: Block(name, c, s, z) for name, c, s, z in sig}
-        cell = Cell.of(action, blocks)
+        cell = Cell.of(action, blocks, state if context else None)
         successes[cell] = successes.get(cell, 0) + record.successes
         failures[cell] = failures.get(cell, 0) + record.failures
     return successes, failures
+
+
+def context_dependent(successes: Mapping[Cell, int], failures: Mapping[Cell, int]) -> bool:
+    """Whether physics showed a put's outcome depend on where its target stands: the same moved and
+    target attributes observed to fail in one context (most trials failed) and to succeed in another.
+    Until then no rule needs the state's literals (``learner.config.LearningConfig.rule_language``)."""
+    seen: dict[tuple, set[bool]] = {}
+    for cell in {*successes, *failures}:
+        if cell.target is None:
+            continue
+        failed = failures.get(cell, 0) > successes.get(cell, 0)
+        seen.setdefault((cell.moved, cell.target), set()).add(failed)
+    return any(len(outcomes) == 2 for outcomes in seen.values())
 
 
 def split_evidence(successes: Mapping[Cell, int], failures: Mapping[Cell, int], ranked: Iterable[Cell],
@@ -113,12 +127,12 @@ def rule_evidence(source: str, successes: Mapping[Cell, int], failures: Mapping[
     raise ValueError(f"unknown rule source {source!r} (known: {', '.join(RULE_SOURCES)})")
 
 
-def suspect_successes(candidates: Sequence[Cell], succeeding: Sequence[Cell]) -> set[Cell]:
+def suspect_successes(candidates: Sequence[Cell], succeeding: Sequence[Cell], state: bool = True) -> set[Cell]:
     """The successes worth repeating in physics: contact physics can, rarely, balance a block where it
     normally slides off. When a single literal covers several candidates and is blocked only by a few
     successes (at most a quarter as many, and at least one), those successes are suspects."""
     suspects: set[Cell] = set()
-    for lit in candidate_literals(candidates):
+    for lit in candidate_literals(candidates, state=state):
         covered = [c for c in candidates if lit.holds(c)]
         blockers = [c for c in succeeding if lit.holds(c)]
         if len(covered) >= 2 and 0 < len(blockers) <= max(1, len(covered) // 4):
@@ -126,17 +140,28 @@ def suspect_successes(candidates: Sequence[Cell], succeeding: Sequence[Cell]) ->
     return suspects
 
 
-def merge_rules(rules: Sequence[Rule], known: Sequence[Rule], judged: Sequence[Attributes]) -> list[Rule]:
+def merge_rules(rules: Sequence[Rule], known: Sequence[Rule], judged: Sequence[Attributes],
+                contexts: Sequence[Cell] = ()) -> list[Rule]:
     """Drop learned rules that forbid nothing the known rules (or another kept rule) do not already,
-    among the attribute combinations ``judged`` (the ``[space]`` and the scene's own blocks)."""
+    among the puts of the attribute combinations ``judged`` (the ``[space]`` and the scene's own blocks)
+    onto a block on the table, and the puts ``contexts`` (cells whose target stands on a block, as
+    physics met them: rules about the state, CONTRACT section 2b, forbid only such puts)."""
     combos = [a.as_dict() if isinstance(a, Attributes) else dict(zip(("color", "shape", "size"), a))
               for a in judged]
-    known_cells = forbidden_pairs(list(known), combos) if known else set()
-    cells = {r.text: forbidden_pairs([r], combos) for r in rules}
+    contexts = [c for c in contexts if c.target is not None and not c.on_table]
+
+    def forbids(some: Sequence[Rule]) -> set:
+        if not some:
+            return set()
+        return ({("table", pair) for pair in forbidden_pairs(list(some), combos)}
+                | {("context", i) for i in (forbidden_cells(list(some), contexts) if contexts else ())})
+
+    known_cells = forbids(known)
+    cells = {r.text: forbids([r]) for r in rules}
     kept: list[Rule] = []
     for rule in sorted(rules, key=lambda r: (-len(cells[r.text]), r.text)):
         covered = set(known_cells).union(*(cells[k.text] for k in kept)) if kept else set(known_cells)
-        if cells[rule.text] <= covered:  # forbids nothing new in the space (or nothing at all)
+        if cells[rule.text] <= covered:  # forbids nothing new among the judged puts (or nothing at all)
             continue
         kept.append(rule)
     return kept

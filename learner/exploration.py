@@ -20,7 +20,7 @@ import numpy as np
 
 from kb.features import PutFeatures
 from learner.config import EXPLORATIONS
-from learner.outcomes import OutcomeModel, literals_of
+from learner.outcomes import OutcomeModel
 
 
 class Explorer:
@@ -45,7 +45,7 @@ class Explorer:
         """
         if features.target is None or self.model.evidence(features) is not None:
             return 0
-        lits = literals_of(features)
+        lits = self.model.literals(features)
         if self._version != self.model.version:
             self._version, self._scores = self.model.version, {}
         if lits not in self._scores:

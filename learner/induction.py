@@ -2,8 +2,11 @@
 
 A rule body is a conjunction of literals over the moved block X and the target
 Y: an attribute value of X or Y (``Y shape = triangle``), or a relation between
-them (same/different colour, shape or size; X smaller/larger than Y). The
-learner does not know which attributes matter: every literal is a candidate.
+them (same/different colour, shape or size; X smaller/larger than Y); and, for
+rules about the state (CONTRACT section 2b), where Y stands: on the table or on a
+block, an attribute of the block Z below it, or Y's level in its tower (at least
+3, ... ``MAX_LEVEL``). The learner does not know which literals matter: every
+one is a candidate.
 
 Induction is a greedy cover of candidate cells by conjunctions that cover no
 *blocker* cell. What the candidates and the blockers are is the rule source's
@@ -29,19 +32,24 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from itertools import combinations
+from itertools import combinations, pairwise
 
 from kb.types import SIZES, Rule
 from learner.utility import Cell
 
 ATTRS = ("color", "shape", "size")
 _VARS = {"color": ("C1", "C2"), "shape": ("S1", "S2"), "size": ("Z1", "Z2")}
+MAX_LEVEL = 5  # the highest "Y stands at level >= k" literal (its ASP body is a chain of k-1 holds atoms)
+_STATE_KINDS = ("on", "z", "level")
 
 
 @dataclass(frozen=True, order=True)
 class Literal:
     """One condition on a put. ``kind`` is ``x``, ``y`` (attribute = value), ``same``, ``diff``
-    (relation on ``attr``) or ``smaller``/``larger`` (X's size against Y's)."""
+    (relation on ``attr``) or ``smaller``/``larger`` (X's size against Y's); about where Y stands
+    (CONTRACT section 2b): ``on`` (``value`` ``table`` or ``block``: what Y rests on), ``z`` (the
+    block below Y has ``attr`` = ``value``) or ``level`` (Y stands at level ``value`` or higher, 3 or more;
+    level 2 is ``on block``)."""
 
     kind: str
     attr: str
@@ -49,6 +57,12 @@ class Literal:
 
     def holds(self, cell: Cell) -> bool:
         assert cell.target is not None
+        if self.kind in _STATE_KINDS:
+            if self.kind == "on":
+                return (cell.support == "table") == (self.value == "table")
+            if self.kind == "level":
+                return cell.level >= int(self.value)
+            return cell.support != "table" and cell.support[ATTRS.index(self.attr)] == self.value
         i = ATTRS.index(self.attr)
         x, y = cell.moved[i], cell.target[i]
         if self.kind == "x":
@@ -63,16 +77,30 @@ class Literal:
             return SIZES.index(x) < SIZES.index(y)
         return SIZES.index(x) > SIZES.index(y)
 
+    @property
+    def reads_state(self) -> bool:
+        return self.kind in _STATE_KINDS
+
     def describe(self) -> str:
         if self.kind in ("x", "y"):
             return f"{'moved' if self.kind == 'x' else 'target'} {self.attr} {self.value}"
         if self.kind in ("same", "diff"):
             return f"{'same' if self.kind == 'same' else 'different'} {self.attr}"
+        if self.kind == "on":
+            return f"target stands on {'the table' if self.value == 'table' else 'a block'}"
+        if self.kind == "z":
+            return f"block under target {self.attr} {self.value}"
+        if self.kind == "level":
+            return f"target at level {self.value} or higher"
         return f"moved {self.kind} than target"
 
 
-def candidate_literals(cells: Iterable[Cell]) -> list[Literal]:
-    """Every literal true on at least one of ``cells``, in a fixed order (target, moved, relations)."""
+_RANK = {"y": 0, "x": 1, "same": 2, "diff": 3, "smaller": 4, "larger": 5, "on": 6, "z": 7, "level": 8}
+
+
+def candidate_literals(cells: Iterable[Cell], *, state: bool = True) -> list[Literal]:
+    """Every literal true on at least one of ``cells``, in a fixed order (target, moved, relations,
+    where the target stands: left out when ``state`` is false)."""
     lits: set[Literal] = set()
     for cell in cells:
         for i, attr in enumerate(ATTRS):
@@ -82,8 +110,24 @@ def candidate_literals(cells: Iterable[Cell]) -> list[Literal]:
         order = SIZES.index(cell.moved[2]) - SIZES.index(cell.target[2])
         if order:
             lits.add(Literal("smaller" if order < 0 else "larger", "size"))
-    rank = {"y": 0, "x": 1, "same": 2, "diff": 3, "smaller": 4, "larger": 5}
-    return sorted(lits, key=lambda lit: (rank[lit.kind], ATTRS.index(lit.attr), lit.value))
+        if state:
+            lits.update(state_literals(cell))
+    return sorted(lits, key=_literal_order)
+
+
+def state_literals(cell: Cell) -> tuple[Literal, ...]:
+    """The literals about where the target of ``cell`` stands (CONTRACT section 2b)."""
+    if cell.support == "table":
+        return (Literal("on", "support", "table"),)
+    return (Literal("on", "support", "block"),
+            *(Literal("z", attr, cell.support[i]) for i, attr in enumerate(ATTRS)),
+            *(Literal("level", "level", str(k)) for k in range(3, min(cell.level, MAX_LEVEL) + 1)))
+
+
+def _literal_order(lit: Literal) -> tuple:
+    attr = ATTRS.index(lit.attr) if lit.attr in ATTRS else 0
+    value = lit.value.zfill(3) if lit.kind == "level" else lit.value
+    return (_RANK[lit.kind], attr, value)
 
 
 @dataclass(frozen=True)
@@ -112,6 +156,12 @@ class Induced:
 
 def asp_rule(literals: Sequence[Literal]) -> str:
     """The executability rule ``-occurs(put(X,Y),I) :- ...`` in the contract's vocabulary."""
+    return f"-occurs(put(X,Y),I) :- {', '.join(rule_body(literals))}."
+
+
+def rule_body(literals: Sequence[Literal]) -> list[str]:
+    """The body atoms of a rule over ``literals`` (X the moved block, Y the target, Z below Y), safe
+    in clingo's sense and ending in ``step(I)``."""
     body = ["block(X)"]
     if all(lit.kind == "x" for lit in literals):  # nothing else binds Y to a block
         body.append("block(Y)")
@@ -121,6 +171,8 @@ def asp_rule(literals: Sequence[Literal]) -> str:
             body.append(f"block_{lit.attr}(X,{lit.value})")
         elif lit.kind == "y":
             body.append(f"block_{lit.attr}(Y,{lit.value})")
+        elif lit.kind in _STATE_KINDS:
+            continue  # written below, after what Y is
         else:
             v1, v2 = _VARS[lit.attr]
             if lit.attr not in bound:
@@ -128,18 +180,29 @@ def asp_rule(literals: Sequence[Literal]) -> str:
                 bound.add(lit.attr)
             body.append({"same": f"{v1} = {v2}", "diff": f"{v1} != {v2}",
                          "smaller": f"smaller({v1},{v2})", "larger": f"smaller({v2},{v1})"}[lit.kind])
+    state = [lit for lit in literals if lit.reads_state]
+    if any(lit.kind == "on" and lit.value == "table" for lit in state):
+        body.append("holds(on(Y,table),I)")
+    elif state:
+        body += ["holds(on(Y,Z),I)", "block(Z)"]
+        body += [f"block_{lit.attr}(Z,{lit.value})" for lit in state if lit.kind == "z"]
+        level = max((int(lit.value) for lit in state if lit.kind == "level"), default=2)
+        chain = ["Z", *(f"W{k}" for k in range(1, level - 1))]
+        for below, under in pairwise(chain):
+            body += [f"holds(on({below},{under}),I)", f"block({under})"]
     body.append("step(I)")
-    return f"-occurs(put(X,Y),I) :- {', '.join(body)}."
+    return body
 
 
 def induce(candidates: Sequence[Cell], succeeded: Iterable[Cell], utility: Mapping[Cell, float],
            failures: Mapping[Cell, int], *, max_literals: int = 3,
-           blocked_by: str = "cell observed to succeed") -> list[Induced]:
+           blocked_by: str = "cell observed to succeed", state: bool = True) -> list[Induced]:
     """Greedy cover of ``candidates`` by the most general conjunctions that cover no ``succeeded`` cell.
 
     ``succeeded`` are the blockers: the cells observed to succeed, or under the ``utility`` rule
     source the utility table's rows that are no candidates; ``blocked_by`` names them in the rules'
-    comments. ``failures`` counts observed failures per cell (every cell physics saw fail,
+    comments; ``state`` false keeps to the attribute language (no literal about where Y stands).
+    ``failures`` counts observed failures per cell (every cell physics saw fail,
     not only the candidates): between conjunctions that cover the same candidates
     with as few literals, the one that explains more observed failures wins, so
     "target is a triangle" beats "target is red" when blue triangles failed too.
@@ -149,7 +212,7 @@ def induce(candidates: Sequence[Cell], succeeded: Iterable[Cell], utility: Mappi
     todo = [c for c in candidates if c.target is not None]
     if not todo:
         return []
-    literals = candidate_literals(todo)
+    literals = candidate_literals(todo, state=state)
     # the succeeded cells each literal holds on: a conjunction covers a success iff their sets meet
     holds_on = {lit: frozenset(i for i, s in enumerate(succeeded) if lit.holds(s)) for lit in literals}
     options: list[tuple[Literal, ...]] = []
@@ -184,10 +247,17 @@ def induce(candidates: Sequence[Cell], succeeded: Iterable[Cell], utility: Mappi
 
 def contradictory(combo: Sequence[Literal]) -> bool:
     """True when the conjunction can hold on no cell (or repeats itself through a relation)."""
+    state = [l for l in combo if l.reads_state]
+    if len(state) > 1:
+        kinds = {l.kind for l in state}
+        if "on" in kinds or sum(l.kind == "level" for l in state) > 1:
+            return True  # on table against anything else below Y; on block is implied by the others
+        if len({l.attr for l in state if l.kind == "z"}) < sum(l.kind == "z" for l in state):
+            return True  # two values of one attribute of Z
     for attr in ATTRS:
         xs = {l.value for l in combo if l.kind == "x" and l.attr == attr}
         ys = {l.value for l in combo if l.kind == "y" and l.attr == attr}
-        rel = {l.kind for l in combo if l.attr == attr and l.kind not in ("x", "y")}
+        rel = {l.kind for l in combo if l.attr == attr and l.kind not in ("x", "y") and not l.reads_state}
         if len(xs) > 1 or len(ys) > 1:
             return True
         if "same" in rel and (rel - {"same"}):

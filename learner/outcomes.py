@@ -8,8 +8,8 @@ this evidence instead of physics once the evidence is *settled*: every trial agr
 
 A put with a key never tried is answered without physics only when the rule language
 itself settles it. Its literals are the rule language's (``learner.induction.Literal``: the
-attributes of X and Y and their relations) plus the target's support (table or block); a
-conjunction of at most ``max_literals`` of them is a rule the learner could induce.
+attributes of X and Y and their relations, and where Y stands: on the table or a block, the
+block below it, its level); a conjunction of at most ``max_literals`` of them is a rule the learner could induce.
 
 * *certified to succeed*: every conjunction that describes the put also describes a put
   observed to succeed, so no rule the learner could induce forbids it without contradicting
@@ -46,7 +46,7 @@ from itertools import combinations
 
 from kb.features import PutFeatures
 from kb.types import TABLE, Action, State
-from learner.induction import Literal, candidate_literals, contradictory
+from learner.induction import MAX_LEVEL, Literal, candidate_literals, contradictory
 from learner.utility import Cell
 
 
@@ -113,22 +113,33 @@ def apply_role(state: State, action: Action, role: str) -> State:
     return state.apply(Action(action.block, where))
 
 
-def cell_of(features: PutFeatures) -> Cell:
-    return Cell(features.moved, features.target)
+def cell_of(features: PutFeatures, state: bool = True) -> Cell:
+    """The put's cell, with where its target stands unless ``state`` is false (``kb.types.Cell``)."""
+    if features.target is None or not state:
+        return Cell(features.moved, features.target)
+    return Cell(features.moved, features.target, features.context.support, features.context.level)
 
 
-def literals_of(features: PutFeatures) -> frozenset:
-    """The literals true of a put: the rule language's over its cell, plus the target's support."""
-    support = None if features.target is None else ("table" if features.context.support == TABLE else "block")
-    return _literals(features.moved, features.target, support)
+def literals_of(features: PutFeatures, state: bool = True) -> frozenset:
+    """The literals true of a put: the rule language's over its cell, where the target stands included
+    unless ``state`` is false (then only whether it stands on the table or a block)."""
+    if features.target is None:
+        return _literals(features.moved, None, None, 0)
+    if not state:
+        return _literals(features.moved, features.target,
+                         "table" if features.context.support == TABLE else "block", -1)
+    return _literals(features.moved, features.target, features.context.support,
+                     min(features.context.level, MAX_LEVEL))
 
 
 @lru_cache(maxsize=65536)
-def _literals(moved, target, support: str | None) -> frozenset:
+def _literals(moved, target, support, level: int) -> frozenset:
     if target is None:
         lits = {Literal("x", a, v) for a, v in zip(("color", "shape", "size"), moved)}
         return frozenset(lits | {("target", "table")})
-    return frozenset([*candidate_literals([Cell(moved, target)]), ("support", support)])
+    if level < 0:  # the attribute language (``rule_language = "attributes"``), as earlier releases had it
+        return frozenset([*candidate_literals([Cell(moved, target)], state=False), ("support", support)])
+    return frozenset(candidate_literals([Cell(moved, target, support, level)]))
 
 
 def _sized(literals: Iterable, n: int) -> Iterator[frozenset]:
@@ -165,7 +176,7 @@ def _confirmed(explanation: frozenset, cells: list[Cell], domains: dict[tuple[st
     """
     mentioned: set[tuple[str, int]] = set()
     for lit in explanation:
-        if isinstance(lit, Literal):
+        if isinstance(lit, Literal) and not lit.reads_state:
             i = _ATTR_INDEX[lit.attr]
             mentioned.update([(lit.kind, i)] if lit.kind in ("x", "y") else [("x", i), ("y", i)])
     return all(len({_slot_value(c, slot) for c in cells}) >= min(2, len(domains[slot]))
@@ -180,8 +191,12 @@ def _contradicts(conjunction: frozenset) -> bool:
 class OutcomeModel:
     """Evidence per abstract transition, the conjunctions observed to succeed, the learned rewards."""
 
-    def __init__(self, *, max_literals: int = 3, verify_trials: int = 3) -> None:
+    def __init__(self, *, max_literals: int = 3, verify_trials: int = 3, state_literals: bool = True) -> None:
         self.max_literals = max(1, int(max_literals))
+        self.state_literals = state_literals  # rules may read where the target stands (CONTRACT 2b) ...
+        self.state_active = False  # ... once physics showed that it matters (see ``record``)
+        # the outcome of each put's attributes, by where its target stood: (successes, failures)
+        self._by_context: dict[tuple, dict[tuple, list[int]]] = {}
         self.verify_trials = max(1, int(verify_trials))
         self._evidence: dict[tuple, Evidence] = {}
         self._features: dict[tuple, PutFeatures] = {}
@@ -197,6 +212,10 @@ class OutcomeModel:
         self.version = 0  # grows with every change of the evidence
 
     # -- asking ------------------------------------------------------------------------------
+    def literals(self, features: PutFeatures) -> frozenset:
+        """The rule language's literals true of the put (``literals_of``, in this model's language)."""
+        return literals_of(features, self.state_active)
+
     def predict(self, features: PutFeatures) -> Prediction | None:
         """The outcome without physics, or None when physics must answer."""
         evidence = self._evidence.get(features.key)
@@ -214,7 +233,7 @@ class OutcomeModel:
 
     def certified(self, features: PutFeatures) -> bool:
         """No conjunction describing the put is free of observed successes."""
-        lits = literals_of(features)
+        lits = self.literals(features)
         if self._certified.get(lits):
             return True
         ok = all(c in self._succeeded for c in conjunctions(lits, self.max_literals))
@@ -227,7 +246,7 @@ class OutcomeModel:
         (the role that failure's trials showed), else None."""
         if features.target is None:
             return None
-        lits = literals_of(features)
+        lits = self.literals(features)
         seen = self._by_literals.get(lits)
         if seen is not None and seen[0] == 0 and seen[1] >= 1:  # the same literals failed in another context
             return max(seen[2], key=lambda r: (seen[2][r], r)) if seen[2] else None
@@ -284,7 +303,7 @@ class OutcomeModel:
             evidence.unattempted += 1
             return evidence
         self.rewards[(succeeded, goal_reached)] = float(reward)
-        lits = literals_of(features)
+        lits = self.literals(features)
         successes, failures, roles, _cell = self._by_literals.get(lits, (0, 0, {}, None))
         if succeeded:
             evidence.successes += 1
@@ -297,13 +316,46 @@ class OutcomeModel:
             if role is not None:
                 roles = {**roles, role: roles.get(role, 0) + 1}
         if features.target is not None:
-            cell = cell_of(features)
+            cell = cell_of(features, self.state_active)
             self._by_literals[lits] = (successes, failures, roles, cell)
             for slot in _SLOTS:
                 self._domains[slot].add(_slot_value(cell, slot))
             self._successes_seen += 1
+            if self.state_literals and not self.state_active and self._context_matters(features, succeeded):
+                self._rebuild()
         self.version += 1
         return evidence
+
+    def _context_matters(self, features: PutFeatures, succeeded: bool) -> bool:
+        """Note the outcome by where the target stood; True once the same attributes were observed to
+        fail in one context and to succeed in another (``learner.evidence.context_dependent``)."""
+        counts = self._by_context.setdefault((features.moved, features.target), {})
+        tally = counts.setdefault((features.context.support, min(features.context.level, MAX_LEVEL)), [0, 0])
+        tally[0 if succeeded else 1] += 1
+        return len({f > s for s, f in counts.values()}) == 2
+
+    def _rebuild(self) -> None:
+        """Turn on the literals about the state (a bias shift: the simpler language first, the richer one
+        once the evidence needs it) and read every physics trial again in it."""
+        self.state_active = True
+        self._succeeded, self._certified, self._by_literals = set(), {}, {}
+        self._domains = {slot: set() for slot in _SLOTS}
+        self._explained_version = -1
+        for key, evidence in self._evidence.items():
+            features = self._features[key]
+            if features.target is None:
+                continue
+            lits = self.literals(features)
+            successes, failures, roles, _cell = self._by_literals.get(lits, (0, 0, {}, None))
+            if evidence.successes:
+                self._succeeded.update(conjunctions(lits, self.max_literals))
+            known = {r: n for r, n in evidence.roles.items() if r is not None}
+            roles = {**roles, **{r: roles.get(r, 0) + n for r, n in known.items()}}
+            cell = cell_of(features, True)
+            self._by_literals[lits] = (successes + evidence.successes, failures + evidence.failures, roles, cell)
+            for slot in _SLOTS:
+                self._domains[slot].add(_slot_value(cell, slot))
+        self._successes_seen += 1
 
     def file(self, features: PutFeatures, blocks: Iterable, state: State, action: Action, observed) -> Evidence:
         """Record one physics outcome (a ``learner.memory.Observed``) of ``action`` in ``state`` among
@@ -322,7 +374,7 @@ class OutcomeModel:
             features = self._features[key]
             if features.target is None:
                 continue
-            cell = cell_of(features)
+            cell = cell_of(features, self.state_active)
             successes[cell] = successes.get(cell, 0) + evidence.successes
             failures[cell] = failures.get(cell, 0) + evidence.failures
         return successes, failures

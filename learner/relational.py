@@ -34,7 +34,7 @@ from kb.types import Action, Block, Goal, State
 from learner.config import LearningConfig
 from learner.exploration import Explorer
 from learner.memory import Observed, TransitionMemory
-from learner.outcomes import OutcomeModel, apply_role, literals_of
+from learner.outcomes import OutcomeModel, apply_role
 from learner.protocol import Environment, Observer
 from learner.qlearning import Policy, Progress, q_learning
 from learner.transitions import FeedbackHooks, PhysicsBudget, TransitionSource
@@ -173,7 +173,7 @@ class RelationalValues:
     def feedback_features(self, state: State, action: Action) -> frozenset:
         """What H-hat generalises over: the rule language's literals of the put, and whether it builds the goal."""
         features = self.source.features(state, action)
-        return literals_of(features) | {("goal_support", features.goal_support)}
+        return self.source.model.literals(features) | {("goal_support", features.goal_support)}
 
     def update(self, state: State, action: Action, target: float) -> None:
         key = self.describe(state, self.legal(state))[2][action]

@@ -7,7 +7,7 @@ incremented (best) or decremented (worst). Tables of several scenes are summed;
 rows with large negative utility are candidate forbidden puts.
 
 A row is a ``Cell``: the attributes of the moved block and of the target (or
-the table). Its relations (same or different colour, shape, size) are shown in the
+the table), and where the target stands (its support and level, CONTRACT section 2b). Its relations (same or different colour, shape, size) are shown in the
 table's labels; rule induction reads the attributes through ``Literal.holds``.
 """
 
@@ -23,10 +23,16 @@ __all__ = ["Attrs", "Cell", "UtilityTable"]
 
 
 class UtilityTable:
-    """Relative utilities per cell, summed over scenes (Table 1 of the paper)."""
+    """Relative utilities per cell, summed over scenes (Table 1 of the paper).
+
+    Kept twice: ``utility`` by the paper's rows (the attributes alone) and ``by_context`` by rows that
+    also tell where the target stands; ``view(state=True)`` is the table of the latter, for rules
+    about the state (``learner.config.LearningConfig.rule_language``).
+    """
 
     def __init__(self) -> None:
         self.utility: dict[Cell, float] = defaultdict(float)
+        self.by_context: dict[Cell, float] = defaultdict(float)
         self.scenes = 0
         self.per_state = False  # whether scenes added per-state means (see add_policy)
 
@@ -40,32 +46,44 @@ class UtilityTable:
         threshold would then see only the most common cells.
         """
         by_name = {b.name: b for b in blocks}
-        sums: dict[Cell, float] = defaultdict(float)
-        rows: dict[Cell, int] = defaultdict(int)
-        for row in q_values.values():
-            if len(row) < 2:
-                continue
-            for action in row:
-                rows[Cell.of(action, by_name)] += 1
-            high, low = max(row.values()), min(row.values())
-            if high == low:
-                continue  # no preference learned in this state
-            best = [a for a, v in row.items() if v == high]
-            worst = [a for a, v in row.items() if v == low]
-            for action in best:  # tied actions share the state's +1 (and -1): no bias by name
-                sums[Cell.of(action, by_name)] += 1.0 / len(best)
-            for action in worst:
-                sums[Cell.of(action, by_name)] -= 1.0 / len(worst)
-        for cell, value in sums.items():
-            self.utility[cell] += value / rows[cell] if per_state else value
+        for table, context in ((self.utility, False), (self.by_context, True)):
+            sums: dict[Cell, float] = defaultdict(float)
+            rows: dict[Cell, int] = defaultdict(int)
+            for state, row in q_values.items():
+                if len(row) < 2:
+                    continue
+                cells = {action: Cell.of(action, by_name, state if context else None) for action in row}
+                for cell in cells.values():
+                    rows[cell] += 1
+                high, low = max(row.values()), min(row.values())
+                if high == low:
+                    continue  # no preference learned in this state
+                best = [a for a, v in row.items() if v == high]
+                worst = [a for a, v in row.items() if v == low]
+                for action in best:  # tied actions share the state's +1 (and -1): no bias by name
+                    sums[cells[action]] += 1.0 / len(best)
+                for action in worst:
+                    sums[cells[action]] -= 1.0 / len(worst)
+            for cell, value in sums.items():
+                table[cell] += value / rows[cell] if per_state else value
         self.per_state = self.per_state or per_state
         self.scenes += 1
 
     def merge(self, other: UtilityTable) -> None:
         for cell, value in other.utility.items():
             self.utility[cell] += value
+        for cell, value in other.by_context.items():
+            self.by_context[cell] += value
         self.scenes += other.scenes
         self.per_state = self.per_state or other.per_state
+
+    def view(self, state: bool) -> UtilityTable:
+        """This table, by rows that tell where the target stands when ``state`` (else itself)."""
+        if not state:
+            return self
+        view = UtilityTable()
+        view.utility, view.scenes, view.per_state = self.by_context, self.scenes, self.per_state
+        return view
 
     def candidates(self, threshold: float) -> list[Cell]:
         """Rows onto a block with utility <= -threshold x the largest absolute utility of such rows.
