@@ -27,8 +27,16 @@ from kb.features import put_features
 from kb.knowledge_base import KnowledgeBase
 from kb.rules import format_rules
 from kb.types import TABLE, Action, Attributes, Block, Rule, State, put_error
+from learner.causal import failures_from_memory, failures_from_model, learn_laws
 from learner.config import LearningConfig
-from learner.evidence import BLOCKED_BY, memory_cells, merge_rules, rule_evidence, suspect_successes
+from learner.evidence import (
+    BLOCKED_BY,
+    context_dependent,
+    memory_cells,
+    merge_rules,
+    rule_evidence,
+    suspect_successes,
+)
 from learner.exploration import Explorer
 from learner.induction import induce
 from learner.memory import Observed, Signature, TransitionMemory, signature
@@ -105,7 +113,8 @@ class ClosedLoop:
         self.memory = TransitionMemory()
         self.relational = learn is None and self.config.learner_kind == "relational"
         self._learner_name = "custom" if learn is not None else self.config.learner_kind
-        self.model = OutcomeModel(max_literals=self.config.max_literals, verify_trials=self.config.verify_trials)
+        self.model = OutcomeModel(max_literals=self.config.max_literals, verify_trials=self.config.verify_trials,
+                                  state_literals=self.config.rule_language == "state")
         self.explorer = Explorer(self.config.exploration, self.model)
         self.budget = PhysicsBudget(self.config.physics_budget)
         self._history: list[tuple[int, tuple[str, ...]]] = []
@@ -113,6 +122,7 @@ class ClosedLoop:
         self._candidates: set[Cell] = set()  # Algorithm 1's candidates of earlier rounds
         self.utility = UtilityTable()
         self.learned: list[Rule] = []
+        self.laws: list[Rule] = []  # causal laws of the learned rules' failures (CONTRACT 2c, ``learner.causal``)
         self._envs: dict[Signature, Environment] = {}
         self._feedback: dict[Signature, FeedbackHooks] = {}
         self._episode = 0
@@ -152,7 +162,7 @@ class ClosedLoop:
             result.rounds = round_
             self._learning_phase(round_)
             kb = self._kb(scene.blocks)
-            self.observer.log_rules(format_rules(list(self.known) + self.learned))
+            self.observer.log_rules(format_rules(list(self.known) + self.learned + self.laws))
             plan = self._plan(kb, f"plan {round_}")
             if plan is None:
                 result.goal_reachable = self._unproven  # a timeout proves nothing
@@ -229,8 +239,9 @@ class ClosedLoop:
         utility.merge(self.utility)
         utility.merge(table)
         candidates, blockers, failing = self._split_evidence(utility)
-        induced = induce(candidates, blockers, utility.utility, failing, max_literals=self.config.max_literals,
-                         blocked_by=BLOCKED_BY[self.config.rule_source])
+        induced = induce(candidates, blockers, utility.view(self.state).utility, failing,
+                         max_literals=self.config.max_literals, blocked_by=BLOCKED_BY[self.config.rule_source],
+                         state=self.state)
         rules = self._merge([r.rule(scenes=utility.scenes, round_=0) for r in induced])
         return tuple(sorted(r.text for r in rules))
 
@@ -247,19 +258,37 @@ class ClosedLoop:
         self._verify_surprises()
         candidates, blockers, failing = self._split_evidence()
         self._candidates.update(candidates)
-        induced = induce(candidates, blockers, self.utility.utility, failing,
-                         max_literals=self.config.max_literals, blocked_by=BLOCKED_BY[self.config.rule_source])
+        induced = induce(candidates, blockers, self.utility.view(self.state).utility, failing,
+                         max_literals=self.config.max_literals, blocked_by=BLOCKED_BY[self.config.rule_source],
+                         state=self.state)
         rules = [r.rule(scenes=self.utility.scenes, round_=round_) for r in induced]
         self.learned = self._merge(rules)
+        failures = failures_from_model(self.model) if self.relational else failures_from_memory(self.memory)
+        self.laws = learn_laws(failures, self.learned)
+
+    @property
+    def state(self) -> bool:
+        """Whether rules may read where the target stands now: the rule language allows it
+        (``rule_language = "state"``, not under the ``utility`` rule source, whose rows are the paper's)
+        and physics showed a put's outcome depend on it (``evidence.context_dependent``): the simpler
+        language first, the richer one once the evidence needs it."""
+        if self.config.rule_language != "state" or self.config.rule_source == "utility":
+            return False
+        if self.relational:
+            return self.model.state_active
+        return context_dependent(*memory_cells(self.memory, True))
 
     def _merge(self, rules: list[Rule]) -> list[Rule]:
-        return merge_rules(rules, self.known, self._judged)
+        successes, failures = self._evidence()  # the contexts physics met: where rules about the state apply
+        contexts = sorted({c for c in (*successes, *failures) if c.target is not None and not c.on_table},
+                          key=Cell.sort_key)
+        return merge_rules(rules, self.known, self._judged, contexts)
 
     def _split_evidence(self, utility: UtilityTable | None = None) -> tuple[list[Cell], list[Cell], dict[Cell, int]]:
         """(candidates, blockers, failure counts): ``evidence.rule_evidence`` under the config's rule
         source, over this run's evidence and utility table."""
         successes, failures = self._evidence()
-        table = utility or self.utility
+        table = (utility or self.utility).view(self.state)
         return rule_evidence(self.config.rule_source, successes, failures, table.utility,
                              table.candidates(self.config.threshold), self._candidates)
 
@@ -276,7 +305,7 @@ class ClosedLoop:
         if trials <= 1 or self.config.rule_source == "utility":
             return
         candidates, succeeding, _ = self._split_evidence()
-        suspects = suspect_successes(candidates, succeeding)
+        suspects = suspect_successes(candidates, succeeding, self.state)
         if self.relational:
             repeat = [((signature(ex[0]), ex[1], ex[2]), ev.count)
                       for _features, ev in self.model.items() if (ex := ev.example) is not None]
@@ -286,7 +315,7 @@ class ClosedLoop:
             if action.target == TABLE or count == 0 or count >= trials:
                 continue  # count 0: never physically attempted, nothing to repeat
             blocks = tuple(Block(name, c, s, z) for name, c, s, z in sig)
-            if Cell.of(action, {b.name: b for b in blocks}) not in suspects:
+            if Cell.of(action, {b.name: b for b in blocks}, state if self.state else None) not in suspects:
                 continue
             env = self._env(blocks)
             for _ in range(trials - count):
@@ -356,7 +385,7 @@ class ClosedLoop:
         return sum(env.physics_trials for env in self._envs.values())
 
     def _kb(self, blocks: tuple[Block, ...]) -> KnowledgeBase:
-        return KnowledgeBase(blocks, list(self.known) + self.learned)
+        return KnowledgeBase(blocks, list(self.known) + self.learned + self.laws)
 
     def _env(self, blocks: tuple[Block, ...]) -> Environment:
         sig = signature(blocks)
@@ -384,7 +413,7 @@ class ClosedLoop:
 
     def _evidence(self) -> tuple[dict[Cell, int], dict[Cell, int]]:
         """Observed successes and failures per cell, over every physics-executed put onto a block."""
-        return self.model.cells() if self.relational else memory_cells(self.memory)
+        return self.model.cells() if self.relational else memory_cells(self.memory, self.state)
 
     def _on_episode(self, _episode: int, reward: float) -> None:
         self._rewards.append(reward)
@@ -392,7 +421,7 @@ class ClosedLoop:
         self.observer.set_time(episode=self._episode)
 
     def _finish(self, result: LoopResult) -> LoopResult:
-        result.learned_rules = list(self.learned)
+        result.learned_rules = list(self.learned) + list(self.laws)  # what learned.lp holds
         result.physics_trials = self._physics_trials()
         result.learner = self._learner_name
         result.physics_failures = sum(record.failures for _key, record in self.memory.items())

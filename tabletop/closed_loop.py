@@ -112,7 +112,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
         physics_failures=result.physics_failures, **over_transitions,
         probe_time_s=round(probe_time, 3),
         exploration=config.exploration if config.learner_kind == "relational" else None,
-        rule_source=config.rule_source,
+        rule_source=config.rule_source, rule_language=config.rule_language,
         learning_trials=result.learning_trials, physics_budget=result.physics_budget,
         physics_budget_reached=result.physics_budget_reached, predicted_puts=result.predicted_puts,
         advice_vetoes=result.advice_vetoes,

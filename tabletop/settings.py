@@ -28,6 +28,7 @@ from learner.config import (
     LEARN_MODES,
     LEARNERS,
     PHYSICS_MODES,
+    RULE_LANGUAGES,
     RULE_SOURCES,
     LearningConfig,
     learning_config,
@@ -84,6 +85,7 @@ class Choices:
     learn: str | None = None           # always | after-failure; None: the scenario's [learning], else always
     learner: str | None = None         # relational | tabular; None: the scenario's [learning], else relational
     rule_source: str | None = None     # gated | physics | utility; None: the scenario's [learning], else gated
+    rule_language: str | None = None   # state | attributes; None: the scenario's [learning], else state
     physics_budget: int | None = None  # MuJoCo puts learning may spend (0: no limit); None: [learning]'s
     probe_trials: int = 2              # physics trials per cell when scoring against the probe
     learning_params: Params = ()
@@ -113,7 +115,7 @@ class RunOptions(Choices):
 
 
 _FLAGS = {"trainer": "--trainer", "combiner": "--combiner", "physics": "--physics", "learn": "--learn",
-          "learner": "--learner", "rule_source": "--rule-source", "physics_budget": "--physics-budget", "probe_trials": "probe_trials",
+          "learner": "--learner", "rule_source": "--rule-source", "rule_language": "--rule-language", "physics_budget": "--physics-budget", "probe_trials": "probe_trials",
           "rerun": "--rerun", "seed": "--seed", "learning_params": "learning options",
           "trainer_params": "--trainer-param", "combiner_params": "--combiner-param"}
 
@@ -228,7 +230,7 @@ def check_number(value: Any, name: str, where: str) -> int:
 def _check_choices(options: RunOptions) -> None:
     """The modes and numbers, checked before any table is read (a bad flag is reported before a bad file)."""
     for name, allowed in (("physics", PHYSICS_MODES), ("learn", LEARN_MODES), ("learner", LEARNERS),
-                          ("rule_source", RULE_SOURCES)):
+                          ("rule_source", RULE_SOURCES), ("rule_language", RULE_LANGUAGES)):
         if getattr(options, name) is not None:
             _check_choice(getattr(options, name), allowed, blame(options, name))
     _check_choice(options.rerun, RERUN_MODES, blame(options, "rerun"))
@@ -254,7 +256,8 @@ def _learning(scene: Scene, options: RunOptions, origins: dict[str, str]) -> Lea
     source = f"{_file(scene)}: learning"
     config = learning_config(table, source=source)
     origins.update({f"learning.{k}": source for k in table})
-    chosen = {k: getattr(options, k) for k in ("physics", "learn", "learner", "rule_source", "physics_budget")
+    chosen = {k: getattr(options, k) for k in ("physics", "learn", "learner", "rule_source", "rule_language",
+                                               "physics_budget")
               if getattr(options, k) is not None}
     given = plain_params(options.learning_params)
     config = learning_config({**given, **chosen}, source=blame(options, "learning_params"), base=config)

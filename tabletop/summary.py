@@ -73,6 +73,8 @@ class RunSummary:
     exploration: str | None = _field("str", "the relational learner's exploration; null for tabular")
     rule_source: str = _field("str", "what rules were learned from: `gated` (Algorithm 1's rows that physics saw "
                                      "fail), `physics` (physics alone) or `utility` (the table alone)")
+    rule_language: str = _field("str", "what learned rules may read: `state` (where the target stands too, once "
+                                       "physics shows it matters) or `attributes` (the paper's language)")
     learning_trials: int = _field("int", "of `physics_trials`, those learning spent")
     physics_budget: int = _field("int", "MuJoCo puts learning could spend (0: no limit)")
     physics_budget_reached: bool = _field("bool", "learning stopped at the budget")

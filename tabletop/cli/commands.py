@@ -166,6 +166,9 @@ def run(
     rule_source: str | None = typer.Option(None, "--rule-source",
                                            help="gated | physics | utility: what rules are learned from "
                                                 "(default: the scenario's [learning], else gated)"),
+    rule_language: str | None = typer.Option(None, "--rule-language",
+                                             help="state | attributes: what learned rules may read (default: "
+                                                  "the scenario's [learning], else state: where the target stands too)"),
     physics_budget: int | None = typer.Option(None, "--physics-budget",
                                               help="MuJoCo puts learning may spend, then it stops (0: no limit; "
                                                    "default: the scenario's [learning], else 0)"),
@@ -181,7 +184,7 @@ def run(
                          trainer_params=_parse_params(trainer_param, "--trainer-param"),
                          combiner_params=_parse_params(combiner_param, "--combiner-param"),
                          learn=learn, rerun=rerun, learner=learner, rule_source=rule_source,
-                         physics_budget=physics_budget)
+                         rule_language=rule_language, physics_budget=physics_budget)
     folder = _out(out)
     settings = resolve(scene, options)  # bad input exits here, with its one line, before anything is written
     if settings.unheard is not None:  # a trainer named (--trainer, or the scenario's [trainer] preset) unheard
