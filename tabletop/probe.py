@@ -4,8 +4,10 @@ For every ordered pair of attribute combinations of the scenario's ``[space]``
 (moved x, target y; the same combination twice included), x and y stand on the
 table and ``put(x,y)`` is executed in MuJoCo ``trials`` times, enforcing the
 scenario's hidden rules as the simulator always does. Each trial starts from a
-fresh layout with its own placement jitter (``PROBE_JITTER`` metres) and release
-spin, seeded from ``seed``.
+fresh layout with its own placement jitter (``PROBE_JITTER`` metres, or the
+scenario's ``[physics] jitter`` when that is larger) and release spin and, under the
+scenario's ``friction_variation`` / ``mass_variation``, its own friction and mass of
+the blocks; all seeded from ``seed``.
 
 * ``success_rate``: the fraction of trials that left x on y;
 * ``forbidden``: a majority of the trials failed (``success_rate < 0.5``); a tie
@@ -72,7 +74,8 @@ def probe(scene: Scene, *, trials: int = 3, seed: int = 0) -> dict:
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
     started = time.perf_counter()
-    settings = physics_params(scene.params.get("physics"), scene.source)  # the run's physics, own jitter
+    settings = physics_params(scene.params.get("physics"), scene.source)  # the run's physics
+    jitter = max(PROBE_JITTER, settings.jitter)  # at least the probe's own
     combos = scene.space.combinations()
     verdicts = _hidden_verdicts(scene, combos)
     geometries = sorted({(c["shape"], c["size"]) for c in combos})
@@ -90,8 +93,9 @@ def probe(scene: Scene, *, trials: int = 3, seed: int = 0) -> dict:
         wanted = [p for p in needed if p.moved == moved]
         if not wanted:
             continue
-        sim = Simulator(_bench_scene(scene, moved, geometries), seed=seed, jitter=PROBE_JITTER,
-                        settle_cap_s=settings.settle_cap_s, early_settle=settings.early_settle)
+        sim = Simulator(_bench_scene(scene, moved, geometries), seed=seed, jitter=jitter,
+                        settle_cap_s=settings.settle_cap_s, early_settle=settings.early_settle,
+                        friction_variation=settings.friction_variation, mass_variation=settings.mass_variation)
         names = sim.scene.block_names
         for physics in wanted:
             y = f"y{geometries.index(physics.target)}"
@@ -108,7 +112,7 @@ def probe(scene: Scene, *, trials: int = 3, seed: int = 0) -> dict:
         rate = results[physics]
         cells.append({"moved": dict(moved), "target": dict(target), "forbidden": rate < 0.5,
                       "success_rate": rate, "trials": trials})
-    return {"cells": cells, "seed": seed, "jitter": PROBE_JITTER, "physics_trials": len(results) * trials,
+    return {"cells": cells, "seed": seed, "jitter": jitter, "physics_trials": len(results) * trials,
             "wall_time_s": round(time.perf_counter() - started, 3)}
 
 

@@ -248,7 +248,7 @@ def probe_transitions(scene: Scene, *, trials: int = 2, seed: int = 0, variation
                      "forbidden": rate < 0.5, "success_rate": rate, "trials": trials,
                      "outcome": _apply_relative(t, relative).atoms()})
     return {"block_sets": [[b.attributes() | {"name": b.name} for b in blocks] for blocks in sets],
-            "rows": rows, "seed": seed, "jitter": PROBE_JITTER, "states": kept, "states_dropped": dropped,
+            "rows": rows, "seed": seed, "jitter": bench.jitter, "states": kept, "states_dropped": dropped,
             "states_skipped": skipped, "keys": len(keys), "physics_trials": len(keys) * trials,
             "layouts": bench.layouts, "models": len(bench.sims), "wall_time_s": round(time.perf_counter() - started, 3)}
 
@@ -275,6 +275,7 @@ class _Bench:
                  trials: int) -> None:
         self._scene, self._sets, self._seeds, self._trials = scene, sets, seeds, trials
         self._settings = physics_params(scene.params.get("physics"), scene.source)
+        self.jitter = max(PROBE_JITTER, self._settings.jitter)  # as the cell probe: at least its own
         self.sims: list = []  # (simulator, {name: geometry})
         geometries = sorted({(c["shape"], c["size"]) for c in scene.space.combinations()})
         copies = len(scene.blocks)
@@ -325,8 +326,10 @@ class _Bench:
                       initial=State.all_on_table(b.name for b in blocks), goal=Goal("stack_all"),
                       space=scene.space, source=scene.source)  # no hidden rules: the key gives the verdict
         sim = Simulator(bench,
-                        seed=int(self._seeds.spawn(1)[0].generate_state(1)[0]), jitter=PROBE_JITTER,
-                        settle_cap_s=self._settings.settle_cap_s, early_settle=self._settings.early_settle)
+                        seed=int(self._seeds.spawn(1)[0].generate_state(1)[0]), jitter=self.jitter,
+                        settle_cap_s=self._settings.settle_cap_s, early_settle=self._settings.early_settle,
+                        friction_variation=self._settings.friction_variation,
+                        mass_variation=self._settings.mass_variation)  # the scenario's, as the cell probe
         self.sims.append((sim, {b.name: (b.shape, b.size) for b in blocks}))
 
     def stands(self, index: int, tower: tuple[Geometry, ...]) -> bool:

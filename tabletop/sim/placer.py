@@ -5,7 +5,9 @@ tasks delegate to ``initializers.PropPlacer``. Towers stand on their bottom
 block's home slot, each block exactly on the one below (``layout.tower_layout``);
 every block set down on another gets the same release spin as after a put, and
 physics then settles the layout, so an unstable one (a block on a triangle)
-resolves as it would in the world.
+resolves as it would in the world. Under ``[physics] friction_variation`` /
+``mass_variation`` (``variation.BlockVariation``) each reset first draws the blocks'
+friction and mass anew.
 """
 
 from __future__ import annotations
@@ -22,13 +24,16 @@ from tabletop.sim.layout import tower_layout
 from tabletop.sim.model import HOME
 from tabletop.sim.physics_loop import PhysicsLoop, SettleConfig
 from tabletop.sim.put import release_spin
+from tabletop.sim.variation import BlockVariation
 
 
 class TowerPlacer:
     """Lays out states of ``blocks`` on ``arena`` and settles them (``settle``: as after a put)."""
 
-    def __init__(self, blocks: Sequence[Block], arena: TableArena, settle: SettleConfig) -> None:
+    def __init__(self, blocks: Sequence[Block], arena: TableArena, settle: SettleConfig,
+                 variation: BlockVariation | None = None) -> None:
         self._names = tuple(b.name for b in blocks)
+        self.variation = variation
         self._geometries = {b.name: block_geometry(b) for b in blocks}
         self._arena = arena
         self._settle = settle
@@ -42,6 +47,8 @@ class TowerPlacer:
         experiment (the probe keeps one model for many block pairs this way).
         """
         model, data, index = loop.model, loop.data, loop.index
+        if self.variation is not None:
+            self.variation.apply(model, data, index, rng)
         mujoco.mj_resetData(model, data)
         order = list(home) + [n for n in self._names if n not in home] if home else list(self._names)
         poses = tower_layout(state, self._geometries, self._arena.slots, order, parked, self._arena.floor_z)

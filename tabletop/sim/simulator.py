@@ -17,6 +17,11 @@ Placement jitter: with ``jitter = j > 0`` metres, every put's release point is
 moved by a random offset drawn uniformly from a disc of radius ``j``. Jitter
 and release spin come from the simulator's own ``np.random.Generator``, seeded
 by ``seed``: the same scene, seed and calls give identical poses.
+
+Friction and mass variation (``[physics] friction_variation`` / ``mass_variation``, relative
+spreads, default 0): every reset (the first layout included) multiplies each block's sliding
+friction and mass by factors drawn uniformly from ``[1 - v, 1 + v]`` from the same generator
+(``tabletop.sim.variation``); ``factors`` shows the last draw. At 0 nothing is drawn.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ from tabletop.sim.outcome import PutOutcome
 from tabletop.sim.perception import ModelIndex
 from tabletop.sim.physics_loop import SettleConfig
 from tabletop.sim.task import TabletopTask, make_task
+from tabletop.sim.variation import Factors, Variation
 
 __all__ = ["PutOutcome", "Simulator"]
 
@@ -56,12 +62,15 @@ class Simulator:
     ``frame_callback(sim_time, poses)`` is called every ``frame_every`` physics
     steps during a put with the block poses plus ``"gripper"`` (None: no overhead).
     ``physics_trials`` counts the puts executed in MuJoCo since construction.
+    ``friction_variation`` / ``mass_variation`` (relative spreads, drawn per reset): None takes
+    them from the scene's ``[physics]`` table (default 0); the scene's jitter is passed explicitly.
     """
 
     def __init__(self, scene: Scene, *, seed: int = 0, jitter: float = 0.0,
                  settle_cap_s: float = DEFAULT_SETTLE_CAP_S, early_settle: bool = True,
                  frame_callback: Callable[[float, dict[str, list[float]]], None] | None = None,
-                 frame_every: int = DEFAULT_FRAME_EVERY, motion: MotionConfig | None = None) -> None:
+                 frame_every: int = DEFAULT_FRAME_EVERY, motion: MotionConfig | None = None,
+                 friction_variation: float | None = None, mass_variation: float | None = None) -> None:
         if settle_cap_s <= 0:
             raise ValueError(f"settle_cap_s must be positive, got {settle_cap_s}")
         if frame_every < 1:
@@ -70,12 +79,20 @@ class Simulator:
         self.seed = int(seed)
         self.jitter = float(jitter)
         self._rng = np.random.default_rng(self.seed)
+        if friction_variation is None or mass_variation is None:
+            from tabletop.sim.params import physics_params
+
+            table = physics_params(scene.params.get("physics"), scene.source)
+            friction_variation = table.friction_variation if friction_variation is None else friction_variation
+            mass_variation = table.mass_variation if mass_variation is None else mass_variation
+        self.variation = Variation(float(friction_variation), float(mass_variation))
         settle = SettleConfig(cap_s=float(settle_cap_s), early=bool(early_settle))
         key = model_signature(scene.blocks)
         cached = _COMPILED.get(key)
         self._task = make_task(scene, rng=self._rng, jitter=self.jitter, settle=settle,
                                motion=motion or MotionConfig(), frame_callback=frame_callback,
-                               frame_every=frame_every, model=None if cached is None else cached[0])
+                               frame_every=frame_every, model=None if cached is None else cached[0],
+                               variation=self.variation)
         if cached is None:
             self._physics = mjcf.Physics.from_mjcf_model(self._task.root_entity.mjcf_model)
             self._task.after_compile(self._physics, None)
@@ -156,6 +173,11 @@ class Simulator:
     def state(self) -> State:
         """The symbolic state last read back from physics."""
         return self._task.state
+
+    @property
+    def factors(self) -> Factors | None:
+        """The blocks' friction and mass factors drawn at the last reset (None: no variation)."""
+        return self._task.factors
 
     @property
     def task(self) -> TabletopTask:

@@ -42,6 +42,7 @@ from tabletop.sim.perception import ModelIndex, read_poses
 from tabletop.sim.physics_loop import FrameCallback, PhysicsLoop, SettleConfig
 from tabletop.sim.placer import TowerPlacer
 from tabletop.sim.put import ScriptedPut
+from tabletop.sim.variation import BlockVariation, Variation
 
 
 def check_action(scene: Scene, state: State, action: Action) -> None:
@@ -117,6 +118,13 @@ class TabletopTask(composer.Task):
     @property
     def last_outcome(self) -> PutOutcome | None:
         return self._last
+
+    @property
+    def factors(self):
+        """The friction and mass factors the last reset drew (``variation.Factors``); None without
+        ``[physics]`` variation."""
+        variation = self._placer.variation
+        return None if variation is None else variation.factors
 
     @property
     def rng(self) -> np.random.Generator:
@@ -276,11 +284,14 @@ class TabletopTask(composer.Task):
 
 def make_task(scene: Scene, *, rng: np.random.Generator, jitter: float = 0.0, settle: SettleConfig | None = None,
               motion: MotionConfig | None = None, frame_callback: FrameCallback | None = None,
-              frame_every: int = 10, model: TableModel | None = None) -> TabletopTask:
+              frame_every: int = 10, model: TableModel | None = None,
+              variation: Variation | None = None) -> TabletopTask:
     """A task over ``scene`` with its parts built; ``model`` may be a ``TableModel`` built
-    before for blocks of the same names, shapes and sizes (by default a new one)."""
+    before for blocks of the same names, shapes and sizes (by default a new one). ``variation``:
+    the blocks' friction and mass drawn anew at every reset (``tabletop.sim.variation``)."""
     settle = settle or SettleConfig()
+    varied = BlockVariation(variation) if variation is not None and variation.active else None
     model = TableModel(scene.blocks) if model is None else model
     put = ScriptedPut(scene.blocks, model.arena, motion=motion, settle=settle, jitter=jitter)
-    return TabletopTask(scene, model, put, TowerPlacer(scene.blocks, model.arena, settle), rng=rng,
+    return TabletopTask(scene, model, put, TowerPlacer(scene.blocks, model.arena, settle, varied), rng=rng,
                         frame_callback=frame_callback, frame_every=frame_every)
