@@ -68,6 +68,11 @@ class LearningConfig:
     physics_budget: int = 0
     """MuJoCo puts learning may spend in a run (exploration and verification; plan executions are
     not counted); once spent, learning stops and the rules learned so far are kept. 0: no limit."""
+    revise_known: str = "physics"
+    """What physics may do to the known rules (docs/learner.md, "Revising known rules"): ``physics``
+    (a known executability rule is tested on a few puts it forbids, within the physics budget, and a
+    known rule physics contradicts is dropped and replaced by what induction learns; ``learner.revision``)
+    or ``never`` (the paper's: known rules are facts, never tested)."""
 
     @property
     def learner_kind(self) -> str:
@@ -90,8 +95,9 @@ LEARNERS = ("relational", "tabular")
 EXPLORATIONS = ("focused", "epsilon")
 RULE_SOURCES = ("gated", "physics", "utility")
 RULE_LANGUAGES = ("state", "attributes")
+REVISE_MODES = ("physics", "never")
 _CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS,
-            "rule_source": RULE_SOURCES, "rule_language": RULE_LANGUAGES}
+            "rule_source": RULE_SOURCES, "rule_language": RULE_LANGUAGES, "revise_known": REVISE_MODES}
 
 
 # The range of every number of the [learning] table, (low, high), both included (alpha excludes 0):

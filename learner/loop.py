@@ -11,6 +11,12 @@
     replan from the initial state; execute; stop on success, on a KB that
     proves the goal unreachable, or after ``max_rounds``.
 
+Known rules are held to physics (``config.revise_known = "physics"``, ``learner.revision``): at the
+start of each learning phase, and before giving up when the initial KB proves the goal unreachable,
+a few puts each known executability rule forbids are tried in physics (learning trials, within the
+budget); a known causal law is checked against the learning's physics trials. A contradicted known
+rule leaves the KB, and what induction learns takes its place.
+
 ``ClosedLoop(...).run()`` is the Python API the CLI and the bench runner call
 (through ``tabletop.closed_loop``).
 """
@@ -22,11 +28,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from kb.errors import SolveTimeout
+from kb.errors import InputError, SolveTimeout
 from kb.features import put_features
 from kb.knowledge_base import KnowledgeBase
 from kb.rules import format_rules
 from kb.types import TABLE, Action, Attributes, Block, Rule, State, put_error
+from learner import revision
 from learner.causal import failures_from_memory, failures_from_model, learn_laws
 from learner.config import LearningConfig
 from learner.evidence import (
@@ -44,6 +51,7 @@ from learner.outcomes import OutcomeModel
 from learner.protocol import Environment, NullObserver, Observer, SceneLike
 from learner.qlearning import Policy, learn_policy
 from learner.relational import RelationalSource, learn_relational
+from learner.revision import Revision, Tally
 from learner.transitions import FeedbackHooks, PhysicsBudget, TransitionSource
 from learner.utility import Cell, UtilityTable
 
@@ -80,6 +88,9 @@ class LoopResult:
     # (physics trials so far, the rules induction would give then): at an episode's end every
     # CHECKPOINT_TRIALS physics trials or more, and after each scene
     rule_history: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)
+    # known rules physics contradicted, dropped from the KB (``learner.revision``): {rule, reason, evidence}
+    revised_rules: list[dict[str, str]] = field(default_factory=list)
+    final_known: list[Rule] = field(default_factory=list)  # the known rules still in the final KB
 
 
 class ClosedLoop:
@@ -136,6 +147,12 @@ class ClosedLoop:
         # what a learned rule must forbid something new among: the space, and the scene's own blocks
         # (a [space] may leave out the values of the scene's blocks)
         self._judged = list(dict.fromkeys([*self._combos, *(b.attrs for b in scene.blocks)]))
+        # revising known rules (``learner.revision``): the contradicted ones by text, in order; per known
+        # rule, the tally of each tested cell and the put that tested it
+        self._revised: dict[str, Revision] = {}
+        self._tests: dict[str, dict[Cell, Tally]] = {}
+        self._tested: dict[str, dict[Cell, revision.Example]] = {}
+        self._revision_rng = _child_rng(self.rng)  # its own stream: testing leaves learning's draws alone
 
     # -- public -----------------------------------------------------------------------------
     def run(self) -> LoopResult:
@@ -148,13 +165,18 @@ class ClosedLoop:
             plan = self._plan(kb, "plan 0")
         result = LoopResult(first_plan=[str(a) for a in plan] if plan is not None else [],
                             first_plan_succeeded=False)
-        if plan is None:  # the initial KB already proves the goal unreachable (or timed out)
-            result.goal_reachable = self._unproven
-            return self._finish(result)
-        ok = self._execute(plan, kb, result)
-        result.first_plan_succeeded = ok
-        result.final_plan, result.final_plan_succeeded = [str(a) for a in plan], ok
-        result.plans.append([str(a) for a in plan])
+        ok = False
+        if plan is None:  # the initial KB already proves the goal unreachable (or timed out) ...
+            self._test_known([scene.blocks])
+            if not self._revised:  # ... and no known rule of it was contradicted: nothing to learn for
+                result.goal_reachable = self._unproven
+                return self._finish(result)
+            result.goal_reachable = True  # a revised KB plans again after a learning phase
+        else:
+            ok = self._execute(plan, kb, result)
+            result.first_plan_succeeded = ok
+            result.final_plan, result.final_plan_succeeded = [str(a) for a in plan], ok
+            result.plans.append([str(a) for a in plan])
 
         for round_ in range(1, config.max_rounds + 1):
             if ok and (config.learn == "after-failure" or round_ > 1):
@@ -162,7 +184,7 @@ class ClosedLoop:
             result.rounds = round_
             self._learning_phase(round_)
             kb = self._kb(scene.blocks)
-            self.observer.log_rules(format_rules(list(self.known) + self.learned + self.laws))
+            self.observer.log_rules(format_rules(self._known_now() + self.learned + self.laws))
             plan = self._plan(kb, f"plan {round_}")
             if plan is None:
                 result.goal_reachable = self._unproven  # a timeout proves nothing
@@ -178,6 +200,7 @@ class ClosedLoop:
         """Algorithm 1 over the scene and its random variations; then rule induction."""
         config = self.config
         scenes = [self.scene.blocks] + [self._variation() for _ in range(config.variations)]
+        self._test_known(scenes)  # before Q-learning: a contradicted rule no longer limits it
         table = UtilityTable()
         for blocks in scenes:
             kb = self._kb(blocks)
@@ -255,6 +278,7 @@ class ClosedLoop:
         ``utility`` the table's strongly negative rows with its other rows as blockers and no
         verification (``evidence.rule_evidence``).
         """
+        self._check_known_laws()
         self._verify_surprises()
         candidates, blockers, failing = self._split_evidence()
         self._candidates.update(candidates)
@@ -282,7 +306,7 @@ class ClosedLoop:
         successes, failures = self._evidence()  # the contexts physics met: where rules about the state apply
         contexts = sorted({c for c in (*successes, *failures) if c.target is not None and not c.on_table},
                           key=Cell.sort_key)
-        return merge_rules(rules, self.known, self._judged, contexts)
+        return merge_rules(rules, self._known_now(), self._judged, contexts)
 
     def _split_evidence(self, utility: UtilityTable | None = None) -> tuple[list[Cell], list[Cell], dict[Cell, int]]:
         """(candidates, blockers, failure counts): ``evidence.rule_evidence`` under the config's rule
@@ -290,7 +314,7 @@ class ClosedLoop:
         successes, failures = self._evidence()
         table = (utility or self.utility).view(self.state)
         return rule_evidence(self.config.rule_source, successes, failures, table.utility,
-                             table.candidates(self.config.threshold), self._candidates)
+                             table.candidates(self.config.threshold), self._candidates | self._revision_candidates())
 
     def _verify_surprises(self) -> None:
         """Repeat in physics the few successes that stand against a general rule.
@@ -324,6 +348,136 @@ class ClosedLoop:
                 outcome = env.execute(action)
                 self.budget.spent += 1
                 self._store(blocks, state, action, Observed.from_outcome(outcome))
+
+    # -- revising known rules (``learner.revision``; docs/learner.md, "Revising known rules") ---------
+    @property
+    def _revising(self) -> bool:
+        """Whether known rules are held to physics: ``revise_known = "physics"``, and not under the
+        ``utility`` rule source, which reads no physics outcome (it runs no verification trials either)."""
+        return self.config.revise_known == "physics" and self.config.rule_source != "utility"
+
+    def _known_now(self) -> list[Rule]:
+        """The known rules physics has not contradicted: those the KB plans and learns with."""
+        return [r for r in self.known if r.text not in self._revised]
+
+    def _test_known(self, scenes: list[tuple[Block, ...]]) -> None:
+        """Try in physics the puts each known executability rule forbids (``revision.forbidden_examples``
+        in ``scenes``), one cell after another in a seeded order, one put per cell, each until its trials
+        settle (``revision.settled``); they are learning trials, so the physics budget bounds them. A
+        rule is revised at its first cell where most trials succeeded, and its testing stops there."""
+        if not self._revising:
+            return
+        verify = self.config.verify_trials
+        for rule in [r for r in self._known_now() if not r.is_law]:
+            examples = revision.forbidden_examples(rule, self.learned, scenes, self.scene.initial)
+            tallies = self._tests.setdefault(rule.text, {})
+            tested = self._tested.setdefault(rule.text, {})
+            todo = [c for c in examples if c not in tallies or not revision.settled(tallies[c], verify)]
+            for cell in revision.trial_order(todo, self._revision_rng):
+                if self.budget.reached:
+                    return
+                puts = [tested[cell]] if cell in tested else examples[cell]
+                for i in self._revision_rng.permutation(len(puts)):
+                    tally = self._trials(puts[int(i)], verify, tallies.get(cell))
+                    if tally.count:
+                        tallies[cell], tested[cell] = tally, puts[int(i)]
+                        break
+                    if self.budget.reached:
+                        return
+                verdict = revision.executability_verdict(rule, tallies, verify)
+                if verdict is not None:
+                    self._revised[rule.text] = verdict
+                    break
+
+    def _trials(self, example: revision.Example, verify: int, tally: Tally | None = None,
+                predicted: State | None = None) -> Tally:
+        """Execute a put in physics until its tally settles (within the budget): a trial *holds* when the
+        put fails (``predicted`` None: a test of an executability rule) or ends in ``predicted`` (a law)."""
+        blocks, state, action = example
+        tally = tally if tally is not None else Tally()
+        env = self._env(blocks)
+        while not revision.settled(tally, verify) and not self.budget.reached:
+            if env.reset(state) != state:
+                break  # the layout does not hold in physics: no test there
+            outcome = env.execute(action)
+            self.budget.spent += 1
+            observed = Observed.from_outcome(outcome)
+            self._store(blocks, state, action, observed)
+            if not observed.physical:
+                break  # a MuJoCo fault is no evidence
+            tally.add(not observed.succeeded if predicted is None else observed.next_state == predicted)
+        return tally
+
+    def _check_known_laws(self) -> None:
+        """Check each known causal law against the physics trials of the puts it speaks of (where its
+        prediction is not the intended effect). A cell whose trials contradicted it is repeated until its
+        trials settle (within the budget), one cell after another in a seeded order; the law is revised at
+        the first cell where most trials ended elsewhere than it predicts."""
+        laws = [r for r in self._known_now() if r.is_law]
+        if not laws or not self._revising:
+            return
+        verify = self.config.verify_trials
+        for law in laws:
+            tallies, examples = self._law_tallies(law)
+            verdict = revision.law_verdict(law, tallies, verify)
+            doubtful = [c for c, t in tallies.items() if t.broke and not revision.settled(t, verify)]
+            for cell in revision.trial_order(doubtful, self._revision_rng):
+                if verdict is not None or self.budget.reached:
+                    break
+                *example, predicted = examples[cell]
+                self._trials(tuple(example), verify, tallies[cell], predicted)
+                verdict = revision.law_verdict(law, tallies, verify)
+            if verdict is not None:
+                self._revised[law.text] = verdict
+
+    def _law_tallies(self, law: Rule) -> tuple[dict[Cell, Tally], dict[Cell, tuple]]:
+        """Per cell, the physics trials of the puts ``law`` speaks of (``held``: the block ended where it
+        predicts), and one such put with its prediction. The memory keeps a put's latest failure only:
+        every failed trial of a put counts as ending where its latest failure did."""
+        tallies: dict[Cell, Tally] = {}
+        examples: dict[Cell, tuple] = {}
+        judges: dict[Signature, KnowledgeBase | None] = {}
+        for (sig, state, action), record in self.memory.items():
+            if action.target == TABLE or record.count == 0:
+                continue
+            if sig not in judges:
+                blocks = tuple(Block(name, c, s, z) for name, c, s, z in sig)
+                try:
+                    judges[sig] = KnowledgeBase(blocks, [law])
+                except (InputError, ValueError):
+                    judges[sig] = None
+            judge = judges[sig]
+            if judge is None:
+                continue
+            try:
+                predicted = judge.predict(state, action)
+            except ValueError:  # a state outside the vocabulary: no evidence
+                continue
+            if predicted == state.apply(action):
+                continue  # the law does not speak of this put
+            cell = Cell.of(action, {b.name: b for b in judge.blocks}, state)
+            tally = tallies.setdefault(cell, Tally())
+            landed = record.last_failure.next_state if record.last_failure is not None else None
+            tally.broke += record.successes + (record.failures if landed != predicted else 0)
+            tally.held += record.failures if landed == predicted else 0
+            examples.setdefault(cell, (judge.blocks, state, action, predicted))
+        return tallies, examples
+
+    def _failed_tests(self) -> dict[str, list[revision.Example]]:
+        """Per revised executability rule, the tested puts that failed, as it said."""
+        verify = self.config.verify_trials
+        return {text: [self._tested[text][c] for c, t in self._tests[text].items()
+                       if t.held and not t.contradicts and revision.settled(t, verify)]
+                for text in self._revised if text in self._tests}
+
+    def _revision_candidates(self) -> set[Cell]:
+        """The cells of a revised rule's puts that failed in its tests: candidates of rule induction, so
+        what physics agreed with in the rule is learned again (in the evidence's language)."""
+        cells: set[Cell] = set()
+        for examples in self._failed_tests().values():
+            for blocks, state, action in examples:
+                cells.add(Cell.of(action, {b.name: b for b in blocks}, state if self.state else None))
+        return cells
 
     # -- physics -----------------------------------------------------------------------------
     def _execute(self, plan: list[Action], kb: KnowledgeBase, result: LoopResult) -> bool:
@@ -385,7 +539,7 @@ class ClosedLoop:
         return sum(env.physics_trials for env in self._envs.values())
 
     def _kb(self, blocks: tuple[Block, ...]) -> KnowledgeBase:
-        return KnowledgeBase(blocks, list(self.known) + self.learned + self.laws)
+        return KnowledgeBase(blocks, self._known_now() + self.learned + self.laws)
 
     def _env(self, blocks: tuple[Block, ...]) -> Environment:
         sig = signature(blocks)
@@ -421,7 +575,10 @@ class ClosedLoop:
         self.observer.set_time(episode=self._episode)
 
     def _finish(self, result: LoopResult) -> LoopResult:
-        result.learned_rules = list(self.learned) + list(self.laws)  # what learned.lp holds
+        learned = revision.replacements(self.learned, self._revised.values(), self._failed_tests())
+        result.learned_rules = learned + list(self.laws)  # what learned.lp holds
+        result.revised_rules = [r.as_dict() for r in self._revised.values()]
+        result.final_known = self._known_now()
         result.physics_trials = self._physics_trials()
         result.learner = self._learner_name
         result.physics_failures = sum(record.failures for _key, record in self.memory.items())
@@ -438,3 +595,11 @@ class ClosedLoop:
         result.utility_rows = self.utility.rows()
         result.faults = self._faults + [f for ex in self._sources for f in ex.faults]
         return result
+
+
+def _child_rng(rng: np.random.Generator) -> np.random.Generator:
+    """An independent stream spawned from ``rng`` (its own draws are left as they were)."""
+    try:
+        return rng.spawn(1)[0]
+    except (AttributeError, TypeError, ValueError):  # a generator without a seed sequence
+        return np.random.default_rng(0)
