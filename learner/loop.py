@@ -88,6 +88,7 @@ class LoopResult:
     # (physics trials so far, the rules induction would give then): at an episode's end every
     # CHECKPOINT_TRIALS physics trials or more, and after each scene
     rule_history: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)
+    revision_trials: int = 0  # of learning_trials, those that tested known rules (``learner.revision``)
     # known rules physics contradicted, dropped from the KB (``learner.revision``): {rule, reason, evidence}
     revised_rules: list[dict[str, str]] = field(default_factory=list)
     final_known: list[Rule] = field(default_factory=list)  # the known rules still in the final KB
@@ -152,6 +153,10 @@ class ClosedLoop:
         self._revised: dict[str, Revision] = {}
         self._tests: dict[str, dict[Cell, Tally]] = {}
         self._tested: dict[str, dict[Cell, revision.Example]] = {}
+        # the tests' outcomes, kept from the relational outcome model until their rule is revised (a failure a
+        # known rule explains is no failure for exploration to explain), by the rule's text
+        self._unfiled: dict[str, list[tuple[revision.Example, Observed]]] = {}
+        self._revision_trials = 0
         self._revision_rng = _child_rng(self.rng)  # its own stream: testing leaves learning's draws alone
 
     # -- public -----------------------------------------------------------------------------
@@ -363,8 +368,9 @@ class ClosedLoop:
     def _test_known(self, scenes: list[tuple[Block, ...]]) -> None:
         """Try in physics the puts each known executability rule forbids (``revision.forbidden_examples``
         in ``scenes``), one cell after another in a seeded order, one put per cell, each until its trials
-        settle (``revision.settled``); they are learning trials, so the physics budget bounds them. A
-        rule is revised at its first cell where most trials succeeded, and its testing stops there."""
+        settle (``revision.settled``), at most ``revision.CELLS_PER_PHASE`` cells per rule and call; they
+        are learning trials, so the physics budget bounds them. A rule is revised at its first cell where
+        most trials succeeded, and its testing stops there."""
         if not self._revising:
             return
         verify = self.config.verify_trials
@@ -373,26 +379,34 @@ class ClosedLoop:
             tallies = self._tests.setdefault(rule.text, {})
             tested = self._tested.setdefault(rule.text, {})
             todo = [c for c in examples if c not in tallies or not revision.settled(tallies[c], verify)]
+            done = 0
             for cell in revision.trial_order(todo, self._revision_rng):
                 if self.budget.reached:
                     return
+                if done >= revision.CELLS_PER_PHASE:
+                    break
                 puts = [tested[cell]] if cell in tested else examples[cell]
                 for i in self._revision_rng.permutation(len(puts)):
-                    tally = self._trials(puts[int(i)], verify, tallies.get(cell))
+                    tally = self._trials(puts[int(i)], verify, tallies.get(cell), unfiled=rule.text)
                     if tally.count:
                         tallies[cell], tested[cell] = tally, puts[int(i)]
+                        done += 1
                         break
                     if self.budget.reached:
                         return
                 verdict = revision.executability_verdict(rule, tallies, verify)
                 if verdict is not None:
                     self._revised[rule.text] = verdict
+                    for (blocks, state, action), observed in self._unfiled.pop(rule.text, []):
+                        self._file(blocks, state, action, observed)  # now the learner's evidence too
                     break
 
     def _trials(self, example: revision.Example, verify: int, tally: Tally | None = None,
-                predicted: State | None = None) -> Tally:
+                predicted: State | None = None, unfiled: str | None = None) -> Tally:
         """Execute a put in physics until its tally settles (within the budget): a trial *holds* when the
-        put fails (``predicted`` None: a test of an executability rule) or ends in ``predicted`` (a law)."""
+        put fails (``predicted`` None: a test of an executability rule) or ends in ``predicted`` (a law).
+        With ``unfiled`` (the tested rule's text), the outcomes go to the transition memory only, and
+        to the relational outcome model once that rule is revised."""
         blocks, state, action = example
         tally = tally if tally is not None else Tally()
         env = self._env(blocks)
@@ -401,8 +415,13 @@ class ClosedLoop:
                 break  # the layout does not hold in physics: no test there
             outcome = env.execute(action)
             self.budget.spent += 1
+            self._revision_trials += 1
             observed = Observed.from_outcome(outcome)
-            self._store(blocks, state, action, observed)
+            if unfiled is None:
+                self._store(blocks, state, action, observed)
+            else:
+                self.memory.store(signature(blocks), state, action, observed)
+                self._unfiled.setdefault(unfiled, []).append((example, observed))
             if not observed.physical:
                 break  # a MuJoCo fault is no evidence
             tally.add(not observed.succeeded if predicted is None else observed.next_state == predicted)
@@ -531,6 +550,10 @@ class ClosedLoop:
     def _store(self, blocks: tuple[Block, ...], state: State, action: Action, observed: Observed) -> None:
         """File a physics outcome outside learning (a plan's put, a verification trial)."""
         self.memory.store(signature(blocks), state, action, observed)
+        self._file(blocks, state, action, observed)
+
+    def _file(self, blocks: tuple[Block, ...], state: State, action: Action, observed: Observed) -> None:
+        """File a physics outcome in the relational learner's outcome model."""
         if self.relational:
             features = put_features({b.name: b for b in blocks}, state, action, self.scene.goal)
             self.model.file(features, blocks, state, action, observed)
@@ -575,9 +598,10 @@ class ClosedLoop:
         self.observer.set_time(episode=self._episode)
 
     def _finish(self, result: LoopResult) -> LoopResult:
-        learned = revision.replacements(self.learned, self._revised.values(), self._failed_tests())
+        learned = revision.replacements(self.learned, self._revised.values(), self._failed_tests(), self._judged)
         result.learned_rules = learned + list(self.laws)  # what learned.lp holds
         result.revised_rules = [r.as_dict() for r in self._revised.values()]
+        result.revision_trials = self._revision_trials
         result.final_known = self._known_now()
         result.physics_trials = self._physics_trials()
         result.learner = self._learner_name

@@ -7,13 +7,14 @@ closed loop (``learner.loop.ClosedLoop``) runs the physics; this module decides:
 
 * which puts test a known executability rule (``forbidden_examples``): the puts onto a block it
   forbids that no learned rule forbids, in the learning phase's scenes, grouped by cell (where the
-  target stands too, for a rule that reads the state), tested in a seeded order (``trial_order``);
+  target stands too, for a rule that reads the state), tested in a seeded order (``trial_order``), at
+  most ``CELLS_PER_PHASE`` cells per rule and learning phase;
 * when a tested cell has had trials enough (``settled``): a first trial that fails, as the rule
   says, settles it; a success is repeated up to ``verify_trials`` trials, and the majority decides;
 * when a known rule is contradicted (``executability_verdict``, ``law_verdict``): a cell where most
   of its trials contradicted the rule (a tie is no contradiction: the rule stands);
-* which learned rules take a revised rule's place (``replacements``): those that forbid some put
-  of its that failed, with a ``%`` comment naming the rule they replace.
+* which learned rules take a revised rule's place (``replacements``): those that forbid some cell it
+  forbade, or some put of its that failed in the tests, with a ``%`` comment naming the rule.
 
 A contradicted rule leaves the KB that planning and learning use; its cells that failed in the
 tests become candidates of rule induction (``ClosedLoop._split_evidence``), so a narrower rule takes
@@ -27,14 +28,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kb.cells import forbidden_pairs
 from kb.errors import InputError
 from kb.knowledge_base import KnowledgeBase
 from kb.program import rules_state_independent
-from kb.types import TABLE, Action, Block, Cell, Rule, State, put_error
+from kb.types import TABLE, Action, Attributes, Block, Cell, Rule, State, put_error
 
 FORBIDDEN_SUCCEEDED = "a put it forbids succeeded"
 LAW_MISPREDICTED = "physics put the block elsewhere than it predicts"
 MAX_STATES = 200  # states searched per scene for the puts a rule that reads the state forbids
+# Cells of one known rule tested per learning phase: a right rule costs at most this many physics trials
+# (each fails, as it says); a rule about the attributes of a small [space] forbids fewer cells, and a
+# rule about the state (whose cells say where the target stands) many more.
+CELLS_PER_PHASE = 12
 
 Example = tuple[tuple[Block, ...], State, Action]  # a concrete put: the blocks, the state, the put
 
@@ -201,18 +207,34 @@ def forbidden_examples(rule: Rule, others: Sequence[Rule], scenes: Iterable[tupl
 
 
 def replacements(learned: Sequence[Rule], revisions: Iterable[Revision],
-                 failed: Mapping[str, Sequence[Example]],
+                 failed: Mapping[str, Sequence[Example]], combos: Sequence[Attributes] = (),
                  forbids: Callable[[Rule, Example], bool] | None = None) -> list[Rule]:
-    """The learned rules, each that forbids a put of a revised rule's that failed in its tests
-    (``failed``: by the revised rule's text) with a ``%`` comment naming the known rule it replaces."""
+    """The learned rules, each that takes a revised rule's place with a ``%`` comment naming it: a learned
+    executability rule that forbids a cell the revised one forbade among the attribute combinations
+    ``combos`` (CONTRACT 6), or a put of the revised rule's that failed in its tests (``failed``: by the
+    revised rule's text)."""
     forbids = forbids or _forbids
-    revisions = list(revisions)
+    revisions = [r for r in revisions if not r.rule.is_law]
+    table = [c.as_dict() for c in combos]
+    pairs = _pairs(table)
     marked: list[Rule] = []
     for rule in learned:
-        notes = tuple(r.comment() for r in revisions
-                      if not rule.is_law and any(forbids(rule, ex) for ex in failed.get(r.rule.text, ())))
+        notes = tuple(r.comment() for r in revisions if not rule.is_law and (
+            pairs(r.rule) & pairs(rule) or any(forbids(rule, ex) for ex in failed.get(r.rule.text, ()))))
         marked.append(Rule(rule.text, origin=rule.origin, comments=(*rule.comments, *notes)) if notes else rule)
     return marked
+
+
+def _pairs(combos: list[dict[str, str]]) -> Callable[[Rule], set[tuple[int, int]]]:
+    """A rule's forbidden cells among ``combos`` (``kb.cells.forbidden_pairs``), remembered per rule."""
+    seen: dict[str, set[tuple[int, int]]] = {}
+
+    def pairs(rule: Rule) -> set[tuple[int, int]]:
+        if rule.text not in seen:
+            seen[rule.text] = forbidden_pairs([rule], combos) if combos else set()
+        return seen[rule.text]
+
+    return pairs
 
 
 def _forbids(rule: Rule, example: Example) -> bool:

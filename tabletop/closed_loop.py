@@ -97,9 +97,10 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
                       make_feedback=make_feedback, combiner=settings.combiner(), observer=observer)
     result = loop.run()
 
-    precision, recall, f1 = score_rules(list(scene.known_rules) + result.learned_rules, scene, truth)
-    over_transitions = score_transitions(list(scene.known_rules) + result.learned_rules, transitions,
-                                         learned=result.learned_rules)
+    # the final KB is scored: the known rules physics did not contradict (``learner.revision``), plus the learned
+    final = list(result.final_known) + result.learned_rules
+    precision, recall, f1 = score_rules(final, scene, truth)
+    over_transitions = score_transitions(final, transitions, learned=result.learned_rules)
     summary = RunSummary(
         scenario=scene.name, seed=settings.seed, physics=config.physics, trainer=settings.trainer,
         combiner=settings.options.combiner,
@@ -116,9 +117,10 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
         learning_trials=result.learning_trials, physics_budget=result.physics_budget,
         physics_budget_reached=result.physics_budget_reached, predicted_puts=result.predicted_puts,
         advice_vetoes=result.advice_vetoes,
-        trials_to_rules=trials_to_rules(result.rule_history, f1, scene, truth),
+        trials_to_rules=trials_to_rules(result.rule_history, f1, scene, truth, known=result.final_known),
         rounds=result.rounds, faults=result.faults, plans=result.plans,
-        known_rules=[r.text for r in scene.known_rules],
+        known_rules=[r.text for r in scene.known_rules], revised_rules=result.revised_rules,
+        revision_trials=result.revision_trials,
         truly_forbidden_cells=sum(c["forbidden"] for c in truth["cells"]), cells=len(truth["cells"]),
         truly_forbidden_transitions=sum(r["forbidden"] for r in transitions["rows"]),
         transitions=len(transitions["rows"]),
@@ -132,15 +134,17 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
     return RunResult(summary, result.learned_rules, result)
 
 
-def trials_to_rules(history: list[tuple[int, tuple[str, ...]]], final_f1: float, scene: Scene, truth: dict
-                    ) -> int | None:
-    """Physics trials until the rules induction would give (checked after each scene of learning)
-    first scored the run's final rule F1; None when learning never got there (or never ran)."""
+def trials_to_rules(history: list[tuple[int, tuple[str, ...]]], final_f1: float, scene: Scene, truth: dict,
+                    known: list[Rule] | None = None) -> int | None:
+    """Physics trials until the rules induction would give (checked after each scene of learning), with
+    the ``known`` rules (default: the scenario's; a run passes the known rules of its final KB), first
+    scored the run's final rule F1; None when learning never got there (or never ran)."""
+    known = list(scene.known_rules) if known is None else list(known)
     scores: dict[tuple[str, ...], float] = {}
     for trials, texts in history:
         if texts not in scores:
             rules = [Rule(t, origin="learned") for t in texts]
-            scores[texts] = score_rules(list(scene.known_rules) + rules, scene, truth)[2]
+            scores[texts] = score_rules(known + rules, scene, truth)[2]
         if scores[texts] >= final_f1:
             return trials
     return None
@@ -171,11 +175,17 @@ def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings) -> RunResu
         rec.close()
         with atomic_paths(out / "learned.lp", out / "learning_curve.png", out / "summary.json") as (
                 rules_tmp, curve_tmp, summary_tmp):
-            write_synced(rules_tmp, format_rules(result.learned_rules))
+            write_synced(rules_tmp, format_rules(result.learned_rules, _revised_header(result.loop.revised_rules)))
             _plot_curve(result.loop.episode_rewards, scene.name, curve_tmp, per_scene=settings.config.episodes)
             write_synced(summary_tmp, json.dumps(result.summary, indent=2) + "\n")
             rec.commit()
     return result
+
+
+def _revised_header(revised: list[dict[str, str]]) -> list[str]:
+    """learned.lp's header: the known rules physics contradicted, which the rules below replace."""
+    return [f"revised known rule: {r['rule']} ({r['reason']}: {r['evidence']}); dropped from the KB, "
+            f"the learned rules below take its place" for r in revised]
 
 
 GOAL_WINDOW = 10  # episodes in a row that must all reach the goal for it to count as reached reliably

@@ -25,6 +25,9 @@ def _field(kind: str, meaning: str, *, contract: bool = False, metric: tuple[int
     return field(metadata={"kind": kind, "meaning": meaning, "contract": contract, "metric": metric})
 
 
+_FINAL_KB = "the final KB's rules (learned, and the known ones physics did not revise) against the probed truth"
+
+
 @dataclass(frozen=True, kw_only=True)
 class RunSummary:
     """``summary.json`` of one run: CONTRACT section 4's fields, then this implementation's extras."""
@@ -45,9 +48,9 @@ class RunSummary:
     final_plan_succeeded: bool = _field("bool", "observed in physics", contract=True,
                                         metric=(5, "final plan ok", "rate"))
     goal_reachable: bool = _field("bool", "false when the final KB proves that no plan exists", contract=True)
-    rule_precision: float = _field("float", "learned + known rules against the probed truth", contract=True)
-    rule_recall: float = _field("float", "learned + known rules against the probed truth", contract=True)
-    rule_f1: float = _field("float", "learned + known rules against the probed truth", contract=True,
+    rule_precision: float = _field("float", _FINAL_KB, contract=True)
+    rule_recall: float = _field("float", _FINAL_KB, contract=True)
+    rule_f1: float = _field("float", _FINAL_KB, contract=True,
                             metric=(1, "rule F1", "mean"))
     physics_trials: int = _field("int", "puts executed in MuJoCo during the run", contract=True,
                                  metric=(6, "physics trials", "mean"))
@@ -59,11 +62,11 @@ class RunSummary:
     learner: str = _field("str", "`relational` or `tabular`", contract=True)
     physics_failures: int = _field("int", "of `physics_trials`, the puts that failed", contract=True,
                                    metric=(7, "physics failures", "mean"))
-    transition_precision: float = _field("float", "learned + known rules against the probed transitions "
+    transition_precision: float = _field("float", "the final KB's rules against the probed transitions "
                                                   "(CONTRACT 6b)", contract=True)
-    transition_recall: float = _field("float", "learned + known rules against the probed transitions "
+    transition_recall: float = _field("float", "the final KB's rules against the probed transitions "
                                                "(CONTRACT 6b)", contract=True)
-    transition_f1: float = _field("float", "learned + known rules against the probed transitions (CONTRACT 6b)",
+    transition_f1: float = _field("float", "the final KB's rules against the probed transitions (CONTRACT 6b)",
                                   contract=True, metric=(2, "transition F1", "mean"))
     outcome_accuracy: float | None = _field("float", "share of the probed transitions whose outcome the causal "
                                                      "laws predict (CONTRACT 6c); null: no causal law learned",
@@ -87,6 +90,10 @@ class RunSummary:
     faults: list[str] = _field("strs", "physics faults caught and recorded")
     plans: list[dict[str, Any]] = _field("json", "every plan executed, with its outcome")
     known_rules: list[str] = _field("strs", "the scenario's known rules")
+    revised_rules: list[dict[str, str]] = _field("json", "known rules physics contradicted, which the KB dropped: "
+                                                         "`{rule, reason, evidence}`")
+    revision_trials: int = _field("int", "of `learning_trials`, those that tested known rules (0 with "
+                                         "`revise_known = \"never\"`)")
     truly_forbidden_cells: int = _field("int", "attribute cells the probe found forbidden")
     cells: int = _field("int", "attribute cells the probe tried")
     truly_forbidden_transitions: int = _field("int", "transitions the transition probe found forbidden")

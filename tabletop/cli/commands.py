@@ -288,6 +288,8 @@ def bench(
 def _print_summary(summary: dict, out: Path) -> None:
     first = "succeeded" if summary["first_plan_succeeded"] else "FAILED"
     typer.echo(f"first plan {' '.join(summary['first_plan']) or '(empty)'}: {first}")
+    for revised in summary.get("revised_rules") or []:
+        typer.echo(f"revised known rule: {revised['rule']} ({revised['reason']})")
     for rule in summary["learned_rules"]:
         typer.echo(f"learned: {rule}")
     if summary["final_plan"] is None:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from kb.errors import InputError
-from kb.types import Action, Block, Cell, Rule, State
+from kb.types import Action, Attributes, Block, Cell, Goal, Rule, State
 from learner import revision
 from learner.config import LearningConfig, learning_config
 from learner.loop import ClosedLoop
@@ -76,7 +76,7 @@ def test_a_right_known_rule_stays():
     assert result.learned_rules == []  # nothing new beyond the known rule
     assert result.final_plan_succeeded
     # what testing cost: one trial per cell the rule forbids in the learning phase's scenes
-    assert 0 < result.learning_trials
+    assert 0 < result.revision_trials <= result.learning_trials
 
 
 def test_testing_a_right_rule_costs_one_trial_per_cell():
@@ -103,7 +103,8 @@ def test_never_is_the_old_loop_trial_for_trial_when_a_right_rule_is_known():
     tested = run(SEED, on_triangle, known=[TRIANGLE_RULE])
     assert texts(never.learned_rules) == texts(tested.learned_rules) == []
     assert never.final_plan == tested.final_plan
-    assert tested.physics_trials > never.physics_trials
+    assert tested.physics_trials - tested.revision_trials == never.physics_trials > 0
+    assert tested.episode_rewards == never.episode_rewards
 
 
 def test_the_utility_rule_source_revises_nothing():
@@ -114,7 +115,7 @@ def test_the_utility_rule_source_revises_nothing():
 @pytest.mark.parametrize("budget", [1, 2, 4])
 def test_the_budget_bounds_the_tests(budget):
     result = run(NO_PLAN, on_triangle, known=[NOTHING_ON_RED], physics_budget=budget)
-    assert result.learning_trials <= budget
+    assert result.revision_trials <= result.learning_trials <= budget
     assert result.physics_budget_reached or result.revised_rules
 
 
@@ -220,8 +221,12 @@ def test_replacements_are_commented():
     s0 = State.all_on_table(["b1", "b2", "b3"])
     failed = {NOTHING_ON_RED: [(SEED.blocks, s0, Action("b3", "b2"))]}
     other = Rule("-occurs(put(X,Y),I) :- block(X), block_color(Y,blue), step(I).", origin="learned")
-    marked = revision.replacements([Rule(TRIANGLE_RULE, origin="learned", comments=("utility -3",)), other],
-                                   [rev], failed)
+    learned = [Rule(TRIANGLE_RULE, origin="learned", comments=("utility -3",)), other]
+    marked = revision.replacements(learned, [rev], failed)  # by the failed tests alone
+    assert marked[0].comments == ("utility -3", rev.comment()) and marked[1].comments == ()
+    # by the cells they share: "nothing on a triangle" forbids the red triangle's cells, as the known rule did
+    combos = [Attributes("red", "triangle", "medium"), Attributes("blue", "square", "medium")]
+    marked = revision.replacements(learned, [rev], {}, combos)
     assert marked[0].comments == ("utility -3", rev.comment()) and marked[1].comments == ()
 
 
@@ -230,3 +235,37 @@ def test_the_option_is_validated():
     assert learning_config({"revise_known": "never"}).revise_known == "never"
     with pytest.raises(InputError, match="revise_known"):
         learning_config({"revise_known": "sometimes"})
+
+
+
+class TwoHighEnv(SymbolicEnv):
+    """Symbolic dynamics where a block put on a block that stands on a block falls to the table."""
+
+    def __init__(self, blocks, goal, _fails):
+        super().__init__(blocks, goal, lambda moved, target: False)
+
+    def execute(self, action):
+        high = action.target != "table" and self.state.location(action.target) != "table"
+        self.fails = (lambda moved, target: True) if high else (lambda moved, target: False)
+        return super().execute(action)
+
+
+def test_a_right_rule_about_the_state_stays_at_a_bounded_cost():
+    blocks = [Block("b1", "red", "square"), Block("b2", "blue", "square"), Block("b3", "red", "rectangle"),
+              Block("b4", "blue", "rectangle")]
+    scene = Scene(blocks, Space(["red", "blue", "green"], ["square", "rectangle"]),
+                  goal=Goal("on", relations=(("b2", "b1"), ("b4", "b3"))))
+    results = {}
+    for mode in ("never", "physics"):
+        loop = ClosedLoop(scene, make_env=lambda b: TwoHighEnv(b, scene.goal, None), known_rules=[Rule(TWO_HIGH)],
+                          config=LearningConfig(episodes=60, variations=3, revise_known=mode),
+                          rng=np.random.default_rng(0))
+        results[mode] = loop.run()
+    tested, never = results["physics"], results["never"]
+    assert tested.revised_rules == [] and texts(tested.final_known) == [TWO_HIGH]
+    assert tested.final_plan_succeeded and never.final_plan_succeeded
+    # the tests: at most CELLS_PER_PHASE cells in the one learning phase, one failing trial each; their
+    # failures are kept from the outcome model (the rule explains them), so learning runs as before
+    assert 0 < tested.revision_trials <= revision.CELLS_PER_PHASE
+    assert tested.learning_trials - tested.revision_trials == never.learning_trials
+    assert tested.physics_failures - tested.revision_trials == never.physics_failures
