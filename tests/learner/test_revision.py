@@ -269,3 +269,20 @@ def test_a_right_rule_about_the_state_stays_at_a_bounded_cost():
     assert 0 < tested.revision_trials <= revision.CELLS_PER_PHASE
     assert tested.learning_trials - tested.revision_trials == never.learning_trials
     assert tested.physics_failures - tested.revision_trials == never.physics_failures
+
+
+def test_tabletop_run_prints_the_revised_rules(capsys):
+    from pathlib import Path
+
+    from tabletop.cli.commands import _print_summary
+
+    summary = {"first_plan": [], "first_plan_succeeded": False, "learned_rules": [TRIANGLE_RULE],
+               "revised_rules": [{"rule": NOTHING_ON_RED, "reason": revision.FORBIDDEN_SUCCEEDED, "evidence": "..."}],
+               "final_plan": ["put(b3,b1)", "put(b2,b3)"], "final_plan_succeeded": True, "goal_reachable": True,
+               "rule_f1": 1.0, "physics_trials": 44, "physics_failures": 9, "episodes": 2700, "wall_time_s": 3.0,
+               "learner": "relational"}
+    _print_summary(summary, Path("out"))
+    lines = capsys.readouterr().out.splitlines()
+    assert f"revised known rule: {NOTHING_ON_RED} (a put it forbids succeeded)" in lines
+    assert lines.index(f"revised known rule: {NOTHING_ON_RED} (a put it forbids succeeded)") < lines.index(
+        f"learned: {TRIANGLE_RULE}")
