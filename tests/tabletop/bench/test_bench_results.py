@@ -56,7 +56,10 @@ def summary(spec, f1: float, ok: bool, curve: list[float], faults: list[str] | N
             "learning_curve": curve,
             "learning_curve_episodes": len(curve), "utility_table": [["block_shape(Y,triangle)", -1.0]],
             "exploration": "focused", "learning_trials": 10, "physics_budget": 0, "physics_budget_reached": False,
-            "predicted_puts": 250, "trials_to_rules": 8, "episodes_to_goal": 12, "rule_source": "gated", "advice_vetoes": 0}
+            "predicted_puts": 250, "trials_to_rules": 8, "episodes_to_goal": 12, "rule_source": "gated", "advice_vetoes": 0,
+            "rule_language": "state", "revision_trials": 2,
+            "revised_rules": [{"rule": "-occurs(put(X,Y),I) :- block(X), block_color(Y,red), step(I).",
+                               "reason": "a put it forbids succeeded", "evidence": "1 of 1 cell ..."}]}
 
 
 def test_torn_last_line_is_ignored_and_cut_before_appending(tmp_path: Path, specs):
@@ -142,7 +145,7 @@ def test_parquet_round_trips_every_value(tmp_path: Path, specs):
     schema = parquet_schema()
     assert set(records[0]) | {"condition_name"} == set(schema.names)  # the hand-made rows are complete
     assert set(SUMMARY_FIELDS) <= set(schema.names) and set(records[2]) <= set(schema.names)
-    assert set(JSON_COLUMNS) == {"condition", "failures", "plans", "utility_table"}
+    assert set(JSON_COLUMNS) == {"condition", "failures", "plans", "utility_table", "revised_rules"}
     write_parquet(records, tmp_path / "results.parquet")
     rows = pq.read_table(tmp_path / "results.parquet").to_pylist()
     for record, row in zip(records, rows, strict=True):
