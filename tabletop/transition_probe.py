@@ -25,7 +25,8 @@ rules' verdicts), so the physics of a put is keyed by the moved block's geometry
 geometries of the tower under and including the target (bottom to top) and the hidden rules'
 verdict in that state (``kb.transitions.TransitionJudge``: one ground program per block set, one
 solve per state). Each key is executed ``trials`` times in MuJoCo, seeded, with the probe's jitter
-(``tabletop.probe.PROBE_JITTER``): x on the table beside the target tower, every other block of the
+(``tabletop.probe.PROBE_JITTER``, or the scenario's when larger) and the scenario's friction and
+mass variation: x on the table beside the target tower, every other block of the
 model parked on the floor far from the table (as ``tabletop.probe`` does with cells). The model is
 one with every geometry of the space as often as the scene has blocks when that is at most
 ``UNIVERSAL_MODEL_BLOCKS`` blocks (one compile hosts every key), else block sets' own (the first
