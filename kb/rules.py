@@ -26,7 +26,10 @@ code or change the domain:
    binds as a location (``holds(on(Y,L),I)``, ``loc(L)``, ``block(L)``, or Y),
    ``occurs`` appears once, positive, with three distinct variables, and the
    body reads the state only at the put's step ``I`` (or the start, step 0), so
-   a law never reads what it causes;
+   a law never reads what it causes; or an outcome probability of section 2d,
+   ``p_success(put(X,Y),P,I) :- body.``: the body as for executability rules,
+   ``P`` an integer 0..100 (the put's success rate in whole percent), ``I`` a
+   variable;
 4. safety is clingo's: the rules are grounded alone in a scratch ``Control``
    and the "unsafe variables" error is turned into an :class:`InputError`.
 
@@ -77,7 +80,9 @@ _VOCABULARY_TEXT = ("block/1, loc/1, step/1, block_color/2, block_shape/2, block
                     "smaller/2, holds(on(_,_),_)")
 _RULE_FORM = "-occurs(put(X,Y),I) :- <body>."
 _LAW_FORM = "holds(on(X,L),I+1) :- occurs(put(X,Y),I), <body>."
-_FORMS = f"executability rules {_RULE_FORM} or causal laws {_LAW_FORM}"
+_RATE_FORM = "p_success(put(X,Y),P,I) :- <body>."
+_FORMS = f"executability rules {_RULE_FORM}, causal laws {_LAW_FORM} or outcome probabilities {_RATE_FORM}"
+MAX_RATE = 100  # a success rate is written in whole percent: 0..100
 # The values an attribute may take, by body predicate (its value arguments: the second, or both of smaller/2).
 _ATTRIBUTE_VALUES: dict[str, tuple[str, tuple[str, ...]]] = {
     "block_color": ("colour", COLORS), "block_shape": ("shape", SHAPES),
@@ -121,7 +126,9 @@ class RuleShape:
     ``step(I)``, ``holds(F,I)`` and ``holds(F,0)``): then a shortest plan may
     have to wait. ``law`` is true for a causal law (CONTRACT section 2c); its
     ``step_term`` is the step of its ``occurs(put(X,Y),I)``, and it is never
-    state independent (it changes what a put does).
+    state independent (it changes what a put does). ``rate`` is true for an
+    outcome probability (section 2d, ``p_success(put(X,Y),P,I)``); it is state
+    independent as an executability rule would be with its body.
     """
 
     text: str
@@ -129,6 +136,7 @@ class RuleShape:
     state_independent: bool
     reads_step: bool
     law: bool = False
+    rate: bool = False
 
 
 # Memo of rule texts that passed every check (pure: the checks depend on the text only).
@@ -183,7 +191,9 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
             raise fail(line, f"checking the rules took longer than the time limit ({TIME_LIMIT_S:g} s)")
         rule_text = _slice(raw, starts, node.location)
         _check_size(node, rule_text, lambda message, n=node: fail(n.location.begin.line, message))
-        step_term, law = _check_rule(node, lambda message, n=node: fail(n.location.begin.line, message))
+        step_term, kind = _check_rule(node, lambda message, n=node: fail(n.location.begin.line, message),
+                                      out_of_range=None if out_of_range is None else lambda: fail(*out_of_range))
+        law = kind == "law"
         comments: tuple[str, ...] = ()
         if line not in comment_owner:
             comment_owner.add(line)
@@ -193,7 +203,7 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
             raise fail(line, "this rule reads differently on one line (a comment inside it?); "
                              "write it without comments inside")
         shape = RuleShape(rule.text, step_term, not law and _state_independent(node, step_term),
-                          _reads_step(node, step_term), law)
+                          _reads_step(node, step_term), law, kind == "rate")
         rules.append(rule)
         shapes.append(shape)
     if out_of_range is not None:
@@ -523,9 +533,11 @@ def _check_size(node: ast.AST, text: str, fail) -> None:
         raise fail(f"a rule with {count} variables is not allowed: at most {MAX_RULE_VARIABLES}")
 
 
-def _check_rule(node: ast.AST, fail) -> tuple[str, bool]:
+def _check_rule(node: ast.AST, fail, out_of_range=None) -> tuple[str, str]:
     """Check head and body of one rule; return the head's step term (a law's: its put's step) and
-    whether the rule is a causal law."""
+    its kind: ``rule`` (executability), ``law`` (causal law) or ``rate`` (outcome probability).
+    ``out_of_range`` makes the error of an integer beyond the bounds, reported first when the
+    success rate is out of 0..100 (clingo's parser has wrapped such an integer around)."""
     head = node.head
     if head.ast_type != ast.ASTType.Literal:
         what = _REFUSED_NODES.get(head.ast_type, "this head")
@@ -540,19 +552,23 @@ def _check_rule(node: ast.AST, fail) -> tuple[str, bool]:
     symbol = atom.symbol
     if symbol.ast_type == ast.ASTType.Function and symbol.name == "holds" and not symbol.external:
         step = _check_law_head(node, fail)
-        law = True
+        kind = "law"
+    elif symbol.ast_type == ast.ASTType.Function and symbol.name == "p_success" and not symbol.external:
+        step = _check_rate_head(symbol, fail, out_of_range)
+        kind = "rate"
     else:
         if not (symbol.ast_type == ast.ASTType.UnaryOperation and symbol.operator_type == ast.UnaryOperator.Minus
                 and symbol.argument.ast_type == ast.ASTType.Function and symbol.argument.name == "occurs"
                 and len(symbol.argument.arguments) == 2 and not symbol.argument.external):
-            raise fail(f"a rule may only derive -occurs(put(X,Y),I), or as a causal law {_LAW_FORM}; "
-                       f"found head {symbol}")
+            raise fail(f"a rule may only derive -occurs(put(X,Y),I), or as a causal law {_LAW_FORM}, "
+                       f"or as an outcome probability {_RATE_FORM}; found head {symbol}")
         action, step = symbol.argument.arguments
         if not (action.ast_type == ast.ASTType.Function and action.name == "put" and len(action.arguments) == 2):
             raise fail(f"the action in the head must be put(X,Y); found {action}")
         if step.ast_type != ast.ASTType.Variable:
             raise fail(f"the step in the head must be a variable bound by step(I); found {step}")
-        law = False
+        kind = "rule"
+    law = kind == "law"
     _check_terms(head, fail)
     for literal in node.body:
         if literal.ast_type != ast.ASTType.Literal:
@@ -573,11 +589,32 @@ def _check_rule(node: ast.AST, fail) -> tuple[str, bool]:
             if str(when) not in (str(step), "0"):
                 raise fail(f"a causal law reads the state at its put's step {step} (or at 0), not at {when}: "
                            f"found {body_atom.symbol}")
-    return str(step), law
+    return str(step), kind
 
 
 def _is_occurs(symbol: ast.AST) -> bool:
     return symbol.ast_type == ast.ASTType.Function and symbol.name == "occurs"
+
+
+def _check_rate_head(symbol: ast.AST, fail, out_of_range=None) -> ast.AST:
+    """Check an outcome probability's head ``p_success(put(X,Y),P,I)`` (CONTRACT section 2d): the put
+    as in an executability rule's head, ``P`` an integer 0..100, ``I`` a variable; return ``I``."""
+    if len(symbol.arguments) != 3:
+        raise fail(f"an outcome probability's head is p_success(put(X,Y),P,I) with P in 0..{MAX_RATE}; "
+                   f"found {symbol}")
+    action, rate, step = symbol.arguments
+    if not (action.ast_type == ast.ASTType.Function and action.name == "put" and len(action.arguments) == 2
+            and not action.external):
+        raise fail(f"the action in the head must be put(X,Y); found {action}")
+    if not (rate.ast_type == ast.ASTType.SymbolicTerm and rate.symbol.type == clingo.SymbolType.Number
+            and 0 <= rate.symbol.number <= MAX_RATE):
+        if out_of_range is not None:
+            raise out_of_range()
+        raise fail(f"the success rate P of p_success(put(X,Y),P,I) is a whole percent, an integer 0..{MAX_RATE}; "
+                   f"found {rate}")
+    if step.ast_type != ast.ASTType.Variable:
+        raise fail(f"the step in the head must be a variable bound by step(I); found {step}")
+    return step
 
 
 def _check_law_head(node: ast.AST, fail) -> ast.AST:
@@ -853,6 +890,8 @@ def _head_step(node: ast.AST) -> str:
     symbol = node.head.atom.symbol
     if symbol.ast_type == ast.ASTType.UnaryOperation:  # -occurs(put(X,Y),I)
         return str(symbol.argument.arguments[1])
+    if symbol.name == "p_success":  # p_success(put(X,Y),P,I)
+        return str(symbol.arguments[2])
     return str(_law_put(node).arguments[1])
 
 
@@ -912,11 +951,50 @@ def is_law(rule: Rule) -> bool:
     return rule_shape(rule).law
 
 
+def is_rate(rule: Rule) -> bool:
+    """Whether ``rule`` is an outcome probability (CONTRACT section 2d), validated first."""
+    return rule_shape(rule).rate
+
+
 def split_laws(rules: Iterable[Rule]) -> tuple[tuple[Rule, ...], tuple[Rule, ...]]:
-    """(the executability rules, the causal laws) of ``rules``, each in the given order."""
+    """(the executability rules, the causal laws) of ``rules``, each in the given order; outcome
+    probabilities are in neither (``split_rules``)."""
+    executability, laws, _rates = split_rules(rules)
+    return executability, laws
+
+
+def split_rules(rules: Iterable[Rule]) -> tuple[tuple[Rule, ...], tuple[Rule, ...], tuple[Rule, ...]]:
+    """(the executability rules, the causal laws, the outcome probabilities) of ``rules``, each in the
+    given order."""
     rules = tuple(rules)
-    laws = tuple(r for r in rules if is_law(r))
-    return tuple(r for r in rules if not is_law(r)), laws
+    shapes = [rule_shape(r) for r in rules]
+    return (tuple(r for r, s in zip(rules, shapes) if not s.law and not s.rate),
+            tuple(r for r, s in zip(rules, shapes) if s.law),
+            tuple(r for r, s in zip(rules, shapes) if s.rate))
+
+
+def rate_of(rule: Rule) -> int:
+    """The success rate (whole percent, 0..100) an outcome probability gives; ``ValueError`` for
+    any other rule."""
+    shape = rule_shape(rule)
+    if not shape.rate:
+        raise ValueError(f"not an outcome probability p_success(put(X,Y),P,I): {rule.text}")
+    return _rate_parts(shape.text)[3]
+
+
+def rate_parts(rule: Rule) -> tuple[str, str, str, int, tuple[str, ...]] | None:
+    """``(X, Y, I, P, body literals)`` of an outcome probability ``p_success(put(X,Y),P,I) :- body.``,
+    the terms and literals as clingo prints them; None for any other rule."""
+    shape = rule_shape(rule)
+    return _rate_parts(shape.text) if shape.rate else None
+
+
+@cache
+def _rate_parts(text: str) -> tuple[str, str, str, int, tuple[str, ...]]:
+    (node,) = _rule_nodes(text)
+    action, rate, step = node.head.atom.symbol.arguments
+    x, y = (str(t) for t in action.arguments)
+    return x, y, str(step), rate.symbol.number, tuple(str(lit) for lit in node.body)
 
 
 def dormant(law: Rule, rules: Iterable[Rule]) -> bool:
@@ -927,7 +1005,8 @@ def dormant(law: Rule, rules: Iterable[Rule]) -> bool:
     a plan can make, so planning may leave it out; it still predicts (``KnowledgeBase.predict``)."""
     if not is_law(law):
         return False
-    return any(_covers(rule_shape(rule).text, rule_shape(law).text) for rule in rules if not is_law(rule))
+    return any(_covers(rule_shape(rule).text, rule_shape(law).text) for rule in rules
+               if not is_law(rule) and not is_rate(rule))
 
 
 @cache
@@ -945,10 +1024,10 @@ def _covers(rule_text: str, law_text: str) -> bool:
 
 def executability_parts(rule: Rule) -> tuple[str, str, str, tuple[str, ...]] | None:
     """``(X, Y, I, body literals)`` of an executability rule ``-occurs(put(X,Y),I) :- body.`` whose
-    put is three variables, each literal as clingo prints it; None for a law or a rule with a constant
-    in its put (``put(X,table)``). What ``learner.causal`` builds a law's body from."""
+    put is three variables, each literal as clingo prints it; None for a law, an outcome probability or
+    a rule with a constant in its put (``put(X,table)``). What ``learner.causal`` builds a law's body from."""
     shape = rule_shape(rule)
-    if shape.law:
+    if shape.law or shape.rate:
         return None
     return _executability_parts(shape.text)
 

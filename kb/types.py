@@ -355,6 +355,12 @@ class Rule:
         read off the text (``kb.rules`` validates the form)."""
         return self.text.startswith("holds")
 
+    @property
+    def is_p_success(self) -> bool:
+        """An outcome probability (CONTRACT section 2d, head ``p_success(put(X,Y),P,I)``), neither an
+        executability rule nor a causal law; read off the text (``kb.rules`` validates the form)."""
+        return self.text.startswith("p_success")
+
 
 @dataclass(frozen=True)
 class Cell:
