@@ -46,15 +46,26 @@ every put it speaks of (``kb.rules.dormant``; the laws ``learner.causal`` learns
 and planning with dormant laws alone is planning without them (same program, same speed, the
 same completeness proof). Active laws switch the pruning of ``prune.lp`` off (its commuting and
 merging arguments assume the intended effect) and make the default bound no proof.
+
+Outcome probabilities (CONTRACT section 2d, ``p_success(put(X,Y),P,I) :- body.``) say how often a
+put succeeds; they never change which puts may be made, so the step-zero program and the existence of
+plans ignore them. ``success_rate`` answers with the lowest rate that applies (100 with none), from a
+fourth program ground once per rule set. ``plan`` with such rules looks, among the plans no longer
+than the shortest plus ``reliability_slack`` steps, for the one whose product of success rates is
+highest (``reliability.lp``: weak constraints over ``round(-1000 ln(P/100))`` per planned put), by
+the same multi-shot solving: the shortest horizon is found as always, its solve is an optimisation,
+and the horizons of the slack are ground on top and optimised in turn. Without such rules nothing
+of this is ground: plans and their cost are as before.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 import re
 import time
 from collections import OrderedDict
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -63,7 +74,15 @@ import clingo
 from kb.bounds import moves_lower_bound
 from kb.errors import InputError, SolveTimeout
 from kb.limits import MAX_GROUND_INSTANCES, MAX_HORIZON, TIME_LIMIT_S
-from kb.program import encoding, laws_part, rules_part, rules_read_step, rules_state_independent, scene_facts
+from kb.program import (
+    encoding,
+    laws_part,
+    rates_part,
+    rules_part,
+    rules_read_step,
+    rules_state_independent,
+    scene_facts,
+)
 from kb.solving import solve_within
 from kb.types import (
     NAME_RE,
@@ -83,9 +102,20 @@ if TYPE_CHECKING:
     from pathlib import Path  # annotations only: its import slows `tabletop plan` (docs/performance.md)
 
 _CLINGO_ARGS = ["--warn=none"]
+# How many steps longer than the shortest a plan may be when outcome probabilities make it more
+# reliable (KnowledgeBase(reliability_slack=...), plan(reliability_slack=...)).
+RELIABILITY_SLACK = 1
+# The conflicts each reliability optimisation may take before the best plan so far is taken unproven
+# (a machine-independent budget; on the reference machine about 0.1 ms a conflict).
+RELIABILITY_CONFLICTS = 10_000
+# The weight of a planned put of success rate P (0 < P < 100), in thousandths of -ln(P/100).
+RATE_SCALE = 1000
 # A step-zero answer: the legal puts (sorted), then the ranks (in _StepZero.actions) of the
 # legal puts and of the puts the rules alone forbid.
 _Answer = tuple[tuple[Action, ...], frozenset[int], frozenset[int]]
+# A plan a planner's model holds: its puts by step, and the success rate of each step's put that an
+# outcome probability speaks of (CONTRACT section 2d; the others succeed with 100).
+_Found = tuple[tuple[tuple[int, Action], ...], dict[int, int]]
 
 
 @dataclass(frozen=True)
@@ -96,7 +126,12 @@ class PlanResult:
     true when the bound is the complete one, false after a cap below it or with
     rules that read the state or the step (for those no simple bound is complete).
     ``solve_time_s`` is the wall time spent in clingo (grounding and solving)
-    for this call.
+    for this call. ``success_probability`` is the product of the success rates of
+    the planned puts (CONTRACT section 2d) when the knowledge base has outcome
+    probabilities and a plan was found, else None; the plan is then the most
+    reliable one within the slack (``KnowledgeBase.plan``), not always a shortest one;
+    ``reliability_proven`` says whether clingo proved that (false when its conflict budget,
+    ``KnowledgeBase.reliability_conflicts``, or the time limit ended the optimisation first).
     """
 
     actions: tuple[Action, ...]
@@ -104,6 +139,8 @@ class PlanResult:
     horizon: int
     solve_time_s: float
     complete: bool = True
+    success_probability: float | None = None
+    reliability_proven: bool | None = None
 
     @property
     def unreachable(self) -> bool:
@@ -117,17 +154,26 @@ class KnowledgeBase:
     ``initial`` is the state used to check that the rules are consistent
     (default: every block on the table). ``time_limit_s`` bounds every
     ``plan`` call; past it the search is cancelled and ``SolveTimeout`` raised.
+    ``reliability_slack`` is how many steps longer than the shortest a plan may be
+    when outcome probabilities make a longer plan more reliable (``plan``);
+    ``reliability_conflicts`` bounds each of its optimisations (clingo conflicts, so the
+    answer does not depend on the machine; None: no bound but the time limit).
     """
 
     def __init__(self, blocks: Iterable[Block], rules: Iterable[Rule] = (), *,
                  time_limit_s: float = TIME_LIMIT_S, initial: State | None = None,
-                 legal_cache_size: int = 65536) -> None:
+                 legal_cache_size: int = 65536, reliability_slack: int = RELIABILITY_SLACK,
+                 reliability_conflicts: int | None = RELIABILITY_CONFLICTS) -> None:
         self._blocks = tuple(blocks)
         _check_blocks(self._blocks)
         self._names = tuple(b.name for b in self._blocks)
         if time_limit_s <= 0:
             raise ValueError("time_limit_s must be positive")
         self.time_limit_s = float(time_limit_s)
+        self.reliability_slack = _slack(reliability_slack)
+        if reliability_conflicts is not None and int(reliability_conflicts) < 1:
+            raise ValueError("reliability_conflicts must be positive (or None: no bound)")
+        self.reliability_conflicts = None if reliability_conflicts is None else int(reliability_conflicts)
         self._initial = initial if initial is not None else State.all_on_table(self._names)
         self._check_state(self._initial)
         self._cache_size = max(0, int(legal_cache_size))
@@ -150,6 +196,11 @@ class KnowledgeBase:
     def laws(self) -> tuple[Rule, ...]:
         """The causal laws among the rules (CONTRACT section 2c), in the order added."""
         return self._laws
+
+    @property
+    def success_rules(self) -> tuple[Rule, ...]:
+        """The outcome probabilities among the rules (CONTRACT section 2d), in the order added."""
+        return self._rates
 
     @property
     def planning_laws(self) -> tuple[Rule, ...]:
@@ -234,6 +285,28 @@ class KnowledgeBase:
                 self._predictions.popitem(last=False)
         return outcome
 
+    def success_rate(self, state: State, action: Action) -> int:
+        """The success rate of ``action`` in ``state`` in whole percent (CONTRACT section 2d): the lowest
+        ``P`` of the rules ``p_success(put(X,Y),P,I)`` that apply with the state at step 0; 100 when none
+        does. Executability is not asked (a forbidden put has a rate too); a put onto itself or of an
+        unknown block is a ``ValueError``."""
+        self._check_state(state)
+        self._check_action(action)
+        if action.block == action.target:
+            raise ValueError(f"{action}: a block cannot be put on itself")
+        if not self._rates:
+            return 100
+        rates = self._rate_cache.get(state)
+        if rates is None:
+            if self._rate_program is None:
+                self._rate_program = _Rates(self._blocks, self._rates)
+            rates = self._rate_program.query(state)
+            if self._cache_size:
+                self._rate_cache[state] = rates
+                if len(self._rate_cache) > self._cache_size:
+                    self._rate_cache.popitem(last=False)
+        return rates.get((action.block, action.target), 100)
+
     def _query(self, state: State) -> _Answer:
         if not isinstance(state, State):
             raise TypeError(f"expected kb.types.State, got {type(state).__name__}")
@@ -250,7 +323,8 @@ class KnowledgeBase:
 
     # --- planning --------------------------------------------------------------------------
 
-    def plan(self, state: State, goal: Goal, max_horizon: int | None = None) -> PlanResult:
+    def plan(self, state: State, goal: Goal, max_horizon: int | None = None, *,
+             reliability_slack: int | None = None) -> PlanResult:
         """A shortest plan from ``state`` to ``goal``, one put per step (or none: a waiting step).
 
         Only rules that read the step can make a shortest plan wait; with them, the plan is one
@@ -267,6 +341,15 @@ class KnowledgeBase:
         mention added to the bound (waiting steps), but neither they, nor rules that
         read the state, nor rules that forbid a put onto the table make the bound a
         proof (``complete=False``). No bound exceeds ``kb.limits.MAX_HORIZON``.
+
+        With outcome probabilities (CONTRACT section 2d) the plan is the most reliable one among the
+        plans of at most the shortest length plus ``reliability_slack`` steps (default: the knowledge
+        base's, ``RELIABILITY_SLACK`` = 1) and the bound: the highest product of success rates; ties go
+        to fewer puts. A put with rate 0 is used only when every such plan has one (then the plan's
+        probability is 0). ``success_probability`` gives the product; ``horizon`` is the plan's length.
+        The rates never change whether a plan exists (``reachable``, ``complete``). Pruning (``prune.lp``)
+        stays on only when the rates, as the rules, read neither the state nor the step (then reordering
+        or merging puts keeps each put's rate); the goal-directed pruning is left out.
         """
         self._check_state(state)
         relations, one_tower = self._goal_atoms(goal)
@@ -275,15 +358,21 @@ class KnowledgeBase:
         bound = _default_bound(len(self._names), planning) if max_horizon is None else int(max_horizon)
         if not 0 <= bound <= MAX_HORIZON:
             raise ValueError(f"max_horizon must be in 0..{MAX_HORIZON}")
+        slack = self.reliability_slack if reliability_slack is None else _slack(reliability_slack)
         complete = independent and bound >= 2 * len(self._names) and not self._table_puts_ruled_out()
+        rates = self._rates
+        prune = independent and rules_state_independent(rates)
         start = time.perf_counter()
-        planner = _Planner(self._blocks, self._exec_rules, state, relations, one_tower, prune=independent,
-                           fewest_puts=rules_read_step(planning), laws=self._active_laws)
+        planner = _Planner(self._blocks, self._exec_rules, state, relations, one_tower, prune=prune,
+                           fewest_puts=rules_read_step(planning + rates), laws=self._active_laws,
+                           rates=rates, slack=slack, conflicts=self.reliability_conflicts)
         actions, horizon = planner.plan(bound, deadline=start + self.time_limit_s, limit_s=self.time_limit_s)
         elapsed = time.perf_counter() - start
         if actions is None:
             return PlanResult((), False, bound, elapsed, complete)
-        return PlanResult(actions, True, horizon, elapsed, complete)
+        if not rates:
+            return PlanResult(actions, True, horizon, elapsed, complete)
+        return PlanResult(actions, True, horizon, elapsed, complete, planner.probability, planner.proven)
 
     def _table_puts_ruled_out(self) -> bool:
         """Whether a rule forbids some block's put onto the table (for state-independent rules:
@@ -299,12 +388,13 @@ class KnowledgeBase:
         step_zero = None
         exec_rules: tuple[Rule, ...] = ()
         laws: tuple[Rule, ...] = ()
+        rates: tuple[Rule, ...] = ()
         active: tuple[Rule, ...] = ()
         if rules:
-            from kb.rules import dormant, split_laws
+            from kb.rules import dormant, split_rules
 
             _check_grounding(len(self._names), rules)
-            exec_rules, laws = split_laws(rules)
+            exec_rules, laws, rates = split_rules(rules)
             active = tuple(law for law in laws if not dormant(law, exec_rules))
         if exec_rules:  # the domain alone has an answer set in every state _check_state accepts; laws never change it
             step_zero = _StepZero(self._blocks, exec_rules)
@@ -317,11 +407,13 @@ class KnowledgeBase:
                 raise InputError(source, where, f"with the rules before it, this leaves the initial state "
                                                 f"{self._initial} without an answer set (inconsistent)")
         self._rules = rules
-        self._exec_rules, self._laws, self._active_laws = exec_rules, laws, active
+        self._exec_rules, self._laws, self._active_laws, self._rates = exec_rules, laws, active, rates
         self._step_zero_program = step_zero
         self._cache: OrderedDict[State, _Answer] = OrderedDict()
         self._predictor: _Predictor | None = None
         self._predictions: OrderedDict[tuple[State, Action], State | None] = OrderedDict()
+        self._rate_program: _Rates | None = None
+        self._rate_cache: OrderedDict[State, dict[tuple[str, str], int]] = OrderedDict()
 
     @property
     def _step_zero(self) -> _StepZero:
@@ -437,27 +529,51 @@ class _StepZero:
 
 
 class _Planner:
-    """The incremental planning program for one start state and one goal, given as facts."""
+    """The incremental planning program for one start state and one goal, given as facts.
+
+    With outcome probabilities (``rates``), the shortest horizon ``s`` is found as without them (the
+    weak constraints of ``reliability.lp`` are ground but ignored: ``opt-mode=ignore``); then horizon
+    ``s`` is optimised, and the horizons up to ``s + slack`` after it: each of them when pruning is on
+    (a pruned horizon holds only plans that put at every step), else ``s + slack`` alone (its plans may
+    wait, so it holds every shorter plan; the fewest puts break ties there). Each optimisation is
+    bounded by the best plan so far (only better plans are looked for) and by a conflict budget. The
+    best plan wins: fewest puts of rate 0, then the lowest summed weight, then the fewest puts.
+    ``probability`` is its product of success rates, ``proven`` whether every optimisation ended.
+    """
 
     def __init__(self, blocks: tuple[Block, ...], rules: tuple[Rule, ...], state: State,
                  relations: tuple[tuple[str, str], ...], one_tower: bool, *, prune: bool,
-                 fewest_puts: bool = False, laws: tuple[Rule, ...] = ()) -> None:
+                 fewest_puts: bool = False, laws: tuple[Rule, ...] = (), rates: tuple[Rule, ...] = (),
+                 slack: int = 0, conflicts: int | None = None) -> None:
         self._n = len(blocks)
         # stack_all: interchangeable blocks stand in name order in the final tower (symmetry.lp); when
         # every block is one of them, that is the one tower to build, bottom to top in name order.
-        pairs = _interchangeable(blocks, rules + laws, state) if one_tower else []
+        pairs = _interchangeable(blocks, rules + laws + rates, state) if one_tower else []
         if len(pairs) == len(blocks) - 1 and len({b for pair in pairs for b in pair}) == len(blocks):
             chain = [pairs[0][0], *(b for _, b in pairs)]
             relations, one_tower, pairs = tuple(zip(chain, [TABLE, *chain[:-1]])), False, []
         self._state, self._relations, self._one_tower = state, relations, one_tower
         self._prune = prune
         self._fewest_puts = fewest_puts
-        self._goal_prune = not rules and not laws
+        self._goal_prune = not rules and not laws and not rates
         self._laws = bool(laws)
+        self._rates = bool(rates)
+        self._slack = slack
+        self._conflicts = conflicts
+        self._minimal = bool(rates) and (fewest_puts or not prune)  # minimal_puts ground
+        self.probability: float | None = None
+        self.proven = True  # whether the plan is proven the most reliable (with rates)
+        self._bound: int | None = None  # the last part better(k,...) ground
         self._symmetry = bool(pairs)
         text = [scene_facts(blocks), encoding("domain"), encoding("sizes"), encoding("planning"), rules_part(rules)]
         if laws:
             text.append(laws_part(laws))
+        if rates:
+            from kb.rules import rate_of
+
+            text += [encoding("reliability"), rates_part(rates), "#program base.\n"]
+            values = sorted({rate_of(r) for r in rates} - {0, 100})
+            text += [f"kb_weight({p},{rate_weight(p)}).\n" for p in values]
         if prune:
             text.append(encoding("prune"))
         if self._goal_prune:
@@ -486,8 +602,12 @@ class _Planner:
                 parts += [("laws", num), ("effect", num)]
             if self._prune:
                 parts.append(("prune", num))
-            if self._fewest_puts:
-                parts.append(("minimal_puts", num))
+            if self._fewest_puts or self._minimal:
+                parts.append(("minimal_puts", num))  # with rates: the fewest puts among the most reliable
+            if self._rates:
+                parts.append(("reliability", num))
+        if self._rates:
+            parts.append(("rates", num))
         if self._prune:
             parts.append(("prune_check", num))
         if self._symmetry:
@@ -519,31 +639,141 @@ class _Planner:
         first = moves_lower_bound(self._state, self._relations, self._one_tower)
         if first > bound:
             return None, bound
+        if self._rates:  # the shortest horizon first, as without rates; then optimise (_most_reliable)
+            self._ctl.configuration.solve.opt_mode = "ignore"
         for t in range(first, bound + 1):
             self._ground_to(t, deadline, what)
             self._set_query(t)
-            models: list[list[tuple[int, Action]]] = []  # with minimal_puts: each better than the last
-
-            def on_model(model: clingo.Model, horizon: int = t, models: list = models) -> None:
-                found = []
-                for sym in model.symbols(shown=True):
-                    if sym.name == "occurs":
-                        step = sym.arguments[1].number
-                        if step < horizon:
-                            put = sym.arguments[0]
-                            found.append((step, Action(str(put.arguments[0]), str(put.arguments[1]))))
-                models.append(found)
+            models: list[_Found] = []  # with minimal_puts: each better than the last
 
             try:
-                result = solve_within(self._ctl, deadline, f"{what}, horizon {t}", on_model=on_model)
+                result = solve_within(self._ctl, deadline, f"{what}, horizon {t}", on_model=self._collector(t, models))
             except SolveTimeout:
                 if not models:
                     raise
                 # a shortest plan is found; only the proof that no other one has fewer puts ran out of time
-                return tuple(a for _, a in sorted(models[-1])), t
+                if self._rates:
+                    self.proven = False
+                return self._answer(models[-1], t)
             if result.satisfiable:
-                return tuple(a for _, a in sorted(models[-1])), t
+                if self._rates:
+                    return self._most_reliable(models[-1], t, bound, deadline, what)
+                return self._answer(models[-1], t)
         return None, bound
+
+    def _collector(self, horizon: int, models: list[_Found]) -> Callable[[clingo.Model], None]:
+        def on_model(model: clingo.Model) -> None:
+            puts: list[tuple[int, Action]] = []
+            rates: dict[int, int] = {}
+            for sym in model.symbols(shown=True):
+                if sym.name == "occurs":
+                    step = sym.arguments[1].number
+                    if step < horizon:
+                        put = sym.arguments[0]
+                        puts.append((step, Action(str(put.arguments[0]), str(put.arguments[1]))))
+                elif sym.name == "kb_chosen_rate":
+                    step = sym.arguments[1].number
+                    if step < horizon:
+                        rates[step] = sym.arguments[0].number
+            models.append((tuple(sorted(puts)), rates))
+        return on_model
+
+    def _answer(self, found: _Found, horizon: int) -> tuple[tuple[Action, ...], int]:
+        puts, rates = found
+        if self._rates:
+            self.probability = float(math.prod(p / 100 for p in rates.values()))
+        return tuple(a for _, a in puts), horizon
+
+    @staticmethod
+    def _cost(found: _Found) -> tuple[int, int, int]:
+        """(puts of rate 0, summed weight of the others, puts): lower is better."""
+        puts, rates = found
+        return (sum(1 for p in rates.values() if p == 0), sum(rate_weight(p) for p in rates.values() if p > 0),
+                len(puts))
+
+    def _bound_by(self, found: _Found) -> bool:
+        """Keep only the plans strictly better than ``found`` in the next solve (reliability.lp's part
+        ``better``, ground for the steps so far); False when nothing can be better (every put certain,
+        or no put at all). Puts are compared only where ``minimal_puts`` is ground: with pruning, each
+        horizon's plans have as many puts as steps, and a longer horizon is better only if more reliable."""
+        zeros, weight, puts = self._cost(found)
+        if not (zeros or weight or (self._minimal and puts)):
+            return False
+        if self._bound is not None:
+            self._ctl.assign_external(clingo.Function("kb_bound", [clingo.Number(self._bound)]), False)
+        self._bound = 0 if self._bound is None else self._bound + 1
+        k = clingo.Number(self._bound)
+        args = [k, clingo.Number(zeros), clingo.Number(weight), clingo.Number(puts if self._minimal else 0)]
+        self._ctl.ground([("better", args)])
+        self._ctl.assign_external(clingo.Function("kb_bound", [k]), True)
+        return True
+
+    def _most_reliable(self, found: _Found, shortest: int, bound: int, deadline: float,
+                       what: str) -> tuple[tuple[Action, ...], int]:
+        """The most reliable plan within ``slack`` steps of the ``shortest`` horizon (``found``: a plan of
+        that horizon), the horizon being the plan's length (its last put's step + 1). Each optimisation is
+        bounded by the best plan so far and stops after ``conflicts`` conflicts (``proven`` false then)."""
+        best = found
+        last = min(bound, shortest + self._slack)
+        longer = range(shortest + 1, last + 1) if self._prune else ([last] if last > shortest else [])
+        self._ctl.configuration.solve.solve_limit = "umax" if self._conflicts is None else str(self._conflicts)
+        self._ctl.configuration.solve.opt_mode = "opt"
+        for t in [shortest, *longer]:
+            models: list[_Found] = []
+            try:
+                self._ground_to(t, deadline, what)
+                if not self._bound_by(best):
+                    break  # nothing is more reliable: every put certain, or no put at all
+                self._set_query(t)
+                result = solve_within(self._ctl, deadline, f"{what}, horizon {t}", on_model=self._collector(t, models))
+            except SolveTimeout:  # the best plan found so far stands
+                self.proven = False
+                if models:
+                    best = models[-1]
+                break
+            if result.unknown:  # the conflict budget ran out: the best plan so far, unproven
+                self.proven = False
+            if models:
+                best = models[-1]  # a bounded optimisation finds only better plans, each better than the last
+        puts = best[0]
+        return self._answer(best, puts[-1][0] + 1 if puts else 0)
+
+
+class _Rates:
+    """The outcome probabilities at step 0, ground once; the state is switched through externals."""
+
+    def __init__(self, blocks: tuple[Block, ...], rates: tuple[Rule, ...]) -> None:
+        names = [b.name for b in blocks]
+        text = (scene_facts(blocks) + encoding("domain") + encoding("sizes") + encoding("legal")
+                + encoding("reliability") + rates_part(rates) + "#program base.\n#show kb_low/3.\n")
+        self._ctl = clingo.Control(_CLINGO_ARGS)
+        self._ctl.add("base", [], text)
+        zero = [clingo.Number(0)]
+        self._ctl.ground([("base", []), ("state_externals", []), ("state", zero), ("rates", zero)])
+        atoms = self._ctl.symbolic_atoms
+        self._init = {(b, loc): atoms[clingo.Function("init", [clingo.Function(b), clingo.Function(loc)])].literal
+                      for b in names for loc in [TABLE, *names] if b != loc}
+        self._true: set[tuple[str, str]] = set()
+
+    def query(self, state: State) -> dict[tuple[str, str], int]:
+        """The rate of every put some outcome probability speaks of in ``state``, by (block, location)."""
+        want = set(state.on)
+        for key in self._true - want:
+            self._ctl.assign_external(self._init[key], False)
+        for key in want - self._true:
+            self._ctl.assign_external(self._init[key], True)
+        self._true = want
+        found: dict[tuple[str, str], int] = {}
+
+        def on_model(model: clingo.Model) -> None:
+            for sym in model.symbols(shown=True):
+                if sym.name == "kb_low" and sym.arguments[0].name == "put":
+                    put = sym.arguments[0].arguments
+                    found[(str(put[0]), str(put[1]))] = sym.arguments[1].number
+
+        # stratified (the rates read only step 0, which the externals fix): one answer set, by propagation
+        self._ctl.solve(on_model=on_model)
+        return found
 
 
 class _Predictor:
@@ -600,6 +830,21 @@ def _free_for(state: State, block: str, location: str) -> bool:
     return all(b == block for b, loc in state.on if loc == location)
 
 
+def _slack(value: int) -> int:
+    slack = int(value)
+    if not 0 <= slack <= MAX_HORIZON:
+        raise ValueError(f"reliability_slack must be in 0..{MAX_HORIZON}")
+    return slack
+
+
+def rate_weight(rate: int) -> int:
+    """The weight of a planned put of success rate ``rate`` (whole percent, 1..100) in the planner's
+    optimisation: ``round(-1000 ln(rate/100))`` (100 weighs 0); a rate of 0 has its own priority."""
+    if not 0 < rate <= 100:
+        raise ValueError(f"a weight is for rates 1..100, not {rate}")
+    return round(-RATE_SCALE * math.log(rate / 100))
+
+
 def _default_bound(blocks: int, rules: tuple[Rule, ...]) -> int:
     """The planner's default horizon: twice the blocks, plus the largest number a rule mentions when
     a rule reads the state or the step (waiting steps); at most ``MAX_HORIZON``."""
@@ -615,7 +860,7 @@ def _check_grounding(blocks: int, rules: tuple[Rule, ...]) -> None:
     grounding cannot be interrupted, so the time limit could not end it."""
     from kb.rules import ground_estimate
 
-    steps = _default_bound(blocks, rules) + 1
+    steps = _default_bound(blocks, tuple(r for r in rules if not r.is_p_success)) + 1  # rates: no waiting
     estimates = [(ground_estimate(rule, blocks, steps) * steps, rule) for rule in rules]
     total = sum(e for e, _ in estimates)
     if total > MAX_GROUND_INSTANCES:

@@ -14,6 +14,10 @@ Causal laws (CONTRACT section 2c) go to their own part ``laws(kb_t)``: the head
 the body, so a law is instantiated with the put it speaks of (``occurs(_,kb_t-1)``,
 ground in the planner's ``step(kb_t)``); ``domain.lp`` turns ``kb_effect`` into the
 outcome, overriding the intended effect.
+
+Outcome probabilities (CONTRACT section 2d) go to part ``rates(kb_t)``: the head
+``p_success(put(X,Y),P,I)`` becomes ``kb_rate(put(X,Y),P,kb_t)`` with ``I = kb_t``;
+``reliability.lp`` takes the lowest rate of each put and weighs the planned ones.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from functools import cache
 from kb.types import Block, Rule
 
 STEP_PARAM = "kb_t"
-ENCODINGS = ("domain", "sizes", "planning", "legal", "prune", "goal_prune", "symmetry", "predict")
+ENCODINGS = ("domain", "sizes", "planning", "legal", "prune", "goal_prune", "symmetry", "predict", "reliability")
 # Package data beside this module. A plain path, not importlib.resources: that module pulls in
 # zipfile and tempfile, a start-up cost of every `tabletop plan` (the package is always
 # installed as files: a wheel, or an editable install). os.path, not pathlib, for the same
@@ -53,11 +57,21 @@ def scene_facts(blocks: Iterable[Block]) -> str:
 
 def rules_part(rules: Iterable[Rule]) -> str:
     """The program part ``rules(kb_t)``: every executability rule, instantiated for the step ``kb_t``
-    only (causal laws are left out: ``laws_part``)."""
+    only (causal laws and outcome probabilities are left out: ``laws_part``, ``rates_part``)."""
     lines = [f"#program rules({STEP_PARAM}).",
              f"-occurs(A,{STEP_PARAM}) :- kb_ruled_out(A,{STEP_PARAM})."]
     for rule in rules:
-        if not rule.is_law:
+        if not rule.is_law and not rule.is_p_success:
+            lines.append(_rewrite(rule))
+    return "\n".join(lines) + "\n"
+
+
+def rates_part(rules: Iterable[Rule]) -> str:
+    """The program part ``rates(kb_t)``: every outcome probability, deriving ``kb_rate(put(X,Y),P,kb_t)``
+    for the puts at step ``kb_t`` (the other rules are left out)."""
+    lines = [f"#program rates({STEP_PARAM})."]
+    for rule in rules:
+        if rule.is_p_success:
             lines.append(_rewrite(rule))
     return "\n".join(lines) + "\n"
 
@@ -80,6 +94,10 @@ def _rewrite_text(text: str) -> str:
     ast.parse_string(text, statements.append)
     (node,) = [s for s in statements if s.ast_type == ast.ASTType.Rule]
     head = node.head.atom.symbol
+    if head.ast_type == ast.ASTType.Function and head.name == "p_success":  # p_success(put(X,Y),P,I) :- ...
+        action, rate, step = head.arguments
+        body = [str(literal) for literal in node.body] + [f"{step} = {STEP_PARAM}"]
+        return f"kb_rate({action},{rate},{STEP_PARAM}) :- {'; '.join(body)}."
     if head.ast_type == ast.ASTType.Function:  # a causal law: holds(on(X,L),I+1) :- occurs(put(X,Y),I), ...
         moved, where = head.arguments[0].arguments
         step = head.arguments[1].left
