@@ -1,10 +1,16 @@
-"""``tabletop plan SCENARIO [--kb FILE ...] [--json] [--max-horizon N]`` (CONTRACT section 3).
+"""``tabletop plan SCENARIO [--kb FILE ...] [--json] [--max-horizon N] [--reliability-slack N]``
+(CONTRACT section 3).
 
 The one command that answers in well under a second, so it starts without typer: typer
 and the pydantic it loads take longer to import than clingo needs to plan a
 small scene. ``tabletop.__main__`` sends ``plan`` here directly; the typer app lists it
 and forwards to :func:`run` as well, so there is one definition of its options.
 Imports: the standard library, ``kb`` and ``tabletop.scenario``, nothing else.
+
+With outcome probabilities among the rules (CONTRACT section 2d, ``p_success``), the plan is the most
+reliable one within ``--reliability-slack`` steps of the shortest, and the answer gives its success
+probability (``success_probability``, ``reliability_proven`` in ``--json``); without them the answer is
+as it always was.
 
 Exit codes as every command: 0 done, 2 bad input (one ``error:`` line), 1 solve timeout.
 """
@@ -23,7 +29,7 @@ from tabletop.cli.exits import fail, interrupted
 HELP = "Plan with the scenario's known rules plus any --kb files (no physics)."
 # getopt, not argparse: argparse and the shutil it loads for help formatting would be a visible
 # share of a `tabletop plan`, for four options (measured: docs/performance.md).
-USAGE = f"""usage: tabletop plan [-h] SCENARIO [--kb FILE ...] [--json] [--max-horizon N]
+USAGE = f"""usage: tabletop plan [-h] SCENARIO [--kb FILE ...] [--json] [--max-horizon N] [--reliability-slack N]
 
 {HELP}
 
@@ -35,6 +41,9 @@ options:
   --kb FILE ...    Extra rule files to load (repeat --kb, or list the files after it).
   --json           Print JSON.
   --max-horizon N  Longest plan to look for (default: 2 x blocks, a complete bound).
+  --reliability-slack N
+                   With p_success rules: how many steps longer than the shortest the most
+                   reliable plan may be (default: 1).
 """
 
 
@@ -44,27 +53,28 @@ class PlanArgs:
     kb: tuple[str, ...] = ()  # rule files as given
     as_json: bool = False
     max_horizon: int | None = None
+    reliability_slack: int | None = None
 
 
 def _usage_error(message: str) -> NoReturn:  # one line and exit 2, as typer's usage errors
     fail(f"tabletop plan: {message}", 2)
 
 
-def _horizon(text: str) -> int:
+def _horizon(text: str, option: str = "--max-horizon") -> int:
     try:
         value = int(text)
     except ValueError:
-        _usage_error(f"--max-horizon: {text!r} is not an integer")
+        _usage_error(f"{option}: {text!r} is not an integer")
     if value < 0:
-        _usage_error(f"--max-horizon: {value} is not >= 0")
+        _usage_error(f"{option}: {value} is not >= 0")
     from kb.limits import MAX_HORIZON  # constants only
 
     if value > MAX_HORIZON:
-        _usage_error(f"--max-horizon: {value} is more than {MAX_HORIZON}, the longest plan the planner looks for")
+        _usage_error(f"{option}: {value} is more than {MAX_HORIZON}, the longest plan the planner looks for")
     return value
 
 
-_LONG = ["help", "kb=", "json", "max-horizon="]
+_LONG = ["help", "kb=", "json", "max-horizon=", "reliability-slack="]
 
 
 def _options_and_rest(words: list[str]) -> tuple[list[str], list[str]]:
@@ -114,21 +124,23 @@ def parse_args(argv: Sequence[str]) -> PlanArgs:
         _usage_error(str(exc))
     positional += tail
     kb: list[str] = []
-    as_json, max_horizon = False, None
+    as_json, max_horizon, slack = False, None, None
     for name, value in options:
         if name == "--kb":
             kb.append(value)
         elif name == "--json":
             as_json = True
+        elif name == "--reliability-slack":
+            slack = _horizon(value, name)
         else:
             max_horizon = _horizon(value)
     if len(positional) != 1:
         _usage_error("expected one SCENARIO" + (f", got {' '.join(positional)}" if positional else ""))
-    return PlanArgs(positional[0], tuple(kb), as_json, max_horizon)
+    return PlanArgs(positional[0], tuple(kb), as_json, max_horizon, slack)
 
 
 def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (),
-                 max_horizon: int | None = None) -> dict:
+                 max_horizon: int | None = None, reliability_slack: int | None = None) -> dict:
     """Load, plan, and answer as ``tabletop plan --json`` prints it."""
     from kb.errors import InputError
     from kb.knowledge_base import KnowledgeBase
@@ -148,12 +160,17 @@ def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (),
         if exc.source == "known":
             raise InputError(scene_path, f"rules.known: {exc.where}", exc.message) from None
         raise
-    result = knowledge.plan(scene.initial, scene.goal, max_horizon=max_horizon)
+    result = knowledge.plan(scene.initial, scene.goal, max_horizon=max_horizon, reliability_slack=reliability_slack)
     # reachable: true (a plan), false (the KB proves there is none), null (none found within a bound
     # that is no proof: a --max-horizon cap, or rules that read the state or the step)
     reachable = True if result.reachable else (False if result.complete else None)
-    return {"scenario": scene.name, "plan": [str(a) for a in result.actions] if result.reachable else None,
-            "reachable": reachable, "horizon": result.horizon, "solve_time_s": round(result.solve_time_s, 6)}
+    payload = {"scenario": scene.name, "plan": [str(a) for a in result.actions] if result.reachable else None,
+               "reachable": reachable, "horizon": result.horizon, "solve_time_s": round(result.solve_time_s, 6)}
+    if knowledge.success_rules:  # outcome probabilities (CONTRACT 2d): the plan's, null without a plan
+        payload["success_probability"] = (None if result.success_probability is None
+                                          else round(result.success_probability, 6))
+        payload["reliability_proven"] = result.reliability_proven
+    return payload
 
 
 _JSON_CONSTANTS = {True: "true", False: "false", None: "null"}  # reachable, spelled as --json has it
@@ -168,7 +185,11 @@ def text_lines(payload: dict) -> list[str]:
         first = f"no plan within {steps} steps: the goal is unreachable under this KB"
     else:
         first = f"no plan within {steps} steps (not a proof that none exists)"
-    return [first, f"reachable: {_JSON_CONSTANTS[reachable]}", f"solve time: {payload['solve_time_s'] * 1000:.1f} ms"]
+    lines = [first, f"reachable: {_JSON_CONSTANTS[reachable]}"]
+    if payload.get("success_probability") is not None:
+        proven = "" if payload.get("reliability_proven") else " (the most reliable found; not proven best)"
+        lines.append(f"success probability: {payload['success_probability']:.3f}{proven}")
+    return [*lines, f"solve time: {payload['solve_time_s'] * 1000:.1f} ms"]
 
 
 def run(argv: Sequence[str]) -> int:
@@ -177,7 +198,7 @@ def run(argv: Sequence[str]) -> int:
 
     args = parse_args(argv)
     try:
-        payload = plan_payload(args.scenario, args.kb, args.max_horizon)
+        payload = plan_payload(args.scenario, args.kb, args.max_horizon, args.reliability_slack)
     except InputError as exc:
         fail(exc.line(), 2)
     except SolveTimeout as exc:
