@@ -1,0 +1,224 @@
+"""Outcome probabilities from physics trials (CONTRACT section 2d): how often a put succeeds.
+
+Executability rules say that a put fails; some puts physics makes succeed only sometimes (a block
+on a small cylinder, a ball on a square: contact noise, jitter). ``learn_success_rates`` turns
+per-cell trials into rules ``p_success(put(X,Y),P,I) :- body.`` (P in whole percent), which the
+knowledge base plans with (``KnowledgeBase.plan``: the most reliable plan within a slack):
+
+1. *Which cells are uncertain.* A cell's successes ``s`` and failures ``f`` give the posterior
+   ``Beta(1+s, 1+f)`` (a uniform prior). A cell is uncertain when it has at least ``min_trials``
+   trials and the posterior's central ``level`` interval (default 90 %: the 5 % and 95 %
+   quantiles) lies strictly between ``low`` and ``high`` (default 0.1 and 0.9): physics shows
+   neither a put that (nearly) always works nor one that (nearly) always fails. (Beta quantiles
+   with integer parameters are binomial tails: ``I_x(a,b) = P(Binomial(a+b-1, x) >= a)``, exact,
+   no scipy.)
+2. *Groups.* Uncertain cells are grouped by their posterior mean rounded to ``bucket`` percent
+   (default 10: 40 % is 35..45 %), lowest first.
+3. *Generalisation.* Each group is covered by the most general conjunctions of the rule language
+   (``learner.induction.induce``: attributes of X and Y, their relations and, with ``state``, where
+   Y stands) that cover no cell of a *clearly different* rate: an observed cell whose own posterior
+   interval excludes the group's rate (a cell with few trials blocks nothing; a cell that always
+   succeeded, or always failed, with enough trials blocks every group). Greedy as induction is:
+   the conjunction covering most of the group's cells first, fewer literals first.
+4. *The rate of a rule* is the pooled posterior mean of every observed cell its body covers (they
+   are all consistent with the group's rate), in whole percent; its ``%`` comments give the group,
+   the evidence (cells, trials, successes, the posterior mean and interval) and the cells covered.
+
+Puts onto the table are left out (the rule language speaks of puts onto a block). With ``state``
+false the cells' contexts are pooled: a cell is the moved block's and the target's attributes.
+
+Inputs, from either learner (adapters below, as ``learner.causal``'s): ``trials_from_model`` reads
+the relational learner's ``OutcomeModel`` (per abstract transition: the put's attributes and where
+its target stood), ``trials_from_memory`` the tabular ``TransitionMemory`` (per concrete put, pooled
+by cell). The relational learner stops repeating a transition after ``verify_trials`` trials
+(default 3), fewer than an uncertain cell needs (4 or more): pooling over contexts (``state`` false)
+or more verification trials of disagreeing transitions give the evidence.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+from kb.errors import InputError
+from kb.rules import parse_rules
+from kb.types import Cell, Rule
+from learner.evidence import memory_cells
+from learner.induction import Induced, induce, rule_body
+from learner.memory import TransitionMemory
+from learner.outcomes import OutcomeModel, cell_of
+
+MIN_TRIALS = 5
+LEVEL = 0.9
+LOW, HIGH = 0.1, 0.9
+BUCKET = 10
+
+
+@dataclass(frozen=True)
+class Trials:
+    """Physics trials of one cell (``kb.types.Cell``: the put's attributes and where its target stood)."""
+
+    cell: Cell
+    successes: int
+    failures: int
+
+    @property
+    def count(self) -> int:
+        return self.successes + self.failures
+
+
+@dataclass(frozen=True)
+class Posterior:
+    """``Beta(1+successes, 1+failures)``: its mean and its central interval."""
+
+    successes: int
+    failures: int
+    mean: float
+    low: float
+    high: float
+
+    @property
+    def trials(self) -> int:
+        return self.successes + self.failures
+
+    def contains(self, rate: float) -> bool:
+        return self.low <= rate <= self.high
+
+    def describe(self) -> str:
+        return (f"{self.trials} trials, {self.successes} successes; posterior mean {self.mean:.2f}, "
+                f"interval [{self.low:.2f}, {self.high:.2f}]")
+
+
+# --- the posterior ------------------------------------------------------------------------------
+
+
+def beta_cdf(x: float, a: int, b: int) -> float:
+    """The CDF at ``x`` of ``Beta(a, b)`` for integers ``a, b >= 1``: ``P(Binomial(a+b-1, x) >= a)``."""
+    if x <= 0:
+        return 0.0
+    if x >= 1:
+        return 1.0
+    n = a + b - 1
+    return min(1.0, sum(math.comb(n, j) * x ** j * (1 - x) ** (n - j) for j in range(a, n + 1)))
+
+
+def beta_quantile(q: float, a: int, b: int) -> float:
+    """The ``q`` quantile of ``Beta(a, b)`` (integers), by bisection to 1e-9."""
+    lo, hi = 0.0, 1.0
+    while hi - lo > 1e-9:
+        mid = (lo + hi) / 2
+        if beta_cdf(mid, a, b) < q:
+            lo = mid
+        else:
+            hi = mid
+    return (lo + hi) / 2
+
+
+def posterior(successes: int, failures: int, level: float = LEVEL) -> Posterior:
+    """The posterior of a success rate after ``successes`` and ``failures`` (uniform prior), with its
+    central ``level`` interval."""
+    a, b = 1 + int(successes), 1 + int(failures)
+    tail = (1 - level) / 2
+    return Posterior(int(successes), int(failures), a / (a + b), beta_quantile(tail, a, b),
+                     beta_quantile(1 - tail, a, b))
+
+
+def uncertain(p: Posterior, *, min_trials: int = MIN_TRIALS, low: float = LOW, high: float = HIGH) -> bool:
+    """Whether physics shows a put that succeeds only sometimes: enough trials, and the interval
+    strictly between ``low`` and ``high``."""
+    return p.trials >= min_trials and p.low > low and p.high < high
+
+
+# --- adapters -----------------------------------------------------------------------------------
+
+
+def trials_from_model(model: OutcomeModel) -> list[Trials]:
+    """The relational learner's trials: per abstract transition onto a block, its cell with where the
+    target stood (``learner.outcomes.cell_of``), pooled by cell."""
+    counts: dict[Cell, list[int]] = {}
+    for features, evidence in model.items():
+        if features.target is None or evidence.count == 0:
+            continue
+        tally = counts.setdefault(cell_of(features, True), [0, 0])
+        tally[0] += evidence.successes
+        tally[1] += evidence.failures
+    return [Trials(cell, s, f) for cell, (s, f) in counts.items()]
+
+
+def trials_from_memory(memory: TransitionMemory) -> list[Trials]:
+    """The tabular learner's trials: every concrete put onto a block, pooled by cell with where the
+    target stood (``learner.evidence.memory_cells``)."""
+    successes, failures = memory_cells(memory, context=True)
+    return [Trials(cell, successes.get(cell, 0), failures.get(cell, 0))
+            for cell in {*successes, *failures} if successes.get(cell, 0) + failures.get(cell, 0) > 0]
+
+
+# --- learning -----------------------------------------------------------------------------------
+
+
+def pooled(trials: Iterable[Trials], *, state: bool = True) -> dict[Cell, tuple[int, int]]:
+    """(successes, failures) per cell onto a block; with ``state`` false, cells without their context."""
+    counts: dict[Cell, list[int]] = {}
+    for t in trials:
+        if t.cell.target is None or t.count <= 0:
+            continue
+        cell = t.cell if state else Cell(t.cell.moved, t.cell.target)
+        tally = counts.setdefault(cell, [0, 0])
+        tally[0] += t.successes
+        tally[1] += t.failures
+    return {cell: (s, f) for cell, (s, f) in counts.items()}
+
+
+def learn_success_rates(trials: Iterable[Trials], *, min_trials: int = MIN_TRIALS, level: float = LEVEL,
+                        low: float = LOW, high: float = HIGH, bucket: int = BUCKET, max_literals: int = 3,
+                        state: bool = True) -> list[Rule]:
+    """The outcome probabilities (``Rule``, origin ``learned``) that the trials show, lowest rate first
+    (see the module docstring)."""
+    counts = pooled(trials, state=state)
+    posteriors = {cell: posterior(s, f, level) for cell, (s, f) in sorted(counts.items(), key=lambda i: i[0].sort_key())}
+    bucket = max(1, int(bucket))
+    groups: dict[int, list[Cell]] = {}
+    for cell, p in posteriors.items():
+        if uncertain(p, min_trials=min_trials, low=low, high=high):
+            groups.setdefault(round(100 * p.mean / bucket) * bucket, []).append(cell)
+    rules: list[Rule] = []
+    seen: set[str] = set()
+    for rate in sorted(groups):
+        members = groups[rate]
+        mine = set(members)
+        blockers = [c for c, p in posteriors.items() if c not in mine and not p.contains(rate / 100)]
+        weight = {c: posteriors[c].trials for c in members}  # ties: the conjunction covering more trials
+        for induced in induce(members, blockers, {}, weight, max_literals=max_literals,
+                              blocked_by="cell of a clearly different rate", state=state):
+            rule = _rule(induced, rate, posteriors, level)
+            if rule is not None and rule.text not in seen:
+                seen.add(rule.text)
+                rules.append(rule)
+    return rules
+
+
+def _rule(induced: Induced, group: int, posteriors: Mapping[Cell, Posterior], level: float) -> Rule | None:
+    covered = [c for c in posteriors if induced.covers(c)]
+    s = sum(posteriors[c].successes for c in covered)
+    f = sum(posteriors[c].failures for c in covered)
+    together = posterior(s, f, level)
+    rate = min(100, max(0, round(100 * together.mean)))
+    text = f"p_success(put(X,Y),{rate},I) :- {', '.join(rule_body(induced.literals))}."
+    try:
+        (parsed,) = parse_rules(text, source="learned", origin="learned")  # validated as any rule file's rules
+    except InputError:
+        return None
+    labels = "; ".join(c.label() for c in covered[:6]) + (" ..." if len(covered) > 6 else "")
+    comments = (
+        f"success rate {rate} %: {' and '.join(lit.describe() for lit in induced.literals)}",
+        (f"group {group} %: {_cells(len(induced.covered), 'uncertain cell')}; evidence over the "
+         f"{_cells(len(covered), 'observed cell')} covered: {together.describe()} ({round(100 * level)} %, "
+         "Beta(1+s,1+f)); covers no cell of a clearly different rate"),
+        f"covers: {labels}",
+    )
+    return Rule(parsed.text, origin="learned", comments=comments)
+
+
+def _cells(n: int, what: str) -> str:
+    return f"{n} {what}{'s' if n != 1 else ''}"
