@@ -148,3 +148,48 @@ def _context_program(rules: tuple[Rule, ...], cells: list[Cell], onto: list[int]
     ]
     lines += [rule.text for rule in rules]
     return "\n".join(lines) + "\n"
+
+
+def success_rate_pairs(rules: Iterable[Rule], combos: Sequence[Mapping[str, str]]) -> dict[tuple[int, int], int]:
+    """The success rate (whole percent, CONTRACT section 2d) of each ``(moved_index, target_index)`` pair
+    of ``combos`` that an outcome probability of ``rules`` speaks of: the lowest ``P`` of the rules
+    ``p_success(put(x,y),P,0)`` derived for two blocks with those attributes on the table at step 0,
+    with the facts of ``forbidden_pairs`` (pairs left out succeed with 100). The other rules are not
+    read. One ground program, every pair one answer set."""
+    from kb.rules import split_rules
+
+    rates = split_rules(validate_rules(rules))[2]
+    combos = list(combos)
+    for i, combo in enumerate(combos):
+        for attr in ATTRIBUTES:
+            value = combo.get(attr)
+            if not isinstance(value, str) or not NAME_RE.fullmatch(value):
+                raise ValueError(f"combination {i}: {attr} {value!r} is not an attribute value")
+    if not rates or not combos:
+        return {}
+    # forbidden_pairs' program, the constraint that keeps the forbidden pairs turned into one that keeps the rated
+    forbidden = f":- not -occurs(put({_X},{_Y}),0)."
+    text = _program(rates, combos)
+    if forbidden not in text:
+        raise AssertionError("kb.cells._program changed: success_rate_pairs needs its constraint")
+    text = text.replace(forbidden, f"kb_rated :- p_success(put({_X},{_Y}),_,0).\n:- not kb_rated.\n"
+                                   "#show p_success/3.")
+    ctl = clingo.Control(["--warn=none", "--models=0"])
+    ctl.add("base", [], text)
+    ctl.ground([("base", [])])
+    found: dict[tuple[int, int], int] = {}
+
+    def on_model(model: clingo.Model) -> None:
+        x = y = -1
+        rate = 100
+        for sym in model.symbols(shown=True):
+            if sym.name == "kb_pick_x":
+                x = sym.arguments[0].number
+            elif sym.name == "kb_pick_y":
+                y = sym.arguments[0].number
+            elif sym.name == "p_success" and str(sym.arguments[0]) == f"put({_X},{_Y})":
+                rate = min(rate, sym.arguments[1].number)
+        found[(x, y)] = rate
+
+    ctl.solve(on_model=on_model)
+    return found
