@@ -21,6 +21,8 @@ parallel runs would spoil the time and memory figures):
 
 * ``relational-focused``: ``--learner relational``, ``[learning] exploration = "focused"``;
 * ``relational-epsilon``: ``--learner relational``, ``[learning] exploration = "epsilon"``;
+* ``relational-attributes`` (not run unless named): focused, ``[learning] rule_language =
+  "attributes"``: the paper's rule language, the baseline of rules about the state (issue 15);
 * ``tabular``: ``--learner tabular`` (the paper's Q-learning over concrete states). It is
   skipped at a size ("skipped (cap)") once a tabular run at the previous size took longer than
   ``--tabular-cap-s`` seconds (process wall time) or hit ``--timeout-s``, since its cost grows
@@ -28,7 +30,8 @@ parallel runs would spoil the time and memory figures):
 
 Per run, from ``summary.json``: ``physics_trials``, ``physics_failures`` ("-" where the
 summary lacks it), ``wall_time_s`` (the closed loop's own time; the scoring probe is apart),
-``rule_f1``, ``final_plan_succeeded``; and the child process's peak RSS (``os.wait4``'s
+``rule_f1``, ``transition_f1`` ("tF1"), ``probe_time_s`` (the cell and transition probes that score
+the run, apart from the loop's time), ``final_plan_succeeded``; and the child process's peak RSS (``os.wait4``'s
 ``ru_maxrss``: that process alone, not cumulative). Printed: one table, a row per size and a
 group of columns per condition (medians over seeds; "plan" counts the seeds whose final plan
 succeeded), then the issue's targets beside the figures. Every run's folder (summary.json,
@@ -66,6 +69,8 @@ HIDDEN = (
     "-occurs(put(X,Y),I) :- block(X), block(Y), block_size(X,Z1), block_size(Y,Z2), smaller(Z2,Z1), step(I).",
 )
 CONDITIONS = ("relational-focused", "relational-epsilon", "tabular")
+# the baseline of rules about the state (issue 15): the paper's attribute language, focused exploration
+EXTRA_CONDITIONS = ("relational-attributes",)
 MAX_BLOCKS = 16  # the table arena's slots
 
 # issue 12's targets
@@ -199,7 +204,9 @@ class Setup:
 
 def scene_file(setup: Setup, condition: str, n: int) -> Path:
     learning = dict(setup.learning)
-    if condition.startswith("relational-"):
+    if condition == "relational-attributes":
+        learning.update(exploration="focused", rule_language="attributes")
+    elif condition.startswith("relational-"):
         learning["exploration"] = condition.removeprefix("relational-")
     path = setup.out / "scenes" / f"bench-scale-{n}-{condition}.toml"
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -242,14 +249,14 @@ def _median(values: list) -> float | None:
 
 
 def _cell(runs: list[Run]) -> list[str]:
-    """trials, fails, loop s, F1, plan, MB for one size and condition."""
+    """trials, fails, loop s, F1, transition F1, probe s, plan, MB for one size and condition."""
     if not runs:
-        return ["", "", "", "", "", ""]
+        return [""] * 8
     if all(r.status.startswith("skipped") for r in runs):
-        return [runs[0].status, "", "", "", "", ""]
+        return [runs[0].status] + [""] * 7
     ok = [r for r in runs if r.status == "ok"]
     if not ok:
-        return [runs[0].status, "", "", "", "", ""]
+        return [runs[0].status] + [""] * 7
 
     def fmt(key: str, spec: str) -> str:
         m = _median([r.value(key) for r in ok])
@@ -258,12 +265,13 @@ def _cell(runs: list[Run]) -> list[str]:
     plans = sum(bool(r.value("final_plan_succeeded")) for r in ok)
     mb = _median([r.peak_mb for r in ok])
     return [fmt("physics_trials", ".0f"), fmt("physics_failures", ".0f"), fmt("wall_time_s", ".1f"),
-            fmt("rule_f1", ".2f"), f"{plans}/{len(runs)}", "-" if mb is None else f"{mb:.0f}"]
+            fmt("rule_f1", ".2f"), fmt("transition_f1", ".2f"), fmt("probe_time_s", ".1f"),
+            f"{plans}/{len(runs)}", "-" if mb is None else f"{mb:.0f}"]
 
 
 def print_table(results: dict[tuple[str, int], list[Run]], conditions: list[str], sizes: list[int]) -> None:
-    widths = [7, 6, 6, 5, 4, 5]
-    heads = ["trials", "fails", "loop s", "F1", "plan", "MB"]
+    widths = [7, 6, 6, 5, 5, 7, 4, 5]
+    heads = ["trials", "fails", "loop s", "F1", "tF1", "probe s", "plan", "MB"]
     group = sum(widths) + len(widths) - 1
     print(f"{'':>6} | " + " | ".join(f"{c:^{group}}" for c in conditions))
     head = " ".join(f"{h:>{w}}" for h, w in zip(heads, widths))
@@ -364,7 +372,7 @@ def main() -> int:
                         help="folder for scenes and runs (default: a temp dir)")
     parser.add_argument("--scene-seed", type=int, default=0, help="seed of the scene generator")
     parser.add_argument("--conditions", default=",".join(CONDITIONS),
-                        help="a subset of " + ",".join(CONDITIONS))
+                        help="a subset of " + ",".join(CONDITIONS + EXTRA_CONDITIONS))
     parser.add_argument("--physics-budget", type=int, default=None, help="passed to tabletop run")
     parser.add_argument("--learning-param", action="append", default=[], metavar="KEY=VALUE",
                         help="written into every scene's [learning] table (e.g. episodes=100)")
@@ -384,9 +392,10 @@ def main() -> int:
         if args.physics_budget is not None and args.physics_budget < 0:
             raise BadOption(f"--physics-budget: must be >= 0, got {args.physics_budget}")
         conditions = [c.strip() for c in args.conditions.split(",") if c.strip()]
-        if not conditions or any(c not in CONDITIONS for c in conditions):
-            raise BadOption(f"--conditions: {args.conditions!r}: choose from {','.join(CONDITIONS)}")
-        conditions = [c for c in CONDITIONS if c in conditions]
+        known = CONDITIONS + EXTRA_CONDITIONS
+        if not conditions or any(c not in known for c in conditions):
+            raise BadOption(f"--conditions: {args.conditions!r}: choose from {','.join(known)}")
+        conditions = [c for c in known if c in conditions]
         learning = _parse_learning(args.learning_param)
         tabletop = args.tabletop or str(Path(sys.executable).with_name("tabletop"))
         if not (Path(tabletop).is_file() or shutil.which(tabletop)):
