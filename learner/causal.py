@@ -2,8 +2,8 @@
 
 An executability rule says *that* a put fails; physics also showed *how*: where the moved block
 ended. ``learn_laws`` turns each learned executability rule into the causal law that predicts it,
-from the failures the rule covers (every failed put physics observed that the rule forbids, in its
-own state among its own blocks, as ``KnowledgeBase.rules_forbid`` judges it):
+from the failures the rule covers (every failed put physics observed that the rule forbids, judged
+by the put's cell with where its target stood, ``kb.cells.forbidden_cells``):
 
 * the failures' *roles* (``learner.outcomes.failure_role``) agree: one law with the rule's body and
   the head of that role,
@@ -38,8 +38,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
+from kb.cells import forbidden_cells
 from kb.errors import InputError
-from kb.knowledge_base import KnowledgeBase
 from kb.rules import executability_parts, parse_rules, variables_of
 from kb.types import TABLE, Action, Block, Cell, Rule, State
 from learner.induction import Literal, candidate_literals
@@ -103,14 +103,14 @@ def learn_laws(failures: Iterable[Failure], rules: Iterable[Rule], *, min_suppor
     and rules with a constant in their put, are passed over."""
     failures = [f for f in failures if f.action.target != TABLE and f.count > 0]
     min_support = max(1, int(min_support))
-    judge = _Coverage()
+    judge = _Coverage(failures)
     laws: list[Rule] = []
     seen: set[str] = set()
     for rule in rules:
         parts = executability_parts(rule)
         if parts is None:
             continue
-        covered = [f for f in failures if judge.forbids(rule, f)]
+        covered = judge.covered(rule)
         for law in _laws_for(rule, parts, covered, min_support):
             if law is not None and law.text not in seen:
                 seen.add(law.text)
@@ -119,25 +119,24 @@ def learn_laws(failures: Iterable[Failure], rules: Iterable[Rule], *, min_suppor
 
 
 class _Coverage:
-    """Whether a rule forbids a failed put in its own state: one knowledge base per rule and scene."""
+    """The failed puts a rule forbids, judged by their cells with where the target stood
+    (``kb.cells.forbidden_cells``: one solve per rule for every failure). A learned rule reads only
+    what a cell says (the attributes of X and Y, what Y stands on, its level), so that is its verdict
+    in the put's own state; tabular memories hold thousands of concrete failures."""
 
-    def __init__(self) -> None:
-        self._kbs: dict[tuple[str, tuple[Block, ...]], KnowledgeBase | None] = {}
+    def __init__(self, failures: list[Failure]) -> None:
+        self.failures = failures
+        cells = [Cell.of(f.action, {b.name: b for b in f.blocks}, f.state) for f in failures]
+        self.cells = list(dict.fromkeys(cells))
+        index = {cell: i for i, cell in enumerate(self.cells)}
+        self.of = [index[c] for c in cells]
 
-    def forbids(self, rule: Rule, failure: Failure) -> bool:
-        key = (rule.text, tuple(sorted(failure.blocks)))
-        if key not in self._kbs:
-            try:
-                self._kbs[key] = KnowledgeBase(failure.blocks, [rule])
-            except (InputError, ValueError):  # a rule too large for the scene, or blocks no scene has
-                self._kbs[key] = None
-        kb = self._kbs[key]
-        if kb is None:
-            return False
+    def covered(self, rule: Rule) -> list[Failure]:
         try:
-            return kb.rules_forbid(failure.action, failure.state)
-        except ValueError:  # a state outside the vocabulary: no evidence
-            return False
+            forbidden = forbidden_cells([rule], self.cells)
+        except (InputError, ValueError):  # a rule outside what cells can judge: no evidence
+            return []
+        return [f for f, i in zip(self.failures, self.of) if i in forbidden]
 
 
 def _laws_for(rule: Rule, parts: tuple[str, str, str, tuple[str, ...]], covered: list[Failure],

@@ -26,16 +26,22 @@ from learner.memory import TransitionMemory
 Counts = dict[Cell, int]
 
 
-def memory_cells(memory: TransitionMemory, context: bool = True) -> tuple[Counts, Counts]:
+def memory_cells(memory: TransitionMemory, context: bool = True, cells: dict | None = None
+                 ) -> tuple[Counts, Counts]:
     """Observed successes and failures per cell, over every physics-executed put onto a block (cells
-    tell where the target stood unless ``context`` is false)."""
+    tell where the target stood unless ``context`` is false). ``cells``, kept by the caller between
+    calls, remembers the cell of each memory entry (it never changes)."""
     successes: Counts = {}
     failures: Counts = {}
-    for (sig, state, action), record in memory.items():
+    cells = {} if cells is None else cells
+    for key, record in memory.items():
+        sig, state, action = key
         if action.target == TABLE:
             continue
-        blocks = {name: Block(name, c, s, z) for name, c, s, z in sig}
-        cell = Cell.of(action, blocks, state if context else None)
+        cell = cells.get((key, context))
+        if cell is None:
+            blocks = {name: Block(name, c, s, z) for name, c, s, z in sig}
+            cell = cells[(key, context)] = Cell.of(action, blocks, state if context else None)
         successes[cell] = successes.get(cell, 0) + record.successes
         failures[cell] = failures.get(cell, 0) + record.failures
     return successes, failures

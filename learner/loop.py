@@ -134,6 +134,9 @@ class ClosedLoop:
         self._candidates: set[Cell] = set()  # Algorithm 1's candidates of earlier rounds
         self.utility = UtilityTable()
         self.learned: list[Rule] = []
+        self._state_seen = False  # the tabular memory showed the state matter (``state``)
+        self._cells_cache: tuple = (None, None)
+        self._entry_cells: dict = {}  # the cell of each tabular memory entry
         self.laws: list[Rule] = []  # causal laws of the learned rules' failures (CONTRACT 2c, ``learner.causal``)
         self._envs: dict[Signature, Environment] = {}
         self._feedback: dict[Signature, FeedbackHooks] = {}
@@ -285,6 +288,8 @@ class ClosedLoop:
         """
         self._check_known_laws()
         self._verify_surprises()
+        if not self.relational and not self._state_seen and self.config.rule_language == "state":
+            self._state_seen = context_dependent(*self._memory_cells(True))  # once shown, for good
         candidates, blockers, failing = self._split_evidence()
         self._candidates.update(candidates)
         induced = induce(candidates, blockers, self.utility.view(self.state).utility, failing,
@@ -305,7 +310,14 @@ class ClosedLoop:
             return False
         if self.relational:
             return self.model.state_active
-        return context_dependent(*memory_cells(self.memory, True))
+        return self._state_seen  # the tabular memory is read at each induction (``_induce``)
+
+    def _memory_cells(self, context: bool) -> tuple[dict[Cell, int], dict[Cell, int]]:
+        """``evidence.memory_cells`` of the tabular memory, kept until the memory changes."""
+        key = (self.memory.version, context)
+        if self._cells_cache[0] != key:
+            self._cells_cache = (key, memory_cells(self.memory, context, self._entry_cells))
+        return self._cells_cache[1]
 
     def _merge(self, rules: list[Rule]) -> list[Rule]:
         successes, failures = self._evidence()  # the contexts physics met: where rules about the state apply
@@ -590,7 +602,7 @@ class ClosedLoop:
 
     def _evidence(self) -> tuple[dict[Cell, int], dict[Cell, int]]:
         """Observed successes and failures per cell, over every physics-executed put onto a block."""
-        return self.model.cells() if self.relational else memory_cells(self.memory, self.state)
+        return self.model.cells() if self.relational else self._memory_cells(self.state)
 
     def _on_episode(self, _episode: int, reward: float) -> None:
         self._rewards.append(reward)

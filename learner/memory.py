@@ -67,12 +67,14 @@ class Record:
 class TransitionMemory:
     def __init__(self) -> None:
         self._records: dict[tuple[Signature, State, Action], Record] = {}
+        self.version = 0  # grows with every stored outcome (what reads the memory may cache by it)
 
     def get(self, sig: Signature, state: State, action: Action) -> Record | None:
         return self._records.get((sig, state, action))
 
     def store(self, sig: Signature, state: State, action: Action, observed: Observed) -> Record:
         key = (sig, state, action)
+        self.version += 1
         record = self._records.get(key)
         if record is None:
             record = self._records[key] = Record(observed)

@@ -48,7 +48,7 @@ def test_seed_scene_learns_the_triangle_rule_and_replans():
     assert not result.first_plan_succeeded
     assert result.failures[0]["action"] == "put(b3,b2)"
     assert "on(b3,table)" in result.failures[0]["observed"]
-    assert [r.text for r in result.learned_rules] == [TRIANGLE_RULE]
+    assert [r.text for r in result.learned_rules if not r.is_law] == [TRIANGLE_RULE]
     assert result.final_plan_succeeded
     assert result.final_plan[-1].startswith("put(b2,")  # the triangle goes on top
     assert result.goal_reachable
@@ -66,7 +66,7 @@ def test_relational_rule_same_color():
     scene = Scene([Block("b1", "red", "square"), Block("b2", "red", "square"), Block("b3", "blue", "square"),
                    Block("b4", "blue", "rectangle")], Space(["red", "blue"], ["square", "rectangle"]))
     result = run(scene, lambda m, t: m.color == t.color, variations=8)
-    assert len(result.learned_rules) == 1
+    assert len([r for r in result.learned_rules if not r.is_law]) == 1
     assert "C1 = C2" in result.learned_rules[0].text
     assert result.final_plan_succeeded
 
@@ -85,14 +85,14 @@ def test_learn_only_after_failure_option():
 def test_cached_needs_far_fewer_physics_trials_than_every_step():
     cached = run(SEED, on_triangle, physics="cached")
     every = run(SEED, on_triangle, physics="every-step")
-    assert [r.text for r in every.learned_rules] == [r.text for r in cached.learned_rules] == [TRIANGLE_RULE]
+    assert [r.text for r in every.learned_rules if not r.is_law] == [r.text for r in cached.learned_rules if not r.is_law] == [TRIANGLE_RULE]
     assert cached.physics_trials * 10 <= every.physics_trials
 
 
 def test_same_seed_same_result():
     a, b = run(SEED, on_triangle, seed=3), run(SEED, on_triangle, seed=3)
     assert a.episode_rewards == b.episode_rewards
-    assert [r.text for r in a.learned_rules] == [r.text for r in b.learned_rules]
+    assert [r.text for r in a.learned_rules if not r.is_law] == [r.text for r in b.learned_rules if not r.is_law]
     assert a.physics_trials == b.physics_trials
 
 
@@ -108,7 +108,7 @@ def test_a_solver_timeout_is_recorded_not_raised(monkeypatch):
     assert not result.first_plan_succeeded
     assert result.final_plan is None and result.goal_reachable is True
     assert any("did not finish" in f for f in result.faults)
-    assert [r.text for r in result.learned_rules] == [TRIANGLE_RULE]  # what was learned is kept
+    assert [r.text for r in result.learned_rules if not r.is_law] == [TRIANGLE_RULE]  # what was learned is kept
 
 
 def test_verification_repeats_a_surprising_success_and_skips_unattempted_puts():
@@ -154,7 +154,7 @@ def test_a_rule_about_the_scenes_own_values_is_kept_when_space_leaves_them_out()
     scene = Scene(SEED.blocks, Space(["green", "blue"], ["square", "rectangle", "triangle"]),
                   first_plan=SEED.first_plan)
     result = run(scene, lambda moved, target: target.color == "red")
-    assert [r.text for r in result.learned_rules] == ["-occurs(put(X,Y),I) :- block(X), block_color(Y,red), step(I)."]
+    assert [r.text for r in result.learned_rules if not r.is_law] == ["-occurs(put(X,Y),I) :- block(X), block_color(Y,red), step(I)."]
     assert not result.goal_reachable  # two red blocks and one blue: a tower of three needs a block on red
 
 
@@ -206,7 +206,7 @@ def test_a_learner_of_ones_own_replaces_q_learning():
     result = ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle), config=cfg,
                         learn=my_learner).run()
     assert calls == [3] * 7  # the scene and its six variations
-    assert [r.text for r in result.learned_rules] == [TRIANGLE_RULE]
+    assert [r.text for r in result.learned_rules if not r.is_law] == [TRIANGLE_RULE]
 
 
 class VetoingTrainer(CountingTrainer):

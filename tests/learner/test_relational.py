@@ -107,14 +107,14 @@ def test_the_seed_scene_reproduces_the_paper_under_the_relational_learner():
     result = run(SEED, on_triangle)
     assert result.learner == "relational"
     assert not result.first_plan_succeeded and result.failures[0]["action"] == "put(b3,b2)"
-    assert [r.text for r in result.learned_rules] == [TRIANGLE_RULE]
+    assert [r.text for r in result.learned_rules if not r.is_law] == [TRIANGLE_RULE]
     assert result.final_plan_succeeded and result.final_plan[-1].startswith("put(b2,")
 
 
 def test_same_seed_same_result():
     a, b = run(wide_scene(4), red_on_blue_or_triangle, seed=5), run(wide_scene(4), red_on_blue_or_triangle, seed=5)
     assert a.episode_rewards == b.episode_rewards and a.physics_trials == b.physics_trials
-    assert [r.text for r in a.learned_rules] == [r.text for r in b.learned_rules]
+    assert [r.text for r in a.learned_rules if not r.is_law] == [r.text for r in b.learned_rules if not r.is_law]
     assert a.rule_history == b.rule_history
 
 

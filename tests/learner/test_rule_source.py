@@ -113,7 +113,7 @@ def symbolic_run(source: str, seed: int = 0):
 @pytest.mark.parametrize("source", RULE_SOURCES)
 def test_each_source_learns_the_triangle_rule_on_the_seed_scene_in_symbolic_dynamics(source):
     result = symbolic_run(source)
-    assert [r.text for r in result.learned_rules] == [TRIANGLE_RULE]
+    assert [r.text for r in result.learned_rules if not r.is_law] == [TRIANGLE_RULE]
     assert result.final_plan_succeeded
     assert result.rule_history and result.rule_history[-1][1] == (TRIANGLE_RULE,)
 
@@ -131,9 +131,9 @@ def test_only_the_physics_gated_sources_look_for_successes_to_verify(monkeypatch
     asked: list[int] = []
     original = learner.loop.suspect_successes
 
-    def spy(candidates, succeeding):
+    def spy(candidates, succeeding, *args):
         asked.append(len(candidates))
-        return original(candidates, succeeding)
+        return original(candidates, succeeding, *args)
 
     monkeypatch.setattr(learner.loop, "suspect_successes", spy)
     symbolic_run(source)

@@ -86,5 +86,5 @@ def test_the_loop_learns_that_towers_are_at_most_two_high_and_reaches_the_goal()
                           config=LearningConfig(episodes=150, variations=4, rule_language=language),
                           rng=np.random.default_rng(0))
         result = loop.run()
-        assert ([r.text for r in result.learned_rules] == [TWO_HIGH]) is learns, result.learned_rules
+        assert ([r.text for r in result.learned_rules if not r.is_law] == [TWO_HIGH]) is learns, result.learned_rules
         assert result.final_plan_succeeded is learns

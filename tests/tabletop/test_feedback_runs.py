@@ -24,7 +24,7 @@ def test_non_expert_with_every_combiner_learns_the_triangle_rule(seed_scene, com
     run = run_scene(seed_scene, RunOptions(seed=1, trainer="non-expert", combiner=combiner, rerun="off",
                                            learning_params=FAST))
     s = run.summary
-    assert s["learned_rules"] == [TRIANGLE_RULE]
+    assert [r for r in s["learned_rules"] if not r.startswith("holds(")] == [TRIANGLE_RULE]  # and its causal law
     assert s["final_plan_succeeded"] is True
     # env-only ignores feedback, so no trainer takes part and the summary says so
     assert s["trainer"] == (None if combiner == "env-only" else "non-expert") and s["combiner"] == combiner

@@ -98,7 +98,8 @@ def test_each_rule_source_on_the_seed_scene(tmp_path, source):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["rule_source"] == source
     if source != "utility":  # the physics-gated sources; docs/learner.md gives the utility source's figures
-        assert summary["learned_rules"] == [TRIANGLE_RULE] and summary["rule_f1"] == 1.0
+        rules = [r for r in summary["learned_rules"] if not r.startswith("holds(")]  # without the causal laws
+        assert rules == [TRIANGLE_RULE] and summary["rule_f1"] == 1.0
     learned = (out / "learned.lp").read_text()
     blocker = "row of the utility table above the threshold" if source == "utility" else "cell observed to succeed"
     assert summary["learned_rules"] == [] or f"covers no {blocker}" in learned
