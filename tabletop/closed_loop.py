@@ -26,6 +26,7 @@ from kb.rules import format_rules
 from kb.types import Block, Rule
 from learner.loop import ClosedLoop, LoopResult
 from learner.transitions import FeedbackHooks
+from tabletop.calibration import calibration_error
 from tabletop.recording import Recording
 from tabletop.scenario import Scene
 from tabletop.settings import RunOptions, RunSettings, blame, resolve
@@ -111,6 +112,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
         physics_trials=result.physics_trials, episodes=result.episodes, feedback_signals=result.feedback_signals,
         wall_time_s=round(time.perf_counter() - start, 3), learner=result.learner,
         physics_failures=result.physics_failures, **over_transitions,
+        calibration_error=calibration_error(final, scene, truth),
         probe_time_s=round(probe_time, 3),
         exploration=config.exploration if config.learner_kind == "relational" else None,
         rule_source=config.rule_source, rule_language=config.rule_language,

@@ -71,6 +71,10 @@ class RunSummary:
     outcome_accuracy: float | None = _field("float", "share of the probed transitions whose outcome the causal "
                                                      "laws predict (CONTRACT 6c); null: no causal law learned",
                                             contract=True, metric=(3, "outcome accuracy", "mean"))
+    calibration_error: float | None = _field("float", "the learned p_success against the probed success rates, "
+                                                      "over the cells neither always nor never succeeding, "
+                                                      "weighted by trials (CONTRACT 6d); null: none such",
+                                             contract=True, metric=(11, "calibration error", "mean"))
     # the extras
     probe_time_s: float = _field("float", "time of the scoring probes, cells and transitions (cached per process)")
     exploration: str | None = _field("str", "the relational learner's exploration; null for tabular")
