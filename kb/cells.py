@@ -29,6 +29,17 @@ ATTRIBUTES = ("color", "shape", "size")
 _X, _Y, _Z = "kb_x", "kb_y", "kb_z"
 
 
+def checked_combos(combos: Iterable[Mapping[str, str]]) -> list[Mapping[str, str]]:
+    """The attribute combinations as a list; ``ValueError`` naming the first that is no attribute value."""
+    combos = list(combos)
+    for i, combo in enumerate(combos):
+        for attr in ATTRIBUTES:
+            value = combo.get(attr)
+            if not isinstance(value, str) or not NAME_RE.fullmatch(value):
+                raise ValueError(f"combination {i}: {attr} {value!r} is not an attribute value")
+    return combos
+
+
 def forbidden_pairs(rules: Iterable[Rule], combos: Sequence[Mapping[str, str]]) -> set[tuple[int, int]]:
     """The ``(moved_index, target_index)`` pairs of ``combos`` whose cell the rules forbid.
 
@@ -36,12 +47,7 @@ def forbidden_pairs(rules: Iterable[Rule], combos: Sequence[Mapping[str, str]]) 
     distinct blocks with the same attributes).
     """
     rules = validate_rules(rules)
-    combos = list(combos)
-    for i, combo in enumerate(combos):
-        for attr in ATTRIBUTES:
-            value = combo.get(attr)
-            if not isinstance(value, str) or not NAME_RE.fullmatch(value):
-                raise ValueError(f"combination {i}: {attr} {value!r} is not an attribute value")
+    combos = checked_combos(combos)
     if not rules or not combos:
         return set()
     ctl = clingo.Control(["--warn=none", "--models=0"])
@@ -159,12 +165,7 @@ def success_rate_pairs(rules: Iterable[Rule], combos: Sequence[Mapping[str, str]
     from kb.rules import split_rules
 
     rates = split_rules(validate_rules(rules))[2]
-    combos = list(combos)
-    for i, combo in enumerate(combos):
-        for attr in ATTRIBUTES:
-            value = combo.get(attr)
-            if not isinstance(value, str) or not NAME_RE.fullmatch(value):
-                raise ValueError(f"combination {i}: {attr} {value!r} is not an attribute value")
+    combos = checked_combos(combos)
     if not rates or not combos:
         return {}
     # forbidden_pairs' program, the constraint that keeps the forbidden pairs turned into one that keeps the rated
