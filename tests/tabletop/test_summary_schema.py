@@ -15,7 +15,7 @@ CONTRACT_FIELDS = ("scenario", "seed", "physics", "trainer", "combiner", "first_
                    "failures", "learned_rules", "final_plan", "final_plan_succeeded", "goal_reachable",
                    "rule_precision", "rule_recall", "rule_f1", "physics_trials", "episodes", "feedback_signals",
                    "wall_time_s", "learner", "physics_failures", "transition_precision", "transition_recall",
-                   "transition_f1", "outcome_accuracy")
+                   "transition_f1", "outcome_accuracy", "calibration_error")
 
 
 def test_the_contract_fields_come_first_in_the_contracts_order():
