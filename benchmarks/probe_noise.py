@@ -27,6 +27,8 @@ from __future__ import annotations
 import argparse
 import time
 
+from probe_towers import parse as parse_blocks  # a sibling script: "shape:size*N,..." block specs
+
 from kb.types import Action, Block, Goal, State
 from tabletop.scenario import Scene, Space
 from tabletop.sim.params import physics_params
@@ -49,15 +51,6 @@ KINDS = (
 # The probe's own jitter; jitter alone; with each variation; noisy-towers' table.
 SETTINGS = ("0.004/0/0", "0.01/0/0", "0.01/0.5/0", "0.01/0/0.5", "0.01/0.5/0.5")
 LOW, HIGH = 0.2, 0.8
-
-
-def parse_blocks(spec: str) -> list[tuple[str, str]]:
-    kinds: list[tuple[str, str]] = []
-    for part in spec.split(","):
-        kind, _, count = part.partition("*")
-        shape, size = kind.split(":")
-        kinds += [(shape, size)] * int(count or 1)
-    return kinds
 
 
 def kind_scene(kind: str) -> tuple[Scene, State, Action]:
