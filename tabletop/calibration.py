@@ -2,12 +2,21 @@
 
 Over the probed cells (``truth["cells"]``, ``tabletop.probe``) whose ``success_rate`` is neither 0
 nor 1 (physics made the put succeed only sometimes), the mean absolute difference between the
-success rate the rules give the cell and the probed one, each cell weighted by its trials. The
-rules' rate is read as the cells of section 6 read executability: two blocks with the cell's
-attributes on the table at step 0, the lowest ``P`` of the rules ``p_success(put(x,y),P,0)`` they
-derive, 100 % when none does (``kb.cells.success_rate_pairs``). Executability rules and causal laws
-are not read: a cell a rule forbids but no ``p_success`` rule speaks of counts as 100 %. ``None``
-when no probed outcome is uncertain (nothing to calibrate).
+success rate the KB believes of the cell's put and the probed one, each cell weighted by its trials.
+The KB's belief is read as the cells of section 6 read executability: two blocks with the cell's
+attributes on the table at step 0 and
+
+* 0 when the rules forbid the put (they derive ``-occurs(put(x,y),0)``, ``kb.cells.forbidden_pairs``):
+  the KB believes it never succeeds, so a deterministic rule against a put that the probe saw
+  succeed 5 % of the time is off by 0.05, not by 0.95;
+* else the lowest ``P`` of the rules ``p_success(put(x,y),P,0)`` they derive, in percent
+  (``kb.cells.success_rate_pairs``);
+* else 100 %.
+
+Causal laws are not read. ``calibration_cells`` gives the per-cell ``[predicted, probed, trials]``
+behind the error (the points of the sweep report's reliability diagram); ``calibration`` both at
+once from one pair of solves. ``None`` (and no cells) when no probed outcome is uncertain
+(nothing to calibrate).
 """
 
 from __future__ import annotations
@@ -16,27 +25,64 @@ from collections.abc import Iterable
 
 from kb.types import Attributes, Rule
 
+DIGITS = 4
+"""``calibration_cells`` rounds the predicted and the probed rate to this many digits."""
 
-def calibration_error(rules: Iterable[Rule], scene, truth: dict) -> float | None:
-    """The trial-weighted mean absolute difference between the rules' success rates and the probed
-    ones over the probe's uncertain cells, in 0..1 (see the module docstring); None without any.
-    ``scene`` is the probed scenario (its cells are those of its ``[space]``; the rates are asked for
-    the attribute combinations of the uncertain cells only)."""
+
+def _uncertain_cells(rules: Iterable[Rule], truth: dict) -> list[tuple[float, float, int]]:
+    """``(predicted, probed, trials)`` of each uncertain probed cell, in the probe's order, unrounded."""
     uncertain = [c for c in truth.get("cells", ()) if 0 < float(c["success_rate"]) < 1]
     if not uncertain:
-        return None
+        return []
     combos = sorted({Attributes.from_dict(c[side]) for c in uncertain for side in ("moved", "target")})
     index = {attrs: i for i, attrs in enumerate(combos)}
     rules = list(rules)
     rates: dict[tuple[int, int], int] = {}
+    forbidden: set[tuple[int, int]] = set()
     if rules:
-        from kb.cells import success_rate_pairs
+        from kb.cells import forbidden_pairs, success_rate_pairs
 
-        rates = success_rate_pairs(rules, [a.as_dict() for a in combos])
-    total = weight = 0.0
+        as_dicts = [a.as_dict() for a in combos]
+        forbidden = forbidden_pairs(rules, as_dicts)
+        rates = success_rate_pairs(rules, as_dicts)
+    out = []
     for cell in uncertain:
         pair = (index[Attributes.from_dict(cell["moved"])], index[Attributes.from_dict(cell["target"])])
-        trials = float(cell.get("trials", 1))
-        total += trials * abs(rates.get(pair, 100) / 100 - float(cell["success_rate"]))
-        weight += trials
-    return round(total / weight, 6) if weight else None
+        predicted = 0.0 if pair in forbidden else rates.get(pair, 100) / 100
+        out.append((predicted, float(cell["success_rate"]), int(cell.get("trials", 1))))
+    return out
+
+
+def _error(cells: list[tuple[float, float, int]]) -> float | None:
+    weight = sum(trials for _, _, trials in cells)
+    if not weight:
+        return None
+    return round(sum(trials * abs(predicted - probed) for predicted, probed, trials in cells) / weight, 6)
+
+
+def _rounded(cells: list[tuple[float, float, int]]) -> list[list[float | int]]:
+    return [[round(predicted, DIGITS), round(probed, DIGITS), trials] for predicted, probed, trials in cells]
+
+
+def calibration(rules: Iterable[Rule], scene, truth: dict) -> tuple[float | None, list[list[float | int]]]:
+    """``(calibration_error(...), calibration_cells(...))`` from one reading of the rules (two clingo
+    solves), as the run's summary needs both."""
+    cells = _uncertain_cells(rules, truth)
+    return _error(cells), _rounded(cells)
+
+
+def calibration_error(rules: Iterable[Rule], scene, truth: dict) -> float | None:
+    """The trial-weighted mean absolute difference between the success rates the KB believes (0 for a
+    put the rules forbid, else the lowest ``p_success``, else 100 %) and the probed ones over the
+    probe's uncertain cells, in 0..1 and rounded to 6 digits (see the module docstring); None without
+    any. It is the trial-weighted mean of ``|predicted - probed|`` over ``calibration_cells``, taken
+    before their rounding to 4 digits. ``scene`` is the probed scenario (its cells are those of its
+    ``[space]``; the rates are asked for the attribute combinations of the uncertain cells only)."""
+    return _error(_uncertain_cells(rules, truth))
+
+
+def calibration_cells(rules: Iterable[Rule], scene, truth: dict) -> list[list[float | int]]:
+    """The cells behind ``calibration_error``: ``[predicted, probed, trials]`` for each probed cell whose
+    success rate is neither 0 nor 1, in the probe's order, the rates in 0..1 rounded to 4 digits
+    (``DIGITS``); ``[]`` without any."""
+    return _rounded(_uncertain_cells(rules, truth))

@@ -26,7 +26,7 @@ from kb.rules import format_rules
 from kb.types import Block, Rule
 from learner.loop import ClosedLoop, LoopResult
 from learner.transitions import FeedbackHooks
-from tabletop.calibration import calibration_error
+from tabletop.calibration import calibration
 from tabletop.recording import Recording
 from tabletop.scenario import Scene
 from tabletop.settings import RunOptions, RunSettings, blame, resolve
@@ -102,6 +102,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
     final = list(result.final_known) + result.learned_rules
     precision, recall, f1 = score_rules(final, scene, truth)
     over_transitions = score_transitions(final, transitions, learned=result.learned_rules)
+    calibration_error, calibration_cells = calibration(final, scene, truth)
     summary = RunSummary(
         scenario=scene.name, seed=settings.seed, physics=config.physics, trainer=settings.trainer,
         combiner=settings.options.combiner,
@@ -112,7 +113,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
         physics_trials=result.physics_trials, episodes=result.episodes, feedback_signals=result.feedback_signals,
         wall_time_s=round(time.perf_counter() - start, 3), learner=result.learner,
         physics_failures=result.physics_failures, **over_transitions,
-        calibration_error=calibration_error(final, scene, truth),
+        calibration_error=calibration_error,
         probe_time_s=round(probe_time, 3),
         exploration=config.exploration if config.learner_kind == "relational" else None,
         rule_source=config.rule_source, rule_language=config.rule_language,
@@ -132,6 +133,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
         learning_curve_episodes=min(config.episodes, len(result.episode_rewards)),
         episodes_to_goal=episodes_to_goal(result.episode_goals[:config.episodes]),
         utility_table=[[label, value] for label, value in result.utility_rows[:12]],
+        calibration_cells=calibration_cells,
     ).as_dict()
     return RunResult(summary, result.learned_rules, result)
 

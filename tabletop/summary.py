@@ -71,7 +71,8 @@ class RunSummary:
     outcome_accuracy: float | None = _field("float", "share of the probed transitions whose outcome the causal "
                                                      "laws predict (CONTRACT 6c); null: no causal law learned",
                                             contract=True, metric=(3, "outcome accuracy", "mean"))
-    calibration_error: float | None = _field("float", "the learned p_success against the probed success rates, "
+    calibration_error: float | None = _field("float", "the KB's success rates (0 for a put it forbids, else its "
+                                                      "p_success) against the probed ones, "
                                                       "over the cells neither always nor never succeeding, "
                                                       "weighted by trials (CONTRACT 6d); null: none such",
                                              contract=True, metric=(11, "calibration error", "mean"))
@@ -109,6 +110,9 @@ class RunSummary:
                                                  "goal was reached 10 episodes in a row; null: never",
                                           metric=(12, "episodes to goal", "mean"))
     utility_table: list[list[Any]] = _field("json", "the 12 most negative rows of Algorithm 1's table")
+    calibration_cells: list[list[float]] = _field("json", "the cells behind `calibration_error`: `[predicted, "
+                                                          "probed, trials]` per uncertain cell, the KB's rate 0 "
+                                                          "for a put it forbids; `[]`: none such")
 
     def as_dict(self) -> dict[str, Any]:
         """The ``summary.json`` object, fields in this order."""

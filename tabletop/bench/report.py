@@ -12,7 +12,10 @@ Per scenario and condition, over the seeds whose run finished (status ``ok``):
 The plots: a learning curve per scenario (the mean over seeds of each condition's
 ``learning_curve``, with its 95% band), and bars per condition and scenario of rule
 F1, transition F1, physics trials and final-plan success (and the costs below), with 95%
-intervals as error bars.
+intervals as error bars. When any run has ``calibration_cells`` (CONTRACT 6d), a reliability diagram
+(``reliability.png``): per condition, over its ok runs of every scenario, the probed cells binned into
+``RELIABILITY_BINS`` bins of the KB's predicted success rate, each bin drawn at the trial-weighted
+means of its predicted and of its probed rates, sized by and annotated with its trials.
 """
 
 from __future__ import annotations
@@ -239,7 +242,62 @@ def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
         fig.tight_layout()
         written.append(_save(fig, folder / f"{field}.png"))
         plt.close(fig)
+
+    bins = {condition: reliability_bins([r for s in scenarios for r in grouped.get((s, condition), [])])
+            for condition in conditions}
+    if any(bins.values()):
+        written.append(_reliability_plot(plt, bins, colors, folder / "reliability.png"))
     return written
+
+
+RELIABILITY_BINS = 10
+
+
+def reliability_bins(records: Sequence[dict[str, Any]],
+                     n_bins: int = RELIABILITY_BINS) -> list[tuple[float, float, int]]:
+    """The ok runs' ``calibration_cells`` pooled into ``n_bins`` equal bins of the predicted rate (0..1, the
+    last bin closed): ``(mean predicted, mean probed, trials)`` per non-empty bin in bin order, the means
+    weighted by trials."""
+    sums = [[0.0, 0.0, 0] for _ in range(n_bins)]
+    for record in records:
+        if record.get("status") != "ok":
+            continue
+        for predicted, probed, trials in record.get("calibration_cells") or ():
+            if not trials or trials <= 0:
+                continue
+            acc = sums[min(n_bins - 1, max(0, int(float(predicted) * n_bins)))]
+            acc[0] += trials * float(predicted)
+            acc[1] += trials * float(probed)
+            acc[2] += int(trials)
+    return [(x / n, y / n, n) for x, y, n in sums if n]
+
+
+def _reliability_plot(plt: Any, bins: dict[str, list[tuple[float, float, int]]], colors: dict[str, Any],
+                      path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(5.5, 5.5), dpi=100)
+    ax.plot([0.0, 1.0], [0.0, 1.0], ls="--", color="grey", lw=1, label="perfect calibration")
+    largest = max(n for points in bins.values() for _, _, n in points)
+    for condition, points in bins.items():
+        if not points:
+            continue
+        xs, ys, ns = zip(*points)
+        ax.plot(xs, ys, color=colors[condition], lw=1, alpha=0.6)
+        ax.scatter(xs, ys, s=[20 + 180 * n / largest for n in ns], color=colors[condition], zorder=3,
+                   label=f"{condition} ({sum(ns)} trials)")
+        for x, y, n in points:
+            ax.annotate(str(n), (x, y), textcoords="offset points", xytext=(5, 4), fontsize=6,
+                        color=colors[condition])
+    ax.set_xlim(-0.02, 1.02)
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"predicted success rate (the KB's; {RELIABILITY_BINS} bins)")
+    ax.set_ylabel("probed success rate (trial-weighted mean of the bin)")
+    ax.set_title("Reliability diagram (calibration, CONTRACT 6d)")
+    ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+    return path
 
 
 def _slug(name: str) -> str:
