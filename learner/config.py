@@ -74,6 +74,20 @@ class LearningConfig:
     known rule physics contradicts is dropped and replaced by what induction learns; ``learner.revision``)
     or ``never`` (the paper's: known rules are facts, never tested)."""
 
+    success_rates: str = "auto"
+    """Whether outcomes are read as success rates (CONTRACT 2d, docs/learner.md "Uncertain outcomes"):
+    ``on`` (cells physics makes succeed only sometimes get ``p_success`` rules instead of executability
+    rules, trials go to the goal's least certain puts, plans take the most reliable way, and a failure
+    the KB expected is met by replanning from the observed state), ``off`` (majority vote: a put is
+    allowed or forbidden) or ``auto`` (``on`` when the scenario's ``[physics]`` varies outcomes: jitter,
+    friction or mass variation; ``tabletop.settings`` resolves it)."""
+    rate_trials: int = 60
+    """With success rates on: physics trials per learning phase for the least certain puts of the
+    plans that reach the goal (``learner.uncertainty``); within the physics budget."""
+    replans: int = 2
+    """With success rates on: replans from the observed state after a put the KB expected could fail
+    (its success rate under 100 %) failed, per plan execution (execution monitoring)."""
+
     @property
     def learner_kind(self) -> str:
         """The learner that runs: ``relational`` or ``tabular``."""
@@ -96,7 +110,8 @@ EXPLORATIONS = ("focused", "epsilon")
 RULE_SOURCES = ("gated", "physics", "utility")
 RULE_LANGUAGES = ("state", "attributes")
 REVISE_MODES = ("physics", "never")
-_CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS,
+SUCCESS_RATE_MODES = ("auto", "on", "off")
+_CHOICES = {"success_rates": SUCCESS_RATE_MODES, "physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS,
             "rule_source": RULE_SOURCES, "rule_language": RULE_LANGUAGES, "revise_known": REVISE_MODES}
 
 
@@ -116,6 +131,8 @@ RANGES: dict[str, tuple[float, float]] = {
     "verify_trials": (0, 100),
     "max_rounds": (1, 100),
     "physics_budget": (0, 10**7),
+    "rate_trials": (0, 10**5),
+    "replans": (0, 100),
 }
 _OPEN_LOW = {"alpha"}  # a learning rate of 0 learns nothing
 

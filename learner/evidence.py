@@ -22,6 +22,7 @@ from kb.types import TABLE, Attributes, Block, Cell, Rule
 from learner.config import RULE_SOURCES
 from learner.induction import candidate_literals
 from learner.memory import TransitionMemory
+from learner.posterior import differ
 
 Counts = dict[Cell, int]
 
@@ -47,17 +48,25 @@ def memory_cells(memory: TransitionMemory, context: bool = True, cells: dict | N
     return successes, failures
 
 
-def context_dependent(successes: Mapping[Cell, int], failures: Mapping[Cell, int]) -> bool:
+def context_dependent(successes: Mapping[Cell, int], failures: Mapping[Cell, int], *, noisy: bool = False) -> bool:
     """Whether physics showed a put's outcome depend on where its target stands: the same moved and
-    target attributes observed to fail in one context (most trials failed) and to succeed in another.
-    Until then no rule needs the state's literals (``learner.config.LearningConfig.rule_language``)."""
-    seen: dict[tuple, set[bool]] = {}
+    target attributes observed to fail in one context (most trials failed) and to succeed in another;
+    with ``noisy`` outcomes (success rates on), only when the two contexts' success rates differ beyond
+    noise (``learner.posterior.differ``). Until then no rule needs the state's literals
+    (``learner.config.LearningConfig.rule_language``)."""
+    seen: dict[tuple, list[tuple[int, int]]] = {}
     for cell in {*successes, *failures}:
-        if cell.target is None:
-            continue
-        failed = failures.get(cell, 0) > successes.get(cell, 0)
-        seen.setdefault((cell.moved, cell.target), set()).add(failed)
-    return any(len(outcomes) == 2 for outcomes in seen.values())
+        if cell.target is not None:
+            seen.setdefault((cell.moved, cell.target), []).append((successes.get(cell, 0), failures.get(cell, 0)))
+    return any(contexts_differ(tallies, noisy=noisy) for tallies in seen.values())
+
+
+def contexts_differ(tallies: Sequence[tuple[int, int]], *, noisy: bool = False) -> bool:
+    """Whether some two of one put's (successes, failures) tallies in different contexts disagree: one
+    mostly failed and another not; with ``noisy``, two whose success rates differ beyond noise."""
+    if not noisy:
+        return len({f > s for s, f in tallies}) == 2
+    return any(differ(a, b) for i, a in enumerate(tallies) for b in tallies[i + 1:])
 
 
 def split_evidence(successes: Mapping[Cell, int], failures: Mapping[Cell, int], ranked: Iterable[Cell],

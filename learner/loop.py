@@ -33,7 +33,7 @@ from kb.features import put_features
 from kb.knowledge_base import KnowledgeBase
 from kb.rules import format_rules
 from kb.types import TABLE, Action, Attributes, Block, Rule, State, put_error
-from learner import revision
+from learner import revision, uncertainty
 from learner.causal import failures_from_memory, failures_from_model, learn_laws
 from learner.config import LearningConfig
 from learner.evidence import (
@@ -48,10 +48,12 @@ from learner.exploration import Explorer
 from learner.induction import induce
 from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.outcomes import OutcomeModel
+from learner.posterior import sometimes_succeeds
 from learner.protocol import Environment, NullObserver, Observer, SceneLike
 from learner.qlearning import Policy, learn_policy
 from learner.relational import RelationalSource, learn_relational
 from learner.revision import Revision, Tally
+from learner.success_rates import learn_success_rates, pooled, trials_from_memory, trials_from_model
 from learner.transitions import FeedbackHooks, PhysicsBudget, TransitionSource
 from learner.utility import Cell, UtilityTable
 
@@ -92,6 +94,9 @@ class LoopResult:
     # known rules physics contradicted, dropped from the KB (``learner.revision``): {rule, reason, evidence}
     revised_rules: list[dict[str, str]] = field(default_factory=list)
     final_known: list[Rule] = field(default_factory=list)  # the known rules still in the final KB
+    success_rates: bool = False  # outcomes read as success rates (``LearningConfig.success_rates``)
+    rate_trials: int = 0  # of learning_trials, those spent on the goal's least certain puts (``learner.uncertainty``)
+    replans: int = 0  # replans from the observed state after a failure the KB expected (execution monitoring)
 
 
 class ClosedLoop:
@@ -125,8 +130,11 @@ class ClosedLoop:
         self.memory = TransitionMemory()
         self.relational = learn is None and self.config.learner_kind == "relational"
         self._learner_name = "custom" if learn is not None else self.config.learner_kind
+        # success rates (``config.success_rates``; "auto" is resolved by ``tabletop.settings`` from the
+        # scenario's physics, and reads as off here)
+        self.rates_on = self.config.success_rates == "on" and self.config.rule_source != "utility"
         self.model = OutcomeModel(max_literals=self.config.max_literals, verify_trials=self.config.verify_trials,
-                                  state_literals=self.config.rule_language == "state")
+                                  state_literals=self.config.rule_language == "state", noisy=self.rates_on)
         self.explorer = Explorer(self.config.exploration, self.model)
         self.budget = PhysicsBudget(self.config.physics_budget)
         self._history: list[tuple[int, tuple[str, ...]]] = []
@@ -138,6 +146,9 @@ class ClosedLoop:
         self._cells_cache: tuple = (None, None)
         self._entry_cells: dict = {}  # the cell of each tabular memory entry
         self.laws: list[Rule] = []  # causal laws of the learned rules' failures (CONTRACT 2c, ``learner.causal``)
+        self.rates: list[Rule] = []  # learned success rates (CONTRACT 2d, ``learner.success_rates``)
+        self._rate_trials = 0
+        self._replans = 0
         self._envs: dict[Signature, Environment] = {}
         self._feedback: dict[Signature, FeedbackHooks] = {}
         self._episode = 0
@@ -192,7 +203,7 @@ class ClosedLoop:
             result.rounds = round_
             self._learning_phase(round_)
             kb = self._kb(scene.blocks)
-            self.observer.log_rules(format_rules(self._known_now() + self.learned + self.laws))
+            self.observer.log_rules(format_rules(self._known_now() + self.learned + self.laws + self.rates))
             plan = self._plan(kb, f"plan {round_}")
             if plan is None:
                 result.goal_reachable = self._unproven  # a timeout proves nothing
@@ -262,6 +273,8 @@ class ClosedLoop:
         self.utility.merge(table)
         self.observer.log_utility_table(self.utility.rows())
         self._induce(round_)
+        if self._explore_uncertain():  # trials for the goal's least certain puts, then induction again
+            self._induce(round_)
 
     def _rules_now(self, table: UtilityTable) -> tuple[str, ...]:
         """The rules induction would give from the evidence so far, under the config's rule source
@@ -289,7 +302,7 @@ class ClosedLoop:
         self._check_known_laws()
         self._verify_surprises()
         if not self.relational and not self._state_seen and self.config.rule_language == "state":
-            self._state_seen = context_dependent(*self._memory_cells(True))  # once shown, for good
+            self._state_seen = context_dependent(*self._memory_cells(True), noisy=self.rates_on)  # for good
         candidates, blockers, failing = self._split_evidence()
         self._candidates.update(candidates)
         induced = induce(candidates, blockers, self.utility.view(self.state).utility, failing,
@@ -299,6 +312,53 @@ class ClosedLoop:
         self.learned = self._merge(rules)
         failures = failures_from_model(self.model) if self.relational else failures_from_memory(self.memory)
         self.laws = learn_laws(failures, self.learned)
+        if self.rates_on:
+            trials = trials_from_model(self.model) if self.relational else trials_from_memory(self.memory)
+            self.rates = learn_success_rates(trials, max_literals=self.config.max_literals, state=self.state)
+
+    def _explore_uncertain(self) -> bool:
+        """With success rates on: up to ``rate_trials`` physics trials for the least certain puts of the
+        plans that reach the goal (``learner.uncertainty``); whether any ran."""
+        if not self.rates_on or self.config.rate_trials <= 0 or self.budget.reached:
+            return False
+        scene = self.scene
+        kb = self._kb(scene.blocks)
+        try:
+            shortest = kb.plan(scene.initial, scene.goal, reliability_slack=0)
+        except SolveTimeout as exc:
+            self._faults.append(f"rate trials: {exc}")
+            return False
+        if not shortest.reachable:
+            return False
+
+        def legal(state: State) -> list[Action]:
+            try:
+                return kb.legal_actions(state)
+            except ValueError:
+                return []
+
+        puts = uncertainty.goal_puts(legal, scene.initial, scene.goal, len(shortest.actions) + kb.reliability_slack)
+        cell_of = uncertainty.put_cell(scene.blocks, self.state)
+        trials = trials_from_model(self.model) if self.relational else trials_from_memory(self.memory)
+        counts = {c: list(n) for c, n in pooled(trials, state=self.state).items()}
+        env = self._env(scene.blocks)
+        ran = 0
+        while ran < self.config.rate_trials and puts and not self.budget.reached:
+            frozen = {c: (n[0], n[1]) for c, n in counts.items()}
+            (state, action), std = uncertainty.least_certain(puts, cell_of, frozen)
+            if std < uncertainty.TARGET_STD:
+                break
+            if env.reset(state) != state:  # the layout does not hold in physics: no trials there
+                puts.remove((state, action))
+                continue
+            observed = Observed.from_outcome(env.execute(action))
+            self.budget.spent += 1
+            ran += 1
+            self._store(scene.blocks, state, action, observed)
+            if observed.physical:
+                counts.setdefault(cell_of((state, action)), [0, 0])[0 if observed.succeeded else 1] += 1
+        self._rate_trials += ran
+        return ran > 0
 
     @property
     def state(self) -> bool:
@@ -330,8 +390,14 @@ class ClosedLoop:
         source, over this run's evidence and utility table."""
         successes, failures = self._evidence()
         table = (utility or self.utility).view(self.state)
-        return rule_evidence(self.config.rule_source, successes, failures, table.utility,
-                             table.candidates(self.config.threshold), self._candidates | self._revision_candidates())
+        candidates, blockers, failing = rule_evidence(self.config.rule_source, successes, failures, table.utility,
+                                                      table.candidates(self.config.threshold),
+                                                      self._candidates | self._revision_candidates())
+        if self.rates_on:  # a put physics saw succeed now and then gets a success rate, not a rule that forbids it
+            sometimes = {c for c in failing if sometimes_succeeds(successes.get(c, 0), failures.get(c, 0))}
+            candidates = [c for c in candidates if c not in sometimes]
+            blockers = [*blockers, *sorted(sometimes - set(blockers), key=Cell.sort_key)]
+        return candidates, blockers, failing
 
     def _verify_surprises(self) -> None:
         """Repeat in physics the few successes that stand against a general rule.
@@ -512,11 +578,18 @@ class ClosedLoop:
 
     # -- physics -----------------------------------------------------------------------------
     def _execute(self, plan: list[Action], kb: KnowledgeBase, result: LoopResult) -> bool:
-        """Run a plan from the initial state in physics; stop at the first failure."""
+        """Run a plan from the initial state in physics; stop at the first failure. With success rates on,
+        a failure the KB expected (the put's success rate under 100 %) is met by replanning from the state
+        physics left (execution monitoring), at most ``config.replans`` times per execution."""
         env = self._env(self.scene.blocks)
         state = env.reset(self.scene.initial)
-        for i, action in enumerate(plan):
-            self.observer.set_time(step=i)
+        todo = list(plan)
+        replans = self.config.replans if self.rates_on else 0
+        step = 0
+        while todo:
+            action = todo.pop(0)
+            self.observer.set_time(step=step)
+            step += 1
             if getattr(self.observer, "enabled", False):  # a solver call only when someone records it
                 self.observer.log_legal_actions(state.atoms(), [str(a) for a in kb.legal_actions(state)])
             reason = put_error(state, action)
@@ -537,10 +610,33 @@ class ClosedLoop:
                 self.observer.log_failure(str(action), outcome.expected.atoms(), outcome.state_after.atoms(),
                                           action.block)
                 self.observer.capture(env, f"failure of {action}")
-                return False
+                rest = self._replan(kb, state, action, outcome) if replans > 0 and not outcome.fault else None
+                if rest is None:
+                    return False
+                replans -= 1
+                todo = rest
             state = outcome.state_after
         self.observer.capture(env, "end of plan")
         return self.scene.goal.satisfied(state)
+
+    def _replan(self, kb: KnowledgeBase, state: State, action: Action, outcome) -> list[Action] | None:
+        """After ``action`` failed in ``state``: when the KB expected it could (its success rate is under
+        100 %), the plan from the state physics left; None when the failure was no expected one (the KB
+        is wrong: the loop learns), or no plan goes on from there."""
+        after = outcome.state_after
+        try:
+            if kb.success_rate(state, action) >= 100:
+                return None
+            result = kb.plan(after, self.scene.goal)
+        except (SolveTimeout, ValueError) as exc:  # a timeout, or physics left a state outside the vocabulary
+            self._faults.append(f"replan after {action}: {exc}")
+            return None
+        if not result.reachable:
+            return None
+        self._replans += 1
+        self.observer.log_plan([str(a) for a in result.actions], horizon=result.horizon, reachable=True,
+                               label=f"replan {self._replans}")
+        return list(result.actions)
 
     # -- helpers -----------------------------------------------------------------------------
     def _plan(self, kb: KnowledgeBase, label: str) -> list[Action] | None:
@@ -574,7 +670,7 @@ class ClosedLoop:
         return sum(env.physics_trials for env in self._envs.values())
 
     def _kb(self, blocks: tuple[Block, ...]) -> KnowledgeBase:
-        return KnowledgeBase(blocks, self._known_now() + self.learned + self.laws)
+        return KnowledgeBase(blocks, self._known_now() + self.learned + self.laws + self.rates)
 
     def _env(self, blocks: tuple[Block, ...]) -> Environment:
         sig = signature(blocks)
@@ -611,7 +707,8 @@ class ClosedLoop:
 
     def _finish(self, result: LoopResult) -> LoopResult:
         learned = revision.replacements(self.learned, self._revised.values(), self._failed_tests(), self._judged)
-        result.learned_rules = learned + list(self.laws)  # what learned.lp holds
+        result.learned_rules = learned + list(self.laws) + list(self.rates)  # what learned.lp holds
+        result.success_rates, result.rate_trials, result.replans = self.rates_on, self._rate_trials, self._replans
         result.revised_rules = [r.as_dict() for r in self._revised.values()]
         result.revision_trials = self._revision_trials
         result.final_known = self._known_now()

@@ -46,6 +46,7 @@ from itertools import combinations
 
 from kb.features import PutFeatures
 from kb.types import TABLE, Action, State
+from learner.evidence import contexts_differ
 from learner.induction import MAX_LEVEL, Literal, candidate_literals, contradictory
 from learner.utility import Cell
 
@@ -191,8 +192,10 @@ def _contradicts(conjunction: frozenset) -> bool:
 class OutcomeModel:
     """Evidence per abstract transition, the conjunctions observed to succeed, the learned rewards."""
 
-    def __init__(self, *, max_literals: int = 3, verify_trials: int = 3, state_literals: bool = True) -> None:
+    def __init__(self, *, max_literals: int = 3, verify_trials: int = 3, state_literals: bool = True,
+                 noisy: bool = False) -> None:
         self.max_literals = max(1, int(max_literals))
+        self.noisy = noisy  # outcomes vary from trial to trial: contexts differ only beyond noise
         self.state_literals = state_literals  # rules may read where the target stands (CONTRACT 2b) ...
         self.state_active = False  # ... once physics showed that it matters (see ``record``)
         # the outcome of each put's attributes, by where its target stood: (successes, failures)
@@ -332,7 +335,7 @@ class OutcomeModel:
         counts = self._by_context.setdefault((features.moved, features.target), {})
         tally = counts.setdefault((features.context.support, min(features.context.level, MAX_LEVEL)), [0, 0])
         tally[0 if succeeded else 1] += 1
-        return len({f > s for s, f in counts.values()}) == 2
+        return contexts_differ([tuple(t) for t in counts.values()], noisy=self.noisy)
 
     def _rebuild(self) -> None:
         """Turn on the literals about the state (a bias shift: the simpler language first, the richer one

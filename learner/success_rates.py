@@ -37,7 +37,6 @@ or more verification trials of disagreeing transitions give the evidence.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
@@ -48,10 +47,21 @@ from learner.evidence import memory_cells
 from learner.induction import Induced, induce, rule_body
 from learner.memory import TransitionMemory
 from learner.outcomes import OutcomeModel, cell_of
+from learner.posterior import (
+    HIGH,
+    LEVEL,
+    LOW,
+    MIN_TRIALS,
+    Posterior,
+    beta_cdf,
+    beta_quantile,
+    posterior,
+    uncertain,
+)
 
-MIN_TRIALS = 5
-LEVEL = 0.9
-LOW, HIGH = 0.1, 0.9
+__all__ = ["BUCKET", "HIGH", "LEVEL", "LOW", "MIN_TRIALS", "Posterior", "Trials", "beta_cdf", "beta_quantile",
+           "learn_success_rates", "pooled", "posterior", "trials_from_memory", "trials_from_model", "uncertain"]
+
 BUCKET = 10
 
 
@@ -66,68 +76,6 @@ class Trials:
     @property
     def count(self) -> int:
         return self.successes + self.failures
-
-
-@dataclass(frozen=True)
-class Posterior:
-    """``Beta(1+successes, 1+failures)``: its mean and its central interval."""
-
-    successes: int
-    failures: int
-    mean: float
-    low: float
-    high: float
-
-    @property
-    def trials(self) -> int:
-        return self.successes + self.failures
-
-    def contains(self, rate: float) -> bool:
-        return self.low <= rate <= self.high
-
-    def describe(self) -> str:
-        return (f"{self.trials} trials, {self.successes} successes; posterior mean {self.mean:.2f}, "
-                f"interval [{self.low:.2f}, {self.high:.2f}]")
-
-
-# --- the posterior ------------------------------------------------------------------------------
-
-
-def beta_cdf(x: float, a: int, b: int) -> float:
-    """The CDF at ``x`` of ``Beta(a, b)`` for integers ``a, b >= 1``: ``P(Binomial(a+b-1, x) >= a)``."""
-    if x <= 0:
-        return 0.0
-    if x >= 1:
-        return 1.0
-    n = a + b - 1
-    return min(1.0, sum(math.comb(n, j) * x ** j * (1 - x) ** (n - j) for j in range(a, n + 1)))
-
-
-def beta_quantile(q: float, a: int, b: int) -> float:
-    """The ``q`` quantile of ``Beta(a, b)`` (integers), by bisection to 1e-9."""
-    lo, hi = 0.0, 1.0
-    while hi - lo > 1e-9:
-        mid = (lo + hi) / 2
-        if beta_cdf(mid, a, b) < q:
-            lo = mid
-        else:
-            hi = mid
-    return (lo + hi) / 2
-
-
-def posterior(successes: int, failures: int, level: float = LEVEL) -> Posterior:
-    """The posterior of a success rate after ``successes`` and ``failures`` (uniform prior), with its
-    central ``level`` interval."""
-    a, b = 1 + int(successes), 1 + int(failures)
-    tail = (1 - level) / 2
-    return Posterior(int(successes), int(failures), a / (a + b), beta_quantile(tail, a, b),
-                     beta_quantile(1 - tail, a, b))
-
-
-def uncertain(p: Posterior, *, min_trials: int = MIN_TRIALS, low: float = LOW, high: float = HIGH) -> bool:
-    """Whether physics shows a put that succeeds only sometimes: enough trials, and the interval
-    strictly between ``low`` and ``high``."""
-    return p.trials >= min_trials and p.low > low and p.high < high
 
 
 # --- adapters -----------------------------------------------------------------------------------
@@ -188,14 +136,46 @@ def learn_success_rates(trials: Iterable[Trials], *, min_trials: int = MIN_TRIAL
         members = groups[rate]
         mine = set(members)
         blockers = [c for c, p in posteriors.items() if c not in mine and not p.contains(rate / 100)]
-        weight = {c: posteriors[c].trials for c in members}  # ties: the conjunction covering more trials
-        for induced in induce(members, blockers, {}, weight, max_literals=max_literals,
-                              blocked_by="cell of a clearly different rate", state=state):
+        # ties: the conjunction that explains more observed failures (the members' trials count whole)
+        weight = {c: p.failures for c, p in posteriors.items() if p.failures}
+        weight.update({c: posteriors[c].trials for c in members})
+        for induced in _consistent_cover(members, blockers, weight, rate / 100, posteriors, level,
+                                         max_literals=max_literals, state=state):
             rule = _rule(induced, rate, posteriors, level)
             if rule is not None and rule.text not in seen:
                 seen.add(rule.text)
                 rules.append(rule)
     return rules
+
+
+def _consistent_cover(members: list[Cell], blockers: list[Cell], weight: Mapping[Cell, int], rate: float,
+                      posteriors: Mapping[Cell, Posterior], level: float, *, max_literals: int, state: bool
+                      ) -> list[Induced]:
+    """``induce``'s cover of a group, each conjunction also consistent *jointly*: the pooled trials of
+    every observed cell it covers must not exclude the group's rate. Cells with few trials each block
+    nothing alone, but twenty cells that always succeeded do together: while a conjunction's pooled
+    posterior excludes the rate, the covered cells furthest from the rate become blockers (until the
+    rest is consistent) and the group is covered again."""
+    mine = set(members)
+    blockers = list(blockers)
+    while True:
+        cover = induce(members, blockers, {}, weight, max_literals=max_literals,
+                       blocked_by="cell of a clearly different rate", state=state)
+        added = []
+        for induced in cover:
+            covered = [c for c in posteriors if induced.covers(c)]
+            others = sorted((c for c in covered if c not in mine), key=lambda c: -abs(posteriors[c].mean - rate))
+            s = sum(posteriors[c].successes for c in covered)
+            f = sum(posteriors[c].failures for c in covered)
+            for cell in others:
+                if posterior(s, f, level).contains(rate):
+                    break
+                added.append(cell)
+                s -= posteriors[cell].successes
+                f -= posteriors[cell].failures
+        if not added:
+            return cover
+        blockers.extend(c for c in dict.fromkeys(added) if c not in blockers)
 
 
 def _rule(induced: Induced, group: int, posteriors: Mapping[Cell, Posterior], level: float) -> Rule | None:

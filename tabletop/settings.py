@@ -30,6 +30,7 @@ from learner.config import (
     PHYSICS_MODES,
     RULE_LANGUAGES,
     RULE_SOURCES,
+    SUCCESS_RATE_MODES,
     LearningConfig,
     learning_config,
 )
@@ -87,6 +88,7 @@ class Choices:
     rule_source: str | None = None     # gated | physics | utility; None: the scenario's [learning], else gated
     rule_language: str | None = None   # state | attributes; None: the scenario's [learning], else state
     physics_budget: int | None = None  # MuJoCo puts learning may spend (0: no limit); None: [learning]'s
+    success_rates: str | None = None   # auto | on | off; None: the scenario's [learning], else auto
     probe_trials: int = 2              # physics trials per cell when scoring against the probe
     learning_params: Params = ()
     trainer_params: Params = ()
@@ -116,6 +118,7 @@ class RunOptions(Choices):
 
 _FLAGS = {"trainer": "--trainer", "combiner": "--combiner", "physics": "--physics", "learn": "--learn",
           "learner": "--learner", "rule_source": "--rule-source", "rule_language": "--rule-language", "physics_budget": "--physics-budget", "probe_trials": "probe_trials",
+          "success_rates": "--success-rates",
           "rerun": "--rerun", "seed": "--seed", "learning_params": "learning options",
           "trainer_params": "--trainer-param", "combiner_params": "--combiner-param"}
 
@@ -190,6 +193,8 @@ def resolve(scene: Scene, options: RunOptions) -> RunSettings:
     origins: dict[str, str] = {}
     config = _learning(scene, options, origins)
     physics = _physics(scene, origins)
+    if config.success_rates == "auto":  # on where the scenario's physics varies outcomes
+        config = replace(config, success_rates="on" if _varies(scene) else "off")
     combiner, preset, trainer_params = _feedback(scene, options, origins)
     heard = trainer_params is not None and combiner.uses_feedback  # none when the combiner ignores feedback
     knows: tuple[int, ...] = ()
@@ -230,7 +235,8 @@ def check_number(value: Any, name: str, where: str) -> int:
 def _check_choices(options: RunOptions) -> None:
     """The modes and numbers, checked before any table is read (a bad flag is reported before a bad file)."""
     for name, allowed in (("physics", PHYSICS_MODES), ("learn", LEARN_MODES), ("learner", LEARNERS),
-                          ("rule_source", RULE_SOURCES), ("rule_language", RULE_LANGUAGES)):
+                          ("rule_source", RULE_SOURCES), ("rule_language", RULE_LANGUAGES),
+                          ("success_rates", SUCCESS_RATE_MODES)):
         if getattr(options, name) is not None:
             _check_choice(getattr(options, name), allowed, blame(options, name))
     _check_choice(options.rerun, RERUN_MODES, blame(options, "rerun"))
@@ -257,7 +263,7 @@ def _learning(scene: Scene, options: RunOptions, origins: dict[str, str]) -> Lea
     config = learning_config(table, source=source)
     origins.update({f"learning.{k}": source for k in table})
     chosen = {k: getattr(options, k) for k in ("physics", "learn", "learner", "rule_source", "rule_language",
-                                               "physics_budget")
+                                               "physics_budget", "success_rates")
               if getattr(options, k) is not None}
     given = plain_params(options.learning_params)
     config = learning_config({**given, **chosen}, source=blame(options, "learning_params"), base=config)
@@ -273,6 +279,15 @@ def _physics(scene: Scene, origins: dict[str, str]) -> dict[str, Any]:
     p = physics_params(table, scene.source)
     origins.update({f"physics.{k}": f"{_file(scene)}: physics" for k in table})
     return {"jitter": p.jitter, "settle_cap_s": p.settle_cap_s, "early_settle": p.early_settle}
+
+
+def _varies(scene: Scene) -> bool:
+    """Whether the scenario's ``[physics]`` makes outcomes vary from trial to trial (jitter, friction or
+    mass variation): where ``success_rates = "auto"`` learns success rates."""
+    from tabletop.sim.params import physics_params
+
+    p = physics_params(scene.params.get("physics") or {}, scene.source)
+    return p.jitter > 0 or p.friction_variation > 0 or p.mass_variation > 0
 
 
 def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str]):

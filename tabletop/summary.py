@@ -99,6 +99,12 @@ class RunSummary:
                                                          "`{rule, reason, evidence}`")
     revision_trials: int = _field("int", "of `learning_trials`, those that tested known rules (0 with "
                                          "`revise_known = \"never\"`)")
+    success_rates: bool = _field("bool", "outcomes read as success rates (`[learning] success_rates`, `auto`: "
+                                         "where `[physics]` varies them): `p_success` rules, reliable plans")
+    rate_trials: int = _field("int", "of `learning_trials`, those spent on the least certain puts of the plans "
+                                     "that reach the goal (0 with success rates off)")
+    replans: int = _field("int", "replans from the observed state after a put the KB expected could fail failed "
+                                 "(execution monitoring; 0 with success rates off)")
     truly_forbidden_cells: int = _field("int", "attribute cells the probe found forbidden")
     cells: int = _field("int", "attribute cells the probe tried")
     truly_forbidden_transitions: int = _field("int", "transitions the transition probe found forbidden")

@@ -172,6 +172,10 @@ def run(
     physics_budget: int | None = typer.Option(None, "--physics-budget",
                                               help="MuJoCo puts learning may spend, then it stops (0: no limit; "
                                                    "default: the scenario's [learning], else 0)"),
+    success_rates: str | None = typer.Option(None, "--success-rates",
+                                             help="auto | on | off: learn success rates of uncertain puts and plan "
+                                                  "for reliability (default: the scenario's [learning], else auto: "
+                                                  "on when its [physics] varies outcomes)"),
 ) -> None:
     """Run the closed loop on one scenario; write summary.json, learned.lp, run.rrd."""
     from tabletop.closed_loop import run_to_dir
@@ -184,7 +188,8 @@ def run(
                          trainer_params=_parse_params(trainer_param, "--trainer-param"),
                          combiner_params=_parse_params(combiner_param, "--combiner-param"),
                          learn=learn, rerun=rerun, learner=learner, rule_source=rule_source,
-                         rule_language=rule_language, physics_budget=physics_budget)
+                         rule_language=rule_language, physics_budget=physics_budget,
+                         success_rates=success_rates)
     folder = _out(out)
     settings = resolve(scene, options)  # bad input exits here, with its one line, before anything is written
     if settings.unheard is not None:  # a trainer named (--trainer, or the scenario's [trainer] preset) unheard

@@ -57,7 +57,8 @@ def summary(spec, f1: float, ok: bool, curve: list[float], faults: list[str] | N
             "learning_curve_episodes": len(curve), "utility_table": [["block_shape(Y,triangle)", -1.0]],
             "exploration": "focused", "learning_trials": 10, "physics_budget": 0, "physics_budget_reached": False,
             "predicted_puts": 250, "trials_to_rules": 8, "episodes_to_goal": 12, "rule_source": "gated", "advice_vetoes": 0,
-            "rule_language": "state", "revision_trials": 2,
+            "rule_language": "state", "revision_trials": 2, "calibration_cells": [[0.4, 0.3333, 3], [0.0, 0.05, 20]],
+            "success_rates": True, "rate_trials": 4, "replans": 1,
             "revised_rules": [{"rule": "-occurs(put(X,Y),I) :- block(X), block_color(Y,red), step(I).",
                                "reason": "a put it forbids succeeded", "evidence": "1 of 1 cell ..."}]}
 
@@ -145,7 +146,7 @@ def test_parquet_round_trips_every_value(tmp_path: Path, specs):
     schema = parquet_schema()
     assert set(records[0]) | {"condition_name"} == set(schema.names)  # the hand-made rows are complete
     assert set(SUMMARY_FIELDS) <= set(schema.names) and set(records[2]) <= set(schema.names)
-    assert set(JSON_COLUMNS) == {"condition", "failures", "plans", "utility_table", "revised_rules"}
+    assert set(JSON_COLUMNS) == {"condition", "failures", "plans", "utility_table", "revised_rules", "calibration_cells"}
     write_parquet(records, tmp_path / "results.parquet")
     rows = pq.read_table(tmp_path / "results.parquet").to_pylist()
     for record, row in zip(records, rows, strict=True):
