@@ -1,0 +1,44 @@
+"""``--success-rates``, ``[learning] success_rates`` / ``rate_trials`` / ``replans``: what ``auto`` resolves
+to, and bad values exiting 2 with one line naming the flag or the file and key."""
+
+from __future__ import annotations
+
+import pytest
+
+from kb.errors import InputError
+from tabletop.scenario import load_scene, resolve_scene_path
+from tabletop.settings import RunOptions, resolve
+from tests.tabletop.cli.test_rule_source_cli import one_error_line, tabletop
+
+
+@pytest.mark.parametrize("scenario, expected", [("noisy-towers", "on"), ("seed-triangle", "off"),
+                                                ("scale-6", "off")])
+def test_auto_is_on_where_the_physics_varies_outcomes(scenario, expected):
+    scene = load_scene(resolve_scene_path(scenario))
+    assert resolve(scene, RunOptions()).config.success_rates == expected
+    assert resolve(scene, RunOptions(success_rates="off")).config.success_rates == "off"
+    settings = resolve(scene, RunOptions(success_rates="on"))
+    assert settings.config.success_rates == "on" and settings.origin("learning.success_rates") == "--success-rates"
+
+
+def test_a_bad_success_rates_flag_exits_2_naming_the_flag(tmp_path):
+    out = tmp_path / "out"
+    proc = tabletop("run", "seed-triangle", "--out", str(out), "--rerun", "off", "--success-rates", "maybe")
+    one_error_line(proc, "--success-rates", "maybe", "auto, on or off")
+    assert not out.exists() or not any(out.iterdir())
+
+
+@pytest.mark.parametrize("line, named", [('success_rates = "always"', "auto, on, off"),
+                                         ("rate_trials = -1", "rate_trials"), ("replans = 1000", "replans"),
+                                         ('replans = "2"', "replans")])
+def test_bad_values_in_a_scenario_exit_2_naming_file_and_key(tmp_path, line, named):
+    scenario = tmp_path / "bad.toml"
+    scenario.write_text(resolve_scene_path("seed-triangle").read_text() + f"\n[learning]\n{line}\n")
+    proc = tabletop("run", str(scenario), "--out", str(tmp_path / "out"), "--rerun", "off")
+    one_error_line(proc, "bad.toml", line.split(" =")[0], named)
+
+
+def test_a_bad_value_through_the_api_names_the_flag():
+    scene = load_scene(resolve_scene_path("seed-triangle"))
+    with pytest.raises(InputError, match="--success-rates"):
+        resolve(scene, RunOptions(success_rates="yes"))
