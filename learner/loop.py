@@ -48,7 +48,7 @@ from learner.exploration import Explorer
 from learner.induction import induce
 from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.outcomes import OutcomeModel
-from learner.posterior import sometimes_succeeds
+from learner.posterior import MIN_TRIALS, sometimes_succeeds
 from learner.protocol import Environment, NullObserver, Observer, SceneLike
 from learner.qlearning import Policy, learn_policy
 from learner.relational import RelationalSource, learn_relational
@@ -286,7 +286,7 @@ class ClosedLoop:
         induced = induce(candidates, blockers, utility.view(self.state).utility, failing,
                          max_literals=self.config.max_literals, blocked_by=BLOCKED_BY[self.config.rule_source],
                          state=self.state)
-        rules = self._merge([r.rule(scenes=utility.scenes, round_=0) for r in induced])
+        rules = self._merge([r.rule(scenes=utility.scenes, round_=0) for r in self._supported(induced)])
         return tuple(sorted(r.text for r in rules))
 
     def _induce(self, round_: int) -> None:
@@ -308,7 +308,7 @@ class ClosedLoop:
         induced = induce(candidates, blockers, self.utility.view(self.state).utility, failing,
                          max_literals=self.config.max_literals, blocked_by=BLOCKED_BY[self.config.rule_source],
                          state=self.state)
-        rules = [r.rule(scenes=self.utility.scenes, round_=round_) for r in induced]
+        rules = [r.rule(scenes=self.utility.scenes, round_=round_) for r in self._supported(induced)]
         self.learned = self._merge(rules)
         failures = failures_from_model(self.model) if self.relational else failures_from_memory(self.memory)
         self.laws = learn_laws(failures, self.learned)
@@ -359,6 +359,15 @@ class ClosedLoop:
                 counts.setdefault(cell_of((state, action)), [0, 0])[0 if observed.succeeded else 1] += 1
         self._rate_trials += ran
         return ran > 0
+
+    def _supported(self, induced: list) -> list:
+        """The induced executability rules; with success rates on, only those whose covered cells failed
+        at least ``posterior.MIN_TRIALS`` times: under noisy outcomes three failures of a put that works
+        half of the time are no proof that it never does (until then it stays legal, and a put on the
+        goal's plans gets rate trials)."""
+        if not self.rates_on:
+            return induced
+        return [r for r in induced if r.failures >= MIN_TRIALS]
 
     @property
     def state(self) -> bool:
