@@ -1,0 +1,84 @@
+"""benchmarks/bench_noise.py: its report from made-up rows, and a smoke run with tiny numbers."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_noise.py"
+
+
+def load():
+    spec = importlib.util.spec_from_file_location("bench_noise", BENCH)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+def summary(calibration: float, rates: int = 0) -> dict:
+    return {"calibration_error": calibration, "rule_f1": 1.0, "physics_trials": 100, "physics_failures": 10,
+            "rate_trials": 20, "wall_time_s": 5.0,
+            "learned_rules": ["-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I)."]
+            + [f"p_success(put(X,Y),{40 + k},I) :- block(X), block(Y), block_size(X,large), step(I)."
+               for k in range(rates)]}
+
+
+def test_the_report_prints_every_row_and_states_the_targets_unweakened(capsys) -> None:
+    bench = load()
+    reliable, unreliable = ["put(b3,b2)", "put(b1,b3)"], ["put(b2,b3)", "put(b1,b2)"]
+    rows = [
+        bench.Row(bench.REFERENCE, 0, unreliable, 10, 50),
+        bench.Row("rates", 0, reliable, 48, 50, monitored=49, replans_used=1, summary=summary(0.04, rates=1)),
+        bench.Row("rates", 1, reliable, 44, 50, monitored=46, replans_used=2, summary=summary(0.08, rates=2)),
+        bench.Row("majority", 0, unreliable, 11, 50, monitored=11, summary=summary(0.3)),
+        bench.Row("majority", 1, None, summary=summary(0.3), error="no final plan"),
+    ]
+    checks = [{"scenario": "seed-triangle", "seed": 0, "auto": {"success_rates": False, "final_plan": ["a"]},
+               "off": {"success_rates": False, "final_plan": ["a"]}},
+              {"scenario": "seed-triangle", "seed": 1, "auto": {"physics_trials": 3}, "off": {"physics_trials": 4}}]
+    lines = bench.report(rows, checks, ["rates", "majority"], 50)
+    out = capsys.readouterr().out
+    assert "| first plan | 0 | put(b2,b3); put(b1,b2) | 10/50 = 0.20 [" in out
+    assert "| rates | 0 | put(b3,b2); put(b1,b3) | 48/50 = 0.96 [" in out and "(1) | 0.0400 |" in out
+    assert "| majority | 1 | none | no final plan |" in out
+    assert "| seed-triangle | 1 | no | no: physics_trials |" in out
+    # 44/50 < 90%: one run misses, so the target is not met, whatever the pooled rate (92/100)
+    assert lines[0].startswith("target: final plan >= 90% of 50 executions: not met (runs meeting it 1/2, pooled "
+                               "92/100 = 0.92")
+    assert "majority-vote learner's plans: 11/50 = 0.22" in lines[0]
+    assert lines[1] == "target: calibration error <= 0.05: not met (median 0.0600, runs 0.0400, 0.0800)"
+    assert lines[2] == "target: deterministic scenes keep their results: not met (seed-triangle)"
+
+
+def test_the_noise_floor_is_the_binomial_spread_of_the_probed_rates() -> None:
+    bench = load()
+    assert bench.noise_floor([[1.0, 0.5, 2]]) == 0.25  # |0 - .5| and |1 - .5| with probability 1/4 each
+    assert bench.noise_floor([[0.3, 1.0, 20], [0.0, 0.0, 20]]) == 0.0
+    assert bench.noise_floor([]) is None
+    assert 0.05 < bench.noise_floor([[1.0, 0.85, 20]]) < 0.07
+
+
+def test_execution_seeds_are_paired_across_conditions_and_differ_across_runs() -> None:
+    bench = load()
+    assert bench.execution_seeds(0, 5) == bench.execution_seeds(0, 5)
+    assert len(set(bench.execution_seeds(0, 5))) == 5
+    assert set(bench.execution_seeds(0, 5)).isdisjoint(bench.execution_seeds(1, 5))
+
+
+@pytest.mark.physics
+@pytest.mark.slow
+def test_a_quick_run_prints_the_tables_and_the_verdicts(capsys) -> None:
+    bench = load()
+    assert bench.main(["--quick", "--executions", "3", "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("# bench_noise.py --scenario noisy-towers --seeds 0 --executions 3 --probe-trials 2")
+    for row in ("| first plan | 0 | put(b2,b3); put(b1,b2) | ", "| rates | 0 | ", "| majority | 0 | ",
+                "| seed-triangle | 0 | no | yes |"):
+        assert row in out
+    for target in ("target: final plan >= 90% of 3 executions: ", "target: calibration error <= 0.05: ",
+                   "target: deterministic scenes keep their results: met"):
+        assert target in out
