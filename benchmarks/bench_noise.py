@@ -87,6 +87,7 @@ class Row:
     executions: int = 0
     monitored: int | None = None    # goal reached with replanning (None: not executed so)
     replans_used: int = 0           # replans over the monitored executions
+    monitored_by: str = ""          # the reference row: the condition whose final KB monitored it
     summary: dict = field(default_factory=dict)  # the run's summary.json fields (none for the reference)
     error: str = ""
 
@@ -118,11 +119,11 @@ def execute_monitored(scene, plan: list[str], kb, replans: int, seed: int) -> tu
     """One execution of ``plan`` with execution monitoring: (goal reached, replans used).
 
     The simulator is made and reset as ``probe_noise.plan_rate`` does, so up to the first failure the
-    execution is the plain one of the same seed. After a failed put (no fault) that the KB gives a
-    success rate under 100, the KB's plan from the state physics left replaces the rest, at most
-    ``replans`` times (``learner.loop.ClosedLoop._execute`` and ``_replan``)."""
-    from kb.errors import SolveTimeout
+    execution is the plain one of the same seed. After a failed put (no fault) the robot replans as the
+    loop does (``learner.monitoring.replan_after_failure``: only a failure the KB expected), at most
+    ``replans`` times."""
     from kb.types import put_error
+    from learner.monitoring import replan_after_failure
     from tabletop.sim.params import physics_params
     from tabletop.sim.simulator import Simulator
 
@@ -138,15 +139,10 @@ def execute_monitored(scene, plan: list[str], kb, replans: int, seed: int) -> tu
         if not outcome.succeeded:
             if left <= 0 or outcome.fault:
                 return False, used
-            try:
-                if kb.success_rate(state, action) >= 100:
-                    return False, used  # a failure the KB did not expect: no replanning
-                result = kb.plan(outcome.state_after, scene.goal)
-            except (SolveTimeout, ValueError):  # a timeout, or a state outside the vocabulary
+            rest, _fault = replan_after_failure(kb, state, action, outcome.state_after, scene.goal)
+            if rest is None:
                 return False, used
-            if not result.reachable:
-                return False, used
-            left, used, todo = left - 1, used + 1, list(result.actions)
+            left, used, todo = left - 1, used + 1, rest
         state = outcome.state_after
     return scene.goal.satisfied(state), used
 
@@ -191,13 +187,22 @@ def run_seed(task: tuple[str, int, tuple[str, ...], int, int]) -> list[Row]:
         row.successes, row.executions = execute(scene, plan, seeds), executions
         kb = KnowledgeBase(scene.blocks, list(result.loop.final_known) + list(result.learned_rules))
         replans = settings.config.replans if settings.config.success_rates == "on" else 0
-        row.monitored = 0
-        for s in seeds:
-            reached, used = execute_monitored(scene, plan, kb, replans, s)
-            row.monitored += reached
-            row.replans_used += used
+        row.monitored, row.replans_used = monitored(scene, plan, kb, replans, seeds)
+        if replans and rows and rows[0].condition == REFERENCE and rows[0].monitored is None:
+            # the first plan too, monitored with the first KB that replans: what monitoring does on its own
+            rows[0].monitored, rows[0].replans_used = monitored(scene, rows[0].plan, kb, replans, seeds)
+            rows[0].monitored_by = condition
         rows.append(row)
     return rows
+
+
+def monitored(scene, plan: list[str], kb, replans: int, seeds: list[int]) -> tuple[int, int]:
+    """(executions that reached the goal, replans used) over one monitored execution per seed."""
+    reached = used = 0
+    for s in seeds:
+        ok, n = execute_monitored(scene, plan, kb, replans, s)
+        reached, used = reached + ok, used + n
+    return reached, used
 
 
 def run_deterministic(task: tuple[str, int]) -> dict:
@@ -310,6 +315,14 @@ def print_conditions(rows: list[Row], labels: list[str]) -> None:
               f"{', '.join(f'{p} x{k}' for p, k in plans.items())} |")
 
 
+def print_monitoring_note(rows: list[Row]) -> None:
+    """Which KB monitored the first plan (the reference has no KB of its own)."""
+    by = sorted({r.monitored_by for r in rows if r.condition == REFERENCE and r.monitored_by})
+    if by:
+        print(f"\n(first plan with monitoring: replanned with the final KB of condition {', '.join(by)} of the same "
+              "seed, after a failure that KB expected)")
+
+
 def print_deterministic(checks: list[dict]) -> bool:
     """The deterministic scenes' table; True when every scene and seed agrees."""
     if not checks:
@@ -368,6 +381,7 @@ def report(rows: list[Row], checks: list[dict], conditions: list[str], execution
     print_runs(rows)
     print_rules([r for r in rows if r.condition != REFERENCE])
     print_conditions(rows, [REFERENCE, *conditions])
+    print_monitoring_note(rows)
     agree = print_deterministic(checks)
     lines = verdicts(rows, checks, agree, executions)
     print()

@@ -47,6 +47,7 @@ from learner.evidence import (
 from learner.exploration import Explorer
 from learner.induction import induce
 from learner.memory import Observed, Signature, TransitionMemory, signature
+from learner.monitoring import replan_after_failure
 from learner.outcomes import OutcomeModel
 from learner.posterior import MIN_TRIALS, sometimes_succeeds
 from learner.protocol import Environment, NullObserver, Observer, SceneLike
@@ -629,23 +630,18 @@ class ClosedLoop:
         return self.scene.goal.satisfied(state)
 
     def _replan(self, kb: KnowledgeBase, state: State, action: Action, outcome) -> list[Action] | None:
-        """After ``action`` failed in ``state``: when the KB expected it could (its success rate is under
-        100 %), the plan from the state physics left; None when the failure was no expected one (the KB
-        is wrong: the loop learns), or no plan goes on from there."""
-        after = outcome.state_after
-        try:
-            if kb.success_rate(state, action) >= 100:
-                return None
-            result = kb.plan(after, self.scene.goal)
-        except (SolveTimeout, ValueError) as exc:  # a timeout, or physics left a state outside the vocabulary
-            self._faults.append(f"replan after {action}: {exc}")
-            return None
-        if not result.reachable:
+        """After ``action`` failed in ``state``: the plan from the state physics left when the KB expected
+        the failure (``learner.monitoring``); None when it did not (the KB is wrong: the loop learns), or
+        no plan goes on from there."""
+        actions, fault = replan_after_failure(kb, state, action, outcome.state_after, self.scene.goal)
+        if fault is not None:
+            self._faults.append(fault)
+        if actions is None:
             return None
         self._replans += 1
-        self.observer.log_plan([str(a) for a in result.actions], horizon=result.horizon, reachable=True,
+        self.observer.log_plan([str(a) for a in actions], horizon=len(actions), reachable=True,
                                label=f"replan {self._replans}")
-        return list(result.actions)
+        return actions
 
     # -- helpers -----------------------------------------------------------------------------
     def _plan(self, kb: KnowledgeBase, label: str) -> list[Action] | None:
