@@ -88,6 +88,7 @@ class Row:
     monitored: int | None = None    # goal reached with replanning (None: not executed so)
     replans_used: int = 0           # replans over the monitored executions
     monitored_by: str = ""          # the reference row: the condition whose final KB monitored it
+    alternatives: list = field(default_factory=list)  # (shortest plan the KB allows, successes) for each
     summary: dict = field(default_factory=dict)  # the run's summary.json fields (none for the reference)
     error: str = ""
 
@@ -188,12 +189,26 @@ def run_seed(task: tuple[str, int, tuple[str, ...], int, int]) -> list[Row]:
         kb = KnowledgeBase(scene.blocks, list(result.loop.final_known) + list(result.learned_rules))
         replans = settings.config.replans if settings.config.success_rates == "on" else 0
         row.monitored, row.replans_used = monitored(scene, plan, kb, replans, seeds)
+        row.alternatives = [(p, p == plan and row.successes or execute(scene, p, seeds))
+                            for p in shortest_plans(scene, kb)]
         if replans and rows and rows[0].condition == REFERENCE and rows[0].monitored is None:
             # the first plan too, monitored with the first KB that replans: what monitoring does on its own
             rows[0].monitored, rows[0].replans_used = monitored(scene, rows[0].plan, kb, replans, seeds)
             rows[0].monitored_by = condition
         rows.append(row)
     return rows
+
+
+def shortest_plans(scene, kb) -> list[list[str]]:
+    """Every shortest plan the KB allows (``learner.uncertainty.goal_plans``): what a KB without success
+    rates cannot tell apart (its planner returns one of them, by the solver's order)."""
+    from learner.uncertainty import goal_plans
+
+    shortest = kb.plan(scene.initial, scene.goal, reliability_slack=0)
+    if not shortest.reachable:
+        return []
+    plans = goal_plans(kb.legal_actions, scene.initial, scene.goal, len(shortest.actions))
+    return [[str(a) for a in p] for p in plans]
 
 
 def monitored(scene, plan: list[str], kb, replans: int, seeds: list[int]) -> tuple[int, int]:
@@ -315,6 +330,31 @@ def print_conditions(rows: list[Row], labels: list[str]) -> None:
               f"{', '.join(f'{p} x{k}' for p, k in plans.items())} |")
 
 
+def print_alternatives(rows: list[Row]) -> None:
+    """The shortest plans each final KB allows, each executed under the same seeds: a KB with success
+    rates chooses among them by them; one without returns whichever the solver finds first."""
+    runs = [r for r in rows if r.alternatives]
+    if not runs:
+        return
+    print("\n| condition | seed | chooses by success rates | shortest plans the final KB allows: successes |")
+    print("| --- | --- | --- | --- |")
+    for r in runs:
+        plans = "; ".join(f"{plan_text(p)}: {k}/{r.executions}" for p, k in r.alternatives)
+        print(f"| {r.condition} | {r.seed} | {'yes' if rate_rules(r.summary) else 'no'} | {plans} |")
+
+
+def worst_allowed(rows: list[Row]) -> str:
+    """Over runs whose KB has no success rates: how often it allows a shortest plan under the target."""
+    blind = [r for r in rows if r.alternatives and not rate_rules(r.summary)]
+    if not blind:
+        return ""
+    risky = [r for r in blind if min(k for _, k in r.alternatives) < TARGET_PLAN * r.executions]
+    worst = sum(min(k for _, k in r.alternatives) for r in blind)
+    return (f"  (KBs without success rates: {len(risky)} of {len(blind)} allow a shortest plan that succeeds in "
+            f"under {TARGET_PLAN:.0%} of the executions, and choose among their shortest plans by the solver's "
+            f"order; their worst allowed plans: {interval(worst, sum(r.executions for r in blind))})")
+
+
 def print_monitoring_note(rows: list[Row]) -> None:
     """Which KB monitored the first plan (the reference has no KB of its own)."""
     by = sorted({r.monitored_by for r in rows if r.condition == REFERENCE and r.monitored_by})
@@ -358,6 +398,8 @@ def verdicts(rows: list[Row], checks: list[dict], deterministic_agree: bool, exe
         lines.append(f"target: final plan >= {TARGET_PLAN:.0%} of {executions} executions: "
                      f"{'met' if met else 'not met'} (runs meeting it {meeting}/{len(rates)}, pooled "
                      f"{interval(ok, n)}{against})")
+        if worst_allowed(rows):
+            lines.append(worst_allowed(rows))
         cal = _median([r.summary.get("calibration_error") for r in rates])
         met = cal is not None and cal <= TARGET_CALIBRATION
         runs = ", ".join(_num(r.summary.get("calibration_error"), ".4f") for r in rates)
@@ -382,6 +424,7 @@ def report(rows: list[Row], checks: list[dict], conditions: list[str], execution
     print_rules([r for r in rows if r.condition != REFERENCE])
     print_conditions(rows, [REFERENCE, *conditions])
     print_monitoring_note(rows)
+    print_alternatives(rows)
     agree = print_deterministic(checks)
     lines = verdicts(rows, checks, agree, executions)
     print()

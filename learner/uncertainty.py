@@ -64,6 +64,29 @@ def goal_puts(legal: Callable[[State], Iterable[Action]], initial: State, goal: 
     return list(found)
 
 
+def goal_plans(legal: Callable[[State], Iterable[Action]], initial: State, goal: Goal, length: int,
+               *, max_plans: int = 100) -> list[list[Action]]:
+    """The plans of exactly ``length`` puts from ``initial`` that reach ``goal`` first at their last put,
+    over the KB's legal puts (``legal``), in depth-first order, at most ``max_plans`` of them: the
+    plans a KB without success rates cannot tell apart when ``length`` is the shortest."""
+    plans: list[list[Action]] = []
+
+    def search(state: State, prefix: list[Action]) -> None:
+        if len(plans) >= max_plans:
+            return
+        if len(prefix) == length:
+            if goal.satisfied(state):
+                plans.append(list(prefix))
+            return
+        if goal.satisfied(state):
+            return
+        for action in legal(state):
+            search(state.apply(action), [*prefix, action])
+
+    search(initial, [])
+    return plans
+
+
 def least_certain(puts: Iterable[Put], cell_of: Callable[[Put], Cell],
                   counts: Mapping[Cell, tuple[int, int]]) -> tuple[Put, float] | None:
     """The put whose cell's posterior is widest, with its standard deviation; None without puts."""

@@ -15,7 +15,7 @@ from learner.evidence import context_dependent
 from learner.loop import ClosedLoop
 from learner.posterior import beta_std, differ, sometimes_succeeds
 from learner.success_rates import Trials, learn_success_rates
-from learner.uncertainty import goal_puts, least_certain, put_cell
+from learner.uncertainty import goal_plans, goal_puts, least_certain, put_cell
 from tests.learner.symbolic_env import SymbolicEnv
 from tests.learner.test_loop import Scene, Space
 
@@ -85,6 +85,16 @@ def test_goal_puts_are_the_puts_of_the_plans_within_the_length():
     assert after == {("b2", "put(b1,b3)"), ("table", "put(b1,b2)")}
     assert goal_puts(kb.legal_actions, initial, Goal("stack_all"), 1) == []  # no plan of one put
     assert goal_puts(kb.legal_actions, initial, Goal("stack_all"), 3, max_expanded=1) == []  # capped
+
+
+def test_goal_plans_are_the_plans_of_that_length():
+    kb = KnowledgeBase(BLOCKS, parse_rules("-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I).",
+                                           source="t"))
+    initial = State.all_on_table(["b1", "b2", "b3"])
+    plans = goal_plans(kb.legal_actions, initial, Goal("stack_all"), 2)
+    assert sorted([str(a) for a in p] for p in plans) == [["put(b2,b3)", "put(b1,b2)"], ["put(b3,b2)", "put(b1,b3)"]]
+    assert len(goal_plans(kb.legal_actions, initial, Goal("stack_all"), 2, max_plans=1)) == 1
+    assert goal_plans(kb.legal_actions, initial, Goal("stack_all"), 1) == []
 
 
 def test_the_next_trial_goes_to_the_widest_posterior():
