@@ -33,6 +33,8 @@ import numpy as np
 from feedback.events import FeedbackEvent
 from kb.types import Action, State
 
+MAX_ROWS = 20_000  # rows of ``HumanModel.arrays`` kept between two feedback updates
+
 
 @dataclass
 class _Stats:
@@ -63,6 +65,7 @@ class HumanModel:
         self._phi: dict[Hashable, frozenset] = {}   # features of each labelled key
         self._fitted: tuple[float, dict[Hashable, float]] | None = None  # (intercept, weights); None: refit
         self._h: dict[Hashable, float] = {}          # H of keys since the last fit
+        self._rows: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # ``arrays`` by keys, since the last update
 
     def update(self, events: Iterable[FeedbackEvent]) -> None:
         """Fold feedback events in (events with value 0 are ignored)."""
@@ -74,6 +77,7 @@ class HumanModel:
             if self.features is not None and key not in self._phi:
                 self._phi[key] = frozenset(self.features(event.state, event.action))
             self._fitted = None
+            self._rows.clear()
             stats.value_sum += event.value
             stats.weight_sum += abs(event.value)
             if event.value > 0:
@@ -146,6 +150,10 @@ class HumanModel:
         if not self._stats:
             return h, delta
         keys = self.keys(state, actions) if self.keys is not None else [self.key(state, a) for a in actions]
+        row = tuple(keys)
+        known = self._rows.get(row)  # the same keys give the same row until the next feedback
+        if known is not None:
+            return known[0].copy(), known[1].copy()
         for i, (action, key) in enumerate(zip(actions, keys)):
             stats = self._stats.get(key)
             if self.features is not None:
@@ -154,6 +162,9 @@ class HumanModel:
                 h[i] = stats.value_sum / (stats.weight_sum + self.prior_weight)
             if stats is not None:
                 delta[i] = stats.value_sum
+        if len(self._rows) >= MAX_ROWS:
+            self._rows.clear()
+        self._rows[row] = (h.copy(), delta.copy())
         return h, delta
 
     def __len__(self) -> int:

@@ -22,6 +22,8 @@ from kb.features import PutFeatures
 from learner.config import EXPLORATIONS
 from learner.outcomes import OutcomeModel
 
+BEST_CACHE = 8000  # features lists whose most informative puts are kept at once
+
 
 class Explorer:
     """Chooses the exploratory put; ``focused`` scores puts by the explanations they tell apart."""
@@ -33,6 +35,7 @@ class Explorer:
         self.model = model
         self._version = -1
         self._scores: dict[frozenset, int] = {}
+        self._best_cache: dict[int, tuple] = {}
 
     def score(self, features: PutFeatures) -> int:
         """How informative an untried put onto a block is about the explanations of observed failures.
@@ -63,12 +66,20 @@ class Explorer:
         return score
 
     def _best(self, features: Sequence[PutFeatures]) -> np.ndarray | None:
-        """Focused: the indices of the most informative puts (None: none is informative, or epsilon)."""
-        if self.mode == "focused":
-            scores = np.array([self.score(f) for f in features])
-            if scores.max(initial=0) > 0:
-                return np.flatnonzero(scores == scores.max())
-        return None
+        """Focused: the indices of the most informative puts (None: none is informative, or epsilon).
+        Kept per features list (the learner describes a state's puts once) until the model changes."""
+        if self.mode != "focused":
+            return None
+        cached = self._best_cache.get(id(features))
+        if cached is not None and cached[0] is features and cached[1] == self.model.version:
+            return cached[2]
+        scores = [self.score(f) for f in features]
+        top = max(scores, default=0)
+        best = np.flatnonzero(np.array(scores) == top) if top > 0 else None
+        if len(self._best_cache) >= BEST_CACHE:
+            self._best_cache.clear()
+        self._best_cache[id(features)] = (features, self.model.version, best)  # the list kept: its id stays its own
+        return best
 
     def explore(self, features: Sequence[PutFeatures], rng: np.random.Generator) -> int:
         """The index of the exploratory choice among the legal puts described by ``features``."""

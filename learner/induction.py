@@ -224,16 +224,33 @@ def induce(candidates: Sequence[Cell], succeeded: Iterable[Cell], utility: Mappi
                 continue
             options.append(combo)
 
+    # bit masks: the candidates (and observed failures) each conjunction holds on, computed once
+    cells = list(dict.fromkeys(todo))
+    bit = {c: 1 << i for i, c in enumerate(cells)}
+    on_cells = {lit: sum(bit[c] for c in cells if lit.holds(c)) for lit in literals}
+    on_failing = {lit: frozenset(i for i, c in enumerate(failing) if lit.holds(c)) for lit in literals}
+    masks = []
+    for combo in options:
+        mask = on_cells[combo[0]]
+        for lit in combo[1:]:
+            mask &= on_cells[lit]
+        if mask:
+            masks.append((combo, mask, len(frozenset.intersection(*(on_failing[lit] for lit in combo)))))
+
     chosen: list[Induced] = []
     uncovered = set(todo)
+    left = sum(bit.values())
     while uncovered:
         best_key, best = None, None
-        for combo in options:
-            cover = [c for c in uncovered if all(l.holds(c) for l in combo)]
-            if not cover:
+        for combo, mask, explained in masks:
+            n = (mask & left).bit_count()
+            if not n:
                 continue
-            explained = sum(1 for c in failing if all(l.holds(c) for l in combo))
-            key = (len(cover), -len(combo), explained, -sum(utility.get(c, 0.0) for c in cover))
+            head = (n, -len(combo), explained)
+            if best_key is not None and head < best_key[:3]:
+                continue
+            # the utility sum in the order of ``uncovered``, as the key always summed it
+            key = (*head, -sum(utility.get(c, 0.0) for c in uncovered if bit[c] & mask))
             if best_key is None or key > best_key:
                 best_key, best = key, combo
         if best is None:
@@ -242,6 +259,7 @@ def induce(candidates: Sequence[Cell], succeeded: Iterable[Cell], utility: Mappi
         chosen.append(Induced(best, covered, sum(utility.get(c, 0.0) for c in covered),
                               sum(failures.get(c, 0) for c in covered), blocked_by))
         uncovered -= set(covered)
+        left &= ~sum(bit[c] for c in set(covered))
     return _drop_subsumed(chosen)
 
 
