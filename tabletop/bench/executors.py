@@ -241,6 +241,7 @@ class LocalExecutor:
         running: dict[Future[dict[str, Any]], tuple[int, RunTask]] = {}
         for name in _THREAD_ENV:  # inherited by the spawned workers, set before they import numpy
             os.environ.setdefault(name, "1")
+        probed: list[set[tuple]] = [set() for _ in slots]  # the scoring probes each slot's worker has cached
         try:
             while pending or running:
                 for slot, pool in enumerate(slots):
@@ -248,7 +249,8 @@ class LocalExecutor:
                         break
                     if any(s == slot for s, _ in running.values()):
                         continue
-                    task = pending.popleft()
+                    task = _take(pending, probed[slot])
+                    probed[slot].add(probe_key(task))
                     if pool is None:
                         pool = slots[slot] = _new_pool()
                     try:
@@ -256,6 +258,7 @@ class LocalExecutor:
                     except BrokenProcessPool:  # its worker died between two runs: start a fresh one
                         pool.shutdown(wait=True)
                         pool = slots[slot] = _new_pool()
+                        probed[slot] = {probe_key(task)}  # a fresh worker has cached nothing yet
                         future = pool.submit(execute_run, task)
                     running[future] = (slot, task)
                 done, _ = wait(running, return_when=FIRST_COMPLETED)
@@ -267,6 +270,7 @@ class LocalExecutor:
                         record = task.died_record()
                         broken = slots[slot]
                         slots[slot] = None
+                        probed[slot] = set()
                         if broken is not None:
                             broken.shutdown(wait=True)
                     except Exception as exc:  # noqa: BLE001 - e.g. a result that cannot be unpickled
@@ -279,6 +283,21 @@ class LocalExecutor:
         for pool in slots:
             if pool is not None:
                 pool.shutdown(wait=True)
+
+
+def probe_key(task: RunTask) -> tuple:
+    """What a run's scoring probe is cached by in its worker (``tabletop.closed_loop.probe_truth``)."""
+    return task.spec.scenario_path, task.spec.seed, task.settings.probe_trials
+
+
+def _take(pending: deque[RunTask], probed: set[tuple]) -> RunTask:
+    """The next task for a worker: the first pending one whose probe it has cached (a probe costs
+    seconds per scene and seed, and the conditions of a sweep share it), else the first pending."""
+    for i, task in enumerate(pending):
+        if probe_key(task) in probed:
+            del pending[i]
+            return task
+    return pending.popleft()
 
 
 def _new_pool() -> ProcessPoolExecutor:

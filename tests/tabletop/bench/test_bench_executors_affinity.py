@@ -1,0 +1,21 @@
+"""The local executor hands a worker the runs whose scoring probe it has already cached."""
+
+from __future__ import annotations
+
+from collections import deque
+from types import SimpleNamespace
+
+from tabletop.bench.executors import _take, probe_key
+
+
+def task(scenario: str, seed: int, name: str):
+    spec = SimpleNamespace(scenario_path=scenario, seed=seed, name=name)
+    return SimpleNamespace(spec=spec, settings=SimpleNamespace(probe_trials=2))
+
+
+def test_a_worker_takes_the_first_run_whose_probe_it_has():
+    a0, b0, a1 = task("a.toml", 0, "a0"), task("b.toml", 0, "b0"), task("a.toml", 1, "a1")
+    pending = deque([a0, b0, a1])
+    assert _take(pending, {probe_key(a1)}) is a1 and list(pending) == [a0, b0]
+    assert _take(pending, {("c.toml", 0, 2)}) is a0 and list(pending) == [b0]  # none cached: the first
+    assert _take(pending, set()) is b0 and not pending
