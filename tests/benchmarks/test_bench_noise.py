@@ -2,21 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import pytest
 
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_noise.py"
+from tests.benchmarks.scripts import load_script
 
 
 def load():
-    spec = importlib.util.spec_from_file_location("bench_noise", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up
-    spec.loader.exec_module(module)
-    return module
+    return load_script("bench_noise")
 
 
 def summary(calibration: float, rates: int = 0) -> dict:
