@@ -2,19 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
-BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_feedback.py"
+from tests.benchmarks.scripts import load_script
 
 
 def load():
-    spec = importlib.util.spec_from_file_location("bench_feedback", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up
-    spec.loader.exec_module(module)
-    return module
+    return load_script("bench_feedback")
 
 
 def record(rules: float, failures: float, signals: int = 0, precision: float = 1.0) -> dict:
