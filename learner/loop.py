@@ -652,6 +652,8 @@ class ClosedLoop:
             self._faults.append(f"{label}: {exc}")
             self._unproven = True
             return None
+        if result.success_probability is not None:  # success rates known: the plan is the most reliable one
+            label = f"{label} (success probability {result.success_probability:.2f})"
         self.observer.log_plan([str(a) for a in result.actions], horizon=result.horizon,
                                reachable=result.reachable, label=label)
         if not result.reachable and not result.complete:
