@@ -156,7 +156,7 @@ def _ok(records: Sequence[dict[str, Any]]) -> int:
 
 
 def _cells(records: Sequence[dict[str, Any]]) -> list[str]:
-    digits = {"rule_f1": 2, "transition_f1": 2, "outcome_accuracy": 2, "first_plan_succeeded": 2,
+    digits = {"rule_f1": 2, "transition_f1": 2, "outcome_accuracy": 2, "calibration_error": 3, "first_plan_succeeded": 2,
               "final_plan_succeeded": 2, "wall_time_s": 1}
     return [estimate(records, field, kind).text(digits.get(field, 1)) for field, _, kind in METRICS]
 
