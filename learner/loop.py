@@ -339,27 +339,23 @@ class ClosedLoop:
                 return []
 
         puts = uncertainty.goal_puts(legal, scene.initial, scene.goal, len(shortest.actions) + kb.reliability_slack)
-        cell_of = uncertainty.put_cell(scene.blocks, self.state)
         trials = trials_from_model(self.model) if self.relational else trials_from_memory(self.memory)
-        counts = {c: list(n) for c, n in pooled(trials, state=self.state).items()}
         env = self._env(scene.blocks)
-        ran = 0
-        while ran < self.config.rate_trials and puts and not self.budget.reached:
-            frozen = {c: (n[0], n[1]) for c, n in counts.items()}
-            (state, action), std = uncertainty.least_certain(puts, cell_of, frozen)
-            if std < uncertainty.TARGET_STD:
-                break
+
+        def attempt(put: uncertainty.Put) -> tuple[bool, bool] | None:
+            state, action = put
             if env.reset(state) != state:  # the layout does not hold in physics: no trials there
-                puts.remove((state, action))
-                continue
+                return None
             observed = Observed.from_outcome(env.execute(action))
             self.budget.spent += 1
-            ran += 1
             self._store(scene.blocks, state, action, observed)
-            if observed.physical:
-                counts.setdefault(cell_of((state, action)), [0, 0])[0 if observed.succeeded else 1] += 1
-        self._rate_trials += ran
-        return ran > 0
+            return observed.physical, observed.succeeded
+
+        made = uncertainty.spend_trials(puts, uncertainty.put_cell(scene.blocks, self.state),
+                                        pooled(trials, state=self.state), self.config.rate_trials, attempt,
+                                        more=lambda: not self.budget.reached)
+        self._rate_trials += made
+        return made > 0
 
     def _supported(self, induced: list) -> list:
         """The induced executability rules; with success rates on, only those whose covered cells failed

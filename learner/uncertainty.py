@@ -99,6 +99,33 @@ def least_certain(puts: Iterable[Put], cell_of: Callable[[Put], Cell],
     return best
 
 
+def spend_trials(puts: Iterable[Put], cell_of: Callable[[Put], Cell], counts: Mapping[Cell, tuple[int, int]],
+                 limit: int, attempt: Callable[[Put], tuple[bool, bool] | None],
+                 more: Callable[[], bool] = lambda: True) -> int:
+    """Up to ``limit`` trials, each of the least certain put (``least_certain``) until every put's cell
+    is below ``TARGET_STD`` or ``more()`` says stop (the physics budget); the number made.
+
+    ``attempt(put)`` makes one trial: ``(physical, succeeded)``, or None when the put's layout does not
+    hold in physics (the put is dropped); ``counts`` (successes, failures per cell) are not changed."""
+    todo = list(puts)
+    tally = {c: (int(s), int(f)) for c, (s, f) in counts.items()}
+    made = 0
+    while made < limit and todo and more():
+        put, std = least_certain(todo, cell_of, tally)
+        if std < TARGET_STD:
+            break
+        result = attempt(put)
+        if result is None:
+            todo.remove(put)
+            continue
+        made += 1
+        physical, succeeded = result
+        if physical:
+            s, f = tally.get(cell_of(put), (0, 0))
+            tally[cell_of(put)] = (s + 1, f) if succeeded else (s, f + 1)
+    return made
+
+
 def put_cell(blocks: tuple[Block, ...], state_literals: bool) -> Callable[[Put], Cell]:
     """The cell of a put among ``blocks`` (with where its target stands when ``state_literals``)."""
     by_name = {b.name: b for b in blocks}

@@ -15,7 +15,7 @@ from learner.evidence import context_dependent
 from learner.loop import ClosedLoop
 from learner.posterior import beta_std, differ, sometimes_succeeds
 from learner.success_rates import Trials, learn_success_rates
-from learner.uncertainty import goal_plans, goal_puts, least_certain, put_cell
+from learner.uncertainty import goal_plans, goal_puts, least_certain, put_cell, spend_trials
 from tests.learner.symbolic_env import SymbolicEnv
 from tests.learner.test_loop import Scene, Space
 
@@ -104,6 +104,27 @@ def test_the_next_trial_goes_to_the_widest_posterior():
     counts = {cell(puts[0]): (9, 0), cell(puts[1]): (3, 3)}
     (put, std) = least_certain(puts, cell, counts)
     assert put == puts[1] and std == pytest.approx(beta_std(3, 3))
+
+
+def test_trials_go_to_the_widest_posterior_until_every_put_is_certain():
+    initial = State.all_on_table(["b1", "b2", "b3"])
+    sure, coin_put, broken = ((initial, Action("b3", "b2")), (initial, Action("b2", "b3")),
+                              (initial, Action("b1", "b3")))
+    cell = put_cell(BLOCKS, False)
+    made = []
+
+    def attempt(put):
+        if put == broken:
+            return None  # its layout does not hold: dropped, no trial
+        made.append(put)
+        return True, put == sure or len(made) % 2 == 0
+
+    n = spend_trials([sure, coin_put, broken], cell, {cell(sure): (5, 0)}, 100, attempt)
+    assert n == len(made) and broken not in made
+    assert made.count(sure) == 2  # 5 earlier successes: 7 make its std fall below 0.1
+    assert 20 <= made.count(coin_put) <= 26  # half of the time: about 24
+    assert spend_trials([coin_put], cell, {}, 3, attempt) == 3  # the limit
+    assert spend_trials([coin_put], cell, {}, 3, attempt, more=lambda: False) == 0  # the budget
 
 
 def test_rate_rules_are_consistent_with_the_pooled_cells_they_cover():
