@@ -48,7 +48,7 @@ import os
 import re
 import stat
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -377,6 +377,32 @@ def format_rules(rules: Iterable[Rule], header: Iterable[str] = ()) -> str:
         lines.append(rule.text)
         blocks.append("\n".join(lines))
     return "\n\n".join(blocks) + "\n" if blocks else ""
+
+
+REVISED_KNOWN = "revised known rule: "  # a learned.lp header line, then the rule, then " (reason: evidence)..."
+
+
+def revised_header(revised: Iterable[Mapping[str, str]]) -> list[str]:
+    """A rule file's header naming the known rules physics contradicted (``{rule, reason, evidence}``),
+    which the rules below replace (``learned.lp``; ``revised_known`` reads it back)."""
+    return [f"{REVISED_KNOWN}{r['rule']} ({r['reason']}: {r['evidence']}); dropped from the KB, "
+            f"the learned rules below take its place" for r in revised]
+
+
+def revised_known(text: str) -> list[str]:
+    """The known rules a rule file's header (its comments before the first rule) declares revised, as
+    ``revised_header`` wrote them: ``tabletop plan --kb learned.lp`` leaves them out, as the run did."""
+    found = []
+    marker = f"% {REVISED_KNOWN}"
+    for line in text.splitlines():
+        if line.strip() and not line.lstrip().startswith("%"):
+            break  # the first rule: the header is over
+        if line.startswith(marker):
+            rest = line[len(marker):]
+            end = rest.find(". (")
+            if end >= 0:
+                found.append(rest[:end + 1])
+    return found
 
 
 def save_rule_file(path: str | Path, rules: Iterable[Rule], header: Iterable[str] = ()) -> None:

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from kb.files import atomic_paths, write_synced
-from kb.rules import format_rules
+from kb.rules import format_rules, revised_header
 from kb.types import Block, Rule
 from learner.loop import ClosedLoop, LoopResult
 from learner.transitions import FeedbackHooks
@@ -180,17 +180,11 @@ def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings) -> RunResu
         rec.close()
         with atomic_paths(out / "learned.lp", out / "learning_curve.png", out / "summary.json") as (
                 rules_tmp, curve_tmp, summary_tmp):
-            write_synced(rules_tmp, format_rules(result.learned_rules, _revised_header(result.loop.revised_rules)))
+            write_synced(rules_tmp, format_rules(result.learned_rules, revised_header(result.loop.revised_rules)))
             _plot_curve(result.loop.episode_rewards, scene.name, curve_tmp, per_scene=settings.config.episodes)
             write_synced(summary_tmp, json.dumps(result.summary, indent=2) + "\n")
             rec.commit()
     return result
-
-
-def _revised_header(revised: list[dict[str, str]]) -> list[str]:
-    """learned.lp's header: the known rules physics contradicted, which the rules below replace."""
-    return [f"revised known rule: {r['rule']} ({r['reason']}: {r['evidence']}); dropped from the KB, "
-            f"the learned rules below take its place" for r in revised]
 
 
 GOAL_WINDOW = 10  # episodes in a row that must all reach the goal for it to count as reached reliably

@@ -149,11 +149,21 @@ def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (),
     scene_path = locate_scene(scenario)
     scene = load_scene(scene_path)
     rules = list(scene.known_rules)
+    dropped: list[str] = []
     if kb_files:
-        from kb.rules import load_rule_file  # only with rule files (import cost: docs/performance.md)
+        from kb.rules import (  # only with rule files (docs/performance.md)
+            parse_rules,
+            read_rule_text,
+            revised_known,
+        )
 
+        learned: list = []
         for path in kb_files:
-            rules.extend(load_rule_file(path))
+            text = read_rule_text(path)
+            learned.extend(parse_rules(text, source=str(path), origin=str(path)))
+            dropped.extend(revised_known(text))  # a run's learned.lp: the known rules physics contradicted
+        dropped = [r.text for r in rules if r.text in set(dropped)]
+        rules = [r for r in rules if r.text not in set(dropped)] + learned
     try:
         knowledge = KnowledgeBase(scene.blocks, rules)
     except InputError as exc:  # a rule set the KB refuses (kb.limits): a scenario's rules are named by its file
@@ -166,6 +176,8 @@ def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (),
     reachable = True if result.reachable else (False if result.complete else None)
     payload = {"scenario": scene.name, "plan": [str(a) for a in result.actions] if result.reachable else None,
                "reachable": reachable, "horizon": result.horizon, "solve_time_s": round(result.solve_time_s, 6)}
+    if dropped:  # the known rules a --kb file says its run revised, left out as the run left them out
+        payload["dropped_known"] = dropped
     if knowledge.success_rules:  # outcome probabilities (CONTRACT 2d): the plan's, null without a plan
         payload["success_probability"] = (None if result.success_probability is None
                                           else round(result.success_probability, 6))
@@ -186,6 +198,7 @@ def text_lines(payload: dict) -> list[str]:
     else:
         first = f"no plan within {steps} steps (not a proof that none exists)"
     lines = [first, f"reachable: {_JSON_CONSTANTS[reachable]}"]
+    lines += [f"known rule left out (revised by the run): {rule}" for rule in payload.get("dropped_known", ())]
     if payload.get("success_probability") is not None:
         proven = "" if payload.get("reliability_proven") else " (the most reliable found; not proven best)"
         lines.append(f"success probability: {payload['success_probability']:.3f}{proven}")
