@@ -22,7 +22,7 @@ from kb.features import PutFeatures
 from learner.config import EXPLORATIONS
 from learner.outcomes import OutcomeModel
 
-BEST_CACHE = 8000  # features lists whose most informative puts are kept at once
+BEST_CACHE = 1000  # features lists whose most informative puts are kept at once (one model version)
 
 
 class Explorer:
@@ -35,7 +35,8 @@ class Explorer:
         self.model = model
         self._version = -1
         self._scores: dict[frozenset, int] = {}
-        self._best_cache: dict[int, tuple] = {}
+        self._best_cache: dict[int, tuple] = {}  # id(features) -> (features, best), for one model version
+        self._best_version = -1
 
     def score(self, features: PutFeatures) -> int:
         """How informative an untried put onto a block is about the explanations of observed failures.
@@ -70,15 +71,18 @@ class Explorer:
         Kept per features list (the learner describes a state's puts once) until the model changes."""
         if self.mode != "focused":
             return None
+        if self._best_version != self.model.version:  # new evidence: every cached answer is stale
+            self._best_cache.clear()
+            self._best_version = self.model.version
         cached = self._best_cache.get(id(features))
-        if cached is not None and cached[0] is features and cached[1] == self.model.version:
-            return cached[2]
+        if cached is not None and cached[0] is features:
+            return cached[1]
         scores = [self.score(f) for f in features]
         top = max(scores, default=0)
         best = np.flatnonzero(np.array(scores) == top) if top > 0 else None
         if len(self._best_cache) >= BEST_CACHE:
             self._best_cache.clear()
-        self._best_cache[id(features)] = (features, self.model.version, best)  # the list kept: its id stays its own
+        self._best_cache[id(features)] = (features, best)  # the list kept: its id stays its own
         return best
 
     def explore(self, features: Sequence[PutFeatures], rng: np.random.Generator) -> int:

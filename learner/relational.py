@@ -58,11 +58,12 @@ class RelationalSource(TransitionSource):
         self.model = model
         self.predicted = 0   # puts answered by the model
         self._views: dict[State, StateView] = {}  # states met again reuse their view (bounded)
+        self._keep = described_states(len(self.blocks))
 
     def features(self, state: State, action: Action) -> PutFeatures:
         view = self._views.get(state)
         if view is None:
-            if len(self._views) >= DESCRIBED_STATES:
+            if len(self._views) >= self._keep:
                 self._views.clear()
             view = self._views[state] = StateView(self.attributes, state, self.goal)
         return view.features(action)
@@ -90,7 +91,15 @@ class RelationalSource(TransitionSource):
         self.model.file(features or self.features(state, action), self.blocks.values(), state, action, observed)
 
 
-DESCRIBED_STATES = 4000  # states whose put features one scene's learning keeps at once
+DESCRIBED_STATES = 4000  # states whose put features one scene's learning keeps at once, at most ...
+DESCRIBED_PUTS = 100_000  # ... and puts over those states: 1,000 states of 10 blocks (100 puts each)
+
+
+def described_states(n_blocks: int) -> int:
+    """How many states' descriptions a cache keeps: ``DESCRIBED_STATES``, fewer for large scenes so the
+    puts described stay within ``DESCRIBED_PUTS`` (a state met again is described again: same result)."""
+    puts = max(1, n_blocks * n_blocks)  # onto every other block and the table
+    return max(250, min(DESCRIBED_STATES, DESCRIBED_PUTS // puts))
 
 
 def state_shape(goal: Goal, state: State) -> tuple:
@@ -129,12 +138,13 @@ class RelationalValues:
         self.visits: dict[tuple, int] = {}
         self.visited: dict[State, None] = {}  # the states a put was chosen in, for Algorithm 1
         self._described: dict[State, tuple[list[tuple], list[PutFeatures], dict[Action, tuple]]] = {}
+        self._keep = described_states(len(source.blocks))
 
     def describe(self, state: State, actions: list[Action]) -> tuple[list[tuple], list[PutFeatures], dict]:
         """The Q keys and features of a state's legal puts, and each put's key (``legal`` gives the
         same list per state)."""
         if state not in self._described:
-            if len(self._described) >= DESCRIBED_STATES:
+            if len(self._described) >= self._keep:
                 self._described.clear()  # a bound on memory: states are described again when met again
             view = StateView(self.source.attributes, state, self.goal)
             shape = state_shape(self.goal, state)
