@@ -92,7 +92,7 @@ def execute_to_dir(scene: Scene, actions: list[Action], out: Path, *, seed: int 
     nothing is written on bad input, a failed write or an interrupt, and the folder is removed again
     when this call made it (``kb.files.output_folder``, which also locks it and clears a killed
     writer's temporary files)."""
-    from tabletop.telemetry import recording_id_for
+    from tabletop.recording import recording_id_for
 
     out = Path(out)
     with Recording(rerun, out, recording_id_for(f"{scene.name}-execute", seed)).writing((TRACE_FILE,)) as rec:

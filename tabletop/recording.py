@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import uuid
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -25,6 +26,14 @@ from kb.files import output_folder, write_error
 
 RRD_FILE = "run.rrd"
 RRD_TEMP = ".run.rrd.partial"  # the recording while it is written (rerun writes it as the run goes)
+
+_RECORDING_NAMESPACE = uuid.UUID("6f1c7a52-3b1e-4c55-9d0e-7a61b7f0e2d4")
+
+
+def recording_id_for(scene: str, seed: int, condition: str = "") -> str:
+    """A fixed recording id (a UUIDv5) for ``scene``, ``seed`` and ``condition`` (any text that tells
+    the runs of one scene and seed apart), so a seed reproduces its recording."""
+    return str(uuid.uuid5(_RECORDING_NAMESPACE, f"{scene}/{seed}" + (f"/{condition}" if condition else "")))
 
 
 class Recording:
@@ -37,7 +46,7 @@ class Recording:
         self.blame = blame
         self.telemetry: Any = None
         self._writes_partial = False  # only then is the .partial ours to remove (not a busy folder's writer's)
-        if mode != "save":  # a viewer (or none): started now, before any folder is made
+        if mode not in ("save", "off"):  # a viewer: started now, before any folder is made
             self.telemetry = self._start(None)
 
     @property
@@ -45,8 +54,9 @@ class Recording:
         return self.out / RRD_TEMP
 
     def open(self) -> Any:
-        """The ``tabletop.telemetry.Telemetry`` to log to (save mode: its file is made now, in ``out``)."""
-        if self.telemetry is None:
+        """The ``tabletop.telemetry.Telemetry`` to log to (save mode: its file is made now, in ``out``);
+        None when off (rerun, and the pyarrow it brings, about 90 MB, are then never imported)."""
+        if self.telemetry is None and self.mode != "off":
             self._writes_partial = True
             self.telemetry = self._start(self.partial)
         return self.telemetry

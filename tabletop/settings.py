@@ -182,7 +182,7 @@ class RunSettings:
     def recording_id(self) -> str:
         """Fixed by the scene, the seed and everything that decides what runs, as resolved, so a seed
         reproduces its recording and the conditions of one sweep never share an id."""
-        from tabletop.telemetry import recording_id_for
+        from tabletop.recording import recording_id_for
 
         return recording_id_for(self.scenario, self.seed, self.condition)
 

@@ -9,7 +9,7 @@ Why it looks the way it does:
 
 * One explicit ``rr.RecordingStream`` per instance, never the global or thread-local
   one, so parallel runs in one process never mix.
-* Reproducible: the caller passes a fixed recording id (see :func:`recording_id_for`),
+* Reproducible: the caller passes a fixed recording id (see :func:`tabletop.recording.recording_id_for`),
   the wall-clock ``log_time`` timeline and the start-time property are switched off,
   and the only timelines are ours: ``episode``, ``step`` (sequences) and
   ``sim_time`` (a duration, seconds of simulated physics).
@@ -34,7 +34,6 @@ import os
 import shutil
 import socket
 import sys
-import uuid
 import warnings
 from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
@@ -102,16 +101,8 @@ _WHOLE_TIMELINE = rrb.TimeAxis(view_range=rr.encodings.TimeRange(
     start=rr.encodings.TimeRangeBoundary.infinite(), end=rr.encodings.TimeRangeBoundary.infinite()))
 _RULES_FORMAT = rrb.archetypes.TextDocumentFormat(monospace=True, word_wrap=True)  # ASP reads as code
 
-_RECORDING_NAMESPACE = uuid.UUID("6f1c7a52-3b1e-4c55-9d0e-7a61b7f0e2d4")
-
 _Cursor = tuple[int | None, int | None, float | None]
 _PoseRow = tuple[_Cursor, list[float], list[float]]  # time, translation, quaternion xyzw
-
-
-def recording_id_for(scene: str, seed: int, condition: str = "") -> str:
-    """A fixed recording id (a UUIDv5) for ``scene``, ``seed`` and ``condition`` (any text that tells
-    the runs of one scene and seed apart), so a seed reproduces its recording."""
-    return str(uuid.uuid5(_RECORDING_NAMESPACE, f"{scene}/{seed}" + (f"/{condition}" if condition else "")))
 
 
 # The panels of the layout, each with the entity paths whose data it shows: a saved recording's

@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from kb.types import Block
+from tabletop.recording import recording_id_for
 from tabletop.sim.geometry import block_geometry
-from tabletop.telemetry import EYE_OFFSET, Telemetry, flat_mesh, recording_id_for
+from tabletop.telemetry import EYE_OFFSET, Telemetry, flat_mesh
 from tests.tabletop.rrd_helpers import (
     Recording,
     empty_views,
