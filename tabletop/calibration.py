@@ -13,7 +13,11 @@ attributes on the table at step 0 and
   (``kb.cells.success_rate_pairs``);
 * else 100 %.
 
-Causal laws are not read. ``calibration_cells`` gives the per-cell ``[predicted, probed, trials]``
+Causal laws are not read. ``transition_calibration`` takes the same measure over the probed
+*transitions* of section 6b instead of the cells: the puts of the scenario's own blocks (and of its
+attribute variations) in the states they meet, each read in its state (rules that read the state
+count), so it says how well the KB knows the puts the robot can actually make, where the cells' error
+also counts every uncertain pair of the space the run never met. ``calibration_cells`` gives the per-cell ``[predicted, probed, trials]``
 behind the error (the points of the sweep report's reliability diagram); ``calibration`` both at
 once from one pair of solves. ``None`` (and no cells) when no probed outcome is uncertain
 (nothing to calibrate).
@@ -23,7 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from kb.types import Attributes, Rule
+from kb.types import Action, Attributes, Rule
 
 DIGITS = 4
 """``calibration_cells`` rounds the predicted and the probed rate to this many digits."""
@@ -86,3 +90,40 @@ def calibration_cells(rules: Iterable[Rule], scene, truth: dict) -> list[list[fl
     success rate is neither 0 nor 1, in the probe's order, the rates in 0..1 rounded to 4 digits
     (``DIGITS``); ``[]`` without any."""
     return _rounded(_uncertain_cells(rules, truth))
+
+
+def _transition_cells(rules: Iterable[Rule], transitions: dict) -> list[tuple[float, float, int]]:
+    """``(predicted, probed, trials)`` of each probed transition whose success rate is neither 0 nor 1,
+    in the probe's order: 0 when the executability rules forbid the put in its state, else the
+    ``p_success`` the rules give it there (``KnowledgeBase.success_rate``), else 100 %."""
+    rows = [r for r in transitions.get("rows", ()) if 0 < float(r["success_rate"]) < 1]
+    if not rows:
+        return []
+    from kb.knowledge_base import KnowledgeBase
+    from kb.rules import is_rate
+    from kb.transitions import TransitionJudge
+    from tabletop.transition_probe import parse_state, truth_block_sets
+
+    rules = list(rules)
+    rates = [r for r in rules if is_rate(r)]
+    sets = truth_block_sets(transitions)
+    judges: dict[int, tuple[TransitionJudge, KnowledgeBase]] = {}
+    out = []
+    for row in rows:
+        index = row["blocks"]
+        if index not in judges:
+            judges[index] = (TransitionJudge(sets[index], rules), KnowledgeBase(sets[index], rates))
+        judge, kb = judges[index]
+        state, action = parse_state(row["state"]), Action.parse(row["action"])
+        predicted = 0.0 if judge.forbids(state, action) else kb.success_rate(state, action) / 100
+        out.append((predicted, float(row["success_rate"]), int(row.get("trials", 1))))
+    return out
+
+
+def transition_calibration(rules: Iterable[Rule], transitions: dict) -> tuple[float | None, list[list[float | int]]]:
+    """Section 6d over the probed transitions (``tabletop.transition_probe.probe_transitions``): the
+    trial-weighted mean absolute difference between the success rate the KB believes of each uncertain
+    transition in its state and the probed one, and the ``[predicted, probed, trials]`` behind it; (None,
+    []) when no probed transition is uncertain."""
+    cells = _transition_cells(rules, transitions)
+    return _error(cells), _rounded(cells)

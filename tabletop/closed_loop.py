@@ -26,7 +26,7 @@ from kb.rules import format_rules, revised_header
 from kb.types import Block, Rule
 from learner.loop import ClosedLoop, LoopResult
 from learner.transitions import FeedbackHooks
-from tabletop.calibration import calibration
+from tabletop.calibration import calibration, transition_calibration
 from tabletop.recording import Recording
 from tabletop.scenario import Scene
 from tabletop.settings import RunOptions, RunSettings, blame, resolve
@@ -103,6 +103,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
     precision, recall, f1 = score_rules(final, scene, truth)
     over_transitions = score_transitions(final, transitions, learned=result.learned_rules)
     calibration_error, calibration_cells = calibration(final, scene, truth)
+    over_transitions["transition_calibration_error"] = transition_calibration(final, transitions)[0]
     summary = RunSummary(
         scenario=scene.name, seed=settings.seed, physics=config.physics, trainer=settings.trainer,
         combiner=settings.options.combiner,

@@ -105,6 +105,10 @@ class RunSummary:
                                      "that reach the goal (0 with success rates off)")
     replans: int = _field("int", "replans from the observed state after a put the KB expected could fail failed "
                                  "(execution monitoring; 0 with success rates off)")
+    transition_calibration_error: float | None = _field(
+        "float", "`calibration_error` over the probed transitions (CONTRACT 6b) instead of the cells: the "
+                 "puts of the scene's blocks and their variations, each in its state; null: none uncertain",
+        metric=(11, "calibration over transitions", "mean"))
     truly_forbidden_cells: int = _field("int", "attribute cells the probe found forbidden")
     cells: int = _field("int", "attribute cells the probe tried")
     truly_forbidden_transitions: int = _field("int", "transitions the transition probe found forbidden")

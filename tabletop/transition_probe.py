@@ -391,12 +391,14 @@ def _apply_relative(t: _Transition, relative: dict[int, int | None]) -> State:
 
 # --- scoring ------------------------------------------------------------------------------------
 
-def _blocks(truth: dict) -> list[tuple[Block, ...]]:
+def truth_block_sets(truth: dict) -> list[tuple[Block, ...]]:
+    """The block sets of a transition truth (``probe_transitions``), as its rows' ``blocks`` index them."""
     return [tuple(Block(b["name"], b["color"], b["shape"], b["size"]) for b in blocks)
             for blocks in truth["block_sets"]]
 
 
-def _parse_state(atoms: Sequence[str]) -> State:
+def parse_state(atoms: Sequence[str]) -> State:
+    """A row's ``state`` (sorted atoms such as ``on(b1,table)``) as a ``State``."""
     return State(tuple(tuple(a[3:-1].split(",")) for a in atoms))  # "on(B,L)"
 
 
@@ -409,10 +411,10 @@ def score_transitions(rules: Sequence[Rule], truth: dict, *, learned: Sequence[R
     rules = list(rules)
     executability, causal = split_rules(rules)
     learned_causal = causal if learned is None else split_rules(learned)[1]
-    sets = _blocks(truth)
+    sets = truth_block_sets(truth)
     by_set: dict[int, list[tuple[int, State, Action]]] = {}
     for i, row in enumerate(truth["rows"]):
-        by_set.setdefault(row["blocks"], []).append((i, _parse_state(row["state"]), Action.parse(row["action"])))
+        by_set.setdefault(row["blocks"], []).append((i, parse_state(row["state"]), Action.parse(row["action"])))
     predicted: set[int] = set()
     correct = 0
     for index, items in by_set.items():

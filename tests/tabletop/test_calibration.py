@@ -106,3 +106,38 @@ def test_the_cells_are_the_error_before_rounding():
 def test_no_uncertain_cell_gives_no_cells():
     assert calibration_cells(rules(ONTO_CYLINDER), SCENE, truth({(0, 1): 0.0})) == []
     assert calibration([], SCENE, {"cells": []}) == (None, [])
+
+
+def _transitions(rows: list[tuple[list[str], str, float, int]]) -> dict:
+    """A transition truth over SCENE's two blocks (b1 red square, b2 blue cylinder) plus a third, b3 (red
+    cylinder): ``(state atoms, put, success_rate, trials)`` per row."""
+    blocks = [{"name": "b1", "color": "red", "shape": "square", "size": "medium"},
+              {"name": "b2", "color": "blue", "shape": "cylinder", "size": "medium"},
+              {"name": "b3", "color": "red", "shape": "cylinder", "size": "medium"}]
+    return {"block_sets": [blocks], "rows": [
+        {"blocks": 0, "state": sorted(state), "action": put, "forbidden": rate < 0.5, "success_rate": rate,
+         "trials": trials, "outcome": sorted(state)} for state, put, rate, trials in rows]}
+
+
+ON_TABLE = ["on(b1,table)", "on(b2,table)", "on(b3,table)"]
+B3_ON_B2 = ["on(b1,table)", "on(b2,table)", "on(b3,b2)"]
+
+
+def test_transition_calibration_reads_each_put_in_its_state():
+    from tabletop.calibration import transition_calibration
+
+    on_a_tower = "p_success(put(X,Y),50,I) :- block(X), holds(on(Y,Z),I), block(Z), step(I)."
+    probe = _transitions([(ON_TABLE, "put(b1,b2)", 0.4, 10),   # onto a cylinder on the table: believed 40
+                          (B3_ON_B2, "put(b1,b3)", 0.6, 30),   # onto a cylinder on a tower: 40 (lowest) vs 50
+                          (ON_TABLE, "put(b2,b1)", 1.0, 10),   # certain: not counted
+                          (ON_TABLE, "put(b3,b1)", 0.8, 10)])  # nothing applies: believed 100
+    error, cells = transition_calibration(rules(ONTO_CYLINDER), probe)
+    assert cells == [[0.4, 0.4, 10], [0.4, 0.6, 30], [1.0, 0.8, 10]]
+    assert error == pytest.approx((0 + 30 * 0.2 + 10 * 0.2) / 50, abs=1e-6)
+    # a rule that reads the state: only the put onto the tower's top
+    error, cells = transition_calibration(rules(on_a_tower), probe)
+    assert [c[0] for c in cells] == [1.0, 0.5, 1.0]
+    # a put the rules forbid is believed never to succeed
+    forbid = "-occurs(put(X,Y),I) :- block(X), block_shape(Y,square), step(I)."
+    assert transition_calibration(rules(forbid), probe)[1][2][0] == 0.0
+    assert transition_calibration(rules(forbid), _transitions([(ON_TABLE, "put(b2,b1)", 1.0, 3)])) == (None, [])
