@@ -150,7 +150,7 @@ def execute_monitored(scene, plan: list[str], kb, replans: int, seed: int) -> tu
 
 # -- runs ----------------------------------------------------------------------------------------
 
-SUMMARY_KEYS = ("final_plan", "calibration_error", "calibration_cells", "rule_f1", "physics_trials",
+SUMMARY_KEYS = ("final_plan", "calibration_error", "transition_calibration_error", "calibration_cells", "rule_f1", "physics_trials",
                 "physics_failures", "rate_trials", "replans", "success_rates", "learned_rules", "wall_time_s",
                 "probe_time_s", "first_plan", "first_plan_succeeded", "final_plan_succeeded")
 
@@ -281,17 +281,18 @@ def noise_floor(cells: list | None) -> float | None:
 
 def print_runs(rows: list[Row]) -> None:
     print("| condition | seed | final plan | succeeded [95%] | with monitoring (replans) | calibration error | "
-          "rule F1 | physics trials (failed) | rate trials | p_success rules | loop s |")
-    print("| --- |" + " --- |" * 10)
+          "over transitions | rule F1 | physics trials (failed) | rate trials | p_success rules | loop s |")
+    print("| --- |" + " --- |" * 11)
     for r in rows:
         s = r.summary
         if r.error:
-            print(f"| {r.condition} | {r.seed} | {plan_text(r.plan)} | {r.error} |" + " |" * 7)
+            print(f"| {r.condition} | {r.seed} | {plan_text(r.plan)} | {r.error} |" + " |" * 8)
             continue
         monitored = "-" if r.monitored is None else f"{interval(r.monitored, r.executions)} ({r.replans_used})"
         trials = "-" if not s else f"{s.get('physics_trials')} ({s.get('physics_failures')})"
         print(f"| {r.condition} | {r.seed} | {plan_text(r.plan)} | {interval(r.successes, r.executions)} | "
-              f"{monitored} | {_num(s.get('calibration_error'), '.4f')} | {_num(s.get('rule_f1'), '.4f')} | "
+              f"{monitored} | {_num(s.get('calibration_error'), '.4f')} | "
+              f"{_num(s.get('transition_calibration_error'), '.4f')} | {_num(s.get('rule_f1'), '.4f')} | "
               f"{trials} | {_num(s.get('rate_trials'), 'd')} | {len(rate_rules(s)) if s else '-'} | "
               f"{_num(s.get('wall_time_s'), '.1f')} |")
 
@@ -313,8 +314,8 @@ def pooled(rows: list[Row], monitored: bool = False) -> tuple[int, int]:
 
 def print_conditions(rows: list[Row], labels: list[str]) -> None:
     print("\n| condition | runs | median success rate | pooled [95%] | pooled with monitoring | "
-          "median calibration error | final plans |")
-    print("| --- |" + " --- |" * 6)
+          "median calibration error | over transitions | final plans |")
+    print("| --- |" + " --- |" * 7)
     for label in labels:
         mine = [r for r in rows if r.condition == label]
         if not mine:
@@ -325,8 +326,9 @@ def print_conditions(rows: list[Row], labels: list[str]) -> None:
         for r in mine:
             plans[plan_text(r.plan)] = plans.get(plan_text(r.plan), 0) + 1
         cal = _median([r.summary.get("calibration_error") for r in mine]) if label != REFERENCE else None
+        over = _median([r.summary.get("transition_calibration_error") for r in mine]) if label != REFERENCE else None
         print(f"| {label} | {len(mine)} | {_num(_median([r.rate for r in mine]), '.2f')} | {interval(ok, n)} | "
-              f"{interval(mok, mn)} | {_num(cal, '.4f')} | "
+              f"{interval(mok, mn)} | {_num(cal, '.4f')} | {_num(over, '.4f')} | "
               f"{', '.join(f'{p} x{k}' for p, k in plans.items())} |")
 
 
@@ -405,6 +407,12 @@ def verdicts(rows: list[Row], checks: list[dict], deterministic_agree: bool, exe
         runs = ", ".join(_num(r.summary.get("calibration_error"), ".4f") for r in rates)
         lines.append(f"target: calibration error <= {TARGET_CALIBRATION}: {'met' if met else 'not met'} "
                      f"(median {_num(cal, '.4f')}, runs {runs})")
+        over = _median([r.summary.get("transition_calibration_error") for r in rates])
+        versus = _median([r.summary.get("transition_calibration_error") for r in majority]) if majority else None
+        if over is not None:
+            lines.append(f"  over the probed transitions (the scene's own puts, each in its state): median "
+                         f"{_num(over, '.4f')}" + (f", majority-vote learner {_num(versus, '.4f')}" if majority else "")
+                         + f" ({'within' if over <= TARGET_CALIBRATION else 'above'} the same bound)")
         floor = _median([noise_floor(r.summary.get("calibration_cells")) for r in rates])
         if floor is not None:
             lines.append(f"  (the probe's own noise: a learner that knew the true rates would score about "

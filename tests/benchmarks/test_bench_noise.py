@@ -11,8 +11,8 @@ def load():
     return load_script("bench_noise")
 
 
-def summary(calibration: float, rates: int = 0) -> dict:
-    return {"calibration_error": calibration, "rule_f1": 1.0, "physics_trials": 100, "physics_failures": 10,
+def summary(calibration: float, rates: int = 0, transitions: float | None = None) -> dict:
+    return {"calibration_error": calibration, "transition_calibration_error": transitions, "rule_f1": 1.0, "physics_trials": 100, "physics_failures": 10,
             "rate_trials": 20, "wall_time_s": 5.0,
             "learned_rules": ["-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I)."]
             + [f"p_success(put(X,Y),{40 + k},I) :- block(X), block(Y), block_size(X,large), step(I)."
@@ -44,6 +44,13 @@ def test_the_report_prints_every_row_and_states_the_targets_unweakened(capsys) -
     assert "majority-vote learner's plans: 11/50 = 0.22" in lines[0]
     assert lines[1] == "target: calibration error <= 0.05: not met (median 0.0600, runs 0.0400, 0.0800)"
     assert lines[2] == "target: deterministic scenes keep their results: not met (seed-triangle)"
+    # with the error over transitions too, beside the majority vote's
+    rows[1].summary, rows[2].summary = summary(0.04, 1, 0.1), summary(0.08, 2, 0.2)
+    rows[3].summary = summary(0.3, transitions=0.6)
+    lines = bench.report(rows, checks, ["rates", "majority"], 50)
+    assert "| 0.0400 | 0.1000 |" in capsys.readouterr().out
+    assert lines[2] == ("  over the probed transitions (the scene's own puts, each in its state): median 0.1500, "
+                        "majority-vote learner 0.6000 (above the same bound)")
 
 
 def test_the_noise_floor_is_the_binomial_spread_of_the_probed_rates() -> None:
