@@ -213,9 +213,25 @@ class RewardShaping(_Weighted):
 
 @dataclass
 class QAugmentation(_Weighted):
-    """Knox & Stone 2012 Q-augmentation: Q + beta H both in the target's max and in action choice."""
+    """Knox & Stone 2012 Q-augmentation: Q + beta H both in the target's max and in action choice.
+
+    Bootstrapping through ``max(Q + beta H)`` adds the trainer's reward of the *next* put to every
+    target, so puts the trainer likes earn it over and over around a cycle (Ng et al. 1999's positive
+    circuits): on scale-6 seed 1 with the non-expert and a relative beta, the late episodes put one
+    block on another and back (both liked, Q about 11-12 each) until the step cap. ``look_ahead``
+    makes beta H a potential over puts instead (Wiewiora, Cottrell & Elkan 2003, look-ahead advice):
+    the target's reward is ``R - beta H(s, a)``, so the human terms of a path telescope and a cycle
+    earns none; Q learns ``Q* - beta H`` and acting on ``Q + beta H`` follows the environment's
+    values. It is off by default (Knox & Stone's form), because on the benchmark it does not help:
+    ``bench_feedback.py --scenarios scale-6 --seeds 5 --combiners q-augmentation`` gave trials to the
+    rules 60.8 vs 39.0, physics trials 122 vs 93, rule F1 0.94 vs 1.00 (docs/feedback.md)."""
 
     name: ClassVar[str] = "q-augmentation"
+    look_ahead: bool = False
+    """Treat beta H as a potential over puts (Wiewiora et al. 2003), not as a reward earned per put."""
+
+    def target_reward(self, env_reward: float, h: float) -> float:
+        return env_reward - self.h_weight * h if self.look_ahead else env_reward
 
     def bootstrap_values(self, q: Array, h: Array) -> Array:
         q, h = _aligned(q, h)

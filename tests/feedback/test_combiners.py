@@ -99,10 +99,15 @@ def test_reward_shaping_and_its_annealing() -> None:
 
 
 def test_q_augmentation_in_learning_and_acting() -> None:
-    augmented = QAugmentation(beta=0.5, beta_decay=1.0)
+    augmented = QAugmentation(beta=0.5, beta_decay=1.0, beta_relative=False)  # Knox & Stone's form, the default
     close(augmented.bootstrap_values(A([1.0, 2.0]), A([1.0, -1.0])), [1.5, 1.5])
     close(augmented.action_probabilities(A([1.0, 2.0]), A([1.0, -1.0]), A([1, -1]), 0.2), [0.5, 0.5])
     assert augmented.target_reward(3.0, 1.0) == 3.0
+    assert not augmented.look_ahead
+    # look-ahead advice: the put's own beta H leaves the target, the next put's enters it
+    ahead = QAugmentation(beta=0.5, beta_decay=1.0, beta_relative=False, look_ahead=True)
+    assert ahead.target_reward(3.0, 1.0) == 2.5
+    close(ahead.bootstrap_values(A([1.0, 2.0]), A([1.0, -1.0])), [1.5, 1.5])
 
 
 def test_action_biasing_only_in_acting() -> None:

@@ -97,6 +97,43 @@ def test_a_relative_beta_is_measured_in_the_reward_magnitude():
     assert full.value(S0, A1) == pytest.approx(69.25)
 
 
+def test_q_augmentations_look_ahead_earns_no_human_reward_around_a_cycle():
+    """S0 <-> S1 by put(a,table) and put(a,b), both liked (H = 1), and the goal from S1: Knox & Stone's
+    bootstrapping through max(Q + beta H) values the cycle above the goal; as a potential it is not."""
+    back = Action("a", "b")
+
+    class Cycle(ChainExecutor):
+        def step(self, state, action):
+            if action == back:
+                return Observed(S0, -1.0, True, False)
+            return super().step(state, action)
+
+    class LikesBoth:
+        def h(self, state, action):
+            return 1.0 if action in (A1, back) else 0.0
+
+        def arrays(self, state, actions):
+            return np.array([self.h(state, a) for a in actions]), np.zeros(len(actions))
+
+        def count(self, state, action):
+            return 1
+
+    def legal(state):
+        return [A1] if state == S0 else [back, A2] if state == S1 else []
+
+    def values(look_ahead: bool):
+        combiner = make_combiner("q-augmentation", {"beta": 0.6, "beta_decay": 1.0, "look_ahead": look_ahead})
+        config = LearningConfig(episodes=300, max_steps=20, alpha=0.5, gamma=0.9)
+        policy = learn_policy(S0, GOAL, legal, Cycle(), config, np.random.default_rng(0), n_blocks=2,
+                              combiner=combiner, human=LikesBoth())
+        return policy.value(S1, back) + 60 * 1.0, policy.value(S1, A2)  # as acting sees them: Q + beta H
+
+    cycle, goal = values(look_ahead=False)
+    assert cycle > goal  # the loop pays: each lap earns 60 twice
+    cycle, goal = values(look_ahead=True)
+    assert goal > cycle  # the goal's 100 against a lap that earns nothing
+
+
 def test_a_vetoed_put_updates_nothing_and_takes_a_step():
     from learner.memory import Observed
 
