@@ -107,7 +107,8 @@ class RunSummary:
                                  "(execution monitoring; 0 with success rates off)")
     transition_calibration_error: float | None = _field(
         "float", "`calibration_error` over the probed transitions (CONTRACT 6b) instead of the cells: the "
-                 "puts of the scene's blocks and their variations, each in its state; null: none uncertain",
+                 "puts of the scene's blocks and their variations, each in its state, against the run's "
+                 "probe (2 trials by default: one hold in two reads 0.5); null: none uncertain",
         metric=(11, "calibration over transitions", "mean"))
     truly_forbidden_cells: int = _field("int", "attribute cells the probe found forbidden")
     cells: int = _field("int", "attribute cells the probe tried")
