@@ -117,6 +117,8 @@ def test_combiner_parameters_from_strings_and_values() -> None:
     ("adaptive", {"chance_corrected": "sometimes"}, "--combiner-param", "chance_corrected", "true or false"),
     ("action-biasing", {"beta_relative": "perhaps"}, "--combiner-param", "beta_relative", "true or false"),
     ("control-sharing", {"beta_relative": "true"}, "--combiner-param", "beta_relative", "unknown parameter"),
+    ("q-augmentation", {"look_ahead": "maybe"}, "--combiner-param", "look_ahead", "true or false"),
+    ("action-biasing", {"look_ahead": "true"}, "--combiner-param", "look_ahead", "unknown parameter"),
 ])
 def test_bad_combiner_input_is_an_input_error(name: str, params: dict, source: str, where: str,
                                               fragment: str) -> None:
