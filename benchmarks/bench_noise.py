@@ -150,7 +150,8 @@ def execute_monitored(scene, plan: list[str], kb, replans: int, seed: int) -> tu
 
 # -- runs ----------------------------------------------------------------------------------------
 
-SUMMARY_KEYS = ("final_plan", "calibration_error", "transition_calibration_error", "calibration_cells", "rule_f1", "physics_trials",
+SUMMARY_KEYS = ("final_plan", "calibration_error", "transition_calibration_error", "calibration_cells",
+                "transition_calibration_cells", "rule_f1", "physics_trials",
                 "physics_failures", "rate_trials", "replans", "success_rates", "learned_rules", "wall_time_s",
                 "probe_time_s", "first_plan", "first_plan_succeeded", "final_plan_succeeded")
 
@@ -410,9 +411,12 @@ def verdicts(rows: list[Row], checks: list[dict], deterministic_agree: bool, exe
         over = _median([r.summary.get("transition_calibration_error") for r in rates])
         versus = _median([r.summary.get("transition_calibration_error") for r in majority]) if majority else None
         if over is not None:
+            floor_over = _median([noise_floor(r.summary.get("transition_calibration_cells")) for r in rates])
             lines.append(f"  over the probed transitions (the scene's own puts, each in its state): median "
                          f"{_num(over, '.4f')}" + (f", majority-vote learner {_num(versus, '.4f')}" if majority else "")
-                         + f" ({'within' if over <= TARGET_CALIBRATION else 'above'} the same bound)")
+                         + f" ({'within' if over <= TARGET_CALIBRATION else 'above'} the same bound"
+                         + (f"; the probe's own noise there about {floor_over:.4f}" if floor_over is not None else "")
+                         + ")")
         floor = _median([noise_floor(r.summary.get("calibration_cells")) for r in rates])
         if floor is not None:
             lines.append(f"  (the probe's own noise: a learner that knew the true rates would score about "

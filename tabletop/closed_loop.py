@@ -103,7 +103,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
     precision, recall, f1 = score_rules(final, scene, truth)
     over_transitions = score_transitions(final, transitions, learned=result.learned_rules)
     calibration_error, calibration_cells = calibration(final, scene, truth)
-    over_transitions["transition_calibration_error"] = transition_calibration(final, transitions)[0]
+    over_transitions["transition_calibration_error"], transition_cells = transition_calibration(final, transitions)
     summary = RunSummary(
         scenario=scene.name, seed=settings.seed, physics=config.physics, trainer=settings.trainer,
         combiner=settings.options.combiner,
@@ -135,7 +135,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
         learning_curve_episodes=min(config.episodes, len(result.episode_rewards)),
         episodes_to_goal=episodes_to_goal(result.episode_goals[:config.episodes]),
         utility_table=[[label, value] for label, value in result.utility_rows[:12]],
-        calibration_cells=calibration_cells,
+        calibration_cells=calibration_cells, transition_calibration_cells=transition_cells,
     ).as_dict()
     return RunResult(summary, result.learned_rules, result)
 

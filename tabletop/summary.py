@@ -124,6 +124,9 @@ class RunSummary:
     calibration_cells: list[list[float]] = _field("json", "the cells behind `calibration_error`: `[predicted, "
                                                           "probed, trials]` per uncertain cell, the KB's rate 0 "
                                                           "for a put it forbids; `[]`: none such")
+    transition_calibration_cells: list[list[float]] = _field("json", "the transitions behind "
+                                                                     "`transition_calibration_error`: "
+                                                                     "`[predicted, probed, trials]` each; `[]`: none")
 
     def as_dict(self) -> dict[str, Any]:
         """The ``summary.json`` object, fields in this order."""

@@ -46,11 +46,12 @@ def test_the_report_prints_every_row_and_states_the_targets_unweakened(capsys) -
     assert lines[2] == "target: deterministic scenes keep their results: not met (seed-triangle)"
     # with the error over transitions too, beside the majority vote's
     rows[1].summary, rows[2].summary = summary(0.04, 1, 0.1), summary(0.08, 2, 0.2)
+    rows[1].summary["transition_calibration_cells"] = rows[2].summary["transition_calibration_cells"] = [[1.0, 0.5, 2]]
     rows[3].summary = summary(0.3, transitions=0.6)
     lines = bench.report(rows, checks, ["rates", "majority"], 50)
     assert "| 0.0400 | 0.1000 |" in capsys.readouterr().out
     assert lines[2] == ("  over the probed transitions (the scene's own puts, each in its state): median 0.1500, "
-                        "majority-vote learner 0.6000 (above the same bound)")
+                        "majority-vote learner 0.6000 (above the same bound; the probe's own noise there about 0.2500)")
 
 
 def test_the_noise_floor_is_the_binomial_spread_of_the_probed_rates() -> None:

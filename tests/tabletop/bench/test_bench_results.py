@@ -50,7 +50,7 @@ def summary(spec, f1: float, ok: bool, curve: list[float], faults: list[str] | N
             "rule_precision": f1, "rule_recall": f1, "rule_f1": f1, "physics_trials": 12, "episodes": 60,
             "feedback_signals": 0, "wall_time_s": 1.5, "learner": "relational", "physics_failures": 3,
             "transition_precision": f1, "transition_recall": 1.0, "transition_f1": f1, "outcome_accuracy": None, "calibration_error": None,
-            "transition_calibration_error": None,
+            "transition_calibration_error": None, "transition_calibration_cells": [],
             "probe_time_s": 0.25, "rounds": 1,
             "faults": faults or [], "plans": [["put(b3,b2)"], ["put(b3,b1)"]], "known_rules": known or [],
             "truly_forbidden_cells": 12, "cells": 36, "truly_forbidden_transitions": 28, "transitions": 146,
@@ -147,7 +147,8 @@ def test_parquet_round_trips_every_value(tmp_path: Path, specs):
     schema = parquet_schema()
     assert set(records[0]) | {"condition_name"} == set(schema.names)  # the hand-made rows are complete
     assert set(SUMMARY_FIELDS) <= set(schema.names) and set(records[2]) <= set(schema.names)
-    assert set(JSON_COLUMNS) == {"condition", "failures", "plans", "utility_table", "revised_rules", "calibration_cells"}
+    assert set(JSON_COLUMNS) == {"condition", "failures", "plans", "utility_table", "revised_rules", "calibration_cells",
+                                 "transition_calibration_cells"}
     write_parquet(records, tmp_path / "results.parquet")
     rows = pq.read_table(tmp_path / "results.parquet").to_pylist()
     for record, row in zip(records, rows, strict=True):
