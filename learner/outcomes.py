@@ -167,19 +167,13 @@ def _slot_value(cell: Cell, slot: tuple[str, int]) -> str:
 def _confirmed(explanation: frozenset, cells: list[Cell], domains: dict[tuple[str, int], set[str]]) -> bool:
     """Whether failures show the explanation generalising over every attribute it leaves free.
 
-    ``cells`` are the failed puts this explanation is one of the shortest explanations of. For
+    ``cells`` are the failed puts that this explanation alone explains (their only shortest
+    explanation: a failure that another rule explains as well says nothing for this one). For
     each attribute of X or Y that the explanation does not mention (a relation such as ``same
     colour`` mentions that attribute of both), they must show two different values of it (or
     every value physics has shown of it, when fewer): one block's failures alone say nothing
     about which of its attributes matter, and two failures of red blocks on blue ones do not
     make "nothing red can be moved" a rule.
-
-    A failure with competing explanations counts for each of them: a prediction from it still
-    needs every one of its explanations to be confirmed and to describe the new put
-    (``OutcomeModel.certified_failure``), so the competition keeps predictions to puts all of
-    them describe. (Counting only failures with a single shortest explanation confirmed none on
-    towers-two-high, where every failure onto a tower is explained as well by "Y stands on a
-    block" as by each attribute of the block below, so every one of 108 such puts ran in MuJoCo.)
     """
     mentioned: set[tuple[str, int]] = set()
     for lit in explanation:
@@ -284,15 +278,15 @@ class OutcomeModel:
                 if found:
                     break
             shortest[lits] = found
-        # the failures each explanation is one of the shortest explanations of
-        covers: dict[frozenset, list[Cell]] = {}
+        # the failures each explanation alone explains (no other shortest explanation competes)
+        alone: dict[frozenset, list[Cell]] = {}
         for lits, _roles, cell in failed:
-            for e in shortest[lits]:
-                covers.setdefault(e, []).append(cell)
+            if len(shortest[lits]) == 1:
+                alone.setdefault(shortest[lits][0], []).append(cell)
         explained: dict[frozenset, tuple[tuple[frozenset, ...], str, bool]] = {}
         for lits, roles, _cell in failed:
             found = shortest[lits]
-            confirmed = bool(found) and all(_confirmed(e, covers.get(e, []), self._domains) for e in found)
+            confirmed = bool(found) and all(_confirmed(e, alone.get(e, []), self._domains) for e in found)
             role = max(roles, key=lambda r: (roles[r], r)) if roles else "table"
             explained[lits] = (found, role, confirmed)
         self._explained, self._explained_version = explained, self._successes_seen
