@@ -13,14 +13,16 @@ attributes on the table at step 0 and
   (``kb.cells.success_rate_pairs``);
 * else 100 %.
 
-Causal laws are not read. ``transition_calibration`` takes the same measure over the probed
-*transitions* of section 6b instead of the cells: the puts of the scenario's own blocks (and of its
-attribute variations) in the states they meet, each read in its state (rules that read the state
-count), so it says how well the KB knows the puts the robot can actually make, where the cells' error
-also counts every uncertain pair of the space the run never met. ``calibration_cells`` gives the per-cell ``[predicted, probed, trials]``
+Causal laws are not read. ``calibration_cells`` gives the per-cell ``[predicted, probed, trials]``
 behind the error (the points of the sweep report's reliability diagram); ``calibration`` both at
 once from one pair of solves. ``None`` (and no cells) when no probed outcome is uncertain
 (nothing to calibrate).
+
+``transition_calibration`` takes the same measure over the probed *transitions* of section 6b
+instead of the cells: the puts of the scenario's own blocks (and of its attribute variations) in the
+states they meet, each read in its state (rules that read the state count). It says how well the KB
+knows the puts the robot can actually make; the cells' error also counts every uncertain pair of the
+space that the run never met.
 """
 
 from __future__ import annotations
