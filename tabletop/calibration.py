@@ -103,21 +103,21 @@ def _transition_cells(rules: Iterable[Rule], transitions: dict) -> list[tuple[fl
         return []
     from kb.knowledge_base import KnowledgeBase
     from kb.rules import is_rate
-    from kb.transitions import TransitionJudge
+    from kb.transitions import split_rules
     from tabletop.transition_probe import parse_state, truth_block_sets
 
     rules = list(rules)
-    rates = [r for r in rules if is_rate(r)]
+    read = split_rules(rules)[0] + [r for r in rules if is_rate(r)]  # causal laws are not read
     sets = truth_block_sets(transitions)
-    judges: dict[int, tuple[TransitionJudge, KnowledgeBase]] = {}
+    kbs: dict[int, KnowledgeBase] = {}  # one per block set: executability and rates, ground once
     out = []
     for row in rows:
         index = row["blocks"]
-        if index not in judges:
-            judges[index] = (TransitionJudge(sets[index], rules), KnowledgeBase(sets[index], rates))
-        judge, kb = judges[index]
+        if index not in kbs:
+            kbs[index] = KnowledgeBase(sets[index], read)
+        kb = kbs[index]
         state, action = parse_state(row["state"]), Action.parse(row["action"])
-        predicted = 0.0 if judge.forbids(state, action) else kb.success_rate(state, action) / 100
+        predicted = 0.0 if kb.rules_forbid(action, state) else kb.success_rate(state, action) / 100
         out.append((predicted, float(row["success_rate"]), int(row.get("trials", 1))))
     return out
 

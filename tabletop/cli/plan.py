@@ -162,8 +162,9 @@ def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (),
             text = read_rule_text(path)
             learned.extend(parse_rules(text, source=str(path), origin=str(path)))
             dropped.extend(revised_known(text))  # a run's learned.lp: the known rules physics contradicted
-        dropped = [r.text for r in rules if r.text in set(dropped)]
-        rules = [r for r in rules if r.text not in set(dropped)] + learned
+        revised = set(dropped)
+        dropped = [r.text for r in rules if r.text in revised]
+        rules = [r for r in rules if r.text not in revised] + learned
     try:
         knowledge = KnowledgeBase(scene.blocks, rules)
     except InputError as exc:  # a rule set the KB refuses (kb.limits): a scenario's rules are named by its file
