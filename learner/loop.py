@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
+from itertools import islice
 
 import numpy as np
 
@@ -33,7 +34,7 @@ from kb.features import put_features
 from kb.knowledge_base import KnowledgeBase
 from kb.rules import format_rules
 from kb.types import TABLE, Action, Attributes, Block, Rule, State, put_error
-from learner import revision, uncertainty
+from learner import refutation, revision, uncertainty
 from learner.causal import failures_from_memory, failures_from_model, learn_laws
 from learner.config import LearningConfig
 from learner.evidence import (
@@ -92,6 +93,7 @@ class LoopResult:
     # CHECKPOINT_TRIALS physics trials or more, and after each scene
     rule_history: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)
     revision_trials: int = 0  # of learning_trials, those that tested known rules (``learner.revision``)
+    refutation_trials: int = 0  # of learning_trials, those that tried learned rules before adoption (``learner.refutation``)
     # known rules physics contradicted, dropped from the KB (``learner.revision``): {rule, reason, evidence}
     revised_rules: list[dict[str, str]] = field(default_factory=list)
     final_known: list[Rule] = field(default_factory=list)  # the known rules still in the final KB
@@ -173,6 +175,12 @@ class ClosedLoop:
         self._unfiled: dict[str, list[tuple[revision.Example, Observed]]] = {}
         self._revision_trials = 0
         self._revision_rng = _child_rng(self.rng)  # its own stream: testing leaves learning's draws alone
+        # trying learned rules before adoption (``learner.refutation``): the texts tried (or with nothing to try)
+        self._tried_rules: set[str] = set()
+        self._rule_literals: dict[str, frozenset] = {}  # an induced rule's text -> its body's literals
+        self._refutation_trials = 0
+        self._refutation_rng = _child_rng(self.rng)
+        self._scenes: list[tuple[Block, ...]] = [scene.blocks]  # the last learning phase's scenes
 
     # -- public -----------------------------------------------------------------------------
     def run(self) -> LoopResult:
@@ -220,6 +228,7 @@ class ClosedLoop:
         """Algorithm 1 over the scene and its random variations; then rule induction."""
         config = self.config
         scenes = [self.scene.blocks] + [self._variation() for _ in range(config.variations)]
+        self._scenes = scenes
         self._test_known(scenes)  # before Q-learning: a contradicted rule no longer limits it
         table = UtilityTable()
         for blocks in scenes:
@@ -304,13 +313,18 @@ class ClosedLoop:
         self._verify_surprises()
         if not self.relational and not self._state_seen and self.config.rule_language == "state":
             self._state_seen = context_dependent(*self._memory_cells(True), noisy=self.rates_on)  # for good
-        candidates, blockers, failing = self._split_evidence()
-        self._candidates.update(candidates)
-        induced = induce(candidates, blockers, self.utility.view(self.state).utility, failing,
-                         max_literals=self.config.max_literals, blocked_by=BLOCKED_BY[self.config.rule_source],
-                         state=self.state)
-        rules = [r.rule(scenes=self.utility.scenes, round_=round_) for r in self._supported(induced)]
-        self.learned = self._merge(rules)
+        for _ in range(refutation.MAX_ROUNDS):  # again while a trial refutes a newly induced rule
+            candidates, blockers, failing = self._split_evidence()
+            self._candidates.update(candidates)
+            induced = induce(candidates, blockers, self.utility.view(self.state).utility, failing,
+                             max_literals=self.config.max_literals, blocked_by=BLOCKED_BY[self.config.rule_source],
+                             state=self.state)
+            supported = self._supported(induced)
+            rules = [r.rule(scenes=self.utility.scenes, round_=round_) for r in supported]
+            self._rule_literals.update({rule.text: frozenset(r.literals) for rule, r in zip(rules, supported)})
+            self.learned = self._merge(rules)
+            if not self._refute_learned():
+                break
         failures = failures_from_model(self.model) if self.relational else failures_from_memory(self.memory)
         self.laws = learn_laws(failures, self.learned)
         if self.rates_on:
@@ -485,8 +499,62 @@ class ClosedLoop:
                         self._file(blocks, state, action, observed)  # now the learner's evidence too
                     break
 
+    def _refute_learned(self) -> bool:
+        """Try in physics each newly induced executability rule where it could be wrong
+        (``learner.refutation``): one put of a cell it alone forbids that no trial has met, the cell
+        least like the failures seen, until its trials settle. Whether a trial refuted a rule (most of
+        its trials succeeded). Relational learner only (the tabular one is the paper's baseline), and
+        not under the ``utility`` rule source, which reads no physics outcome."""
+        if not self.relational or self.config.rule_source == "utility":
+            return False
+        verify = self.config.verify_trials
+        for rule in [r for r in self.learned if not r.is_law and r.text not in self._tried_rules]:
+            if self.budget.reached:
+                break
+            successes, failures = self._evidence()
+            tried = [c for c in {*successes, *failures} if successes.get(c, 0) + failures.get(c, 0)]
+            others = [r for r in self._known_now() + self.learned if r.text != rule.text]
+            examples = {cell: [puts[int(i)] for i in self._refutation_rng.permutation(len(puts))]
+                        for cell, puts in revision.forbidden_examples(rule, others, self._scenes,
+                                                                      self.scene.initial).items()}
+            for cell, puts in refutation.constructed_examples(rule, others, self.scene.blocks, self._combos).items():
+                examples[cell] = examples.get(cell, []) + puts  # the scenes' own puts first
+            examples = refutation.untried(examples, tried)
+            order = refutation.testing_order(examples, self._likeness_to_failures(rule), self._refutation_rng)
+            puts = (put for cell in order for put in examples[cell])
+            tally = Tally()
+            for put in islice(puts, refutation.MAX_PUTS):  # a put whose layout does not hold costs no trial
+                if self.budget.reached:
+                    break
+                tally = self._trials(put, verify, counts="refutation")
+                if tally.count:
+                    break
+            if tally.count or not self.budget.reached:
+                self._tried_rules.add(rule.text)  # tried, or nothing left to try it on
+            if tally.contradicts:
+                return True  # induction runs again, with this success as a blocker
+        return False
+
+    def _likeness_to_failures(self, rule: Rule) -> Callable[[revision.Example], tuple[int, ...]]:
+        """``OutcomeModel.likeness_to_failures`` of a concrete put, against the failures ``rule`` explains
+        and no other learned rule does (a put like them fails whether ``rule`` or a narrower rule that
+        explains them is right, and so tells the two apart no better than they do)."""
+        mine = self._rule_literals.get(rule.text)
+        rivals = [lits for text, lits in self._rule_literals.items()
+                  if text != rule.text and text in {r.text for r in self.learned}]
+
+        def explains(lits: frozenset) -> bool:
+            return mine is not None and mine <= lits and not any(other <= lits for other in rivals)
+
+        def likeness(example: revision.Example) -> tuple[int, ...]:
+            blocks, state, action = example
+            features = put_features({b.name: b for b in blocks}, state, action, self.scene.goal)
+            return self.model.likeness_to_failures(features, explains, mine or frozenset())
+
+        return likeness
+
     def _trials(self, example: revision.Example, verify: int, tally: Tally | None = None,
-                predicted: State | None = None, unfiled: str | None = None) -> Tally:
+                predicted: State | None = None, unfiled: str | None = None, counts: str = "revision") -> Tally:
         """Execute a put in physics until its tally settles (within the budget): a trial *holds* when the
         put fails (``predicted`` None: a test of an executability rule) or ends in ``predicted`` (a law).
         With ``unfiled`` (the tested rule's text), the outcomes go to the transition memory only, and
@@ -499,7 +567,10 @@ class ClosedLoop:
                 break  # the layout does not hold in physics: no test there
             outcome = env.execute(action)
             self.budget.spent += 1
-            self._revision_trials += 1
+            if counts == "refutation":
+                self._refutation_trials += 1
+            else:
+                self._revision_trials += 1
             observed = Observed.from_outcome(outcome)
             if unfiled is None:
                 self._store(blocks, state, action, observed)
@@ -714,6 +785,7 @@ class ClosedLoop:
         result.success_rates, result.rate_trials, result.replans = self.rates_on, self._rate_trials, self._replans
         result.revised_rules = [r.as_dict() for r in self._revised.values()]
         result.revision_trials = self._revision_trials
+        result.refutation_trials = self._refutation_trials
         result.final_known = self._known_now()
         result.physics_trials = self._physics_trials()
         result.learner = self._learner_name

@@ -19,9 +19,9 @@ block below it, its level); a conjunction of at most ``max_literals`` of them is
   put observed to fail has *explanations*, its shortest
   conjunctions that describe no observed success (the most general rules induction could
   learn from it), each of them is *confirmed* (for every attribute of X and Y it leaves
-  free, the failed puts it alone explains show two different values: one block's failures
-  say nothing about which of its attributes matter, nor do failures another rule explains
-  as well), and every one of them describes this put too. Under the rule language's bias (the shortest consistent rule is the true
+  free, the failed puts it is one of the shortest explanations of show two different values:
+  one block's failures say nothing about which of its attributes matter), and every one of
+  them describes this put too. Under the rule language's bias (the shortest consistent rule is the true
   one), whichever rule explains that failure forbids this put as well.
 
 Everything else runs in physics: a put no observation settles, one that tells the
@@ -39,7 +39,7 @@ succeeded, reached the goal); a prediction whose reward was never observed runs 
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from functools import lru_cache
 from itertools import combinations
@@ -167,13 +167,19 @@ def _slot_value(cell: Cell, slot: tuple[str, int]) -> str:
 def _confirmed(explanation: frozenset, cells: list[Cell], domains: dict[tuple[str, int], set[str]]) -> bool:
     """Whether failures show the explanation generalising over every attribute it leaves free.
 
-    ``cells`` are the failed puts that this explanation alone explains (their only shortest
-    explanation: a failure that another rule explains as well says nothing for this one). For
+    ``cells`` are the failed puts this explanation is one of the shortest explanations of. For
     each attribute of X or Y that the explanation does not mention (a relation such as ``same
     colour`` mentions that attribute of both), they must show two different values of it (or
     every value physics has shown of it, when fewer): one block's failures alone say nothing
     about which of its attributes matter, and two failures of red blocks on blue ones do not
     make "nothing red can be moved" a rule.
+
+    A failure with competing explanations counts for each of them: a prediction from it still
+    needs every one of its explanations to be confirmed and to describe the new put
+    (``OutcomeModel.certified_failure``), so the competition keeps predictions to puts all of
+    them describe. (Counting only failures with a single shortest explanation confirmed none on
+    towers-two-high, where every failure onto a tower is explained as well by "Y stands on a
+    block" as by each attribute of the block below, so every one of 108 such puts ran in MuJoCo.)
     """
     mentioned: set[tuple[str, int]] = set()
     for lit in explanation:
@@ -244,6 +250,29 @@ class OutcomeModel:
             self._certified[lits] = True  # successes only grow: once certified, always
         return ok
 
+    def likeness_to_failures(self, features: PutFeatures, explains: Callable[[frozenset], bool] | None = None,
+                             rule: frozenset = frozenset()) -> tuple[int, ...]:
+        """How likely the put is to fail were ``rule`` wrong, from the conjunctions that describe it and
+        no observed success (the rules that could forbid it without contradicting an observation; none:
+        the put is certified to succeed), ``rule``'s own aside. The *rivals* among them describe an
+        observed failure as well (of the failures ``explains`` selects by their literals: by default
+        every one): a rival explains that failure as ``rule`` does, so the put's failure would not tell
+        them apart. The *unknown* describe none and do not hold every literal of ``rule``: a cause no
+        trial has shown. Returns the rivals and the unknown of one literal, then of two, and so on: the
+        shortest rule is the likeliest (induction's bias), and of rules as short a rival, with a failure
+        behind it, is likelier than an unknown one."""
+        failed = [lits for lits, (successes, failures, _roles, _cell) in self._by_literals.items()
+                  if failures > successes and (explains is None or explains(lits))]
+        counts = [0] * (2 * self.max_literals)
+        for c in conjunctions(self.literals(features), self.max_literals):
+            if c in self._succeeded or _contradicts(c) or c == rule:
+                continue
+            if any(c <= lits for lits in failed):
+                counts[2 * (len(c) - 1)] += 1
+            elif not (rule and rule <= c):
+                counts[2 * (len(c) - 1) + 1] += 1
+        return tuple(counts)
+
     def certified_failure(self, features: PutFeatures) -> str | None:
         """Where the put leaves the block when every explanation of some observed failure covers it
         (the role that failure's trials showed), else None."""
@@ -278,15 +307,15 @@ class OutcomeModel:
                 if found:
                     break
             shortest[lits] = found
-        # the failures each explanation alone explains (no other shortest explanation competes)
-        alone: dict[frozenset, list[Cell]] = {}
+        # the failures each explanation is one of the shortest explanations of
+        covers: dict[frozenset, list[Cell]] = {}
         for lits, _roles, cell in failed:
-            if len(shortest[lits]) == 1:
-                alone.setdefault(shortest[lits][0], []).append(cell)
+            for e in shortest[lits]:
+                covers.setdefault(e, []).append(cell)
         explained: dict[frozenset, tuple[tuple[frozenset, ...], str, bool]] = {}
         for lits, roles, _cell in failed:
             found = shortest[lits]
-            confirmed = bool(found) and all(_confirmed(e, alone.get(e, []), self._domains) for e in found)
+            confirmed = bool(found) and all(_confirmed(e, covers.get(e, []), self._domains) for e in found)
             role = max(roles, key=lambda r: (roles[r], r)) if roles else "table"
             explained[lits] = (found, role, confirmed)
         self._explained, self._explained_version = explained, self._successes_seen

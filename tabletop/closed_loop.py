@@ -125,6 +125,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
         rounds=result.rounds, faults=result.faults, plans=result.plans,
         known_rules=[r.text for r in scene.known_rules], revised_rules=result.revised_rules,
         revision_trials=result.revision_trials,
+        refutation_trials=result.refutation_trials,
         success_rates=result.success_rates, rate_trials=result.rate_trials, replans=result.replans,
         truly_forbidden_cells=sum(c["forbidden"] for c in truth["cells"]), cells=len(truth["cells"]),
         truly_forbidden_transitions=sum(r["forbidden"] for r in transitions["rows"]),

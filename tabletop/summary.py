@@ -99,6 +99,8 @@ class RunSummary:
                                                          "`{rule, reason, evidence}`")
     revision_trials: int = _field("int", "of `learning_trials`, those that tested known rules (0 with "
                                          "`revise_known = \"never\"`)")
+    refutation_trials: int = _field("int", "of `learning_trials`, those that tried a newly induced rule where it "
+                                           "could be wrong before the KB adopted it (relational learner only)")
     success_rates: bool = _field("bool", "outcomes read as success rates (`[learning] success_rates`, `auto`: "
                                          "where `[physics]` varies them): `p_success` rules, reliable plans")
     rate_trials: int = _field("int", "of `learning_trials`, those spent on the least certain puts of the plans "

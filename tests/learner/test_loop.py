@@ -232,9 +232,14 @@ def on_triangle_by_name(blocks):
     return lambda moved, target: shapes[target.name] == "triangle"
 
 
-def test_a_vetoed_put_runs_no_physics_and_is_never_evidence():
+def test_a_vetoed_put_runs_no_physics_and_is_never_evidence(monkeypatch):
     from feedback import HumanModel, Transition, make_combiner
+    from learner import refutation
     from learner.transitions import FeedbackHooks
+
+    # trying a learned rule before adoption runs a put it forbids on purpose, with no advice (as a known
+    # rule's test does; tests/learner/test_refutation.py): off here, where only learning's puts count
+    monkeypatch.setattr(refutation, "MAX_PUTS", 0)
 
     trainers: list[VetoingTrainer] = []
     executed: list[Action] = []
