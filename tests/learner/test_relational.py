@@ -133,14 +133,15 @@ def test_an_unreached_budget_is_reported_so():
 
 
 @pytest.mark.xfail(strict=True, reason="issue 12 target not met yet: focused exploration is no better than "
-                                       "epsilon here (see the session note); strict, so it fails once it is")
+                                       "epsilon here (seeds 0-5: 70.8 against 62.2 trials; see the session note); "
+                                       "strict, so it fails once it is")
 def test_focused_exploration_reaches_the_rules_in_fewer_trials_than_epsilon():
     """Over seeds, focused reaches the final rules' F1 no later than epsilon, and earlier on average."""
     scene = wide_scene(6)
     reached = {}
     for mode in ("focused", "epsilon"):
         trials = []
-        for seed in range(3):
+        for seed in range(6):  # three seeds are too few: seeds 0-2 read 68.3 against 69.0 trials
             result = run(scene, red_on_blue_or_triangle, seed=seed, exploration=mode, episodes=150, variations=4)
             final = f1(result.learned_rules)
             trials.append(next(t for t, texts in result.rule_history if f1([Rule(x) for x in texts]) >= final))
