@@ -11,6 +11,8 @@ from tabletop.scenario import bundled_scenarios, load_scene
 pytestmark = [pytest.mark.physics, pytest.mark.slow]
 
 UNREACHABLE = {"fig3-triangles"}  # three triangles: once nothing may rest on one, no tower exists
+# physical limits no rule of the scenario states, learned from MuJoCo alone (docs/physics.md)
+FROM_PHYSICS = {"stability": ["-occurs(put(X,Y),I) :- block(X), block_shape(Y,ball), step(I)."]}
 
 
 @pytest.mark.parametrize("name", sorted(bundled_scenarios()))
@@ -18,6 +20,9 @@ def test_bundled_scenario_is_learned_exactly(name):
     summary = run_scene(load_scene(bundled_scenarios()[name]), RunOptions(seed=0, rerun="off")).summary
     assert summary["learner"] == "relational"
     assert summary["rule_f1"] == 1.0, summary["learned_rules"]
+    if name in FROM_PHYSICS:
+        executability = [r for r in summary["learned_rules"] if r.startswith("-occurs")]
+        assert executability == FROM_PHYSICS[name] and summary["transition_f1"] >= 0.95
     if name in UNREACHABLE:
         assert summary["goal_reachable"] is False and summary["final_plan"] is None
     else:

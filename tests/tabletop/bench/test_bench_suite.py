@@ -26,9 +26,9 @@ def test_bundled_suites_load_and_cover_what_the_issue_asks():
     standard = load_suite("standard")
     scenes = {name for name, _ in standard.scenarios}
     assert PAPER_SCENES | HIDDEN_SCENES <= scenes
-    # the scenes of issues 15 and 16: rules about the state, a wrong known rule, uncertain outcomes
-    assert {"towers-two-high", "wrong-known-rule", "noisy-towers"} <= scenes
-    assert {"towers-two-high", "wrong-known-rule", "noisy-towers"} <= {name for name, _ in load_suite("full").scenarios}
+    # the scenes of issues 15 and 16: rules about the state, a physical limit, a wrong known rule, uncertain outcomes
+    assert {"towers-two-high", "stability", "wrong-known-rule", "noisy-towers"} <= scenes
+    assert {"towers-two-high", "stability", "wrong-known-rule", "noisy-towers"} <= {name for name, _ in load_suite("full").scenarios}
     assert {c.combiner for c in standard.conditions} == set(COMBINERS)
     assert len(standard.seeds) == 5
     full = load_suite("full")
