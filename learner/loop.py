@@ -143,6 +143,7 @@ class ClosedLoop:
         self._history: list[tuple[int, tuple[str, ...]]] = []
         self._next_checkpoint = 0
         self._candidates: set[Cell] = set()  # Algorithm 1's candidates of earlier rounds
+        self._plan_failures: list[revision.Example] = []  # the puts at which an executed plan failed
         self.utility = UtilityTable()
         self.learned: list[Rule] = []
         self._state_seen = False  # the tabular memory showed the state matter (``state``)
@@ -412,7 +413,8 @@ class ClosedLoop:
         table = (utility or self.utility).view(self.state)
         candidates, blockers, failing = rule_evidence(self.config.rule_source, successes, failures, table.utility,
                                                       table.candidates(self.config.threshold),
-                                                      self._candidates | self._revision_candidates())
+                                                      self._candidates | self._revision_candidates()
+                                                      | self._plan_failure_cells())
         if self.rates_on:  # a put physics saw succeed now and then gets a success rate, not a rule that forbids it
             sometimes = {c for c in failing if sometimes_succeeds(successes.get(c, 0), failures.get(c, 0))}
             candidates = [c for c in candidates if c not in sometimes]
@@ -647,11 +649,20 @@ class ClosedLoop:
     def _revision_candidates(self) -> set[Cell]:
         """The cells of a revised rule's puts that failed in its tests: candidates of rule induction, so
         what physics agreed with in the rule is learned again (in the evidence's language)."""
-        cells: set[Cell] = set()
-        for examples in self._failed_tests().values():
-            for blocks, state, action in examples:
-                cells.add(Cell.of(action, {b.name: b for b in blocks}, state if self.state else None))
-        return cells
+        return self._cells_of(example for examples in self._failed_tests().values() for example in examples)
+
+    def _plan_failure_cells(self) -> set[Cell]:
+        """Under the ``gated`` rule source, the cells of the puts at which an executed plan failed: the
+        KB's own diagnosis of its failure (the paper's section 3.2) is a candidate of rule induction
+        whatever its row of Algorithm 1's table reads (feedback that shifts the values of Q, as
+        Q-augmentation's does, can keep that row above the threshold). Induction still needs physics
+        to see the cell fail (``evidence.split_evidence``)."""
+        return self._cells_of(self._plan_failures) if self.config.rule_source == "gated" else set()
+
+    def _cells_of(self, examples: Iterable[revision.Example]) -> set[Cell]:
+        """The cells of concrete puts, in the evidence's language."""
+        return {Cell.of(action, {b.name: b for b in blocks}, state if self.state else None)
+                for blocks, state, action in examples}
 
     # -- physics -----------------------------------------------------------------------------
     def _execute(self, plan: list[Action], kb: KnowledgeBase, result: LoopResult) -> bool:
@@ -684,6 +695,8 @@ class ClosedLoop:
                     failure["fault"] = outcome.fault
                     self._faults.append(f"{action}: {outcome.fault}")
                 result.failures.append(failure)
+                if not outcome.fault:
+                    self._plan_failures.append((self.scene.blocks, state, action))
                 self.observer.log_failure(str(action), outcome.expected.atoms(), outcome.state_after.atoms(),
                                           action.block)
                 self.observer.capture(env, f"failure of {action}")

@@ -265,3 +265,19 @@ def test_a_vetoed_put_runs_no_physics_and_is_never_evidence(monkeypatch):
     assert executed and all(str(a) in plan_steps for a in executed)
     _successes, failures = loop._evidence()
     assert sum(failures.values()) == len(result.failures)  # the plans' failures are the only failing evidence
+
+
+def test_the_put_a_plan_failed_at_is_a_candidate_whatever_its_utility_under_the_gated_source():
+    from learner.loop import LoopResult
+    from learner.utility import Cell
+
+    def loop_for(rule_source):
+        loop = ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle),
+                          config=LearningConfig(rule_source=rule_source), rng=np.random.default_rng(0))
+        assert not loop._execute(list(SEED.first_plan), loop._kb(SEED.blocks),
+                                 LoopResult(first_plan=[], first_plan_succeeded=False))
+        return loop
+
+    onto_triangle = Cell(("blue", "rectangle", "medium"), ("red", "triangle", "medium"))
+    assert loop_for("gated")._plan_failure_cells() == {onto_triangle}  # the first plan's put(b3,b2)
+    assert loop_for("utility")._plan_failure_cells() == set()  # Algorithm 1 as the paper writes it: its table alone
