@@ -503,8 +503,8 @@ class ClosedLoop:
 
     def _refute_learned(self) -> bool:
         """Try in physics each newly induced executability rule where it could be wrong
-        (``learner.refutation``): one put of a cell it alone forbids that no trial has met, the cell
-        least like the failures seen, until its trials settle. Whether a trial refuted a rule (most of
+        (``learner.refutation``): one put of a cell it alone forbids that no trial has met, the one
+        least likely to fail were the rule wrong, until its trials settle. Whether a trial refuted a rule (most of
         its trials succeeded). Relational learner only (the tabular one is the paper's baseline), and
         not under the ``utility`` rule source, which reads no physics outcome."""
         if not self.relational or self.config.rule_source == "utility":
@@ -542,11 +542,11 @@ class ClosedLoop:
         and no other learned rule does (a put like them fails whether ``rule`` or a narrower rule that
         explains them is right, and so tells the two apart no better than they do)."""
         mine = self._rule_literals.get(rule.text)
-        rivals = [lits for text, lits in self._rule_literals.items()
+        others = [lits for text, lits in self._rule_literals.items()
                   if text != rule.text and text in {r.text for r in self.learned}]
 
         def explains(lits: frozenset) -> bool:
-            return mine is not None and mine <= lits and not any(other <= lits for other in rivals)
+            return mine is not None and mine <= lits and not any(other <= lits for other in others)
 
         def likeness(example: revision.Example) -> tuple[int, ...]:
             blocks, state, action = example
