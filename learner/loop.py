@@ -179,6 +179,7 @@ class ClosedLoop:
         # trying learned rules before adoption (``learner.refutation``): the texts tried (or with nothing to try)
         self._tried_rules: set[str] = set()
         self._rule_literals: dict[str, frozenset] = {}  # an induced rule's text -> its body's literals
+        self._trial_notes: dict[str, str] = {}  # a tried rule's text -> what its trial showed (learned.lp)
         self._refutation_trials = 0
         self._refutation_rng = _child_rng(self.rng)
         self._scenes: list[tuple[Block, ...]] = [scene.blocks]  # the last learning phase's scenes
@@ -533,6 +534,8 @@ class ClosedLoop:
                     break
             if tally.count or not self.budget.reached:
                 self._tried_rules.add(rule.text)  # tried, or nothing left to try it on
+            if tally.count:
+                self._trial_notes[rule.text] = _trial_note(put, tally)
             if tally.contradicts:
                 return True  # induction runs again, with this success as a blocker
         return False
@@ -794,6 +797,8 @@ class ClosedLoop:
 
     def _finish(self, result: LoopResult) -> LoopResult:
         learned = revision.replacements(self.learned, self._revised.values(), self._failed_tests(), self._judged)
+        learned = [replace(r, comments=(*r.comments, self._trial_notes[r.text])) if r.text in self._trial_notes
+                   else r for r in learned]
         result.learned_rules = learned + list(self.laws) + list(self.rates)  # what learned.lp holds
         result.success_rates, result.rate_trials, result.replans = self.rates_on, self._rate_trials, self._replans
         result.revised_rules = [r.as_dict() for r in self._revised.values()]
@@ -824,3 +829,12 @@ def _child_rng(rng: np.random.Generator) -> np.random.Generator:
         return rng.spawn(1)[0]
     except (AttributeError, TypeError, ValueError):  # a generator without a seed sequence
         return np.random.default_rng(0)
+
+
+def _trial_note(example: revision.Example, tally: Tally) -> str:
+    """The provenance line of a rule tried before adoption (``ClosedLoop._refute_learned``)."""
+    blocks, state, action = example
+    described = {b.name: b for b in blocks}
+    moved, target = described[action.block], described[action.target]
+    return (f"tried before adoption: {action} ({moved.color} {moved.shape} {moved.size} onto {target.color} "
+            f"{target.shape} {target.size}) in {' '.join(state.atoms())}: failed {tally.held} of {tally.count} trials")

@@ -43,6 +43,9 @@ def test_an_over_general_rule_is_refuted_by_one_put_and_the_narrower_rule_adopte
     refuted = loop._tried_rules - {RED_ON_BLUE}
     # a success is repeated until the majority of verify_trials (3) is decided; a failure settles at once
     assert loop._refutation_trials == 2 * len(refuted) + 1 == loop.budget.spent
+    # learned.lp says how the adopted rule was tried
+    assert loop._trial_notes[RED_ON_BLUE].startswith("tried before adoption: put(")
+    assert loop._trial_notes[RED_ON_BLUE].endswith("failed 1 of 1 trials")
 
 
 def test_the_tabular_learner_adopts_its_rules_untried():
