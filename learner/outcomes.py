@@ -10,6 +10,8 @@ A put with a key never tried is answered without physics only when the rule lang
 itself settles it. Its literals are the rule language's (``learner.induction.Literal``: the
 attributes of X and Y and their relations, and where Y stands: on the table or a block, the
 block below it, its level); a conjunction of at most ``max_literals`` of them is a rule the learner could induce.
+The model reads conjunctions of at most ``literal_bound`` literals, two at first and one more whenever
+an observed failure has no shorter explanation (``OutcomeModel._lengthen``), up to ``max_literals``.
 
 * *certified to succeed*: every conjunction that describes the put also describes a put
   observed to succeed, so no rule the learner could induce forbids it without contradicting
@@ -155,6 +157,7 @@ def conjunctions(literals: Iterable, max_literals: int) -> Iterator[frozenset]:
         yield from _sized(literals, n)
 
 
+START_LITERALS = 2  # the conjunction length the outcome model starts from (``OutcomeModel.literal_bound``)
 _SLOTS = tuple((side, i) for side in ("x", "y") for i in range(3))  # (moved or target, attribute index)
 _ATTR_INDEX = {"color": 0, "shape": 1, "size": 2}
 
@@ -190,6 +193,12 @@ def _confirmed(explanation: frozenset, cells: list[Cell], domains: dict[tuple[st
                for slot in _SLOTS if slot not in mentioned)
 
 
+def _explaining(literals: frozenset, n: int, succeeded: set[frozenset]) -> tuple[frozenset, ...]:
+    """The conjunctions of ``n`` of ``literals`` that describe no observed success (and that
+    induction would propose)."""
+    return tuple(c for c in _sized(literals, n) if c not in succeeded and not _contradicts(c))
+
+
 def _contradicts(conjunction: frozenset) -> bool:
     """A conjunction induction would never propose (``learner.induction.contradictory``)."""
     return contradictory([lit for lit in conjunction if isinstance(lit, Literal)])
@@ -200,7 +209,10 @@ class OutcomeModel:
 
     def __init__(self, *, max_literals: int = 3, verify_trials: int = 3, state_literals: bool = True,
                  noisy: bool = False) -> None:
-        self.max_literals = max(1, int(max_literals))
+        self.max_literals = max(1, int(max_literals))  # the longest conjunction the language has ...
+        # ... and the longest the model explains and certifies by now: the shorter first, a longer
+        # one once a failure needs it (``_lengthen``)
+        self.literal_bound = min(START_LITERALS, self.max_literals)
         self.noisy = noisy  # outcomes vary from trial to trial: contexts differ only beyond noise
         self.state_literals = state_literals  # rules may read where the target stands (CONTRACT 2b) ...
         self.state_active = False  # ... once physics showed that it matters (see ``record``)
@@ -245,7 +257,7 @@ class OutcomeModel:
         lits = self.literals(features)
         if self._certified.get(lits):
             return True
-        ok = all(c in self._succeeded for c in conjunctions(lits, self.max_literals))
+        ok = all(c in self._succeeded for c in conjunctions(lits, self.literal_bound))
         if ok:
             self._certified[lits] = True  # successes only grow: once certified, always
         return ok
@@ -264,7 +276,7 @@ class OutcomeModel:
         failed = [lits for lits, (successes, failures, _roles, _cell) in self._by_literals.items()
                   if failures > successes and (explains is None or explains(lits))]
         counts = [0] * (2 * self.max_literals)
-        for c in conjunctions(self.literals(features), self.max_literals):
+        for c in conjunctions(self.literals(features), self.literal_bound):
             if c in self._succeeded or _contradicts(c) or c == rule:
                 continue
             if any(c <= lits for lits in failed):
@@ -291,7 +303,7 @@ class OutcomeModel:
         """Every put observed to fail (its literals) -> its explanations, where it left the block,
         and whether every explanation is confirmed by another observed failure.
 
-        A put's explanations are its shortest conjunctions of at most ``max_literals`` literals
+        A put's explanations are its shortest conjunctions of at most ``literal_bound`` literals
         that describe no observed success; none when every conjunction does (the failure is
         then no rule's doing: contact noise, or a cause the language cannot say).
         """
@@ -302,8 +314,8 @@ class OutcomeModel:
         shortest: dict[frozenset, tuple[frozenset, ...]] = {}
         for lits, _roles, _cell in failed:
             found: tuple[frozenset, ...] = ()
-            for n in range(1, self.max_literals + 1):
-                found = tuple(c for c in _sized(lits, n) if c not in self._succeeded and not _contradicts(c))
+            for n in range(1, self.literal_bound + 1):
+                found = _explaining(lits, n, self._succeeded)
                 if found:
                     break
             shortest[lits] = found
@@ -355,8 +367,27 @@ class OutcomeModel:
             self._successes_seen += 1
             if self.state_literals and not self.state_active and self._context_matters(features, succeeded):
                 self._rebuild()
+            self._lengthen()
         self.version += 1
         return evidence
+
+    def _lengthen(self) -> None:
+        """Let conjunctions one literal longer explain and certify once an observed failure has no
+        explanation of ``literal_bound`` literals but has a longer one (a bias shift, as ``_rebuild``'s).
+
+        With conjunctions of up to two literals a put is certified to succeed once every pair of its
+        literals was seen in some success; with three, every triple must be, which at ten blocks costs
+        two to three times the physics trials (``benchmarks/bench_scale.py``). Conjunctions up to
+        ``max_literals`` are recorded from the start, so a longer bound needs no replay."""
+        while self.literal_bound < self.max_literals:
+            unexplained = [lits for lits, (successes, failures, _roles, _cell) in self._by_literals.items()
+                           if failures > successes
+                           and not any(_explaining(lits, n, self._succeeded) for n in range(1, self.literal_bound + 1))]
+            if not any(_explaining(lits, self.literal_bound + 1, self._succeeded) for lits in unexplained):
+                return
+            self.literal_bound += 1
+            self._certified = {}  # certified by shorter conjunctions only
+            self._explained_version = -1
 
     def _context_matters(self, features: PutFeatures, succeeded: bool) -> bool:
         """Note the outcome by where the target stood; True once the same attributes were observed to

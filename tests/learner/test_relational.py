@@ -166,3 +166,33 @@ def test_every_step_physics_runs_the_tabular_learner_unless_relational_is_asked_
     assert learning_config({}).learner_kind == "relational"
     with pytest.raises(InputError):
         learning_config({"physics": "every-step", "learner": "relational"})
+
+
+RED_LARGE_ON_BLUE = Rule("-occurs(put(X,Y),I) :- block(X), block_color(X,red), block_size(X,large), "
+                         "block_color(Y,blue), step(I).")
+
+
+def test_the_outcome_model_reads_three_literals_only_once_a_failure_needs_them():
+    # red onto blue fails only for a large red block: no pair of literals explains that failure (a small
+    # red block holds on blue, a large one on green, a large green one on blue), so the model lengthens
+    # its conjunctions to three and the three-literal rule is learned
+    blocks = [Block("b1", "red", "square", "large"), Block("b2", "blue", "square", "large"),
+              Block("b3", "red", "square", "small"), Block("b4", "green", "square", "large"),
+              Block("b5", "green", "rectangle", "medium")]
+    scene = Scene(blocks, Space(COLORS[:3], ("square", "rectangle"), SIZES), first_plan=(Action("b1", "b2"),))
+    fails = lambda moved, target: (moved.color, moved.size, target.color) == ("red", "large", "blue")
+    loop = ClosedLoop(scene, make_env=lambda bs: SymbolicEnv(bs, scene.goal, fails), config=LearningConfig(),
+                      rng=np.random.default_rng(0))
+    result = loop.run()
+    assert loop.model.literal_bound == 3 == loop.model.max_literals
+    combos = [{"color": c, "shape": s, "size": z} for c in COLORS[:3] for s in ("square", "rectangle") for z in SIZES]
+    learned = [r for r in result.learned_rules if not r.is_law]
+    assert forbidden_pairs(learned, combos) == forbidden_pairs([RED_LARGE_ON_BLUE], combos)
+    assert result.final_plan_succeeded
+
+
+def test_two_literal_rules_leave_the_model_at_two():
+    loop = ClosedLoop(wide_scene(6), make_env=lambda bs: SymbolicEnv(bs, Goal("stack_all"), red_on_blue_or_triangle),
+                      config=LearningConfig(), rng=np.random.default_rng(0))
+    assert f1(loop.run().learned_rules) == 1.0
+    assert loop.model.literal_bound == 2
