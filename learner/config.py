@@ -36,7 +36,8 @@ class LearningConfig:
     """A row onto a block is a candidate forbidden put when its utility <= -threshold x the largest
     absolute utility of the rows onto blocks in the summed table (a relative threshold)."""
     max_literals: int = 3
-    """Longest conjunction of attribute literals rule induction considers."""
+    """Longest conjunction of attribute literals rule induction considers (the relational outcome model
+    starts from two and lengthens up to this as failures need it: ``OutcomeModel.literal_bound``)."""
     verify_trials: int = 3
     """Physics trials a surprising success gets before it may block a general rule
     (see ``ClosedLoop._verify_surprises``); 1 turns verification off."""
