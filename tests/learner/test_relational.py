@@ -133,7 +133,7 @@ def test_an_unreached_budget_is_reported_so():
 
 
 @pytest.mark.xfail(strict=True, reason="issue 12 target not met yet: focused exploration is no better than "
-                                       "epsilon here (seeds 0-5: 70.8 against 62.2 trials; see the session note); "
+                                       "epsilon here (seeds 0-5: 46.7 against 44.3 trials on 2026-12-22; see the session note); "
                                        "strict, so it fails once it is")
 def test_focused_exploration_reaches_the_rules_in_fewer_trials_than_epsilon():
     """Over seeds, focused reaches the final rules' F1 no later than epsilon, and earlier on average."""
