@@ -90,7 +90,8 @@ class LoopResult:
     predicted_puts: int = 0            # relational learner: puts answered by the outcome model
     advice_vetoes: int = 0             # puts the trainer's advice stopped before physics (never evidence)
     # (physics trials so far, the rules induction would give then): at an episode's end every
-    # CHECKPOINT_TRIALS physics trials or more, and after each scene
+    # CHECKPOINT_TRIALS physics trials or more, and after each scene; then the rules adopted at the
+    # end of each learning phase, after the trials that tried them
     rule_history: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)
     revision_trials: int = 0  # of learning_trials, those that tested known rules (``learner.revision``)
     refutation_trials: int = 0  # of learning_trials, those that tried learned rules before adoption (``learner.refutation``)
@@ -287,6 +288,8 @@ class ClosedLoop:
         self._induce(round_)
         if self._explore_uncertain():  # trials for the goal's least certain puts, then induction again
             self._induce(round_)
+        # the rules as adopted, after the trials that tried them (``_rules_now`` reads no such trial)
+        self._history.append((self._physics_trials(), tuple(sorted(r.text for r in self.learned))))
 
     def _rules_now(self, table: UtilityTable) -> tuple[str, ...]:
         """The rules induction would give from the evidence so far, under the config's rule source

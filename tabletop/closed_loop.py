@@ -143,7 +143,8 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
 
 def trials_to_rules(history: list[tuple[int, tuple[str, ...]]], final_f1: float, scene: Scene, truth: dict,
                     known: list[Rule] | None = None) -> int | None:
-    """Physics trials until the rules induction would give (checked after each scene of learning), with
+    """Physics trials until the rules induction would give (checked after each scene of learning, and
+    the rules adopted at the end of each learning phase, after the trials that tried them), with
     the ``known`` rules (default: the scenario's; a run passes the known rules of its final KB), first
     scored the run's final rule F1; None when learning never got there (or never ran)."""
     known = list(scene.known_rules) if known is None else list(known)

@@ -88,8 +88,11 @@ class RunSummary:
     physics_budget_reached: bool = _field("bool", "learning stopped at the budget")
     predicted_puts: int = _field("int", "puts the relational outcome model settled without physics")
     advice_vetoes: int = _field("int", "puts the trainer's advice stopped before physics (counted in feedback_signals too)")
-    trials_to_rules: int | None = _field("int", "physics trials until the rules first scored the final F1; null: "
-                                                "never (the report averages over the runs that got there)",
+    trials_to_rules: int | None = _field("int", "physics trials until the rules first scored the final F1 (the rules "
+                                                "induction gives, read every 10 physics trials or more and after each "
+                                                "scene, then the rules adopted at the end of each learning phase, after "
+                                                "the trials that tried them); null: never (the report averages over the "
+                                                "runs that got there)",
                                          metric=(11, "trials to rules", "mean"))
     rounds: int = _field("int", "learn-revise-replan rounds")
     faults: list[str] = _field("strs", "physics faults caught and recorded")

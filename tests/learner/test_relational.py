@@ -196,3 +196,14 @@ def test_two_literal_rules_leave_the_model_at_two():
                       config=LearningConfig(), rng=np.random.default_rng(0))
     assert f1(loop.run().learned_rules) == 1.0
     assert loop.model.literal_bound == 2
+
+
+def test_the_rule_history_ends_with_the_rules_adopted_after_their_trials():
+    # without variations the scene cannot tell "onto green" from "onto a triangle" (its one green block is
+    # the triangle): induction's reading never gets the rules right, the trials before adoption do
+    result = run(wide_scene(6), red_on_blue_or_triangle, seed=0, episodes=150, variations=0)
+    assert all(f1([Rule(t) for t in texts]) < f1(result.learned_rules) for _, texts in result.rule_history[:-1])
+    trials, texts = result.rule_history[-1]
+    executability = tuple(sorted(r.text for r in result.learned_rules if not r.is_law and r.text.startswith("-occurs")))
+    assert texts == executability and f1([Rule(t) for t in texts]) == f1(result.learned_rules)
+    assert result.refutation_trials > 0 and trials <= result.physics_trials
