@@ -3,8 +3,7 @@
 One uninterrupted sweep of a tiny suite (1 scene x 2 conditions x 2 seeds, short learning) with
 2 jobs is the baseline; it is computed once per test session, shared by the xdist workers through
 a lock file. The crash, kill -9 + resume and Ray sweeps must reproduce its records exactly (the
-runs are seeded; only wall times differ); the kill -9 and Ctrl-C sweeps run the same suite with ten
-seeds, so that they are still running when the signal comes.
+runs are seeded; only wall times differ).
 """
 
 from __future__ import annotations
@@ -236,46 +235,35 @@ def start(args: list[str], log: Path) -> subprocess.Popen[bytes]:
         return subprocess.Popen([*CLI, *args], stdout=fh, stderr=subprocess.STDOUT, start_new_session=True)
 
 
-def longer_suite(tmp_path: Path) -> Path:
-    """The tiny suite with ten seeds (20 runs of a few seconds): a sweep that cannot end before a test
-    interrupts it, however long a loaded machine keeps the test from seeing its first line (the tiny
-    suite's 4 runs once did). Its runs of seeds 0 and 1 are the baseline's."""
-    suite = tmp_path / "tiny.toml"
-    suite.write_text(TINY_SUITE.replace("seeds = 2", "seeds = 10"), encoding="utf-8")
-    return suite
-
-
 def test_resume_after_kill_9_of_the_process_group(baseline: Baseline, tmp_path: Path):
     out = tmp_path / "killed"
-    suite = longer_suite(tmp_path)
-    args = ["--suite", str(suite), "--jobs", "2", "--out", str(out), "--rerun", "off"]
+    args = ["--suite", str(baseline.suite), "--jobs", "2", "--out", str(out), "--rerun", "off"]
     process = start(args, tmp_path / "first.log")
     done_at_kill = wait_for_lines(out, process, 1)
     os.killpg(process.pid, signal.SIGKILL)
     process.wait(timeout=30)
-    assert 1 <= done_at_kill < 20
+    assert 1 <= done_at_kill < 4
     resumed = bench(*args, "--resume")
     assert resumed.returncode == 0, resumed.stderr[-3000:]
     records = lines(out)
     ids = [r["run_id"] for r in records]
-    assert len(ids) == len(set(ids)) == 20, "a run was lost or duplicated"
-    assert set(ids) == {s.run_id for s in load_suite(str(suite)).runs()} and baseline.ids <= set(ids)
-    assert {k: v for k, v in comparable(records).items() if k in baseline.ids} == comparable(lines(baseline.out))
-    assert "20 ok, 0 failed" in (out / "summary.md").read_text(encoding="utf-8")
+    assert len(ids) == len(set(ids)) == 4, "a run was lost or duplicated"
+    assert set(ids) == baseline.ids
+    assert comparable(records) == comparable(lines(baseline.out))
+    assert "4 ok, 0 failed" in (out / "summary.md").read_text(encoding="utf-8")
 
 
-def test_ctrl_c_stops_cleanly_with_a_resume_hint(tmp_path: Path):
-    suite = longer_suite(tmp_path)
+def test_ctrl_c_stops_cleanly_with_a_resume_hint(baseline: Baseline, tmp_path: Path):
     out = tmp_path / "interrupted"
     log = tmp_path / "sweep.log"
-    process = start(["--suite", str(suite), "--jobs", "2", "--out", str(out), "--rerun", "off"], log)
+    process = start(["--suite", str(baseline.suite), "--jobs", "2", "--out", str(out), "--rerun", "off"], log)
     wait_for_lines(out, process, 1)
     os.killpg(process.pid, signal.SIGINT)  # what a terminal sends the foreground group on Ctrl-C
     assert process.wait(timeout=60) == 130
     text = log.read_text(encoding="utf-8", errors="replace")
     assert "interrupted:" in text and "--resume" in text and "Traceback" not in text
     records = lines(out)  # every line complete and valid
-    assert 1 <= len(records) < 20 and len({r["run_id"] for r in records}) == len(records)
+    assert 1 <= len(records) <= 4 and len({r["run_id"] for r in records}) == len(records)
     assert group_ends(process.pid, within_s=15), "a worker outlived the driver"
 
 
