@@ -231,8 +231,16 @@ def wait_for_lines(out: Path, process: subprocess.Popen[bytes], count: int) -> i
 
 
 def start(args: list[str], log: Path) -> subprocess.Popen[bytes]:
+    """The sweep in its own process group, with Ctrl-C's default disposition: a test run in the
+    background of a script inherits SIGINT ignored, and the CLI keeps an ignored signal ignored
+    (``tabletop.cli.exits.handle_signals``), as a command started with ``&`` should."""
     with log.open("wb") as fh:
-        return subprocess.Popen([*CLI, *args], stdout=fh, stderr=subprocess.STDOUT, start_new_session=True)
+        return subprocess.Popen([*CLI, *args], stdout=fh, stderr=subprocess.STDOUT, start_new_session=True,
+                                preexec_fn=_default_sigint)  # noqa: PLW1509 - one signal call in the child
+
+
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def test_resume_after_kill_9_of_the_process_group(baseline: Baseline, tmp_path: Path):
