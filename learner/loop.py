@@ -548,8 +548,8 @@ class ClosedLoop:
         and no other learned rule does (a put like them fails whether ``rule`` or a narrower rule that
         explains them is right, and so tells the two apart no better than they do)."""
         mine = self._rule_literals.get(rule.text)
-        others = [lits for text, lits in self._rule_literals.items()
-                  if text != rule.text and text in {r.text for r in self.learned}]
+        adopted = {r.text for r in self.learned}
+        others = [lits for text, lits in self._rule_literals.items() if text != rule.text and text in adopted]
 
         def explains(lits: frozenset) -> bool:
             return mine is not None and mine <= lits and not any(other <= lits for other in others)

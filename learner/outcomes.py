@@ -380,9 +380,7 @@ class OutcomeModel:
         two to three times the physics trials (``benchmarks/bench_scale.py``). Conjunctions up to
         ``max_literals`` are recorded from the start, so a longer bound needs no replay."""
         while self.literal_bound < self.max_literals:
-            unexplained = [lits for lits, (successes, failures, _roles, _cell) in self._by_literals.items()
-                           if failures > successes
-                           and not any(_explaining(lits, n, self._succeeded) for n in range(1, self.literal_bound + 1))]
+            unexplained = [lits for lits, (found, _role, _confirmed) in self.explanations().items() if not found]
             if not any(_explaining(lits, self.literal_bound + 1, self._succeeded) for lits in unexplained):
                 return
             self.literal_bound += 1
