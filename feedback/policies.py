@@ -8,9 +8,38 @@ probability vector that sums to 1. Ties for the best value are broken uniformly
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 _TIE_TOLERANCE = 1e-9
+_SUM_TOLERANCE = math.sqrt(np.finfo(np.float64).eps)  # numpy's own check that probabilities sum to 1
+
+
+def draw(rng: np.random.Generator, p) -> int:
+    """An index drawn from the probability vector ``p``: the same index as ``rng.choice(len(p), p=p)``,
+    from the same single uniform draw, so a run repeats exactly either way.
+
+    ``Generator.choice`` accumulates ``p`` in order, divides by the total, draws one ``random()`` and
+    takes the first index whose cumulative value exceeds it; this does the same float operations in
+    order, without the array set-up that costs about 20 µs a call (the learner draws once per step).
+    """
+    values = p.tolist() if isinstance(p, np.ndarray) else [float(x) for x in p]
+    if not values:
+        raise ValueError("cannot draw from an empty probability vector")
+    cumulative, total = [], 0.0
+    for x in values:
+        if not x >= 0.0:  # negative, or NaN
+            raise ValueError(f"probabilities must be non-negative, got {x}")
+        total += x
+        cumulative.append(total)
+    if abs(total - 1.0) > _SUM_TOLERANCE:
+        raise ValueError(f"probabilities do not sum to 1 (sum {total})")
+    u = rng.random()
+    for i, c in enumerate(cumulative):
+        if c / total > u:
+            return i
+    return len(values) - 1  # not reached: the last cumulative value divided by itself is 1 > u
 
 
 def best_mask(values: np.ndarray) -> np.ndarray:

@@ -19,7 +19,7 @@ from feedback.combiners import (
     RewardShaping,
     make_combiner,
 )
-from feedback.policies import boltzmann, epsilon_greedy, feedback_optimality
+from feedback.policies import boltzmann, draw, epsilon_greedy, feedback_optimality
 from kb.errors import InputError
 
 A = np.array
@@ -35,6 +35,29 @@ def test_epsilon_greedy_breaks_ties_uniformly() -> None:
     close(epsilon_greedy(A([0.1 + 0.2, 0.3]), 0.0), [0.5, 0.5])  # equal up to rounding
     with pytest.raises(ValueError):
         epsilon_greedy(A([1.0]), 1.5)
+
+
+def test_draw_gives_the_index_rng_choice_gives_from_the_same_draw() -> None:
+    """The learner's sampler repeats ``Generator.choice`` exactly: ties, exploration mixtures, skewed and
+    one-hot vectors, including probabilities that sum to 1 only up to rounding."""
+    source = np.random.default_rng(7)
+    vectors = [np.array([1.0]), np.array([0.0, 1.0, 0.0]), greedy_probs(np.array([2.0, 5.0, 5.0, 1.0, 5.0]))]
+    for n in (2, 3, 7, 30, 95):
+        vectors.append(epsilon_greedy(source.integers(0, 3, n).astype(float), 0.1))
+        weights = source.random(n) ** 4
+        vectors.append(weights / weights.sum())
+    for p in vectors:
+        ours, numpys = np.random.default_rng(11), np.random.default_rng(11)
+        picks = [draw(ours, p) for _ in range(400)]
+        assert picks == [int(numpys.choice(len(p), p=p)) for _ in range(400)]
+        assert ours.random() == numpys.random()  # one uniform per draw, as numpy uses
+    for bad in ([0.5, 0.6], [-0.1, 1.1], [float("nan"), 1.0], []):
+        with pytest.raises(ValueError):
+            draw(np.random.default_rng(0), bad)
+
+
+def greedy_probs(values: np.ndarray) -> np.ndarray:
+    return epsilon_greedy(values, 0.0)
 
 
 def test_boltzmann() -> None:
