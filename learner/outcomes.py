@@ -222,7 +222,8 @@ class OutcomeModel:
         self._evidence: dict[tuple, Evidence] = {}
         self._features: dict[tuple, PutFeatures] = {}
         self._succeeded: set[frozenset] = set()    # conjunctions describing some observed success
-        self._certified: dict[frozenset, bool] = {}
+        self._certified: dict[frozenset, int] = {}  # literals -> -1 certified (for good), else the version
+                                                   # of the evidence at which they were not
         self.rewards: dict[tuple[bool, bool], float] = {}  # (succeeded, goal reached) -> reward seen
         # physics trials by the put's literals: successes, failures, failures by role, the cell
         self._by_literals: dict[frozenset, tuple[int, int, dict[str, int], Cell]] = {}
@@ -255,11 +256,11 @@ class OutcomeModel:
     def certified(self, features: PutFeatures) -> bool:
         """No conjunction describing the put is free of observed successes."""
         lits = self.literals(features)
-        if self._certified.get(lits):
-            return True
+        known = self._certified.get(lits)
+        if known is not None and (known < 0 or known == self.version):
+            return known < 0  # certified for good, or not certified and nothing was observed since
         ok = all(c in self._succeeded for c in conjunctions(lits, self.literal_bound))
-        if ok:
-            self._certified[lits] = True  # successes only grow: once certified, always
+        self._certified[lits] = -1 if ok else self.version  # successes only grow: once certified, always
         return ok
 
     def likeness_to_failures(self, features: PutFeatures, explains: Callable[[frozenset], bool] | None = None,
