@@ -249,7 +249,7 @@ class LocalExecutor:
                         break
                     if any(s == slot for s, _ in running.values()):
                         continue
-                    task = _take(pending, probed[slot])
+                    task = _take(pending, probed[slot], set().union(*(p for i, p in enumerate(probed) if i != slot)))
                     probed[slot].add(probe_key(task))
                     if pool is None:
                         pool = slots[slot] = _new_pool()
@@ -290,13 +290,15 @@ def probe_key(task: RunTask) -> tuple:
     return task.spec.scenario_path, task.spec.seed, task.settings.probe_trials
 
 
-def _take(pending: deque[RunTask], probed: set[tuple]) -> RunTask:
+def _take(pending: deque[RunTask], probed: set[tuple], elsewhere: set[tuple] = frozenset()) -> RunTask:
     """The next task for a worker: the first pending one whose probe it has cached (a probe costs
-    seconds per scene and seed, and the conditions of a sweep share it), else the first pending."""
-    for i, task in enumerate(pending):
-        if probe_key(task) in probed:
-            del pending[i]
-            return task
+    seconds per scene and seed, and the conditions of a sweep share it), else the first whose probe no
+    other worker has made or is making (``elsewhere``), else the first pending."""
+    for wanted in (lambda key: key in probed, lambda key: key not in elsewhere):
+        for i, task in enumerate(pending):
+            if wanted(probe_key(task)):
+                del pending[i]
+                return task
     return pending.popleft()
 
 

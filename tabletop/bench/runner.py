@@ -92,7 +92,7 @@ def bench(options: BenchOptions) -> BenchOutcome:
     if options.seeds is not None:
         suite = suite.with_seed_count(options.seeds)
     specs = suite.runs()
-    settings = _resolve_runs(specs, options.rerun)
+    settings, sizes = _resolve_runs(specs, options.rerun)
 
     out = Path(options.out)
     log = ResultsLog(out / "results.jsonl")
@@ -101,14 +101,16 @@ def bench(options: BenchOptions) -> BenchOutcome:
                                             "that sweep, or choose another folder")
     out.mkdir(parents=True, exist_ok=True)
     with _folder_lock(out):
-        return _sweep(suite, specs, settings, executor, log, out, options)
+        return _sweep(suite, specs, settings, sizes, executor, log, out, options)
 
 
-def _sweep(suite: Suite, specs: list[RunSpec], settings: dict[str, RunSettings], executor: Executor,
-           log: ResultsLog, out: Path, options: BenchOptions) -> BenchOutcome:
+def _sweep(suite: Suite, specs: list[RunSpec], settings: dict[str, RunSettings], sizes: dict[str, int],
+           executor: Executor, log: ResultsLog, out: Path, options: BenchOptions) -> BenchOutcome:
     log.repair()
     done = {r["run_id"] for r in log.read()}
-    todo = [s for s in specs if s.run_id not in done]
+    # the largest scenes first (a run's cost grows with its blocks): the last runs to finish are then
+    # short ones, and no worker idles while the other ends a long run (longest-processing-time order)
+    todo = sorted((s for s in specs if s.run_id not in done), key=lambda s: -sizes[s.scenario_path])
     _write_manifest(out / "bench.json", suite, specs, options)
 
     start = time.perf_counter()
@@ -144,9 +146,10 @@ def _sweep(suite: Suite, specs: list[RunSpec], settings: dict[str, RunSettings],
                         records=tuple(records), plots=tuple(plots), report=report)
 
 
-def _resolve_runs(specs: list[RunSpec], rerun: str) -> dict[str, RunSettings]:
+def _resolve_runs(specs: list[RunSpec], rerun: str) -> tuple[dict[str, RunSettings], dict[str, int]]:
     """Every run's settings by run id, each scenario x condition resolved once (the scenario's own
-    tables merged with the condition's) before any folder is written: a bad merge fails the sweep now."""
+    tables merged with the condition's) before any folder is written: a bad merge fails the sweep now;
+    and the blocks of each scenario, by path."""
     from tabletop.scenario import load_scene
     from tabletop.settings import resolve
 
@@ -169,7 +172,7 @@ def _resolve_runs(specs: list[RunSpec], rerun: str) -> dict[str, RunSettings]:
     for name, who in unheard.items():  # a grid of combiners x trainers crosses env-only with trainers
         print(f"warning: condition {name}: {who} takes no part: combiner {combiners[name]} ignores feedback, "
               f"so its runs repeat those without a trainer", file=sys.stderr)
-    return out
+    return out, {path: len(scene.blocks) for path, scene in scenes.items()}
 
 
 def _run_timeout(suite: Suite, options: BenchOptions) -> float | None:

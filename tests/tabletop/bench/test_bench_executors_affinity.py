@@ -19,3 +19,12 @@ def test_a_worker_takes_the_first_run_whose_probe_it_has():
     assert _take(pending, {probe_key(a1)}) is a1 and list(pending) == [a0, b0]
     assert _take(pending, {("c.toml", 0, 2)}) is a0 and list(pending) == [b0]  # none cached: the first
     assert _take(pending, set()) is b0 and not pending
+
+
+def test_a_worker_without_a_cached_probe_avoids_the_probes_another_worker_holds():
+    a0, a0b, b0, a1 = task("a.toml", 0, "a0"), task("a.toml", 0, "a0b"), task("b.toml", 0, "b0"), task("a.toml", 1, "a1")
+    pending = deque([a0, a0b, b0, a1])
+    other = {probe_key(a0)}  # the other worker probes a.toml seed 0 now
+    assert _take(pending, set(), other) is b0 and list(pending) == [a0, a0b, a1]
+    assert _take(pending, {probe_key(b0)}, other | {probe_key(a1)}) is a0  # every probe held elsewhere: the first
+    assert _take(pending, {probe_key(b0)}, other) is a1
