@@ -11,8 +11,9 @@ What is probed:
   every number of towers from 2 to n is as likely; only states with two towers or more (else no
   put onto a block exists), and only states whose towers physics can hold: each tower of two or
   more blocks is laid out alone on the table (``trials`` times, stopped once the majority is
-  decided) and stands when it reads back as laid out in a majority (a block on a triangle slides
-  off: states with one are dropped);
+  decided), each block up to the probe's jitter off the centre of the one below (as the puts that
+  would build it release it), and stands when it reads back as laid out in a majority (a block on a
+  triangle slides off, a cube balanced on a ball rolls off: states with one are dropped);
 * transitions: in each state, every put of a clear block onto another clear block (not onto the
   table).
 
@@ -335,7 +336,10 @@ class _Bench:
 
     def stands(self, index: int, tower: tuple[Geometry, ...]) -> bool:
         """Whether a tower of these geometries (bottom to top) stands when laid out alone: in a
-        majority of ``trials`` layouts (stopped once decided); a tower on one that falls falls."""
+        majority of ``trials`` layouts (stopped once decided); a tower on one that falls falls.
+        Each block is laid up to the probe's jitter off the centre of the one below, as the puts
+        that would build it release it: a layout that stands only when exactly centred (a cube
+        balanced on a ball) is no state the robot could be in."""
         if len(tower) < 2:
             return True
         if any(self._stands.get(tower[:k]) is False for k in range(2, len(tower))):
@@ -347,7 +351,7 @@ class _Bench:
             parked = [b for b in everyone if b not in names]
             ok = failed = 0
             while ok * 2 <= self._trials and failed * 2 < self._trials:
-                if sim.reset(want, home=names, parked=parked) == want:
+                if sim.reset(want, home=names, parked=parked, jitter=self.jitter) == want:
                     ok += 1
                 else:
                     failed += 1

@@ -140,13 +140,17 @@ def horizontal_reach(geo: BlockGeometry, quat: np.ndarray, direction: np.ndarray
 
 
 def tower_layout(state: State, geometries: Mapping[str, BlockGeometry], slots: np.ndarray,
-                 order: Sequence[str], parked: Sequence[str] = (), floor_z: float = -0.75
+                 order: Sequence[str], parked: Sequence[str] = (), floor_z: float = -0.75, *,
+                 jitter: float = 0.0, rng: np.random.Generator | None = None
                  ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Upright poses laying out ``state`` exactly: each tower on its bottom block's home slot.
+    """Upright poses laying out ``state``: each tower on its bottom block's home slot.
 
     Block ``order[i]`` has home slot ``i``; every block of a tower stands centred
-    on the one below it, touching it. Physics then settles the layout (a block
-    stacked on a triangle or a ball falls off there, as it would in the world).
+    on the one below it, touching it, or with ``jitter = j > 0`` metres off that centre
+    by a point drawn uniformly from the disc of radius j (from ``rng``), as a put's
+    release point is (``tabletop.sim.put``): the tower as puts could have built it.
+    Physics then settles the layout (a block stacked on a triangle or a ball falls off
+    there, as it would in the world).
     ``parked`` blocks (on the table in ``state``, carrying nothing) stand apart on
     the floor, ``PARKING_SPACING`` apart from ``PARKING_START`` on: out of every
     interaction with the table, and asleep (MuJoCo skips them).
@@ -165,7 +169,12 @@ def tower_layout(state: State, geometries: Mapping[str, BlockGeometry], slots: n
             continue
         x, y, _ = slots[home[tower[0]]]
         z = 0.0
-        for name in tower:
+        for level, name in enumerate(tower):
+            if level and jitter > 0:
+                if rng is None:
+                    raise ValueError("a layout with jitter needs a random generator")
+                radius, angle = jitter * np.sqrt(rng.random()), 2 * np.pi * rng.random()
+                x, y = x + radius * np.cos(angle), y + radius * np.sin(angle)
             half = geometries[name].half_extents[2]
             poses[name] = (np.array([x, y, z + half]), UPRIGHT.copy())
             z += 2 * half

@@ -39,19 +39,21 @@ class TowerPlacer:
         self._settle = settle
 
     def place(self, loop: PhysicsLoop, state: State, *, rng: np.random.Generator,
-              home: Sequence[str] | None = None, parked: Sequence[str] = ()) -> None:
+              home: Sequence[str] | None = None, parked: Sequence[str] = (), jitter: float = 0.0) -> None:
         """Reset the physics of ``loop`` to ``state`` and settle it (the gripper waits at ``HOME``).
 
         ``home`` orders the blocks for the home slots (default: scene order);
         ``parked`` blocks stand on the floor far from the table, out of the
-        experiment (the probe keeps one model for many block pairs this way).
+        experiment (the probe keeps one model for many block pairs this way);
+        ``jitter`` sets each block off the centre of the one below (``layout.tower_layout``).
         """
         model, data, index = loop.model, loop.data, loop.index
         if self.variation is not None:
             self.variation.apply(model, data, index, rng)
         mujoco.mj_resetData(model, data)
         order = list(home) + [n for n in self._names if n not in home] if home else list(self._names)
-        poses = tower_layout(state, self._geometries, self._arena.slots, order, parked, self._arena.floor_z)
+        poses = tower_layout(state, self._geometries, self._arena.slots, order, parked, self._arena.floor_z,
+                             jitter=jitter, rng=rng)
         for i, name in enumerate(self._names):
             pos, quat = poses[name]
             adr = index.qpos[i]

@@ -185,11 +185,12 @@ class TabletopTask(composer.Task):
         self.lay_out(physics, self._requested or self._scene.initial)
 
     def lay_out(self, physics, state: State, *, home: Sequence[str] | None = None,
-                parked: Sequence[str] = ()) -> State:
-        """Place the blocks exactly in ``state`` (``TowerPlacer.place``), settle, read the state back."""
+                parked: Sequence[str] = (), jitter: float = 0.0) -> State:
+        """Place the blocks in ``state`` (``TowerPlacer.place``: exactly, or each up to ``jitter`` off the
+        one below), settle, read the state back."""
         check_state(state, self._names)
         loop = self._loop(physics)
-        self._placer.place(loop, state, rng=self._rng, home=home, parked=parked)
+        self._placer.place(loop, state, rng=self._rng, home=home, parked=parked, jitter=jitter)
         self._state = self._read_state(loop)
         self._last = None
         self._puts = 0

@@ -142,6 +142,23 @@ def test_reset_lays_out_any_valid_state_then_settles(seed_scene):
     assert sim.reset() == seed_scene.initial
 
 
+def test_a_cube_balanced_on_a_ball_stands_only_when_laid_exactly_centred():
+    """A layout with jitter lays each block off the centre of the one below, as a put's release would:
+    a medium cube on a large ball holds when exactly centred (an equilibrium MuJoCo keeps) and rolls
+    off within the probe's 4 mm (docs/physics.md, "Balls")."""
+    blocks = (Block("ball", "blue", "ball", "large"), Block("cube", "red", "square", "medium"),
+              Block("base", "red", "square", "large"))
+    scene = Scene(name="ball", blocks=blocks, initial=State.all_on_table(["ball", "cube", "base"]),
+                  goal=Goal("stack_all"))
+    sim = Simulator(scene)
+    balanced = State.from_mapping({"ball": TABLE, "cube": "ball", "base": TABLE})
+    on_a_cube = State.from_mapping({"ball": TABLE, "base": TABLE, "cube": "base"})
+    assert sim.reset(balanced) == balanced
+    for seed in range(3):
+        assert sim.reset(balanced, seed=seed, jitter=0.004).location("cube") == TABLE
+        assert sim.reset(on_a_cube, seed=seed, jitter=0.004) == on_a_cube  # a flat top holds it
+
+
 def test_scene_with_every_shape_and_an_initial_tower():
     scene = load_scene(DATA / "shapes-zoo.toml")
     sim = Simulator(scene)
