@@ -222,8 +222,8 @@ class OutcomeModel:
         self._evidence: dict[tuple, Evidence] = {}
         self._features: dict[tuple, PutFeatures] = {}
         self._succeeded: set[frozenset] = set()    # conjunctions describing some observed success
-        self._certified: dict[frozenset, int] = {}  # literals -> -1 certified (for good), else the version
-                                                   # of the evidence at which they were not
+        self._certified: set[frozenset] = set()      # literals certified to succeed (successes only grow)
+        self._uncertified: dict[frozenset, int] = {}  # literals -> the model version they were not certified at
         self.rewards: dict[tuple[bool, bool], float] = {}  # (succeeded, goal reached) -> reward seen
         # physics trials by the put's literals: successes, failures, failures by role, the cell
         self._by_literals: dict[frozenset, tuple[int, int, dict[str, int], Cell]] = {}
@@ -256,11 +256,15 @@ class OutcomeModel:
     def certified(self, features: PutFeatures) -> bool:
         """No conjunction describing the put is free of observed successes."""
         lits = self.literals(features)
-        known = self._certified.get(lits)
-        if known is not None and (known < 0 or known == self.version):
-            return known < 0  # certified for good, or not certified and nothing was observed since
+        if lits in self._certified:
+            return True
+        if self._uncertified.get(lits) == self.version:  # nothing observed since it was asked
+            return False
         ok = all(c in self._succeeded for c in conjunctions(lits, self.literal_bound))
-        self._certified[lits] = -1 if ok else self.version  # successes only grow: once certified, always
+        if ok:
+            self._certified.add(lits)  # successes only grow: once certified, always
+        else:
+            self._uncertified[lits] = self.version
         return ok
 
     def likeness_to_failures(self, features: PutFeatures, explains: Callable[[frozenset], bool] | None = None,
@@ -385,7 +389,7 @@ class OutcomeModel:
             if not any(_explaining(lits, self.literal_bound + 1, self._succeeded) for lits in unexplained):
                 return
             self.literal_bound += 1
-            self._certified = {}  # certified by shorter conjunctions only
+            self._certified = set()  # certified by shorter conjunctions only
             self._explained_version = -1
 
     def _context_matters(self, features: PutFeatures, succeeded: bool) -> bool:
@@ -400,7 +404,7 @@ class OutcomeModel:
         """Turn on the literals about the state (a bias shift: the simpler language first, the richer one
         once the evidence needs it) and read every physics trial again in it."""
         self.state_active = True
-        self._succeeded, self._certified, self._by_literals = set(), {}, {}
+        self._succeeded, self._certified, self._by_literals = set(), set(), {}
         self._domains = {slot: set() for slot in _SLOTS}
         self._explained_version = -1
         for key, evidence in self._evidence.items():

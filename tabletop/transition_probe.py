@@ -13,7 +13,8 @@ What is probed:
   more blocks is laid out alone on the table (``trials`` times, stopped once the majority is
   decided), each block up to the probe's jitter off the centre of the one below (as the puts that
   would build it release it), and stands when it reads back as laid out in a majority (a block on a
-  triangle slides off, a cube balanced on a ball rolls off: states with one are dropped);
+  triangle slides off, a cube balanced on a ball rolls off: states with one are dropped); the put
+  trials below start from the state laid out exactly centred, so they measure the put, not the layout;
 * transitions: in each state, every put of a clear block onto another clear block (not onto the
   table).
 
@@ -351,7 +352,7 @@ class _Bench:
             parked = [b for b in everyone if b not in names]
             ok = failed = 0
             while ok * 2 <= self._trials and failed * 2 < self._trials:
-                if sim.reset(want, home=names, parked=parked, jitter=self.jitter) == want:
+                if sim.reset(want, home=names, parked=parked, layout_jitter=self.jitter) == want:
                     ok += 1
                 else:
                     failed += 1

@@ -108,9 +108,7 @@ def _sweep(suite: Suite, specs: list[RunSpec], settings: dict[str, RunSettings],
            executor: Executor, log: ResultsLog, out: Path, options: BenchOptions) -> BenchOutcome:
     log.repair()
     done = {r["run_id"] for r in log.read()}
-    # the largest scenes first (a run's cost grows with its blocks): the last runs to finish are then
-    # short ones, and no worker idles while the other ends a long run (longest-processing-time order)
-    todo = sorted((s for s in specs if s.run_id not in done), key=lambda s: -sizes[s.scenario_path])
+    todo = largest_first([s for s in specs if s.run_id not in done], sizes)
     _write_manifest(out / "bench.json", suite, specs, options)
 
     start = time.perf_counter()
@@ -144,6 +142,13 @@ def _sweep(suite: Suite, specs: list[RunSpec], settings: dict[str, RunSettings],
     return BenchOutcome(suite=suite, planned=len(specs), skipped=len(specs) - len(todo),
                         finished=counts["finished"], failed=counts["failed"], wall_time_s=wall,
                         records=tuple(records), plots=tuple(plots), report=report)
+
+
+def largest_first(specs: list[RunSpec], sizes: dict[str, int]) -> list[RunSpec]:
+    """The runs of the largest scenes (most blocks, ``sizes`` by scenario path) first, the suite's order
+    among equals: a run's cost grows with its blocks, so the sweep ends on short runs and no worker
+    idles while another finishes a long one (longest-processing-time order)."""
+    return sorted(specs, key=lambda s: -sizes[s.scenario_path])
 
 
 def _resolve_runs(specs: list[RunSpec], rerun: str) -> tuple[dict[str, RunSettings], dict[str, int]]:

@@ -2,7 +2,8 @@
 
 The task's ``initialize_episode`` delegates here, as dm_control's manipulation
 tasks delegate to ``initializers.PropPlacer``. Towers stand on their bottom
-block's home slot, each block exactly on the one below (``layout.tower_layout``);
+block's home slot, each block exactly on the one below (``layout.tower_layout``; or,
+with a layout jitter, up to that far off its centre, as the transition probe asks);
 every block set down on another gets the same release spin as after a put, and
 physics then settles the layout, so an unstable one (a block on a triangle)
 resolves as it would in the world. Under ``[physics] friction_variation`` /

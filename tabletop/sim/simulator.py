@@ -110,15 +110,15 @@ class Simulator:
 
     # -- episodes ----------------------------------------------------------------------------
     def reset(self, state: State | None = None, *, seed: int | None = None,
-              home: Sequence[str] | None = None, parked: Sequence[str] = (), jitter: float = 0.0) -> State:
+              home: Sequence[str] | None = None, parked: Sequence[str] = (), layout_jitter: float = 0.0) -> State:
         """Lay the blocks out in ``state`` (default: the scene's initial state) and settle.
 
         Towers stand on their bottom block's home slot, each block exactly on the
-        one below; physics then settles them, so an unstable layout (a block on a
-        triangle) resolves as it would in the world. Returns the state read back.
-        ``seed`` re-seeds the placement jitter. ``jitter`` (metres, default 0) sets every
-        block off the centre of the one below, at random within that radius, as puts
-        with that placement jitter could have built the towers. ``home`` orders the blocks for the
+        one below, or with ``layout_jitter`` (metres, default 0) off the centre of the
+        one below at random within that radius, as puts with that placement jitter
+        could have built them; physics then settles them, so an unstable layout (a
+        block on a triangle) resolves as it would in the world. Returns the state
+        read back. ``seed`` re-seeds the placement jitter. ``home`` orders the blocks for the
         home slots (default: scene order); ``parked`` blocks (alone on the table in
         ``state``) stand on the floor far away instead, out of the experiment.
         Raises ``ValueError`` for a state that does not place every block in
@@ -129,7 +129,7 @@ class Simulator:
             self._rng = np.random.default_rng(self.seed)
             self._task.rng = self._rng
         return self._task.lay_out(self._physics, state or self.scene.initial, home=home, parked=parked,
-                                  jitter=jitter)
+                                  jitter=layout_jitter)
 
     def execute(self, action: Action) -> PutOutcome:
         """Execute ``put(B, L)`` in physics.

@@ -1,4 +1,4 @@
-"""The local executor hands a worker the runs whose scoring probe it has already cached."""
+"""The local executor hands a worker the runs whose scoring probe it has already cached; a sweep starts with its largest scenes."""
 
 from __future__ import annotations
 
@@ -28,3 +28,12 @@ def test_a_worker_without_a_cached_probe_avoids_the_probes_another_worker_holds(
     assert _take(pending, set(), other) is b0 and list(pending) == [a0, a0b, a1]
     assert _take(pending, {probe_key(b0)}, other | {probe_key(a1)}) is a0  # every probe held elsewhere: the first
     assert _take(pending, {probe_key(b0)}, other) is a1
+
+
+def test_a_sweep_starts_with_the_largest_scenes_in_the_suite_order_among_equals():
+    from tabletop.bench.runner import largest_first
+
+    specs = [SimpleNamespace(scenario_path=p, name=n) for p, n in
+             (("three.toml", "a"), ("six.toml", "b"), ("three.toml", "c"), ("ten.toml", "d"), ("six.toml", "e"))]
+    sizes = {"three.toml": 3, "six.toml": 6, "ten.toml": 10}
+    assert [s.name for s in largest_first(specs, sizes)] == ["d", "b", "e", "a", "c"]

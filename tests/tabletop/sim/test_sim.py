@@ -155,8 +155,8 @@ def test_a_cube_balanced_on_a_ball_stands_only_when_laid_exactly_centred():
     on_a_cube = State.from_mapping({"ball": TABLE, "base": TABLE, "cube": "base"})
     assert sim.reset(balanced) == balanced
     for seed in range(3):
-        assert sim.reset(balanced, seed=seed, jitter=0.004).location("cube") == TABLE
-        assert sim.reset(on_a_cube, seed=seed, jitter=0.004) == on_a_cube  # a flat top holds it
+        assert sim.reset(balanced, seed=seed, layout_jitter=0.004).location("cube") == TABLE
+        assert sim.reset(on_a_cube, seed=seed, layout_jitter=0.004) == on_a_cube  # a flat top holds it
 
 
 def test_scene_with_every_shape_and_an_initial_tower():
