@@ -47,7 +47,7 @@ import threading
 import time
 import traceback
 from collections import deque
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
@@ -241,7 +241,7 @@ class LocalExecutor:
         running: dict[Future[dict[str, Any]], tuple[int, RunTask]] = {}
         for name in _THREAD_ENV:  # inherited by the spawned workers, set before they import numpy
             os.environ.setdefault(name, "1")
-        probed: list[set[tuple]] = [set() for _ in slots]  # the scoring probes each slot's worker has cached
+        probed: list[dict[tuple, None]] = [{} for _ in slots]  # the scoring probes each slot's worker holds, oldest first
         try:
             while pending or running:
                 for slot, pool in enumerate(slots):
@@ -249,8 +249,8 @@ class LocalExecutor:
                         break
                     if any(s == slot for s, _ in running.values()):
                         continue
-                    task = _take(pending, probed[slot], set().union(*(p for i, p in enumerate(probed) if i != slot)))
-                    probed[slot].add(probe_key(task))
+                    task = _take(pending, probed[slot].keys(), set().union(*(p for i, p in enumerate(probed) if i != slot)))
+                    _note_probe(probed[slot], probe_key(task))
                     if pool is None:
                         pool = slots[slot] = _new_pool()
                     try:
@@ -258,7 +258,7 @@ class LocalExecutor:
                     except BrokenProcessPool:  # its worker died between two runs: start a fresh one
                         pool.shutdown(wait=True)
                         pool = slots[slot] = _new_pool()
-                        probed[slot] = {probe_key(task)}  # a fresh worker has cached nothing yet
+                        probed[slot] = {probe_key(task): None}  # a fresh worker has cached nothing yet
                         future = pool.submit(execute_run, task)
                     running[future] = (slot, task)
                 done, _ = wait(running, return_when=FIRST_COMPLETED)
@@ -270,7 +270,7 @@ class LocalExecutor:
                         record = task.died_record()
                         broken = slots[slot]
                         slots[slot] = None
-                        probed[slot] = set()
+                        probed[slot] = {}
                         if broken is not None:
                             broken.shutdown(wait=True)
                     except Exception as exc:  # noqa: BLE001 - e.g. a result that cannot be unpickled
@@ -290,7 +290,21 @@ def probe_key(task: RunTask) -> tuple:
     return task.spec.scenario_path, task.spec.seed, task.settings.probe_trials
 
 
-def _take(pending: deque[RunTask], probed: set[tuple], elsewhere: set[tuple] = frozenset()) -> RunTask:
+PROBES_KEPT = 16
+"""Scene-seed probes a worker is counted as holding: ``tabletop.closed_loop`` caches the last 32 probes
+it used, and a run with a trainer uses two (the scoring probe and the trainer's probe of physics alone)."""
+
+
+def _note_probe(held: dict[tuple, None], key: tuple) -> None:
+    """Note that a worker uses the probe ``key`` now: the most recent last, the oldest forgotten past
+    ``PROBES_KEPT`` (as the worker's least-recently-used caches forget it)."""
+    held.pop(key, None)
+    held[key] = None
+    while len(held) > PROBES_KEPT:
+        del held[next(iter(held))]
+
+
+def _take(pending: deque[RunTask], probed: Collection[tuple], elsewhere: Collection[tuple] = frozenset()) -> RunTask:
     """The next task for a worker: the first pending one whose probe it has cached (a probe costs
     seconds per scene and seed, and the conditions of a sweep share it), else the first whose probe no
     other worker has made or is making (``elsewhere``), else the first pending."""

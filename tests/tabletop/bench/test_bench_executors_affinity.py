@@ -37,3 +37,14 @@ def test_a_sweep_starts_with_the_largest_scenes_in_the_suite_order_among_equals(
              (("three.toml", "a"), ("six.toml", "b"), ("three.toml", "c"), ("ten.toml", "d"), ("six.toml", "e"))]
     sizes = {"three.toml": 3, "six.toml": 6, "ten.toml": 10}
     assert [s.name for s in largest_first(specs, sizes)] == ["d", "b", "e", "a", "c"]
+
+
+def test_a_worker_is_counted_as_holding_only_the_probes_its_caches_keep():
+    from tabletop.bench.executors import PROBES_KEPT, _note_probe
+
+    held: dict = {}
+    for seed in range(PROBES_KEPT + 3):
+        _note_probe(held, ("a.toml", seed, 2))
+        _note_probe(held, ("a.toml", 0, 2))  # used again: the most recent, never forgotten
+    assert len(held) == PROBES_KEPT and ("a.toml", 0, 2) in held
+    assert ("a.toml", 1, 2) not in held and ("a.toml", PROBES_KEPT + 2, 2) in held
