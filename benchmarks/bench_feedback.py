@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -36,7 +35,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from feedback import COMBINERS, PRESETS
-from tabletop.bench.report import mean_interval
+from tabletop.bench.report import interval_cell as cell
+from tabletop.bench.report import paired_change as change
 from tabletop.closed_loop import RunOptions, run_scene
 from tabletop.scenario import load_scene, resolve_scene_path
 
@@ -75,27 +75,6 @@ def run_one(task: tuple[str, Row, int]) -> tuple[str, Row, int, dict]:
                          rerun="off")
     summary = run_scene(scene, options).summary
     return scenario, row, seed, {m: summary.get(m) for m in (*METRICS, "final_plan_succeeded")}
-
-
-def cell(values: list[float | None], digits: int = 1) -> str:
-    present = [float(v) for v in values if v is not None]
-    if not present:
-        return "-"
-    missing = f" ({len(values) - len(present)} none)" if len(present) < len(values) else ""
-    return mean_interval(present).text(digits) + missing
-
-
-def change(results: dict[int, dict], base: dict[int, dict], metric: str) -> tuple[str, float | None]:
-    """Paired relative change against env-only on the same seeds: mean difference / env-only mean."""
-    seeds = [s for s in results if results[s][metric] is not None and base.get(s, {}).get(metric) is not None]
-    if len(seeds) < 2:
-        return "-", None
-    reference = statistics.mean(base[s][metric] for s in seeds)
-    if reference == 0:
-        return "-", None
-    est = mean_interval([results[s][metric] - base[s][metric] for s in seeds])
-    rel = est.value / reference
-    return f"{100 * rel:+.0f}% [{100 * est.low / reference:+.0f}, {100 * est.high / reference:+.0f}]", rel
 
 
 def main() -> int:

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -76,6 +76,31 @@ def mean_interval(values: Sequence[float]) -> Estimate:
         return Estimate(mean, None, None, 1)
     half = t95(n - 1) * float(data.std(ddof=1)) / math.sqrt(n)
     return Estimate(mean, mean - half, mean + half, n)
+
+
+def paired_change(results: Mapping[int, Mapping[str, Any]], base: Mapping[int, Mapping[str, Any]],
+                  metric: str) -> tuple[str, float | None]:
+    """The change of ``metric`` against ``base`` over the seeds both have it for, relative to base's mean:
+    the mean per-seed difference with its Student-t 95% interval, as text ("-12% [-30, +6]"), and the
+    relative mean (None when fewer than two seeds pair up or base's mean is 0)."""
+    seeds = [s for s in results if results[s].get(metric) is not None and base.get(s, {}).get(metric) is not None]
+    if len(seeds) < 2:
+        return "-", None
+    reference = float(np.mean([base[s][metric] for s in seeds]))
+    if reference == 0:
+        return "-", None
+    est = mean_interval([results[s][metric] - base[s][metric] for s in seeds])
+    rel = est.value / reference
+    return f"{100 * rel:+.0f}% [{100 * est.low / reference:+.0f}, {100 * est.high / reference:+.0f}]", rel
+
+
+def interval_cell(values: Sequence[float | None], digits: int = 1) -> str:
+    """Mean [95% interval] of the values present, noting how many are None."""
+    present = [float(v) for v in values if v is not None]
+    if not present:
+        return "-"
+    missing = f" ({len(values) - len(present)} none)" if len(present) < len(values) else ""
+    return mean_interval(present).text(digits) + missing
 
 
 def rate_interval(flags: Sequence[bool]) -> Estimate:

@@ -6,11 +6,20 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from tabletop.bench.report import mean_interval, rate_interval, summary_markdown, t95, write_plots
+from tabletop.bench.report import (
+    interval_cell,
+    mean_interval,
+    paired_change,
+    rate_interval,
+    summary_markdown,
+    t95,
+    write_plots,
+)
 from tabletop.bench.results import (
     JSON_COLUMNS,
     SUMMARY_FIELDS,
@@ -190,6 +199,23 @@ def test_interval_arithmetic():
     assert wilson.value == 0.8 and round(wilson.low, 3) == 0.490 and round(wilson.high, 3) == 0.943
     assert rate_interval([False] * 4).low == 0.0
     assert rate_interval([True] * 4).high == 1.0  # 0.9999999999999999 before clamping: a negative error bar
+
+
+def test_paired_change_pairs_by_seed_relative_to_the_baseline_mean():
+    base = {0: {"m": 10.0}, 1: {"m": 20.0}, 2: {"m": 30.0}, 3: {"m": 5.0}}
+    new = {0: {"m": 8.0}, 1: {"m": 14.0}, 2: {"m": 26.0}, 4: {"m": 1.0}}  # seeds 3 and 4 do not pair up
+    text, rel = paired_change(new, base, "m")
+    assert math.isclose(rel, -4.0 / 20.0)  # mean difference -4 over base's mean 20 on seeds 0-2
+    half = t95(2) * float(np.std([-2.0, -6.0, -4.0], ddof=1)) / math.sqrt(3) / 20.0
+    assert text == f"-20% [{100 * (rel - half):+.0f}, {100 * (rel + half):+.0f}]"
+    assert paired_change({0: {"m": 1.0}}, base, "m") == ("-", None)  # one seed: no interval
+    assert paired_change(new, {s: {"m": 0.0} for s in base}, "m") == ("-", None)
+    assert paired_change({0: {"m": None}, 1: {"m": 2.0}}, base, "m") == ("-", None)
+
+
+def test_interval_cell_notes_the_missing_values():
+    assert interval_cell([1.0, 2.0, 3.0]) == mean_interval([1.0, 2.0, 3.0]).text(1)
+    assert interval_cell([4.0, None], 2) == "4.00 (1 none)" and interval_cell([None]) == "-"
 
 
 def test_summary_and_plots_from_records(tmp_path: Path, specs):
