@@ -59,9 +59,19 @@ from learner.success_rates import learn_success_rates, pooled, trials_from_memor
 from learner.transitions import FeedbackHooks, PhysicsBudget, TransitionSource
 from learner.utility import Cell, UtilityTable
 
-# physics trials between two notes of the rules learned so far (for trials_to_rules): 10, growing
-# by a quarter past 40 (a tabular run spends tens of thousands)
+# When the rules learned so far are noted (for trials_to_rules): after every physics trial up to
+# DENSE_TRIALS, where noting is cheap (few states visited) and the rules of small scenes are found;
+# beyond, at most every CHECKPOINT_TRIALS, the gap growing by a quarter (a tabular run spends tens
+# of thousands), since a note reads the policy of every state visited (0.4 s at 10 blocks)
+DENSE_TRIALS = 40
 CHECKPOINT_TRIALS = 10
+
+
+def next_checkpoint(trials: int) -> int:
+    """The physics trials at which the rules are noted next, after a note at ``trials``."""
+    if trials < DENSE_TRIALS:
+        return trials + 1
+    return max(trials + CHECKPOINT_TRIALS, int(trials * 1.25))
 
 
 @dataclass
@@ -89,8 +99,8 @@ class LoopResult:
     physics_budget_reached: bool = False
     predicted_puts: int = 0            # relational learner: puts answered by the outcome model
     advice_vetoes: int = 0             # puts the trainer's advice stopped before physics (never evidence)
-    # (physics trials so far, the rules induction would give then): at an episode's end every
-    # CHECKPOINT_TRIALS physics trials or more, and after each scene; then the rules adopted at the
+    # (physics trials so far, the rules induction would give then): after each physics trial up to
+    # DENSE_TRIALS, then every CHECKPOINT_TRIALS or more, and after each scene; then the rules adopted at the
     # end of each learning phase, after the trials that tried them
     rule_history: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)
     revision_trials: int = 0  # of learning_trials, those that tested known rules (``learner.revision``)
@@ -251,7 +261,7 @@ class ClosedLoop:
             human = hooks.human if hooks else None
 
             def progress(values_now, blocks=blocks, done=table) -> None:
-                """Note the rules induction would give now, every ``CHECKPOINT_TRIALS`` physics trials or more."""
+                """Note the rules induction would give now, when ``next_checkpoint`` says so."""
                 trials = self._physics_trials()
                 if trials < self._next_checkpoint:
                     return
@@ -259,7 +269,7 @@ class ClosedLoop:
                 partial.merge(done)
                 partial.add_policy(values_now(), blocks, per_state=self.relational)
                 self._history.append((trials, self._rules_now(partial)))
-                self._next_checkpoint = max(trials + CHECKPOINT_TRIALS, int(trials * 1.25))
+                self._next_checkpoint = next_checkpoint(trials)
 
             if self.relational:
                 source = RelationalSource(self._env(blocks), blocks, self.scene.goal, self.memory, self.model,

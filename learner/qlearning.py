@@ -113,8 +113,9 @@ def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]
     """Episodes of Q-learning for one scene, the values kept by ``values``.
 
     A physics budget, once spent (``BudgetSpent`` from the source), ends learning with what
-    it learned so far. ``on_progress(table)`` is called after every episode with a function that
-    gives the values learned so far as Algorithm 1 reads them (called only when needed).
+    it learned so far. ``on_progress(table)`` is called after every put physics executed and after
+    every episode, with a function that gives the values learned so far as Algorithm 1 reads them
+    (called only when needed).
     """
     combiner = combiner if combiner is not None else make_combiner("env-only", {})
     combiner.start_learning(reward_scale=REWARD_SCALE)  # beta anneals within this run, as epsilon does
@@ -151,6 +152,8 @@ def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]
                 values.update(state, action, target)
                 if not source.replayed:  # one sample per put physics executed and the trainer could judge
                     combiner.observe(reward, h_value, human is not None and human.count(state, action) > 0)
+                    if on_progress is not None:
+                        on_progress(values.table)
                 total += reward
                 state = nxt
             source.end_episode()

@@ -89,8 +89,9 @@ class RunSummary:
     predicted_puts: int = _field("int", "puts the relational outcome model settled without physics")
     advice_vetoes: int = _field("int", "puts the trainer's advice stopped before physics (counted in feedback_signals too)")
     trials_to_rules: int | None = _field("int", "physics trials until the rules first scored the final F1 (the rules "
-                                                "induction gives, read every 10 physics trials or more and after each "
-                                                "scene, then the rules adopted at the end of each learning phase, after "
+                                                "induction gives, read after every physics trial up to 40, then every 10 "
+                                                "or more, and after each scene, then the rules adopted at the end of "
+                                                "each learning phase, after "
                                                 "the trials that tried them); null: never (the report averages over the "
                                                 "runs that got there)",
                                          metric=(11, "trials to rules", "mean"))
