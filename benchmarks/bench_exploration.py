@@ -16,14 +16,13 @@ over all scenarios together.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from kb.errors import InputError
 from tabletop.bench.report import interval_cell, paired_change
+from tabletop.bench.results import logged_map
 from tabletop.closed_loop import RunOptions, run_scene
 from tabletop.scenario import load_scene, resolve_scene_path
 
@@ -83,12 +82,9 @@ def main() -> int:
           f"{args.jobs} workers", flush=True)
     started = time.perf_counter()
     results: dict[tuple[str, str], dict[int, dict]] = {}
-    args.records.parent.mkdir(parents=True, exist_ok=True)
-    with ProcessPoolExecutor(args.jobs) as pool, args.records.open("a") as log:
-        for scenario, mode, seed, record in pool.map(run_one, tasks):
-            results.setdefault((scenario, mode), {})[seed] = record
-            log.write(json.dumps({"scenario": scenario, "exploration": mode, "seed": seed, **record}) + "\n")
-            log.flush()
+    line = lambda r: {"scenario": r[0], "exploration": r[1], "seed": r[2], **r[3]}
+    for scenario, mode, seed, record in logged_map(run_one, tasks, args.jobs, args.records, line):
+        results.setdefault((scenario, mode), {})[seed] = record
     report(results, args.scenarios)
     print(f"\nwall time {time.perf_counter() - started:.0f} s for {len(tasks)} runs; records in {args.records}")
     return 0

@@ -27,16 +27,15 @@ of trials-to-rules and physics failures with its 95% interval, and whether the i
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from feedback import COMBINERS, PRESETS
 from tabletop.bench.report import interval_cell as cell
 from tabletop.bench.report import paired_change as change
+from tabletop.bench.results import logged_map
 from tabletop.closed_loop import RunOptions, run_scene
 from tabletop.scenario import load_scene, resolve_scene_path
 
@@ -106,12 +105,9 @@ def main() -> int:
     print(f"{len(tasks)} runs ({len(scenarios)} scenarios, {args.seeds} seeds), {args.jobs} workers", flush=True)
     started = time.perf_counter()
     results: dict[tuple[str, Row], dict[int, dict]] = {}
-    args.records.parent.mkdir(parents=True, exist_ok=True)
-    with ProcessPoolExecutor(args.jobs) as pool, args.records.open("a") as log:
-        for scenario, row, seed, record in pool.map(run_one, tasks):
-            results.setdefault((scenario, row), {})[seed] = record
-            log.write(json.dumps({"scenario": scenario, **asdict(row), "seed": seed, **record}) + "\n")
-            log.flush()
+    line = lambda r: {"scenario": r[0], **asdict(r[1]), "seed": r[2], **r[3]}
+    for scenario, row, seed, record in logged_map(run_one, tasks, args.jobs, args.records, line):
+        results.setdefault((scenario, row), {})[seed] = record
     wall = time.perf_counter() - started
     report(results, plans, args.seeds, args.trainer)
     print(f"wall time {wall:.0f} s for {len(tasks)} runs; records in {args.records}")

@@ -15,13 +15,17 @@ import os
 import signal
 import threading
 import warnings
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from kb.files import atomic_path
 from tabletop.bench.suite import RunSpec
 from tabletop.summary import SUMMARY_COLUMNS, SUMMARY_FIELDS
+
+T = TypeVar("T")
+R = TypeVar("R")
 
 __all__ = ["FAILED", "OK", "PARQUET_COLUMNS", "SUMMARY_FIELDS", "ResultsLog", "failed_record", "ok_record",
            "parquet_schema", "select", "write_parquet"]
@@ -187,3 +191,16 @@ def _is_int(value: Any) -> bool:
 
 def _condition_name(condition: Any) -> str | None:
     return condition.get("name") if isinstance(condition, dict) else None
+
+
+def logged_map(fn: Callable[[T], R], tasks: Sequence[T], jobs: int, records: Path,
+               line: Callable[[R], dict[str, Any]]) -> Iterator[R]:
+    """``fn`` over ``tasks`` in ``jobs`` worker processes (in order), each result appended to ``records``
+    as one JSON line (``line(result)``) as soon as it is back, so a benchmark stopped halfway keeps what
+    finished; yields the results. The benchmark scripts' runner (the suite runner has ``ResultsLog``)."""
+    records.parent.mkdir(parents=True, exist_ok=True)
+    with ProcessPoolExecutor(jobs) as pool, records.open("a") as log:
+        for result in pool.map(fn, tasks):
+            log.write(json.dumps(line(result)) + "\n")
+            log.flush()
+            yield result

@@ -237,3 +237,19 @@ def test_summary_and_plots_from_records(tmp_path: Path, specs):
     assert {"rule_f1.png", "transition_f1.png", "physics_trials.png", "final_plan_succeeded.png"} <= names
     assert any(n.startswith("learning_curve_") for n in names)
     assert all(p.stat().st_size > 1000 for p in written)
+
+
+def _square(x: int) -> tuple[int, int]:
+    return x, x * x
+
+
+def test_logged_map_appends_each_result_as_it_comes_back(tmp_path: Path):
+    from tabletop.bench.results import logged_map
+
+    records = tmp_path / "deep" / "runs.jsonl"
+    records.parent.mkdir()
+    records.write_text('{"x": -1, "square": 1}\n')  # an earlier run's line is kept: the log only appends
+    got = list(logged_map(_square, [3, 1, 2], 2, records, lambda r: {"x": r[0], "square": r[1]}))
+    assert got == [(3, 9), (1, 1), (2, 4)]  # in the tasks' order
+    lines = [json.loads(line) for line in records.read_text().splitlines()]
+    assert lines == [{"x": -1, "square": 1}, {"x": 3, "square": 9}, {"x": 1, "square": 1}, {"x": 2, "square": 4}]
