@@ -18,8 +18,12 @@ by the put's cell with where its target stood, ``kb.cells.forbidden_cells``):
   this order: where the target stands (``holds(on(Y,table),I)``, or on a block), then the
   attributes of Y, of X, and their relations (``learner.induction.candidate_literals``). A role no
   single literal separates gets no law, nor do failures that ended elsewhere (role None: another
-  block moved, or the block ended somewhere no role names): the KB then keeps predicting the
-  intended effect there, which is wrong, but no law claims what physics did not show consistently.
+  block moved, or the block ended somewhere no role names);
+* no role gets a law so, but one role holds more than half of the rule's failures: the law of that
+  role with the rule's body, the likeliest outcome. Without a law the KB predicts the intended
+  effect, which the rule says does not happen (stability: a block put on a ball ends on the table
+  7 times in 11, the other 4 knock the ball off its block too; without this law, outcome accuracy
+  was null on seeds 1 and 3). With no majority (an even split) there is no law.
 
 A law needs ``min_support`` observed failures. Its ``%`` comments give the rule it explains and its
 evidence, as learned executability rules have theirs. Since a law has its rule's body (plus at most
@@ -154,6 +158,7 @@ def _laws_for(rule: Rule, parts: tuple[str, str, str, tuple[str, ...]], covered:
                        f"({_puts(covered)}), all ending {ENDING[role]}")
         return
     fresh = _Fresh(variables_of(rule))
+    found = False
     for role in ROLES:
         mine = [f for f in covered if f.role == role]
         if sum(f.count for f in mine) < min_support:
@@ -162,10 +167,24 @@ def _laws_for(rule: Rule, parts: tuple[str, str, str, tuple[str, ...]], covered:
         literal = _separating(mine, others, parts)
         if literal is None:
             continue
-        rest = ", ".join(f"{n} {ENDING[r]}" for r, n in sorted(by_role.items(), key=lambda i: str(i[0])) if r != role)
+        found = True
         yield _law(rule, parts, role, (literal, fresh), mine,
                    f"support {_failures(sum(f.count for f in mine))} ({_puts(mine)}) where "
-                   f"{_describe(literal)}, all ending {ENDING[role]}; the rule's other failures: {rest}")
+                   f"{_describe(literal)}, all ending {ENDING[role]}; the rule's other failures: {_rest(by_role, role)}")
+    if found:
+        return
+    # no literal tells the roles apart: the role most failures ended in, when more than half did, is the
+    # likeliest outcome (the intended effect, which the KB predicts without a law, is none: the rule forbids it)
+    role, n = max(((r, k) for r, k in by_role.items() if r is not None), key=lambda i: (i[1], i[0]), default=(None, 0))
+    if role is not None and 2 * n > total and n >= min_support:
+        mine = [f for f in covered if f.role == role]
+        yield _law(rule, parts, role, None, mine,
+                   f"support {n} of the rule's {_failures(total)} ({_puts(mine)}), ending {ENDING[role]}; "
+                   f"no literal tells them from the others: {_rest(by_role, role)}")
+
+
+def _rest(by_role: dict[str | None, int], role: str) -> str:
+    return ", ".join(f"{n} {ENDING[r]}" for r, n in sorted(by_role.items(), key=lambda i: str(i[0])) if r != role)
 
 
 def _failures(n: int) -> str:

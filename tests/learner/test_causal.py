@@ -98,6 +98,20 @@ def test_roles_no_literal_tells_apart_give_no_law():
     assert "block_color(X,blue)" in law.text and law.text.startswith("holds(on(X,table),I+1)")
 
 
+def test_the_role_most_failures_show_gives_the_law_when_no_literal_tells_the_roles_apart():
+    # the same put mostly ends on the table, once it moved another block too (role None): the table is the
+    # likeliest outcome, and the intended effect (what the KB predicts without a law) is none
+    failures = [fail(START, "put(b1,b2)", "table", 3), fail(START, "put(b1,b2)", None)]
+    (law,) = learn_laws(failures, [rule(TRIANGLE)])
+    assert law.text == ("holds(on(X,table),I+1) :- occurs(put(X,Y),I), block(X), block_shape(Y,triangle), "
+                        "step(I).")
+    assert law.comments[1] == ("support 3 of the rule's 4 observed failures (1 put), ending on the table; no literal "
+                               "tells them from the others: 1 elsewhere")
+    even = [fail(START, "put(b1,b2)", "table", 2), fail(START, "put(b1,b2)", None, 2)]
+    assert learn_laws(even, [rule(TRIANGLE)]) == []  # half is no majority
+    assert learn_laws(failures, [rule(TRIANGLE)], min_support=4) == []
+
+
 def test_min_support_and_what_is_passed_over():
     failures = [fail(START, "put(b3,b2)", "table")]
     assert learn_laws(failures, [rule(TRIANGLE)], min_support=2) == []
