@@ -51,11 +51,11 @@ def report(results: dict[tuple[str, str], dict[int, dict]], scenarios: list[str]
     print("\nFocused against epsilon, paired by seed (mean change [95% interval]; negative: focused spends fewer)\n")
     print("| scenario | trials to rules | physics trials | physics failures |")
     print("| --- | --- | --- | --- |")
-    pooled: dict[str, dict[int, dict]] = {mode: {} for mode in MODES}
-    for i, scenario in enumerate(scenarios):
+    pooled: dict[str, dict[tuple[str, int], dict]] = {mode: {} for mode in MODES}  # paired by (scene, seed)
+    for scenario in scenarios:
         focused, epsilon = results[(scenario, "focused")], results[(scenario, "epsilon")]
         for mode, records in (("focused", focused), ("epsilon", epsilon)):
-            pooled[mode].update({i * 100_000 + seed: r for seed, r in records.items()})
+            pooled[mode].update({(scenario, seed): r for seed, r in records.items()})
         changes = [paired_change(focused, epsilon, m)[0] for m in METRICS[:3]]
         print(f"| {scenario} | {' | '.join(changes)} |")
     changes = [paired_change(pooled["focused"], pooled["epsilon"], m)[0] for m in METRICS[:3]]

@@ -19,8 +19,8 @@ by the put's cell with where its target stood, ``kb.cells.forbidden_cells``):
   attributes of Y, of X, and their relations (``learner.induction.candidate_literals``). A role no
   single literal separates gets no law, nor do failures that ended elsewhere (role None: another
   block moved, or the block ended somewhere no role names);
-* no role gets a law so, but one role holds more than half of the rule's failures: the law of that
-  role with the rule's body, the likeliest outcome. Without a law the KB predicts the intended
+* no literal tells any role apart so, but one role holds more than half of the rule's failures: the
+  law of that role with the rule's body, the likeliest outcome. Without a law the KB predicts the intended
   effect, which the rule says does not happen (stability: a block put on a ball ends on the table
   7 times in 11, the other 4 knock the ball off its block too; without this law, outcome accuracy
   was null on seeds 1 and 3). With no majority (an even split) there is no law.

@@ -78,9 +78,10 @@ def mean_interval(values: Sequence[float]) -> Estimate:
     return Estimate(mean, mean - half, mean + half, n)
 
 
-def paired_change(results: Mapping[int, Mapping[str, Any]], base: Mapping[int, Mapping[str, Any]],
+def paired_change(results: Mapping[Any, Mapping[str, Any]], base: Mapping[Any, Mapping[str, Any]],
                   metric: str) -> tuple[str, float | None]:
-    """The change of ``metric`` against ``base`` over the seeds both have it for, relative to base's mean:
+    """The change of ``metric`` against ``base`` over the seeds (the keys: a seed, or any key that pairs two
+    runs) both have it for, relative to base's mean:
     the mean per-seed difference with its Student-t 95% interval, as text ("-12% [-30, +6]"), and the
     relative mean (None when fewer than two seeds pair up or base's mean is 0)."""
     seeds = [s for s in results if results[s].get(metric) is not None and base.get(s, {}).get(metric) is not None]

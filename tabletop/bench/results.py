@@ -27,8 +27,8 @@ from tabletop.summary import SUMMARY_COLUMNS, SUMMARY_FIELDS
 T = TypeVar("T")
 R = TypeVar("R")
 
-__all__ = ["FAILED", "OK", "PARQUET_COLUMNS", "SUMMARY_FIELDS", "ResultsLog", "failed_record", "ok_record",
-           "parquet_schema", "select", "write_parquet"]
+__all__ = ["FAILED", "OK", "PARQUET_COLUMNS", "SUMMARY_FIELDS", "ResultsLog", "failed_record", "logged_map",
+           "ok_record", "parquet_schema", "select", "write_parquet"]
 
 OK, FAILED = "ok", "failed"
 _HELD = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}  # tabletop.cli.exits.SIGNALS: what ends a sweep
