@@ -39,11 +39,17 @@ def run(scene, fails, seed=0, **config):
     return loop.run()
 
 
-def f1(rules) -> float:
-    combos = [{"color": c, "shape": s, "size": z} for c in COLORS for s in SHAPES for z in SIZES]
-    truth, got = forbidden_pairs(HIDDEN, combos), forbidden_pairs(rules, combos) if rules else set()
-    tp = len(truth & got)
-    return 2 * tp / (len(truth) + len(got))
+def combos_of(space=None) -> list[dict[str, str]]:
+    """Every attribute combination of a ``[space]`` (by default the wide scene's 4 x 3 x 3)."""
+    colors, shapes, sizes = (space.colors, space.shapes, space.sizes) if space is not None else (COLORS, SHAPES, SIZES)
+    return [{"color": c, "shape": s, "size": z} for c in colors for s in shapes for z in sizes]
+
+
+def f1(rules, truth=HIDDEN, space=None) -> float:
+    """Rule F1 of ``rules`` against ``truth`` over the cells of ``space`` (CONTRACT section 6)."""
+    combos = combos_of(space)
+    forbidden, got = forbidden_pairs(truth, combos), forbidden_pairs(rules, combos) if rules else set()
+    return 2 * len(forbidden & got) / (len(forbidden) + len(got))
 
 
 def test_features_describe_the_target_context():
@@ -135,11 +141,9 @@ def test_an_unreached_budget_is_reported_so():
 def scenario_dynamics(scene):
     """A bundled scene's dynamics without MuJoCo: a put onto a block fails when the scene's hidden rules or
     physics' nothing-on-a-triangle forbid its cell (over the scene's ``[space]``)."""
-    space = scene.space
-    combos = [(c, s, z) for c in space.colors for s in space.shapes for z in space.sizes]
-    forbidden = forbidden_pairs([Rule(TRIANGLE_RULE), *scene.hidden_rules],
-                                [dict(zip(("color", "shape", "size"), c)) for c in combos])
-    index = {c: i for i, c in enumerate(combos)}
+    combos = combos_of(scene.space)
+    forbidden = forbidden_pairs([Rule(TRIANGLE_RULE), *scene.hidden_rules], combos)
+    index = {(c["color"], c["shape"], c["size"]): i for i, c in enumerate(combos)}
     return lambda moved, target: (index[moved.color, moved.shape, moved.size],
                                   index[target.color, target.shape, target.size]) in forbidden
 
@@ -147,29 +151,23 @@ def scenario_dynamics(scene):
 def test_focused_exploration_reaches_the_rules_in_fewer_trials_than_epsilon_on_scale_8():
     """On the bundled 8-block scene, over seeds 0-2, focused exploration reaches the final rules' F1 after
     fewer physics trials than epsilon (2026-12-22: 19.7 against 44.3; seeds 0-5 18-38 against 27-72; with
-    MuJoCo see ``benchmarks/bench_exploration.py``). Its first plan fails on red onto blue, which the
-    colours, sizes and shapes of b1 and b4 explain alike until puts that split them are tried."""
+    MuJoCo see ``benchmarks/bench_exploration.py``). Its first plan fails on red onto blue, which "nothing
+    red can be moved" explains as well until a red block is put on a block that is neither blue, smaller
+    nor a triangle: focused tries such a put at once, epsilon meets one by chance."""
     from tabletop.scenario import load_scene, resolve_scene_path
 
     scene = load_scene(resolve_scene_path("scale-8"))
     fails = scenario_dynamics(scene)
     truth = [Rule(TRIANGLE_RULE), *scene.hidden_rules]
-    space = scene.space
-    combos = [{"color": c, "shape": s, "size": z} for c in space.colors for s in space.shapes for z in space.sizes]
-    forbidden = forbidden_pairs(truth, combos)
-
-    def f1(rules) -> float:
-        got = forbidden_pairs(rules, combos) if rules else set()
-        return 2 * len(forbidden & got) / (len(forbidden) + len(got))
-
     reached = {}
     for mode in ("focused", "epsilon"):
         trials = []
         for seed in range(3):
             result = run(scene, fails, seed=seed, exploration=mode)
-            final = f1([r for r in result.learned_rules if not r.is_law])
+            final = f1([r for r in result.learned_rules if not r.is_law], truth, scene.space)
             assert final == 1.0 and result.final_plan_succeeded, (mode, seed)
-            trials.append(next(t for t, texts in result.rule_history if f1([Rule(x) for x in texts]) >= final))
+            trials.append(next(t for t, texts in result.rule_history
+                               if f1([Rule(x) for x in texts], truth, scene.space) >= final))
         reached[mode] = trials
     assert np.mean(reached["focused"]) < np.mean(reached["epsilon"]), reached
 
