@@ -3,8 +3,9 @@
 For each condition (``--conditions``) and run seed (``--seeds``) on a scenario with stochastic
 physics (``--scenario``, default ``noisy-towers``), one closed-loop run in this process
 (``tabletop.closed_loop.run_scene``, ``rerun = "off"``, scored against a probe of ``--probe-trials``
-trials per cell, finer than the run default of 2, so calibration is measured against rates that
-are worth comparing with):
+trials per cell, finer than the run default of 2; for calibration the cells that probe finds neither
+always nor never succeeding, the only ones CONTRACT 6d reads, are tried again, ``--refine-trials``
+in all, so calibration is measured against rates that are worth comparing with):
 
 * ``rates``: ``[learning] success_rates = "on"``: ``p_success`` rules (CONTRACT 2d), planning for
   reliability, rate trials, execution monitoring;
@@ -34,15 +35,16 @@ of the issue: "Calibration error at most 0.05 on noisy-towers; the final plan su
 90% of 50 seeded executions, against the majority-vote learner's plan on the same scene; the
 deterministic scenes keep their results". Under the calibration verdict, the probe's own noise: the
 error a learner that knew the true rates would expect against a probe of that many trials per cell
-(the binomial spread of the probed rates; about 0.06 at 20 trials on noisy-towers, so the 0.05 target
-can be read only against a finer probe).
+(the binomial spread of the probed rates; about 0.06 at 20 trials on noisy-towers, too coarse for the
+0.05 target, hence the refined cells: about 0.02 at 200).
 
 The scoring probe is cached per process and keyed by (scene, trials, seed): every run seed probes
-once (about 80 s at 20 trials per cell on noisy-towers), shared by the conditions of that seed,
-which run in one worker. A default run takes about 4 minutes on 2 cores (``--jobs 2``).
+once (about 30 s at 20 trials per cell on noisy-towers, and as long again for the refined probe,
+whose first pass is the same), shared by the conditions of that seed, which run in one worker. A
+default run takes about 4 minutes on 2 cores (``--jobs 2``).
 
     .venv/bin/python benchmarks/bench_noise.py [--scenario noisy-towers] [--seeds 0,1,2]
-        [--executions 50] [--probe-trials 20] [--conditions rates,majority]
+        [--executions 50] [--probe-trials 20] [--refine-trials 200] [--conditions rates,majority]
         [--deterministic seed-triangle] [--jobs 2] [--time-cap-s 1800] [--quick]
 """
 
@@ -68,8 +70,8 @@ TARGET_PLAN = 0.90         # the final plan succeeds in at least 90% of the exec
 TARGET_CALIBRATION = 0.05  # calibration error at most 0.05
 AGREE = ("learned_rules", "physics_trials", "final_plan", "rule_f1")  # what a deterministic scene keeps
 EXECUTION_TAG = 16  # issue 16: mixed into the execution seeds, apart from the loop's own streams
-QUICK = {"seeds": "0", "executions": 10, "probe_trials": 2}
-DEFAULTS = {"seeds": "0,1,2", "executions": 50, "probe_trials": 20}
+QUICK = {"seeds": "0", "executions": 10, "probe_trials": 2, "refine_trials": 0}
+DEFAULTS = {"seeds": "0,1,2", "executions": 50, "probe_trials": 20, "refine_trials": 200}
 
 
 class BadOption(Exception):
@@ -168,7 +170,7 @@ def run_seed(task: tuple[str, int, tuple[str, ...], int, int]) -> list[Row]:
     from tabletop.closed_loop import run_scene
     from tabletop.settings import RunOptions, resolve
 
-    scenario, seed, conditions, executions, probe_trials = task
+    scenario, seed, conditions, executions, probe_trials, refine_trials = task
     scene = load(scenario)
     seeds = execution_seeds(seed, executions)
     rows = []
@@ -180,6 +182,9 @@ def run_seed(task: tuple[str, int, tuple[str, ...], int, int]) -> list[Row]:
                                              probe_trials=probe_trials, rerun="off"))
         result = run_scene(scene, settings)
         summary = {k: result.summary.get(k) for k in SUMMARY_KEYS}
+        if refine_trials > probe_trials:  # calibration against the probe with its uncertain cells refined
+            summary["calibration_error"], summary["calibration_cells"] = refined_calibration(
+                scene, result.learned_rules, probe_trials, refine_trials, seed)
         plan = summary["final_plan"]
         row = Row(condition, seed, plan, summary=summary)
         if plan is None:
@@ -198,6 +203,15 @@ def run_seed(task: tuple[str, int, tuple[str, ...], int, int]) -> list[Row]:
             rows[0].monitored_by = condition
         rows.append(row)
     return rows
+
+
+def refined_calibration(scene, rules, probe_trials: int, refine_trials: int, seed: int):
+    """CONTRACT 6d's error and cells against the run's scoring probe of the same seed whose uncertain cells
+    were tried again, ``refine_trials`` in all (``tabletop.probe.probe``'s ``refine``; cached per process)."""
+    from tabletop.calibration import calibration
+    from tabletop.closed_loop import probe_truth
+
+    return calibration(rules, scene, probe_truth(scene, probe_trials, seed, refine_trials))
 
 
 def shortest_plans(scene, kb) -> list[list[str]]:
@@ -469,6 +483,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help=f"executions of each final plan (default {DEFAULTS['executions']})")
     parser.add_argument("--probe-trials", type=int, default=None,
                         help=f"the scoring probe's trials per cell (default {DEFAULTS['probe_trials']})")
+    parser.add_argument("--refine-trials", type=int, default=None,
+                        help="cells uncertain in the scoring probe are tried again, this many trials in all, for "
+                             f"calibration (0: not refined; default {DEFAULTS['refine_trials']})")
     parser.add_argument("--conditions", default=",".join(CONDITIONS), help="a subset of " + ",".join(CONDITIONS))
     parser.add_argument("--deterministic", default="seed-triangle",
                         help="deterministic scenes to check, comma-separated ('' for none)")
@@ -495,6 +512,8 @@ def main(argv: list[str] | None = None) -> int:
             raise BadOption(f"--executions: must be >= 1, got {args.executions}")
         if args.probe_trials < 1:
             raise BadOption(f"--probe-trials: must be >= 1, got {args.probe_trials}")
+        if args.refine_trials < 0:
+            raise BadOption(f"--refine-trials: must be >= 0, got {args.refine_trials}")
         if args.jobs < 1:
             raise BadOption(f"--jobs: must be >= 1, got {args.jobs}")
         deterministic = _names(args.deterministic)
@@ -506,15 +525,18 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
     print(f"# bench_noise.py --scenario {args.scenario} --seeds {','.join(map(str, seeds))} "
-          f"--executions {args.executions} --probe-trials {args.probe_trials} --conditions {','.join(conditions)} "
+          f"--executions {args.executions} --probe-trials {args.probe_trials} --refine-trials {args.refine_trials} --conditions {','.join(conditions)} "
           f"--deterministic '{','.join(deterministic)}' --jobs {args.jobs}"
           + (" --quick" if args.quick else ""))
     print(f"{scene.name}: {len(seeds)} seeds x {len(conditions)} conditions, {args.executions} seeded executions "
-          f"per plan (the same seeds for every condition), probe {args.probe_trials} trials per cell; "
+          f"per plan (the same seeds for every condition), probe {args.probe_trials} trials per cell"
+          + (f" (the uncertain cells {args.refine_trials} for calibration)" if args.refine_trials > args.probe_trials
+             else "") + "; "
           f"deterministic check: {', '.join(deterministic) or 'none'}\n", flush=True)
 
     started = time.perf_counter()
-    tasks = [("seed", (args.scenario, s, tuple(conditions), args.executions, args.probe_trials)) for s in seeds]
+    tasks = [("seed", (args.scenario, s, tuple(conditions), args.executions, args.probe_trials,
+                        args.refine_trials)) for s in seeds]
     tasks += [("det", (name, s)) for name in deterministic for s in seeds]
     results: list[tuple[tuple, object]] = []
     skipped: list[str] = []

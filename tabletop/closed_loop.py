@@ -215,14 +215,15 @@ def downsample(values: list[float], points: int) -> list[float]:
 
 
 @lru_cache(maxsize=32)
-def _probe_cached(scene: Scene, trials: int, seed: int) -> str:
+def _probe_cached(scene: Scene, trials: int, seed: int, refine: int) -> str:
     from tabletop.probe import probe
-    return json.dumps(probe(scene, trials=trials, seed=seed))
+    return json.dumps(probe(scene, trials=trials, seed=seed, refine=refine))
 
 
-def probe_truth(scene: Scene, trials: int, seed: int) -> dict[str, Any]:
-    """The probed truth for scoring; cached per scene so repeated runs in a process probe once."""
-    return json.loads(_probe_cached(scene, trials, seed))
+def probe_truth(scene: Scene, trials: int, seed: int, refine: int = 0) -> dict[str, Any]:
+    """The probed truth for scoring; cached per scene so repeated runs in a process probe once.
+    ``refine``: ``tabletop.probe.probe``'s (the uncertain cells tried again, that many trials in all)."""
+    return json.loads(_probe_cached(scene, trials, seed, refine))
 
 
 @lru_cache(maxsize=32)

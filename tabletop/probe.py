@@ -67,12 +67,19 @@ def _bench_scene(scene: Scene, moved: tuple[str, str], targets: list[tuple[str, 
                  goal=Goal("on", relations=(("x", "y0"),)), space=scene.space, source=scene.source)
 
 
-def probe(scene: Scene, *, trials: int = 3, seed: int = 0) -> dict:
-    """The truth table ``{"cells": [...]}`` of CONTRACT section 4 (plus run figures)."""
+def probe(scene: Scene, *, trials: int = 3, seed: int = 0, refine: int = 0) -> dict:
+    """The truth table ``{"cells": [...]}`` of CONTRACT section 4 (plus run figures).
+
+    With ``refine`` above ``trials``, a cell whose put neither always nor never succeeded in its
+    ``trials`` gets more, ``refine`` in all (its ``trials`` field says so): the uncertain cells,
+    the only ones calibration (CONTRACT 6d) reads, are then measured finely at the cost of a few
+    cells' trials, not of every cell's."""
     from tabletop.sim.simulator import Simulator
 
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
+    if refine < 0:
+        raise ValueError(f"refine must be >= 0, got {refine}")
     started = time.perf_counter()
     settings = physics_params(scene.params.get("physics"), scene.source)  # the run's physics
     jitter = max(PROBE_JITTER, settings.jitter)  # at least the probe's own
@@ -88,7 +95,7 @@ def probe(scene: Scene, *, trials: int = 3, seed: int = 0) -> dict:
             needed.setdefault(physics)
             cell_physics.append((moved, target, physics))
 
-    results: dict[_Physics, float] = {}
+    results: dict[_Physics, tuple[int, int]] = {}  # successes, trials
     for moved in geometries:
         wanted = [p for p in needed if p.moved == moved]
         if not wanted:
@@ -96,24 +103,34 @@ def probe(scene: Scene, *, trials: int = 3, seed: int = 0) -> dict:
         sim = Simulator(_bench_scene(scene, moved, geometries), seed=seed, jitter=jitter,
                         settle_cap_s=settings.settle_cap_s, early_settle=settings.early_settle,
                         friction_variation=settings.friction_variation, mass_variation=settings.mass_variation)
-        names = sim.scene.block_names
         for physics in wanted:
-            y = f"y{geometries.index(physics.target)}"
-            parked = [n for n in names if n not in ("x", y)]
-            successes = 0
-            for _ in range(trials):
-                sim.reset(home=["x", y], parked=parked)
-                outcome = sim.execute_as_if(Action("x", y), forbidden=physics.forbidden_by_rules)
-                successes += outcome.state_after.location("x") == y
-            results[physics] = successes / trials
+            results[physics] = (_successes(sim, geometries, physics, trials), trials)
+        for physics in wanted:  # then the uncertain ones again, in the same order and stream
+            successes, n = results[physics]
+            if refine > n and 0 < successes < n:
+                results[physics] = (successes + _successes(sim, geometries, physics, refine - n), refine)
 
     cells = []
     for moved, target, physics in cell_physics:
-        rate = results[physics]
+        successes, n = results[physics]
+        rate = successes / n
         cells.append({"moved": dict(moved), "target": dict(target), "forbidden": rate < 0.5,
-                      "success_rate": rate, "trials": trials})
-    return {"cells": cells, "seed": seed, "jitter": jitter, "physics_trials": len(results) * trials,
+                      "success_rate": rate, "trials": n})
+    return {"cells": cells, "seed": seed, "jitter": jitter,
+            "physics_trials": sum(n for _, n in results.values()),
             "wall_time_s": round(time.perf_counter() - started, 3)}
+
+
+def _successes(sim, geometries: list[tuple[str, str]], physics: _Physics, n: int) -> int:
+    """How many of ``n`` trials of the physics' put leave x on its target (the other targets parked)."""
+    y = f"y{geometries.index(physics.target)}"
+    parked = [name for name in sim.scene.block_names if name not in ("x", y)]
+    successes = 0
+    for _ in range(n):
+        sim.reset(home=["x", y], parked=parked)
+        outcome = sim.execute_as_if(Action("x", y), forbidden=physics.forbidden_by_rules)
+        successes += outcome.state_after.location("x") == y
+    return successes
 
 
 def probe_to_dir(scene: Scene, out: Path, *, trials: int = 3, seed: int = 0, transitions: bool = True) -> dict:

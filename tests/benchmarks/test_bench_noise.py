@@ -82,3 +82,12 @@ def test_a_quick_run_prints_the_tables_and_the_verdicts(capsys) -> None:
     for target in ("target: final plan >= 90% of 3 executions: ", "target: calibration error <= 0.05: ",
                    "target: deterministic scenes keep their results: met"):
         assert target in out
+
+
+@pytest.mark.parametrize("argv, option", [(["--refine-trials", "-1"], "--refine-trials"),
+                                          (["--probe-trials", "0"], "--probe-trials"),
+                                          (["--seeds", "a"], "--seeds")])
+def test_a_bad_option_exits_2_with_one_line_naming_it(argv, option, capsys) -> None:
+    assert load().main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {option}")

@@ -48,3 +48,26 @@ def test_probe_to_dir_writes_the_contract_fields(tmp_path):
     assert [p.name for p in (tmp_path / "out").iterdir()] == ["truth.json"]
     with pytest.raises(ValueError):
         probe(scene, trials=0)
+
+
+def test_refine_tries_the_uncertain_cells_again_and_leaves_the_others_as_they_were():
+    from dataclasses import replace
+
+    from tabletop.scenario import Space
+
+    noisy = load_scene(resolve_scene_path("noisy-towers"))  # a large square slides off a small cylinder
+    scene = replace(noisy, space=Space(("red",), ("square", "cylinder"), ("small", "large")))
+    plain = probe(scene, trials=4, seed=3)
+    refined = probe(scene, trials=4, seed=3, refine=12)
+    uncertain = 0
+    for before, after in zip(plain["cells"], refined["cells"]):
+        assert (before["moved"], before["target"]) == (after["moved"], after["target"])
+        if 0 < before["success_rate"] < 1:
+            uncertain += 1
+            assert after["trials"] == 12 and round(after["success_rate"] * 12) == after["success_rate"] * 12
+        else:  # the first pass is the unrefined probe's, trial for trial
+            assert after == before
+    assert uncertain and refined["physics_trials"] == plain["physics_trials"] + uncertain * 8
+    assert probe(scene, trials=4, seed=3, refine=4)["cells"] == plain["cells"]  # no more than trials: as before
+    with pytest.raises(ValueError):
+        probe(scene, trials=2, refine=-1)
