@@ -344,7 +344,13 @@ class ClosedLoop:
         self.laws = learn_laws(failures, self.learned)
         if self.rates_on:
             trials = trials_from_model(self.model) if self.relational else trials_from_memory(self.memory)
-            self.rates = learn_success_rates(trials, max_literals=self.config.max_literals, state=self.state)
+            self.rates = learn_success_rates(trials, max_literals=self.config.max_literals, state=self.state,
+                                             forbidden=self._forbidden_by_learned())
+
+    def _forbidden_by_learned(self) -> Callable[[Cell], bool]:
+        """Whether a learned executability rule forbids a cell's put (its body's literals hold)."""
+        bodies = [self._rule_literals[r.text] for r in self.learned if r.text in self._rule_literals]
+        return lambda cell: any(all(lit.holds(cell) for lit in body) for body in bodies)
 
     def _explore_uncertain(self) -> bool:
         """With success rates on: up to ``rate_trials`` physics trials for the least certain puts of the

@@ -24,6 +24,12 @@ knowledge base plans with (``KnowledgeBase.plan``: the most reliable plan within
    are all consistent with the group's rate), in whole percent; its ``%`` comments give the group,
    the evidence (cells, trials, successes, the posterior mean and interval) and the cells covered.
 
+5. *Forbidden puts are no evidence of a rate.* The trials of a cell that an executability rule
+   forbids (``forbidden``; the loop passes its learned rules) are left out: the knowledge base never
+   plans such a put, so it has no success rate to learn, and its failures would otherwise pool with
+   a general rate's cells and pull the rate down. (On ``noisy-towers`` seed 1, "a large block moved:
+   54" pooled the scene's half-reliable put with the large blocks put on triangles.)
+
 Puts onto the table are left out (the rule language speaks of puts onto a block). With ``state``
 false the cells' contexts are pooled: a cell is the moved block's and the target's attributes.
 
@@ -37,7 +43,7 @@ or more verification trials of disagreeing transitions give the evidence.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 
 from kb.errors import InputError
@@ -120,9 +126,12 @@ def pooled(trials: Iterable[Trials], *, state: bool = True) -> dict[Cell, tuple[
 
 def learn_success_rates(trials: Iterable[Trials], *, min_trials: int = MIN_TRIALS, level: float = LEVEL,
                         low: float = LOW, high: float = HIGH, bucket: int = BUCKET, max_literals: int = 3,
-                        state: bool = True) -> list[Rule]:
+                        state: bool = True, forbidden: Callable[[Cell], bool] | None = None) -> list[Rule]:
     """The outcome probabilities (``Rule``, origin ``learned``) that the trials show, lowest rate first
-    (see the module docstring)."""
+    (see the module docstring). ``forbidden`` tells the cells whose put an executability rule forbids:
+    their trials are left out (see the module docstring, 5)."""
+    if forbidden is not None:
+        trials = [t for t in trials if not forbidden(t.cell)]
     counts = pooled(trials, state=state)
     posteriors = {cell: posterior(s, f, level) for cell, (s, f) in sorted(counts.items(), key=lambda i: i[0].sort_key())}
     bucket = max(1, int(bucket))

@@ -114,6 +114,19 @@ def test_where_the_target_stands_is_read_with_state_literals_and_pooled_without(
     assert rate_of(pooled) == 70 and "holds" not in pooled.text
 
 
+def test_the_trials_of_forbidden_puts_are_no_evidence_of_a_rate():
+    large, cylinder = Attributes("blue", "square", "large"), Attributes("green", "cylinder", "small")
+    triangles = [Attributes(c, "triangle", "small") for c in ("red", "green", "blue")]
+    trials = ([Trials(Cell(large, cylinder), 10, 10)]                     # half of the time
+              + [Trials(Cell(large, t), 0, 3) for t in triangles]         # what the triangle rule forbids
+              + [Trials(Cell(Attributes("red", "square", "small"), cylinder), 10, 0)])
+    (blind,) = learn_success_rates(trials)
+    assert rate_of(blind) == 39 and "3 observed cells covered: 26 trials" in blind.comments[1]  # pulled down
+    (rule,) = learn_success_rates(trials, forbidden=lambda cell: cell.target.shape == "triangle")
+    assert rule.text == "p_success(put(X,Y),50,I) :- block(X), block(Y), block_color(X,blue), step(I)."
+    assert "1 observed cell covered: 20 trials, 10 successes" in rule.comments[1]
+
+
 def test_puts_onto_the_table_are_left_out():
     assert learn_success_rates([Trials(Cell(SQUARES[0], None), 4, 6)]) == []
 
