@@ -3,13 +3,21 @@
 The simulated trainer is a person who has watched blocks before: it knows what physics alone does
 (a probe with the hidden rules switched off) and the hidden rules it was told
 (``TrainerParams.knowledge``), not the others. From that model it computes the optimal distance to
-the goal by breadth-first search, which puts a rule it knows forbids, and which puts it believes
-will fail (physics or a known rule), the ones its advice says "no" to.
+the goal, which puts a rule it knows forbids, and which puts it believes will fail (physics or a
+known rule), the ones its advice says "no" to.
+
+The distance is the length of a shortest plan under that model, at most twice the number of blocks
+(None beyond: the goal is out of the trainer's reach), found by A* search over states with an
+admissible lower bound (``_Bound``), so it is exact. Breadth-first search, its first form, visits up
+to the whole state space per query: 394,353 states at eight blocks, 58 million at ten (a feedback
+run on ``scale-10`` grew past 12 GB in about half an hour and was stopped). For one tower of every
+block (``stack_all``) the bound also proves in one step that no plan exists, which a search proves
+only by exhausting the states.
 """
 
 from __future__ import annotations
 
-from collections import deque
+import heapq
 from collections.abc import Callable, Iterable
 from typing import NamedTuple
 
@@ -48,34 +56,102 @@ class TrainerWorld:
             return action.target != TABLE and (attrs[action.block], attrs[action.target]) in self.known_cells
 
         memo: dict[State, int | None] = {}
+        bound = _Bound(self.goal, [b.name for b in blocks], lambda x, y: not fails(Action(x, y)))
 
         def distance(state: State) -> int | None:
             if state not in memo:
-                memo[state] = _bfs(state, self.goal, fails, limit=2 * len(blocks))
+                memo[state] = _shortest(state, self.goal, fails, bound, limit=2 * len(blocks))
             return memo[state]
 
         return TrainerView(distance, forbidden, lambda action, _state: fails(action))
 
 
-def _bfs(start: State, goal: Goal, fails: Callable[[Action], bool], *, limit: int) -> int | None:
-    """Fewest puts from ``start`` to the goal when the believed-failing puts are avoided."""
-    if goal.satisfied(start):
-        return 0
-    frontier, seen = deque([(start, 0)]), {start}
+class _Bound:
+    """An admissible lower bound on the puts from a state to the goal, None when the goal is out of
+    reach (exactly so for ``stack_all``), under the trainer's model: only the puts ``allowed(x, y)``
+    (x onto block y) succeed, puts onto the table always do.
+
+    ``stack_all``: the blocks that never move stand as they do and the final tower holds them at its
+    bottom, so they are the bottom part of one tower of the state (or none: the base is moved to the
+    table); every other block moves at least once and is put, last, onto the block below it in the
+    final tower, so the others must form a chain of allowed puts on top of the kept part (a
+    Hamiltonian path). ``_chains`` finds, once per scene, every set of blocks that can be chained on
+    top of each block, by dynamic programming over sets (2^n x n entries); a state's bound is then the
+    blocks outside its largest keepable part. ``tower`` and ``on``: the goal relations that do not
+    hold (each needs its block moved)."""
+
+    def __init__(self, goal: Goal, names: list[str], allowed: Callable[[str, str], bool]) -> None:
+        self.goal, self.names = goal, sorted(names)
+        self.index = {name: i for i, name in enumerate(self.names)}
+        self.chains = _chains(self.names, allowed) if goal.kind == "stack_all" else []
+
+    def __call__(self, state: State) -> int | None:
+        if self.goal.kind != "stack_all":
+            have = state.as_dict()
+            return sum(have.get(b) != loc for b, loc in self.goal.on_relations())
+        full = (1 << len(self.names)) - 1
+        kept = -1  # the most blocks that can stay where they are; -1: no tower can be built
+        if any(self.chains[full & ~(1 << i)] >> i & 1 for i in range(len(self.names))):
+            kept = 0  # some block as the base, every block moved
+        for tower in state.towers():
+            mask = 0
+            for k, name in enumerate(tower, 1):
+                i = self.index[name]
+                mask |= 1 << i
+                if self.chains[full & ~mask] >> i & 1:
+                    kept = max(kept, k)
+        return None if kept < 0 else len(self.names) - kept
+
+
+def _chains(names: list[str], allowed: Callable[[str, str], bool]) -> list[int]:
+    """For each set of blocks (a bit mask over ``names``), the blocks it can be chained on top of, one
+    allowed put after another (a bit mask; the empty set goes on top of any block)."""
+    n = len(names)
+    onto = [[allowed(names[r], names[t]) for t in range(n)] for r in range(n)]  # onto[r][t]: r onto t
+    chains = [0] * (1 << n)
+    chains[0] = (1 << n) - 1
+    for mask in range(1, 1 << n):
+        tops = 0
+        for r in range(n):
+            if mask >> r & 1:
+                rest = chains[mask & ~(1 << r)]  # r goes on t first, the rest is chained on top of r
+                if rest >> r & 1:
+                    for t in range(n):
+                        if onto[r][t] and not mask >> t & 1:
+                            tops |= 1 << t
+        chains[mask] = tops
+    return chains
+
+
+def _shortest(start: State, goal: Goal, fails: Callable[[Action], bool], bound: _Bound, *, limit: int
+              ) -> int | None:
+    """Fewest puts from ``start`` to the goal when the believed-failing puts are avoided (A*, ``bound``
+    admissible), None when there is no plan of at most ``limit`` puts."""
+    h = bound(start)
+    if h is None or h > limit:
+        return None
+    best = {start: 0}
+    frontier = [(h, 0, 0, start)]  # (f, -g: the deepest first among equals, insertion order, state)
+    order = 0
     while frontier:
-        state, depth = frontier.popleft()
-        if depth >= limit:
-            continue
+        _f, depth, _, state = heapq.heappop(frontier)
+        g = -depth
+        if g > best[state]:
+            continue  # a shorter way here was found after this entry
+        if goal.satisfied(state):
+            return g
         for action in _moves(state):
             if fails(action):
                 continue
             nxt = state.apply(action)
-            if nxt in seen:
+            if best.get(nxt, limit + 1) <= g + 1:
                 continue
-            if goal.satisfied(nxt):
-                return depth + 1
-            seen.add(nxt)
-            frontier.append((nxt, depth + 1))
+            h = bound(nxt)
+            if h is None or g + 1 + h > limit:
+                continue
+            best[nxt] = g + 1
+            order += 1
+            heapq.heappush(frontier, (g + 1 + h, -(g + 1), order, nxt))
     return None
 
 
