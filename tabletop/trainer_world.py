@@ -77,30 +77,49 @@ class _Bound:
     final tower, so the others must form a chain of allowed puts on top of the kept part (a
     Hamiltonian path). ``_chains`` finds, once per scene, every set of blocks that can be chained on
     top of each block, by dynamic programming over sets (2^n x n entries); a state's bound is then the
-    blocks outside its largest keepable part. ``tower`` and ``on``: the goal relations that do not
-    hold (each needs its block moved)."""
+    fewest blocks outside a keepable part, plus one when a block nothing rests on must move twice
+    (``_cost``). ``tower`` and ``on``: the goal relations that do not hold (each needs its block
+    moved)."""
 
     def __init__(self, goal: Goal, names: list[str], allowed: Callable[[str, str], bool]) -> None:
         self.goal, self.names = goal, sorted(names)
         self.index = {name: i for i, name in enumerate(self.names)}
         self.chains = _chains(self.names, allowed) if goal.kind == "stack_all" else []
+        # blocks nothing can be put on: one ends the final tower, the last put
+        self.tops = [name for name in self.names if not any(allowed(other, name) for other in self.names
+                                                            if other != name)]
 
     def __call__(self, state: State) -> int | None:
         if self.goal.kind != "stack_all":
             have = state.as_dict()
             return sum(have.get(b) != loc for b, loc in self.goal.on_relations())
         full = (1 << len(self.names)) - 1
-        kept = -1  # the most blocks that can stay where they are; -1: no tower can be built
+        best = None  # the fewest puts of any part that can stay; None: no tower can be built
         if any(self.chains[full & ~(1 << i)] >> i & 1 for i in range(len(self.names))):
-            kept = 0  # some block as the base, every block moved
+            best = self._cost(state, 0, None)  # some block as the base, every block moved
         for tower in state.towers():
             mask = 0
-            for k, name in enumerate(tower, 1):
+            for name in tower:
                 i = self.index[name]
                 mask |= 1 << i
                 if self.chains[full & ~mask] >> i & 1:
-                    kept = max(kept, k)
-        return None if kept < 0 else len(self.names) - kept
+                    cost = self._cost(state, mask, name)
+                    best = cost if best is None else min(best, cost)
+        return best
+
+    def _cost(self, state: State, kept: int, top: str | None) -> int:
+        """The puts of a plan that keeps the blocks of ``kept`` (``top`` the highest), at least: one
+        per other block, and one more for a block nothing rests on that is not on the table: it must
+        leave before what is under it moves (or before the first put onto ``top``, when it stands on
+        it), yet its final put is the last one."""
+        rest = len(self.names) - kept.bit_count()
+        for name in self.tops:
+            if kept >> self.index[name] & 1:
+                continue
+            support = state.location(name)
+            if support != TABLE and (rest >= 2 or support == top):
+                return rest + 1
+        return rest
 
 
 def _chains(names: list[str], allowed: Callable[[str, str], bool]) -> list[int]:

@@ -57,6 +57,12 @@ def test_the_distance_is_the_breadth_first_one_from_every_state(goal, believed) 
     distance = view(goal, believed).distance
     found = [distance(s) for s in states]
     assert found == [breadth_first(s, goal, believed, 10) for s in states]
+    bound = trainer_world._Bound(goal, NAMES, lambda x, y: (ATTRS[x], ATTRS[y]) not in believed)
+    lower = [bound(s) for s in states]
+    assert all(h is not None and h <= d for h, d in zip(lower, found) if d is not None)  # admissible
+    if goal.kind == "stack_all":  # and exact about reachability
+        assert [h is None for h in lower] == [d is None for d in found]
+        assert sum(h == d for h, d in zip(lower, found)) > 0.9 * len(states)  # and tight, mostly
     assert 0 in found and (believed == TWO_TOPS or max(d for d in found if d is not None) >= 4)
     if goal.kind == "tower" and believed == BELIEVED:  # it needs b1 (large) on b4 (small): believed to fail
         standing = State.from_mapping({**{n: TABLE for n in NAMES}, "b1": "b4"})
