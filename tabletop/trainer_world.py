@@ -78,11 +78,11 @@ class _Bound:
     Hamiltonian path). ``_chains`` finds, once per scene, every set of blocks that can be chained on
     top of each block, by dynamic programming over sets (2^n x n entries); a state's bound is then the
     fewest blocks outside a keepable part, plus one when a block nothing rests on must move twice
-    (``_cost``). ``tower`` and ``on``: the goal relations that do not hold (each needs its block
-    moved)."""
+    (``_cost``). ``tower`` and ``on``: the blocks that must move (``_fixed``), exact about
+    reachability as well: a plan moves them to the table and builds the goal bottom-up."""
 
     def __init__(self, goal: Goal, names: list[str], allowed: Callable[[str, str], bool]) -> None:
-        self.goal, self.names = goal, sorted(names)
+        self.goal, self.names, self.allowed = goal, sorted(names), allowed
         self.index = {name: i for i, name in enumerate(self.names)}
         self.chains = _chains(self.names, allowed) if goal.kind == "stack_all" else []
         # blocks nothing can be put on: one ends the final tower, the last put
@@ -91,8 +91,7 @@ class _Bound:
 
     def __call__(self, state: State) -> int | None:
         if self.goal.kind != "stack_all":
-            have = state.as_dict()
-            return sum(have.get(b) != loc for b, loc in self.goal.on_relations())
+            return self._fixed(state)
         full = (1 << len(self.names)) - 1
         best = None  # the fewest puts of any part that can stay; None: no tower can be built
         if any(self.chains[full & ~(1 << i)] >> i & 1 for i in range(len(self.names))):
@@ -106,6 +105,37 @@ class _Bound:
                     cost = self._cost(state, mask, name)
                     best = cost if best is None else min(best, cost)
         return best
+
+    def _fixed(self, state: State) -> int | None:
+        """``tower`` and ``on``: the blocks that must move at least once, None when one of them has a
+        goal support it is believed to fail on. A block moves when it is not on its goal support, when
+        it stands on a block that moves or on one another block must be put on, and when it stands
+        above such a block (bottom-up, per tower); it moves twice when a block under it that moves is
+        its goal support or lies under that in the goal (it must leave first, its place cannot be
+        ready: the classic deadlock)."""
+        wanted = dict(self.goal.on_relations())  # block -> its goal support (a block or the table)
+        to_clear = {y for x, y in wanted.items() if y != TABLE and state.location(x) != y}
+        moves = 0
+        for tower in state.towers():
+            moving: list[str] = []  # the blocks of this tower that move, bottom-up so far
+            for below, block in zip([TABLE, *tower], tower):
+                if moving or below in to_clear or (block in wanted and wanted[block] != below):
+                    support = wanted.get(block, TABLE)
+                    if support != TABLE and not self.allowed(block, support):
+                        return None
+                    moves += 1
+                    if support != TABLE and any(z in self._beneath(support, wanted) for z in moving):
+                        moves += 1  # it leaves before a block its goal place rests on can be in place
+                    moving.append(block)
+        return moves
+
+    @staticmethod
+    def _beneath(block: str, wanted: dict[str, str]) -> list[str]:
+        """``block`` and what the goal puts under it, down to the table or a block it says nothing of."""
+        chain = [block]
+        while chain[-1] in wanted and wanted[chain[-1]] != TABLE and len(chain) <= len(wanted):
+            chain.append(wanted[chain[-1]])
+        return chain
 
     def _cost(self, state: State, kept: int, top: str | None) -> int:
         """The puts of a plan that keeps the blocks of ``kept`` (``top`` the highest), at least: one

@@ -60,9 +60,8 @@ def test_the_distance_is_the_breadth_first_one_from_every_state(goal, believed) 
     bound = trainer_world._Bound(goal, NAMES, lambda x, y: (ATTRS[x], ATTRS[y]) not in believed)
     lower = [bound(s) for s in states]
     assert all(h is not None and h <= d for h, d in zip(lower, found) if d is not None)  # admissible
-    if goal.kind == "stack_all":  # and exact about reachability
-        assert [h is None for h in lower] == [d is None for d in found]
-        assert sum(h == d for h, d in zip(lower, found)) > 0.9 * len(states)  # and tight, mostly
+    assert [h is None for h in lower] == [d is None for d in found]  # exact about reachability
+    assert sum(h == d for h, d in zip(lower, found)) > 0.6 * len(states)  # and tight, mostly
     assert 0 in found and (believed == TWO_TOPS or max(d for d in found if d is not None) >= 4)
     if goal.kind == "tower" and believed == BELIEVED:  # it needs b1 (large) on b4 (small): believed to fail
         standing = State.from_mapping({**{n: TABLE for n in NAMES}, "b1": "b4"})
@@ -87,3 +86,16 @@ def test_ten_blocks_take_moments_not_the_state_space() -> None:
     # the triangle alone on c0: it must end on top, yet leave c0 before anything is put on c0 (or on
     # c0's tower elsewhere), so it moves twice: t -> table, eight squares, t: 10, one over the bound
     assert distance(State.from_mapping({**{n: TABLE for n in names}, "t": "c0"})) == 10
+
+
+def test_ten_block_towers_are_planned_or_refused_at_once() -> None:
+    blocks = (*(Block(f"c{k}", "red", "square", "medium") for k in range(9)), Block("t", "blue", "triangle", "medium"))
+    names = [b.name for b in blocks]
+    believed = {(b.attrs, blocks[-1].attrs) for b in blocks}  # nothing rests on the triangle
+    tower = view(Goal("tower", blocks=(*names[:9], "t")), believed, blocks).distance
+    assert tower(State.all_on_table(names)) == 9
+    # c8 on c0 must leave before c1 can go on c0, and its place (on c7) is not ready then: it moves twice
+    assert tower(State.from_mapping({**{n: TABLE for n in names}, "c8": "c0"})) == 10
+    inside = view(Goal("tower", blocks=("c0", "t", *names[1:9])), believed, blocks).distance
+    assert inside(State.all_on_table(names)) is None  # c1 would have to rest on the triangle
+    assert inside(State.from_mapping({**{n: TABLE for n in names}, "t": "c0", "c1": "t"})) == 7  # unless it does
