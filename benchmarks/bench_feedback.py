@@ -1,6 +1,7 @@
 """What a simulated trainer adds, against env-only in the same run: combiners, teachers and ablations.
 
-For each scenario (by default the 6- and 8-block scaling scenes) and seed it runs:
+For each scenario (by default the 6- and 8-block scaling scenes; ``--scenarios scale-10`` adds the
+10-block one, about 6 minutes for two combiners and 5 seeds on 2 cores) and seed it runs:
 
 * ``env-only`` (no trainer), the baseline every other row is compared with, seed by seed;
 * every combiner in ``--combiners`` with the ``--trainer`` preset (default ``non-expert``);
