@@ -3,9 +3,9 @@
 For each condition (``--conditions``) and run seed (``--seeds``) on a scenario with stochastic
 physics (``--scenario``, default ``noisy-towers``), one closed-loop run in this process
 (``tabletop.closed_loop.run_scene``, ``rerun = "off"``, scored against a probe of ``--probe-trials``
-trials per cell, finer than the run default of 2; for calibration the cells that probe finds neither
-always nor never succeeding, the only ones CONTRACT 6d reads, are tried again, ``--refine-trials``
-in all, so calibration is measured against rates that are worth comparing with):
+trials per cell, finer than the run default of 2; for calibration the cells and transitions that
+probe finds neither always nor never succeeding, the only ones CONTRACT 6d reads, are tried again,
+``--refine-trials`` in all, so calibration is measured against rates that are worth comparing with):
 
 * ``rates``: ``[learning] success_rates = "on"``: ``p_success`` rules (CONTRACT 2d), planning for
   reliability, rate trials, execution monitoring;
@@ -36,11 +36,11 @@ of the issue: "Calibration error at most 0.05 on noisy-towers; the final plan su
 deterministic scenes keep their results". Under the calibration verdict, the probe's own noise: the
 error a learner that knew the true rates would expect against a probe of that many trials per cell
 (the binomial spread of the probed rates; about 0.06 at 20 trials on noisy-towers, too coarse for the
-0.05 target, hence the refined cells: about 0.02 at 200).
+0.05 target, hence the refined puts: about 0.02 at 200).
 
 The scoring probe is cached per process and keyed by (scene, trials, seed): every run seed probes
-once (about 30 s at 20 trials per cell on noisy-towers, and as long again for the refined probe,
-whose first pass is the same), shared by the conditions of that seed, which run in one worker. A
+once (about 30 s at 20 trials per cell on noisy-towers, and as long again for the refined probes,
+whose first passes are the same), shared by the conditions of that seed, which run in one worker. A
 default run takes about 4 minutes on 2 cores (``--jobs 2``).
 
     .venv/bin/python benchmarks/bench_noise.py [--scenario noisy-towers] [--seeds 0,1,2]
@@ -182,9 +182,10 @@ def run_seed(task: tuple[str, int, tuple[str, ...], int, int]) -> list[Row]:
                                              probe_trials=probe_trials, rerun="off"))
         result = run_scene(scene, settings)
         summary = {k: result.summary.get(k) for k in SUMMARY_KEYS}
-        if refine_trials > probe_trials:  # calibration against the probe with its uncertain cells refined
-            summary["calibration_error"], summary["calibration_cells"] = refined_calibration(
-                scene, result.learned_rules, probe_trials, refine_trials, seed)
+        if refine_trials > probe_trials:  # calibration against the probes with their uncertain puts refined
+            (summary["calibration_error"], summary["calibration_cells"], summary["transition_calibration_error"],
+             summary["transition_calibration_cells"]) = refined_calibration(
+                scene, list(result.loop.final_known) + list(result.learned_rules), probe_trials, refine_trials, seed)
         plan = summary["final_plan"]
         row = Row(condition, seed, plan, summary=summary)
         if plan is None:
@@ -205,13 +206,17 @@ def run_seed(task: tuple[str, int, tuple[str, ...], int, int]) -> list[Row]:
     return rows
 
 
-def refined_calibration(scene, rules, probe_trials: int, refine_trials: int, seed: int):
-    """CONTRACT 6d's error and cells against the run's scoring probe of the same seed whose uncertain cells
-    were tried again, ``refine_trials`` in all (``tabletop.probe.probe``'s ``refine``; cached per process)."""
-    from tabletop.calibration import calibration
-    from tabletop.closed_loop import probe_truth
+def refined_calibration(scene, rules, probe_trials: int, refine_trials: int, seed: int) -> tuple:
+    """CONTRACT 6d's error and cells, over the cells and over the transitions, against the run's scoring
+    probes of the same seed whose uncertain puts were tried again, ``refine_trials`` in all
+    (``refine`` of ``tabletop.probe.probe`` and ``tabletop.transition_probe.probe_transitions``; cached
+    per process)."""
+    from tabletop.calibration import calibration, transition_calibration
+    from tabletop.closed_loop import probe_truth, transition_truth
 
-    return calibration(rules, scene, probe_truth(scene, probe_trials, seed, refine_trials))
+    cells = calibration(rules, scene, probe_truth(scene, probe_trials, seed, refine_trials))
+    transitions = transition_calibration(rules, transition_truth(scene, probe_trials, seed, refine_trials))
+    return (*cells, *transitions)
 
 
 def shortest_plans(scene, kb) -> list[list[str]]:
@@ -484,8 +489,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--probe-trials", type=int, default=None,
                         help=f"the scoring probe's trials per cell (default {DEFAULTS['probe_trials']})")
     parser.add_argument("--refine-trials", type=int, default=None,
-                        help="cells uncertain in the scoring probe are tried again, this many trials in all, for "
-                             f"calibration (0: not refined; default {DEFAULTS['refine_trials']})")
+                        help="cells and transitions uncertain in the scoring probe are tried again, this many "
+                             f"trials in all, for calibration (0: not refined; default {DEFAULTS['refine_trials']})")
     parser.add_argument("--conditions", default=",".join(CONDITIONS), help="a subset of " + ",".join(CONDITIONS))
     parser.add_argument("--deterministic", default="seed-triangle",
                         help="deterministic scenes to check, comma-separated ('' for none)")
@@ -530,7 +535,7 @@ def main(argv: list[str] | None = None) -> int:
           + (" --quick" if args.quick else ""))
     print(f"{scene.name}: {len(seeds)} seeds x {len(conditions)} conditions, {args.executions} seeded executions "
           f"per plan (the same seeds for every condition), probe {args.probe_trials} trials per cell"
-          + (f" (the uncertain cells {args.refine_trials} for calibration)" if args.refine_trials > args.probe_trials
+          + (f" (the uncertain puts {args.refine_trials} for calibration)" if args.refine_trials > args.probe_trials
              else "") + "; "
           f"deterministic check: {', '.join(deterministic) or 'none'}\n", flush=True)
 

@@ -227,15 +227,15 @@ def probe_truth(scene: Scene, trials: int, seed: int, refine: int = 0) -> dict[s
 
 
 @lru_cache(maxsize=32)
-def _transitions_cached(scene: Scene, trials: int, seed: int) -> str:
+def _transitions_cached(scene: Scene, trials: int, seed: int, refine: int) -> str:
     from tabletop.transition_probe import probe_transitions
-    return json.dumps(probe_transitions(scene, trials=trials, seed=seed))
+    return json.dumps(probe_transitions(scene, trials=trials, seed=seed, refine=refine))
 
 
-def transition_truth(scene: Scene, trials: int, seed: int) -> dict[str, Any]:
+def transition_truth(scene: Scene, trials: int, seed: int, refine: int = 0) -> dict[str, Any]:
     """The probed transitions for scoring (CONTRACT 6b, 6c; ``tabletop.transition_probe``); cached per
-    scene as ``probe_truth`` is."""
-    return json.loads(_transitions_cached(scene, trials, seed))
+    scene as ``probe_truth`` is, ``refine`` as there."""
+    return json.loads(_transitions_cached(scene, trials, seed, refine))
 
 
 def _feedback(scene: Scene, settings: RunSettings, truth: dict, seed: np.random.SeedSequence

@@ -166,14 +166,19 @@ def _puts(state: State) -> list[tuple[Action, tuple[str, ...]]]:
 
 def probe_transitions(scene: Scene, *, trials: int = 2, seed: int = 0, variations: int = VARIATIONS,
                       sampled_states: int = SAMPLED_STATES, max_transitions: int = MAX_TRANSITIONS,
-                      max_keys: int = MAX_KEYS) -> dict:
+                      max_keys: int = MAX_KEYS, refine: int = 0) -> dict:
     """The transition truth: ``{"block_sets": [[block, ...], ...], "rows": [...], ...figures}``.
 
     A row: ``blocks`` (index into ``block_sets``), ``state`` and ``outcome`` (sorted ``on(B,L)``
-    atoms), ``action``, ``forbidden``, ``success_rate``, ``trials``.
+    atoms), ``action``, ``forbidden``, ``success_rate``, ``trials``. With ``refine`` above ``trials``,
+    a put that neither always nor never succeeded is tried again, ``refine`` trials in all (after every
+    put's first ``trials``, so the others are unchanged trial for trial; ``tabletop.probe.probe``'s
+    ``refine`` for the cells).
     """
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
+    if refine < 0:
+        raise ValueError(f"refine must be >= 0, got {refine}")
     started = time.perf_counter()
     plan_seq, sim_seq = np.random.SeedSequence([seed, 6]).spawn(2)
     rng = np.random.default_rng(plan_seq)
@@ -244,15 +249,19 @@ def probe_transitions(scene: Scene, *, trials: int = 2, seed: int = 0, variation
     kept, skipped = len({(t.blocks, t.state) for t in chosen}), len(remaining)
 
     results = {key: bench.put(t.blocks, key) for key, t in keys.items()}
+    for key, t in keys.items():  # then the uncertain ones again, in the same order
+        if refine > trials and 0 < results[key].successes < trials:
+            results[key] = results[key].plus(bench.put(t.blocks, key, refine - trials))
     rows = []
     for t in chosen:
-        rate, relative = results[t.key]
+        tally = results[t.key]
+        rate = tally.successes / tally.trials
         rows.append({"blocks": t.blocks, "state": t.state.atoms(), "action": str(t.action),
-                     "forbidden": rate < 0.5, "success_rate": rate, "trials": trials,
-                     "outcome": _apply_relative(t, relative).atoms()})
+                     "forbidden": rate < 0.5, "success_rate": rate, "trials": tally.trials,
+                     "outcome": _apply_relative(t, tally.outcome()).atoms()})
     return {"block_sets": [[b.attributes() | {"name": b.name} for b in blocks] for blocks in sets],
             "rows": rows, "seed": seed, "jitter": bench.jitter, "states": kept, "states_dropped": dropped,
-            "states_skipped": skipped, "keys": len(keys), "physics_trials": len(keys) * trials,
+            "states_skipped": skipped, "keys": len(keys), "physics_trials": sum(r.trials for r in results.values()),
             "layouts": bench.layouts, "models": len(bench.sims), "wall_time_s": round(time.perf_counter() - started, 3)}
 
 
@@ -360,10 +369,9 @@ class _Bench:
             self._stands[tower] = ok * 2 > self._trials
         return self._stands[tower]
 
-    def put(self, index: int, key: PutKey) -> tuple[float, dict[int, int | None]]:
-        """Execute the key's put ``trials`` times: x on the table beside the tower, the rest parked.
-        The success rate and the most frequent outcome, relative: participant (0 the moved block,
-        1.. the tower bottom to top) -> the participant it rests on (``None``: the table)."""
+    def put(self, index: int, key: PutKey, trials: int | None = None) -> _Tally:
+        """Execute the key's put ``trials`` times (the probe's by default): x on the table beside the
+        tower, the rest parked; its successes and outcomes."""
         sim, members = self._host(index, [key.moved, *key.tower])
         x, target, tower = members[0], members[-1], members[1:]
         everyone = sim.scene.block_names
@@ -371,7 +379,8 @@ class _Bench:
         laid = State(tuple((b, TABLE) for b in everyone if b not in tower) + _state([tower]).on)
         outcomes: Counter[tuple] = Counter()
         successes = 0
-        for _ in range(self._trials):
+        trials = self._trials if trials is None else trials
+        for _ in range(trials):
             for _attempt in range(LAYOUT_ATTEMPTS):
                 after = sim.reset(laid, home=members, parked=parked)
                 if after == laid:
@@ -381,9 +390,26 @@ class _Bench:
             where = after.as_dict()
             outcomes[tuple(members.index(where[m]) if where[m] in members else None for m in members)] += 1
             successes += where[x] == target
-        last = len(members) - 1
-        best = max(outcomes.items(), key=lambda kv: (kv[1], kv[0][0] == last))
-        return successes / self._trials, dict(enumerate(best[0]))
+        return _Tally(successes, trials, outcomes)
+
+
+@dataclass
+class _Tally:
+    """A put's trials: successes, and how often each outcome came, relative: per participant (0 the
+    moved block, 1.. the tower bottom to top) the participant it rests on (``None``: the table)."""
+
+    successes: int
+    trials: int
+    outcomes: Counter
+
+    def plus(self, more: _Tally) -> _Tally:
+        return _Tally(self.successes + more.successes, self.trials + more.trials, self.outcomes + more.outcomes)
+
+    def outcome(self) -> dict[int, int | None]:
+        """The most frequent outcome (ties: the one that leaves x on the tower)."""
+        last = max(len(o) for o in self.outcomes) - 1
+        best = max(self.outcomes.items(), key=lambda kv: (kv[1], kv[0][0] == last))
+        return dict(enumerate(best[0]))
 
 
 def _apply_relative(t: _Transition, relative: dict[int, int | None]) -> State:

@@ -126,3 +126,21 @@ def test_truth_json_holds_the_transitions(tmp_path):
     assert written["transitions"]["rows"] == truth["transitions"]["rows"]
     row = written["transitions"]["rows"][0]
     assert set(row) == {"blocks", "state", "action", "forbidden", "success_rate", "trials", "outcome"}
+
+
+def test_refine_tries_the_uncertain_puts_again_and_leaves_the_others_as_they_were():
+    scene = load_scene(resolve_scene_path("noisy-towers"))  # a large square slides off a small cylinder
+    plain = probe_transitions(scene, trials=2, seed=0, variations=1, max_keys=12)
+    refined = probe_transitions(scene, trials=2, seed=0, variations=1, max_keys=12, refine=8)
+    assert len(plain["rows"]) == len(refined["rows"])
+    uncertain = {(r["blocks"], tuple(r["state"]), r["action"]) for r in plain["rows"] if 0 < r["success_rate"] < 1}
+    assert uncertain
+    for before, after in zip(plain["rows"], refined["rows"]):
+        assert (before["state"], before["action"]) == (after["state"], after["action"])
+        if (before["blocks"], tuple(before["state"]), before["action"]) in uncertain:
+            assert after["trials"] == 8 and after["success_rate"] * 8 == round(after["success_rate"] * 8)
+        else:
+            assert after == before
+    assert refined["physics_trials"] > plain["physics_trials"]
+    with pytest.raises(ValueError):
+        probe_transitions(scene, trials=2, refine=-1)
