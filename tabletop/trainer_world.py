@@ -85,6 +85,10 @@ class _Bound:
         self.goal, self.names, self.allowed = goal, sorted(names), allowed
         self.index = {name: i for i, name in enumerate(self.names)}
         self.chains = _chains(self.names, allowed) if goal.kind == "stack_all" else []
+        self.full = (1 << len(self.names)) - 1
+        # whether some block, as the base, carries all the others (whatever the state)
+        self.any_base = bool(self.chains) and any(self.chains[self.full & ~(1 << i)] >> i & 1
+                                                  for i in range(len(self.names)))
         # blocks nothing can be put on: one ends the final tower, the last put
         self.tops = [name for name in self.names if not any(allowed(other, name) for other in self.names
                                                             if other != name)]
@@ -92,9 +96,9 @@ class _Bound:
     def __call__(self, state: State) -> int | None:
         if self.goal.kind != "stack_all":
             return self._fixed(state)
-        full = (1 << len(self.names)) - 1
+        full = self.full
         best = None  # the fewest puts of any part that can stay; None: no tower can be built
-        if any(self.chains[full & ~(1 << i)] >> i & 1 for i in range(len(self.names))):
+        if self.any_base:
             best = self._cost(state, 0, None)  # some block as the base, every block moved
         for tower in state.towers():
             mask = 0
