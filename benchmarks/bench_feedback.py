@@ -21,8 +21,12 @@ of trials-to-rules and physics failures with its 95% interval, and whether the i
 (at least 30% fewer, at most 100 feedback signals per run) is met.
 
     .venv/bin/python benchmarks/bench_feedback.py [--seeds 5] [--jobs 2] [--scenarios scale-6 scale-8]
-        [--trainer non-expert] [--combiners policy-shaping action-biasing ...] [--no-adversarial]
-        [--no-ablations]
+        [--trainer non-expert] [--trainer-param knowledge=[1] ...] [--combiners policy-shaping ...]
+        [--no-adversarial] [--no-ablations]
+
+``--trainer-param NAME=VALUE`` (repeatable) changes the ``--trainer`` preset's parameters (not the
+adversarial trainer's), as ``tabletop run --trainer-param`` does: ``knowledge=[1]`` is a non-expert
+told the scene's second hidden rule, what feedback and advice could add when the person knows more.
 """
 
 from __future__ import annotations
@@ -33,12 +37,14 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from feedback import COMBINERS, PRESETS
+from feedback import COMBINERS, PRESETS, make_trainer_params
+from kb.errors import InputError
 from tabletop.bench.report import interval_cell as cell
 from tabletop.bench.report import paired_change as change
 from tabletop.bench.results import logged_map
 from tabletop.closed_loop import RunOptions, run_scene
 from tabletop.scenario import load_scene, resolve_scene_path
+from tabletop.settings import resolve
 
 SCENARIOS = ("scale-6", "scale-8")
 ABLATION_SCENARIOS = ("seed-triangle", "hidden-color")  # 3-block scenes where the rule sources differ
@@ -55,6 +61,7 @@ class Row:
     combiner: str
     trainer: str | None
     rule_source: str | None = None
+    trainer_params: tuple[tuple[str, str], ...] = ()
 
 
 def rows(args: argparse.Namespace, scenario: str) -> list[Row]:
@@ -62,7 +69,9 @@ def rows(args: argparse.Namespace, scenario: str) -> list[Row]:
     ablations = [Row(f"env-only, rules from {s}", "env-only", None, s) for s in ("physics", "utility")]
     if scenario not in args.scenarios:  # an ablation scenario
         return out + ablations
-    out += [Row(f"{c} / {args.trainer}", c, args.trainer) for c in args.combiners]
+    given = tuple(args.trainer_params.items())
+    named = args.trainer + "".join(f", {k}={v}" for k, v in given)
+    out += [Row(f"{c} / {named}", c, args.trainer, trainer_params=given) for c in args.combiners]
     if args.adversarial:
         out += [Row(f"{c} / adversarial", c, "adversarial") for c in args.combiners]
     return out + (ablations if args.ablations else [])
@@ -72,17 +81,20 @@ def run_one(task: tuple[str, Row, int]) -> tuple[str, Row, int, dict]:
     scenario, row, seed = task
     scene = load_scene(resolve_scene_path(scenario))
     options = RunOptions(seed=seed, combiner=row.combiner, trainer=row.trainer, rule_source=row.rule_source,
-                         rerun="off")
+                         trainer_params=row.trainer_params, rerun="off")
     summary = run_scene(scene, options).summary
     return scenario, row, seed, {m: summary.get(m) for m in (*METRICS, "final_plan_succeeded")}
 
 
-def main() -> int:
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    """The options, checked (a bad one exits 2 with argparse's ``error:`` line)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--scenarios", nargs="*", default=list(SCENARIOS))
     parser.add_argument("--trainer", default="non-expert")
+    parser.add_argument("--trainer-param", dest="trainer_param", action="append", default=[], metavar="NAME=VALUE",
+                        help="a parameter of the --trainer preset (repeatable), e.g. knowledge=[1]")
     parser.add_argument("--combiners", nargs="*", default=["policy-shaping", "action-biasing", "q-augmentation",
                                                          "reward-shaping", "adaptive"])
     parser.add_argument("--no-adversarial", dest="adversarial", action="store_false")
@@ -90,14 +102,33 @@ def main() -> int:
     parser.add_argument("--ablation-scenarios", nargs="*", default=list(ABLATION_SCENARIOS))
     parser.add_argument("--records", type=Path, default=Path("runs/bench_feedback.jsonl"),
                         help="each finished run is appended here (one JSON line), so none is lost")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     if args.trainer not in PRESETS:
         parser.error(f"unknown trainer {args.trainer!r}; known: {', '.join(PRESETS)}")
+    args.trainer_params = {}
+    for item in args.trainer_param:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            parser.error(f"--trainer-param: expected NAME=VALUE, got {item!r}")
+        args.trainer_params[name.strip()] = value.strip()
+    try:
+        make_trainer_params(args.trainer, args.trainer_params, source="--trainer-param")
+        for scenario in args.scenarios:  # what depends on the scene (the hidden rules a trainer may know)
+            resolve(load_scene(resolve_scene_path(scenario)),
+                    RunOptions(combiner=args.combiners[0] if args.combiners else "adaptive", trainer=args.trainer,
+                               trainer_params=tuple(args.trainer_params.items()), rerun="off"))
+    except InputError as exc:
+        parser.error(str(exc))
     bad = [c for c in args.combiners if c not in FEEDBACK_COMBINERS]
     if bad:
         parser.error(f"unknown or feedback-free combiners {bad}; choose from {', '.join(FEEDBACK_COMBINERS)}")
     if args.seeds < 2:
         parser.error("--seeds must be at least 2 (95% intervals)")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
 
     scenarios = list(dict.fromkeys([*args.scenarios, *(args.ablation_scenarios if args.ablations else [])]))
     plans = {scenario: rows(args, scenario) for scenario in scenarios}

@@ -85,6 +85,9 @@ class LearningConfig:
     rate_trials: int = 60
     """With success rates on: physics trials per learning phase for the least certain puts of the
     plans that reach the goal (``learner.uncertainty``); within the physics budget."""
+    rate_std: float = 0.1
+    """With success rates on: the rate trials stop once the posterior standard deviation of every such
+    put's cell is below this (``learner.uncertainty``)."""
     replans: int = 2
     """With success rates on: replans from the observed state after a put the KB expected could fail
     (its success rate under 100 %) failed, per plan execution (execution monitoring)."""
@@ -133,6 +136,7 @@ RANGES: dict[str, tuple[float, float]] = {
     "max_rounds": (1, 100),
     "physics_budget": (0, 10**7),
     "rate_trials": (0, 10**5),
+    "rate_std": (0.0, 0.5),
     "replans": (0, 100),
 }
 _OPEN_LOW = {"alpha"}  # a learning rate of 0 learns nothing

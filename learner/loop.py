@@ -388,7 +388,7 @@ class ClosedLoop:
 
         made = uncertainty.spend_trials(puts, uncertainty.put_cell(scene.blocks, self.state),
                                         pooled(trials, state=self.state), self.config.rate_trials, attempt,
-                                        more=lambda: not self.budget.reached)
+                                        more=lambda: not self.budget.reached, target_std=self.config.rate_std)
         self._rate_trials += made
         return made > 0
 

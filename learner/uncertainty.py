@@ -11,9 +11,10 @@ induction, with up to ``rate_trials`` physics trials chosen so that they inform 
    target's attributes and, when rules may read the state, where the target stands) has the
    posterior ``Beta(1+s, 1+f)`` of all physics trials of that cell so far; the next trial goes to the
    put whose cell's posterior has the largest standard deviation (ties: the first in search order).
-3. *Stop* when every such cell's standard deviation is below ``TARGET_STD`` (0.1: about 9 trials of
-   a put that always succeeds, 22 of one that succeeds half of the time), when ``rate_trials`` are
-   spent, or when the physics budget is reached.
+3. *Stop* when every such cell's standard deviation is below ``rate_std`` (``LearningConfig``;
+   default ``TARGET_STD``, 0.1: 7 trials of a put that always succeeds, 24 of one that succeeds half
+   of the time; 0.05 takes 17 and 98), when ``rate_trials`` are spent, or when the
+   physics budget is reached.
 
 The trials are learning trials (the physics budget bounds them) and filed as every other trial:
 ``learner.success_rates`` then learns the ``p_success`` rules from them, and a put that always
@@ -101,9 +102,9 @@ def least_certain(puts: Iterable[Put], cell_of: Callable[[Put], Cell],
 
 def spend_trials(puts: Iterable[Put], cell_of: Callable[[Put], Cell], counts: Mapping[Cell, tuple[int, int]],
                  limit: int, attempt: Callable[[Put], tuple[bool, bool] | None],
-                 more: Callable[[], bool] = lambda: True) -> int:
+                 more: Callable[[], bool] = lambda: True, *, target_std: float = TARGET_STD) -> int:
     """Up to ``limit`` trials, each of the least certain put (``least_certain``) until every put's cell
-    is below ``TARGET_STD`` or ``more()`` says stop (the physics budget); the number made.
+    is below ``target_std`` or ``more()`` says stop (the physics budget); the number made.
 
     ``attempt(put)`` makes one trial: ``(physical, succeeded)``, or None when the put's layout does not
     hold in physics (the put is dropped); ``counts`` (successes, failures per cell) are not changed."""
@@ -112,7 +113,7 @@ def spend_trials(puts: Iterable[Put], cell_of: Callable[[Put], Cell], counts: Ma
     made = 0
     while made < limit and todo and more():
         put, std = least_certain(todo, cell_of, tally)
-        if std < TARGET_STD:
+        if std < target_std:
             break
         result = attempt(put)
         if result is None:

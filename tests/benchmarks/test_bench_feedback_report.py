@@ -29,3 +29,23 @@ def test_the_report_prints_intervals_and_finds_who_met_the_target(capsys) -> Non
     assert "20.0 [" in out and "(1 none)" in out  # a mean with its interval; a run that never got there
     assert "lowest rule precision 0.90; runs whose precision is below env-only's on the same seed: " \
            "q / adversarial seed 1" in out
+
+
+def test_trainer_params_reach_the_trainer_rows_and_bad_ones_exit_2(capsys) -> None:
+    bench = load()
+    args = bench.parse_args(["--scenarios", "scale-6", "--combiners", "adaptive", "--trainer-param", "knowledge=[1]"])
+    rows = bench.rows(args, "scale-6")
+    told = [r for r in rows if r.trainer == "non-expert"]
+    assert [r.label for r in told] == ["adaptive / non-expert, knowledge=[1]"]
+    assert told[0].trainer_params == (("knowledge", "[1]"),)
+    assert all(r.trainer_params == () for r in rows if r.trainer != "non-expert")  # not the adversarial's
+    for bad, named in ((["--trainer-param", "advice=2"], "advice"), (["--trainer-param", "knowledge=[7]"], "knowledge"),
+                       (["--trainer-param", "advice"], "NAME=VALUE")):
+        try:
+            bench.parse_args(["--scenarios", "scale-6", *bad])
+        except SystemExit as exc:
+            assert exc.code == 2
+        else:
+            raise AssertionError(f"{bad} was accepted")
+        err = capsys.readouterr().err.strip().splitlines()[-1]
+        assert ": error: --trainer-param" in err and named in err

@@ -125,6 +125,8 @@ def test_trials_go_to_the_widest_posterior_until_every_put_is_certain():
     assert 20 <= made.count(coin_put) <= 26  # half of the time: about 24
     assert spend_trials([coin_put], cell, {}, 3, attempt) == 3  # the limit
     assert spend_trials([coin_put], cell, {}, 3, attempt, more=lambda: False) == 0  # the budget
+    made.clear()  # a tighter target (``LearningConfig.rate_std``): half-reliable, 98 to fall below 0.05
+    assert 90 <= spend_trials([coin_put], cell, {}, 500, attempt, target_std=0.05) <= 106
 
 
 def test_rate_rules_are_consistent_with_the_pooled_cells_they_cover():

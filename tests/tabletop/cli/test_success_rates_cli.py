@@ -29,7 +29,8 @@ def test_a_bad_success_rates_flag_exits_2_naming_the_flag(tmp_path):
 
 
 @pytest.mark.parametrize("line, named", [('success_rates = "always"', "auto, on, off"),
-                                         ("rate_trials = -1", "rate_trials"), ("replans = 1000", "replans"),
+                                         ("rate_trials = -1", "rate_trials"), ("rate_std = 0.7", "rate_std"),
+                                         ("replans = 1000", "replans"),
                                          ('replans = "2"', "replans")])
 def test_bad_values_in_a_scenario_exit_2_naming_file_and_key(tmp_path, line, named):
     scenario = tmp_path / "bad.toml"
