@@ -27,7 +27,7 @@ from tabletop.sim.block import BlockEntity
 from tabletop.sim.geometry import BlockGeometry, block_geometry
 from tabletop.sim.gripper import Gripper
 from tabletop.sim.layout import vertical_extent
-from tabletop.sim.perception import ModelIndex, read_state
+from tabletop.sim.perception import ModelIndex, read_placement
 from tabletop.sim.physics_loop import FrameCallback, PhysicsLoop
 
 # Where the empty gripper waits at reset, above the middle of the table (m).
@@ -106,6 +106,11 @@ class StateReader:
 
     def read(self, data) -> State:
         """The state of ``data`` (data of the model copied) from its positions alone."""
+        return self.read_placement(data)[0]
+
+    def read_placement(self, data) -> tuple[State, frozenset[str]]:
+        """``read``'s state and the blocks it puts on a block they do not rest on
+        (``perception.read_placement``)."""
         seeing = self._data
         seeing.qpos[:] = data.qpos
         seeing.mocap_pos[:] = data.mocap_pos
@@ -113,7 +118,7 @@ class StateReader:
         mujoco.mj_fwdPosition(self._model, seeing)
         quat = seeing.xquat[self._index.body]
         bottoms = [vertical_extent(g, quat[k])[0] for k, g in enumerate(self._geometries)]
-        return read_state(seeing, self._index, bottoms, reach=self._reach, round_=self._round)
+        return read_placement(seeing, self._index, bottoms, reach=self._reach, round_=self._round)
 
 
 @dataclass(frozen=True)

@@ -56,10 +56,14 @@ class PutOutcome:
 
     @classmethod
     def observed(cls, action: Action, before: State, after: State, goal: Goal,
-                 poses: dict[str, list[float]], physics_steps: int, fault: str | None = None) -> PutOutcome:
-        """Build an outcome from the states before and after, computing success and reward."""
+                 poses: dict[str, list[float]], physics_steps: int, fault: str | None = None, *,
+                 rests: bool = True) -> PutOutcome:
+        """Build an outcome from the states before and after, computing success and reward.
+        ``rests`` false: the moved block rests on no block that ``after`` could put it on (a stand-in
+        of ``tabletop.sim.perception``: it fell beside its target onto the block below); the put
+        failed even when ``after`` reads as its intended effect."""
         expected = before.apply(action)
-        succeeded = after == expected and fault is None
+        succeeded = after == expected and fault is None and rests
         reached = goal.satisfied(after)
         return cls(action, expected, succeeded, after, poses, physics_steps,
                    reward_for(succeeded, reached), reached, fault)

@@ -15,6 +15,13 @@ between a triangle's slope and its neighbour rests on neither: it has fallen,
 and counts as on the table like anything else that did not stay where it was put. A block touching nothing from below
 (possible only when the settle cap cut a fall short) is on the block right below
 its centre if there is one, else on the table.
+
+The vocabulary lets a block carry one block (``_one_per_support``). A block that came to rest on a
+block that already carries another (fallen off a triangle onto the large block the triangle stands
+on, beside it) is read on the top of that tower, so that the state stays one the knowledge base can
+read and nothing is believed clear that is not; ``read_placement`` also names such *stand-ins*: they
+rest on no block the state puts them on, and a put that leaves its block a stand-in did not succeed
+(``tabletop.sim.outcome.PutOutcome.observed``), whatever the state says.
 """
 
 from __future__ import annotations
@@ -86,7 +93,14 @@ def supports(data, index: ModelIndex) -> list[list[int]]:
 
 def read_state(data, index: ModelIndex, bottoms: Sequence[float], *, reach: Sequence[float] | None = None,
                round_: Sequence[bool] | None = None) -> State:
-    """The symbolic state from contacts and poses (see the module docstring).
+    """The symbolic state from contacts and poses (see the module docstring; ``read_placement``'s)."""
+    return read_placement(data, index, bottoms, reach=reach, round_=round_)[0]
+
+
+def read_placement(data, index: ModelIndex, bottoms: Sequence[float], *, reach: Sequence[float] | None = None,
+                   round_: Sequence[bool] | None = None) -> tuple[State, frozenset[str]]:
+    """The symbolic state from contacts and poses, and the stand-ins: the blocks that state puts on a
+    block they do not rest on (see the module docstring).
 
     ``bottoms[i]`` is how far block i reaches below its centre in its current
     orientation (for the no-contact fallback); ``reach[i]`` its largest horizontal
@@ -119,7 +133,9 @@ def read_state(data, index: ModelIndex, bottoms: Sequence[float], *, reach: Sequ
         mapping[name] = index.names[below[0]]
         touching[name] = [index.names[j] for j in below]
     heights = {name: float(pos[i, 2]) for i, name in enumerate(index.names)}
-    return _break_cycles(_one_per_support(mapping, touching, heights))
+    stand_ins: set[str] = set()
+    state = _break_cycles(_one_per_support(mapping, touching, heights, stand_ins))
+    return state, frozenset(stand_ins)
 
 
 def _lies_on_a_face(xmat: np.ndarray) -> bool:
@@ -128,11 +144,11 @@ def _lies_on_a_face(xmat: np.ndarray) -> bool:
 
 
 def _one_per_support(mapping: dict[str, str], touching: dict[str, list[str]],
-                     heights: dict[str, float]) -> dict[str, str]:
+                     heights: dict[str, float], stand_ins: set[str] | None = None) -> dict[str, str]:
     """The vocabulary lets one block carry at most one block. When two claim the same
     support (a block that fell leans on a tower and its base), the lowest keeps it; a
     higher one is on another block it touches that carries nothing yet, else on the top
-    of the tower that rises from the shared support.
+    of the tower that rises from the shared support: a stand-in (added to ``stand_ins``).
     """
     for _ in range(len(mapping) + 1):
         claims: dict[str, list[str]] = {}
@@ -147,6 +163,8 @@ def _one_per_support(mapping: dict[str, str], touching: dict[str, list[str]],
             carried = {loc for b, loc in mapping.items() if loc != TABLE and b != block}
             free = [b for b in touching.get(block, ()) if b not in carried and heights[b] < heights[block]]
             mapping[block] = free[0] if free else _tower_top(keeper, mapping, heights, exclude=block)
+            if stand_ins is not None and not free:
+                stand_ins.add(block)
     return mapping
 
 

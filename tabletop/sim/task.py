@@ -272,10 +272,14 @@ class TabletopTask(composer.Task):
         start = loop.steps
         fault = loop.guarded(lambda: self._put.run(loop, action, forbidden=verdict, rng=self._rng,
                                                    injection=injection))
-        self._state = before if fault is not None else self._read_state(loop)
+        stand_ins: frozenset[str] = frozenset()
+        if fault is None:
+            assert self._bound is not None
+            self._state, stand_ins = self._bound.reader.read_placement(loop.data)
         self._puts += 1
         self._last = PutOutcome.observed(action, before, self._state, self._scene.goal,
-                                         read_poses(loop.data, loop.index), loop.steps - start, fault)
+                                         read_poses(loop.data, loop.index), loop.steps - start, fault,
+                                         rests=action.block not in stand_ins)
         return self._last
 
     def _read_state(self, loop: PhysicsLoop) -> State:

@@ -91,6 +91,26 @@ def test_hidden_colour_rule_is_enforced_physically_and_reverse_succeeds():
     assert allowed.succeeded and allowed.state_after.location("u1") == "r1"
 
 
+def test_a_block_that_falls_beside_its_target_onto_the_block_below_did_not_succeed():
+    # A triangle stands on a large rectangle; a square let go off-centre over the triangle (a hidden
+    # rule forbids the put) slides off onto the rectangle, beside the triangle. The state reads it on
+    # the triangle (one block per support: the top of that tower), yet the put failed.
+    blocks = (Block("x", "red", "square", "medium"), Block("y", "blue", "triangle", "medium"),
+              Block("z", "blue", "rectangle", "large"))
+    base = load_scene(resolve_scene_path("scale-8"))  # its hidden rule: no red block on a blue one
+    scene = Scene(name="beside", blocks=blocks, initial=State.all_on_table(["x", "y", "z"]), goal=base.goal,
+                  hidden_rules=base.hidden_rules[:1])
+    for seed in (0, 1):
+        sim = Simulator(scene, seed=seed)
+        sim.reset(State((("x", TABLE), ("y", "z"), ("z", TABLE))))
+        out = sim.execute(put("put(x,y)"))
+        x, z = np.array(out.poses["x"]), np.array(out.poses["z"])
+        assert x[2] < np.array(out.poses["y"])[2] + 0.01  # it lies level with the triangle, on z
+        assert np.linalg.norm(x[:2] - z[:2]) < 0.07
+        assert out.state_after.location("x") == "y"  # the vocabulary's stand-in ...
+        assert not out.succeeded and out.reward == FAILURE_REWARD  # ... is no success
+
+
 @pytest.mark.parametrize("moved, target, stays", [
     (("square", "large"), ("square", "small"), True),      # big on small, centred: stable
     (("rectangle", "large"), ("cylinder", "small"), True),  # a plank balanced on a can
