@@ -381,15 +381,17 @@ class _Bench:
         successes = 0
         trials = self._trials if trials is None else trials
         for _ in range(trials):
+            stand_in = False
             for _attempt in range(LAYOUT_ATTEMPTS):
                 after = sim.reset(laid, home=members, parked=parked)
                 if after == laid:
-                    after = sim.execute_as_if(Action(x, target), forbidden=key.forbidden_by_rules).state_after
+                    outcome = sim.execute_as_if(Action(x, target), forbidden=key.forbidden_by_rules)
+                    after, stand_in = outcome.state_after, outcome.stand_in
                     break
             # else the tower fell as it was laid out, each time (it stood in the stand check): x stays put
             where = after.as_dict()
             outcomes[tuple(members.index(where[m]) if where[m] in members else None for m in members)] += 1
-            successes += where[x] == target
+            successes += where[x] == target and not stand_in  # x stays on y (CONTRACT 6b), not beside it
         return _Tally(successes, trials, outcomes)
 
 

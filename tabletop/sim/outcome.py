@@ -37,7 +37,9 @@ class PutOutcome:
 
     ``expected`` is the causal law's intended effect (``state.apply(action)``);
     ``succeeded`` means ``state_after == expected``, read back from contacts and
-    poses after settling. ``poses`` maps each block to ``[x, y, z, qw, qx, qy, qz]``
+    poses after settling, with the moved block resting where it was put: not a
+    ``stand_in`` (``tabletop.sim.perception``: read on a block it does not rest on,
+    for want of vocabulary, as one fallen beside its target onto the block below). ``poses`` maps each block to ``[x, y, z, qw, qx, qy, qz]``
     after the put; ``physics_steps`` counts the MuJoCo steps of the put (0 when
     the action was refused). ``fault`` holds the reason when MuJoCo became
     unstable (the state was then restored to before the put) or when the action
@@ -53,17 +55,17 @@ class PutOutcome:
     reward: float
     goal_reached: bool
     fault: str | None = None
+    stand_in: bool = False
 
     @classmethod
     def observed(cls, action: Action, before: State, after: State, goal: Goal,
                  poses: dict[str, list[float]], physics_steps: int, fault: str | None = None, *,
-                 rests: bool = True) -> PutOutcome:
+                 stand_in: bool = False) -> PutOutcome:
         """Build an outcome from the states before and after, computing success and reward.
-        ``rests`` false: the moved block rests on no block that ``after`` could put it on (a stand-in
-        of ``tabletop.sim.perception``: it fell beside its target onto the block below); the put
-        failed even when ``after`` reads as its intended effect."""
+        ``stand_in``: the moved block rests on no block that ``after`` puts it on; the put failed
+        even when ``after`` reads as its intended effect."""
         expected = before.apply(action)
-        succeeded = after == expected and fault is None and rests
+        succeeded = after == expected and fault is None and not stand_in
         reached = goal.satisfied(after)
         return cls(action, expected, succeeded, after, poses, physics_steps,
-                   reward_for(succeeded, reached), reached, fault)
+                   reward_for(succeeded, reached), reached, fault, stand_in)

@@ -279,7 +279,7 @@ class TabletopTask(composer.Task):
         self._puts += 1
         self._last = PutOutcome.observed(action, before, self._state, self._scene.goal,
                                          read_poses(loop.data, loop.index), loop.steps - start, fault,
-                                         rests=action.block not in stand_ins)
+                                         stand_in=action.block in stand_ins)
         return self._last
 
     def _read_state(self, loop: PhysicsLoop) -> State:

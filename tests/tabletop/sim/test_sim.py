@@ -108,7 +108,7 @@ def test_a_block_that_falls_beside_its_target_onto_the_block_below_did_not_succe
         assert x[2] < np.array(out.poses["y"])[2] + 0.01  # it lies level with the triangle, on z
         assert np.linalg.norm(x[:2] - z[:2]) < 0.07
         assert out.state_after.location("x") == "y"  # the vocabulary's stand-in ...
-        assert not out.succeeded and out.reward == FAILURE_REWARD  # ... is no success
+        assert out.stand_in and not out.succeeded and out.reward == FAILURE_REWARD  # ... is no success
 
 
 @pytest.mark.parametrize("moved, target, stays", [
