@@ -105,6 +105,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if args.trainer not in PRESETS:
         parser.error(f"unknown trainer {args.trainer!r}; known: {', '.join(PRESETS)}")
+    bad = [c for c in args.combiners if c not in FEEDBACK_COMBINERS]
+    if bad:
+        parser.error(f"unknown or feedback-free combiners {bad}; choose from {', '.join(FEEDBACK_COMBINERS)}")
     args.trainer_params = {}
     for item in args.trainer_param:
         name, sep, value = item.partition("=")
@@ -119,9 +122,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                                trainer_params=tuple(args.trainer_params.items()), rerun="off"))
     except InputError as exc:
         parser.error(str(exc))
-    bad = [c for c in args.combiners if c not in FEEDBACK_COMBINERS]
-    if bad:
-        parser.error(f"unknown or feedback-free combiners {bad}; choose from {', '.join(FEEDBACK_COMBINERS)}")
     if args.seeds < 2:
         parser.error("--seeds must be at least 2 (95% intervals)")
     return args

@@ -92,7 +92,7 @@ class StateReader:
 
     MuJoCo skips contacts between sleeping bodies, and reading the state must neither miss
     them nor disturb the simulation, so the reader copies the positions into its own data
-    and computes the contacts there afresh (``perception.read_state`` interprets them).
+    and computes the contacts there afresh (``perception.read_placement`` interprets them).
     """
 
     def __init__(self, model, index: ModelIndex, geometries: Sequence[BlockGeometry]) -> None:
@@ -104,13 +104,9 @@ class StateReader:
         self._reach = [max(g.half_extents[:2]) for g in self._geometries]
         self._round = [g.kind == "sphere" for g in self._geometries]
 
-    def read(self, data) -> State:
-        """The state of ``data`` (data of the model copied) from its positions alone."""
-        return self.read_placement(data)[0]
-
     def read_placement(self, data) -> tuple[State, frozenset[str]]:
-        """``read``'s state and the blocks it puts on a block they do not rest on
-        (``perception.read_placement``)."""
+        """The state of ``data`` (data of the model copied) from its positions alone, and the blocks
+        it puts on a block they do not rest on (stand-ins, ``perception.read_placement``)."""
         seeing = self._data
         seeing.qpos[:] = data.qpos
         seeing.mocap_pos[:] = data.mocap_pos

@@ -91,12 +91,6 @@ def supports(data, index: ModelIndex) -> list[list[int]]:
     return result
 
 
-def read_state(data, index: ModelIndex, bottoms: Sequence[float], *, reach: Sequence[float] | None = None,
-               round_: Sequence[bool] | None = None) -> State:
-    """The symbolic state from contacts and poses (see the module docstring; ``read_placement``'s)."""
-    return read_placement(data, index, bottoms, reach=reach, round_=round_)[0]
-
-
 def read_placement(data, index: ModelIndex, bottoms: Sequence[float], *, reach: Sequence[float] | None = None,
                    round_: Sequence[bool] | None = None) -> tuple[State, frozenset[str]]:
     """The symbolic state from contacts and poses, and the stand-ins: the blocks that state puts on a

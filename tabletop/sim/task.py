@@ -274,8 +274,7 @@ class TabletopTask(composer.Task):
                                                    injection=injection))
         stand_ins: frozenset[str] = frozenset()
         if fault is None:
-            assert self._bound is not None
-            self._state, stand_ins = self._bound.reader.read_placement(loop.data)
+            self._state, stand_ins = self._read_placement(loop)
         self._puts += 1
         self._last = PutOutcome.observed(action, before, self._state, self._scene.goal,
                                          read_poses(loop.data, loop.index), loop.steps - start, fault,
@@ -283,8 +282,11 @@ class TabletopTask(composer.Task):
         return self._last
 
     def _read_state(self, loop: PhysicsLoop) -> State:
+        return self._read_placement(loop)[0]
+
+    def _read_placement(self, loop: PhysicsLoop) -> tuple[State, frozenset[str]]:
         assert self._bound is not None
-        return self._bound.reader.read(loop.data)
+        return self._bound.reader.read_placement(loop.data)
 
 
 def make_task(scene: Scene, *, rng: np.random.Generator, jitter: float = 0.0, settle: SettleConfig | None = None,
