@@ -10,8 +10,8 @@ scenario's ``friction_variation`` / ``mass_variation``, its own friction and mas
 the blocks; all seeded from ``seed``.
 
 * ``success_rate``: the fraction of trials that left x on y;
-* ``forbidden``: a majority of the trials failed (``success_rate < 0.5``); a tie
-  with an even number of trials counts as allowed.
+* ``forbidden``: a majority of the trials failed (``success_rate < 0.5``); a cell whose
+  trials tie (as many held as failed) gets one trial more, which decides it (``trials`` odd).
 
 Speed:
 
@@ -73,7 +73,7 @@ def probe(scene: Scene, *, trials: int = 3, seed: int = 0, refine: int = 0) -> d
     With ``refine`` above ``trials``, a cell whose put neither always nor never succeeded in its
     ``trials`` gets more, ``refine`` in all (its ``trials`` field says so): the uncertain cells,
     the only ones calibration (CONTRACT 6d) reads, are then measured finely at the cost of a few
-    cells' trials, not of every cell's."""
+    cells' trials, not of every cell's. A cell whose trials tie then gets one trial more."""
     from tabletop.sim.simulator import Simulator
 
     if trials < 1:
@@ -109,6 +109,10 @@ def probe(scene: Scene, *, trials: int = 3, seed: int = 0, refine: int = 0) -> d
             successes, n = results[physics]
             if refine > n and 0 < successes < n:
                 results[physics] = (successes + _successes(sim, geometries, physics, refine - n), refine)
+        for physics in wanted:  # last, a tie gets the trial that decides it
+            successes, n = results[physics]
+            if 2 * successes == n:
+                results[physics] = (successes + _successes(sim, geometries, physics, 1), n + 1)
 
     cells = []
     for moved, target, physics in cell_physics:

@@ -114,7 +114,8 @@ class RunSummary:
     transition_calibration_error: float | None = _field(
         "float", "`calibration_error` over the probed transitions (CONTRACT 6b) instead of the cells: the "
                  "puts of the scene's blocks and their variations, each in its state, against the run's "
-                 "probe (2 trials by default: one hold in two reads 0.5); null: none uncertain",
+                 "probe (2 trials by default and a third on a tie: one hold in two reads 1/3 or 2/3); "
+                 "null: none uncertain",
         metric=(11, "calibration over transitions", "mean"))
     truly_forbidden_cells: int = _field("int", "attribute cells the probe found forbidden")
     cells: int = _field("int", "attribute cells the probe tried")

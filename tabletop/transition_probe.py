@@ -19,7 +19,7 @@ What is probed:
   table).
 
 A transition is *truly forbidden* when x does not stay on y in a majority of ``trials`` puts
-(``success_rate < 0.5``; a tie counts as allowed, as in ``tabletop.probe``); its ``outcome`` is
+(``success_rate < 0.5``; a tie gets one trial more, as in ``tabletop.probe``); its ``outcome`` is
 the state after the most frequent outcome (ties: one that left x on y first).
 
 Physics is shared where it cannot differ: colour never changes the physics (only the hidden
@@ -173,7 +173,7 @@ def probe_transitions(scene: Scene, *, trials: int = 2, seed: int = 0, variation
     atoms), ``action``, ``forbidden``, ``success_rate``, ``trials``. With ``refine`` above ``trials``,
     a put that neither always nor never succeeded is tried again, ``refine`` trials in all (after every
     put's first ``trials``, so the others are unchanged trial for trial; ``tabletop.probe.probe``'s
-    ``refine`` for the cells).
+    ``refine`` for the cells). A put whose trials tie then gets one trial more.
     """
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
@@ -252,6 +252,9 @@ def probe_transitions(scene: Scene, *, trials: int = 2, seed: int = 0, variation
     for key, t in keys.items():  # then the uncertain ones again, in the same order
         if refine > trials and 0 < results[key].successes < trials:
             results[key] = results[key].plus(bench.put(t.blocks, key, refine - trials))
+    for key, t in keys.items():  # last, a tie gets the trial that decides it
+        if 2 * results[key].successes == results[key].trials:
+            results[key] = results[key].plus(bench.put(t.blocks, key, 1))
     rows = []
     for t in chosen:
         tally = results[t.key]

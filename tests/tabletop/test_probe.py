@@ -50,13 +50,17 @@ def test_probe_to_dir_writes_the_contract_fields(tmp_path):
         probe(scene, trials=0)
 
 
-def test_refine_tries_the_uncertain_cells_again_and_leaves_the_others_as_they_were():
+def _noisy_pairs():
     from dataclasses import replace
 
     from tabletop.scenario import Space
 
     noisy = load_scene(resolve_scene_path("noisy-towers"))  # a large square slides off a small cylinder
-    scene = replace(noisy, space=Space(("red",), ("square", "cylinder"), ("small", "large")))
+    return replace(noisy, space=Space(("red",), ("square", "cylinder"), ("small", "large")))
+
+
+def test_refine_tries_the_uncertain_cells_again_and_leaves_the_others_as_they_were():
+    scene = _noisy_pairs()
     plain = probe(scene, trials=4, seed=3)
     refined = probe(scene, trials=4, seed=3, refine=12)
     uncertain = 0
@@ -64,10 +68,21 @@ def test_refine_tries_the_uncertain_cells_again_and_leaves_the_others_as_they_we
         assert (before["moved"], before["target"]) == (after["moved"], after["target"])
         if 0 < before["success_rate"] < 1:
             uncertain += 1
-            assert after["trials"] == 12 and round(after["success_rate"] * 12) == after["success_rate"] * 12
+            assert after["trials"] in (12, 13)  # 13: a tie at 12 got its deciding trial
+            assert round(after["success_rate"] * after["trials"]) == after["success_rate"] * after["trials"]
         else:  # the first pass is the unrefined probe's, trial for trial
             assert after == before
-    assert uncertain and refined["physics_trials"] == plain["physics_trials"] + uncertain * 8
+    assert uncertain and refined["physics_trials"] > plain["physics_trials"]
     assert probe(scene, trials=4, seed=3, refine=4)["cells"] == plain["cells"]  # no more than trials: as before
     with pytest.raises(ValueError):
         probe(scene, trials=2, refine=-1)
+
+
+def test_a_tie_gets_the_trial_that_decides_it():
+    scene = _noisy_pairs()
+    truth = probe(scene, trials=2, seed=0)  # seed 0: the large square held once on the small cylinder in two
+    tied = [c for c in truth["cells"] if c["trials"] == 3]
+    assert tied and all(0 < c["success_rate"] < 1 and c["forbidden"] is (c["success_rate"] < 0.5) for c in tied)
+    assert all(2 * round(c["success_rate"] * c["trials"]) != c["trials"] for c in truth["cells"])
+    assert truth["physics_trials"] == 2 * 16 + len({(c["moved"]["shape"], c["moved"]["size"], c["target"]["shape"],
+                                                     c["target"]["size"]) for c in tied})

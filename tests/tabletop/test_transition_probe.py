@@ -138,9 +138,11 @@ def test_refine_tries_the_uncertain_puts_again_and_leaves_the_others_as_they_wer
     for before, after in zip(plain["rows"], refined["rows"]):
         assert (before["state"], before["action"]) == (after["state"], after["action"])
         if (before["blocks"], tuple(before["state"]), before["action"]) in uncertain:
-            assert after["trials"] == 8 and after["success_rate"] * 8 == round(after["success_rate"] * 8)
+            assert after["trials"] in (8, 9)  # 9: a tie at 8 got its deciding trial
+            assert round(after["success_rate"] * after["trials"]) == after["success_rate"] * after["trials"]
         else:
             assert after == before
     assert refined["physics_trials"] > plain["physics_trials"]
+    assert all(2 * round(r["success_rate"] * r["trials"]) != r["trials"] for r in plain["rows"])  # ties decided
     with pytest.raises(ValueError):
         probe_transitions(scene, trials=2, refine=-1)
