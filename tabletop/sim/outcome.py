@@ -40,7 +40,8 @@ class PutOutcome:
     poses after settling, with the moved block resting where it was put: not a
     ``stand_in`` (``tabletop.sim.perception``: read on a block it does not rest on,
     for want of vocabulary, as one fallen beside its target onto the block below).
-    ``poses`` maps each block to ``[x, y, z, qw, qx, qy, qz]`` after the put; ``physics_steps`` counts the MuJoCo steps of the put (0 when
+    ``poses`` maps each block to ``[x, y, z, qw, qx, qy, qz]`` after the put;
+    ``physics_steps`` counts the MuJoCo steps of the put (0 when
     the action was refused). ``fault`` holds the reason when MuJoCo became
     unstable (the state was then restored to before the put) or when the action
     was impossible; it is ``None`` for an ordinary put.

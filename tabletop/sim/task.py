@@ -191,7 +191,7 @@ class TabletopTask(composer.Task):
         check_state(state, self._names)
         loop = self._loop(physics)
         self._placer.place(loop, state, rng=self._rng, home=home, parked=parked, jitter=jitter)
-        self._state = self._read_state(loop)
+        self._state = self._read_placement(loop)[0]
         self._last = None
         self._puts = 0
         return self._state
@@ -280,9 +280,6 @@ class TabletopTask(composer.Task):
                                          read_poses(loop.data, loop.index), loop.steps - start, fault,
                                          stand_in=action.block in stand_ins)
         return self._last
-
-    def _read_state(self, loop: PhysicsLoop) -> State:
-        return self._read_placement(loop)[0]
 
     def _read_placement(self, loop: PhysicsLoop) -> tuple[State, frozenset[str]]:
         assert self._bound is not None
