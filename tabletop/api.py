@@ -7,8 +7,14 @@
 
 ``run`` takes the ``RunOptions`` fields as keywords (``tabletop.settings``); without ``out`` it runs
 in-process and writes nothing (no recording either), with ``out`` it writes the files of
-``tabletop run`` into that folder. For more control, ``tabletop.closed_loop.run_scene`` takes a
-``RunOptions`` or resolved ``RunSettings`` and a telemetry of your own.
+``tabletop run`` into that folder. Pieces of your own are scored as the bundled ones are
+(``tabletop.plugins``), and rules known from the start go in as ``kb=``:
+
+    result = tabletop.run("seed-triangle", kb="rules.lp", combiner=MyCombiner(),
+                          trainer=lambda blocks: MyTrainer(blocks))
+
+For more control, ``tabletop.closed_loop.run_scene`` takes a ``RunOptions`` or resolved
+``RunSettings``, ``plugins=`` and a telemetry of your own.
 """
 
 from __future__ import annotations
@@ -31,28 +37,42 @@ def load(scenario: str | os.PathLike[str] | Scene) -> Scene:
 
 
 def run(scenario: str | os.PathLike[str] | Scene, *, out: str | os.PathLike[str] | None = None,
-        **options: Any) -> RunResult:
+        kb: Any = None, **options: Any) -> RunResult:
     """Run the closed loop on a scenario; ``result.summary`` is the ``summary.json`` content.
 
     ``options``: any ``RunOptions`` field (``seed``, ``trainer``, ``combiner``, ``physics``, ``learn``,
-    ``learner``, ``physics_budget``, ``probe_trials``, ``learning_params``, ``trainer_params``,
-    ``combiner_params``, ``rerun``). ``rerun`` defaults to ``save`` with ``out`` and ``off`` without.
+    ``learner``, ``rule_source``, ``rule_language``, ``physics_budget``, ``success_rates``,
+    ``probe_trials``, ``learning_params``, ``trainer_params``, ``combiner_params``, ``rerun``). ``rerun``
+    defaults to ``save`` with ``out`` and ``off`` without. ``trainer``, ``combiner`` and ``learner`` may
+    also be objects of your own (``tabletop.plugins``: a function of the blocks returning a trainer, a
+    ``feedback.Combiner``, a learning function), scored as the named ones are. ``kb``: rules known from
+    the start besides the scenario's (a rule file, rule text, a ``Rule`` or a list of them, as
+    ``gymnasium.make``'s ``kb=``); physics may revise them as it does the scenario's.
     """
+    from dataclasses import replace
+
     from tabletop.closed_loop import run_scene, write_run
+    from tabletop.kb_mask import kb_rules
+    from tabletop.plugins import split
     from tabletop.settings import RunOptions, resolve
 
     scene = load(scenario)
+    extra = [r for r in kb_rules(kb) if r.text not in {k.text for k in scene.known_rules}]
+    if extra:
+        scene = replace(scene, known_rules=(*scene.known_rules, *extra))
+    options, plugins = split(dict(options))
     options.setdefault("rerun", "save" if out is not None else "off")
+    options.setdefault("source", "tabletop.run")  # errors name the keyword (tabletop.run.seed), not a flag
     try:
         choices = RunOptions(**options)
     except TypeError as exc:  # an unknown keyword: say which ones there are
         from dataclasses import fields
 
         known = ", ".join(f.name for f in fields(RunOptions) if f.name != "source")
-        raise TypeError(f"{exc}; tabletop.run takes: {known}") from None
-    settings = resolve(scene, choices)
+        raise TypeError(f"{exc}; tabletop.run takes: out, kb, {known}") from None
+    settings = resolve(scene, choices, combiner=plugins.combiner)
     if out is None:
-        return run_scene(scene, settings)
+        return run_scene(scene, settings, plugins=plugins)
     from pathlib import Path
 
-    return write_run(scene, Path(out), settings)
+    return write_run(scene, Path(out), settings, plugins=plugins)

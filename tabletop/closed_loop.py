@@ -27,6 +27,8 @@ from kb.types import Block, Rule
 from learner.loop import ClosedLoop, LoopResult
 from learner.transitions import FeedbackHooks
 from tabletop.calibration import calibration, transition_calibration
+from tabletop.plugins import NO_PLUGINS, OWN_COMBINER, Plugins, combiner_name
+from tabletop.plugins import check as check_plugins
 from tabletop.recording import Recording
 from tabletop.scenario import Scene
 from tabletop.settings import RunOptions, RunSettings, blame, resolve
@@ -43,8 +45,15 @@ class RunResult:
     loop: LoopResult
 
 
-def _settings(scene: Scene, run: RunOptions | RunSettings) -> RunSettings:
-    return run if isinstance(run, RunSettings) else resolve(scene, run)
+def _settings(scene: Scene, run: RunOptions | RunSettings, plugins: Plugins = NO_PLUGINS) -> RunSettings:
+    if isinstance(run, RunSettings):
+        if plugins.combiner is not None and run.origins.get("combiner") != OWN_COMBINER:
+            raise TypeError("a combiner object goes in resolve(scene, options, combiner=...), or with RunOptions")
+        settings = run
+    else:
+        settings = resolve(scene, run, combiner=plugins.combiner)
+    check_plugins(plugins, settings.combiner_spec)
+    return settings
 
 
 def recording_id(scene: Scene, run: RunOptions | RunSettings) -> str:
@@ -58,16 +67,18 @@ def check_run(scene: Scene, options: RunOptions) -> dict[str, Any]:
     return resolve(scene, options).what_ran()
 
 
-def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) -> RunResult:
+def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None,
+              plugins: Plugins = NO_PLUGINS) -> RunResult:
     """Run the closed loop on ``scene`` and score its rules against the probed truth: over cells
-    (CONTRACT 6) and over transitions (6b, with the outcome accuracy of 6c).
+    (CONTRACT 6) and over transitions (6b, with the outcome accuracy of 6c). ``plugins``: a trainer,
+    combiner or learner of one's own in place of the named ones (``tabletop.plugins``).
 
     ``wall_time_s`` is the closed loop's own time; the scoring probes (cached per
     process) are reported apart as ``probe_time_s``.
     """
     from tabletop.sim.simulator import Simulator  # MuJoCo only when a run really starts
 
-    settings = _settings(scene, run)
+    settings = _settings(scene, run, plugins)
     config, physics = settings.config, settings.physics
     loop_seed, trainer_seed, sim_seeds = np.random.SeedSequence(settings.seed).spawn(3)
 
@@ -76,7 +87,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
     transitions = transition_truth(scene, settings.probe_trials, settings.seed)
     probe_time = time.perf_counter() - probe_start
     start = time.perf_counter()
-    make_feedback = _feedback(scene, settings, truth, trainer_seed)
+    make_feedback = plugins.make_feedback() or _feedback(scene, settings, truth, trainer_seed)
     recording = telemetry is not None and telemetry.enabled
     observer = _Recorder(telemetry) if recording else None
 
@@ -95,7 +106,8 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
 
     loop = ClosedLoop(scene, make_env=make_env, known_rules=scene.known_rules, config=config,
                       rng=np.random.default_rng(loop_seed),
-                      make_feedback=make_feedback, combiner=settings.combiner(), observer=observer)
+                      make_feedback=make_feedback, combiner=settings.combiner(), observer=observer,
+                      learn=plugins.learner)
     result = loop.run()
 
     # the final KB is scored: the known rules physics did not contradict (``learner.revision``), plus the learned
@@ -105,8 +117,9 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None) ->
     calibration_error, calibration_cells = calibration(final, scene, truth)
     over_transitions["transition_calibration_error"], transition_cells = transition_calibration(final, transitions)
     summary = RunSummary(
-        scenario=scene.name, seed=settings.seed, physics=config.physics, trainer=settings.trainer,
-        combiner=settings.options.combiner,
+        scenario=scene.name, seed=settings.seed, physics=config.physics,
+        trainer="custom" if plugins.trainer is not None else settings.trainer,
+        combiner=settings.options.combiner if plugins.combiner is None else combiner_name(settings.combiner_spec),
         first_plan=result.first_plan, first_plan_succeeded=result.first_plan_succeeded, failures=result.failures,
         learned_rules=[r.text for r in result.learned_rules],
         final_plan=result.final_plan, final_plan_succeeded=result.final_plan_succeeded,
@@ -166,7 +179,7 @@ def run_to_dir(scene: Scene, out: Path, run: RunOptions | RunSettings) -> dict[s
 RUN_FILES = ("learned.lp", "learning_curve.png", "summary.json")  # and the recording
 
 
-def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings) -> RunResult:
+def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings, *, plugins: Plugins = NO_PLUGINS) -> RunResult:
     """``run_to_dir`` with the whole result.
 
     The folder is locked for the run (``kb.files.output_folder``: a second writer is refused) and
@@ -175,11 +188,11 @@ def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings) -> RunResu
     or an interrupt (Ctrl-C, SIGTERM) leaves none of them, no temporary file, and the folder as it
     was (removed again when this run made it)."""
     out = Path(out)
-    settings = _settings(scene, run)  # bad input fails here, before the folder exists
+    settings = _settings(scene, run, plugins)  # bad input fails here, before the folder exists
     # a viewer that cannot start is bad input too: found before the folder is made
     recording = Recording(settings.rerun, out, settings.recording_id(), blame=blame(settings.options, "rerun"))
     with recording.writing(RUN_FILES) as rec:
-        result = run_scene(scene, settings, telemetry=rec.open())
+        result = run_scene(scene, settings, telemetry=rec.open(), plugins=plugins)
         rec.close()
         with atomic_paths(out / "learned.lp", out / "learning_curve.png", out / "summary.json") as (
                 rules_tmp, curve_tmp, summary_tmp):

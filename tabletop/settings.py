@@ -187,15 +187,19 @@ class RunSettings:
         return recording_id_for(self.scenario, self.seed, self.condition)
 
 
-def resolve(scene: Scene, options: RunOptions) -> RunSettings:
-    """The run's settings; ``InputError`` (naming the file or flag) on the first bad value."""
+def resolve(scene: Scene, options: RunOptions, *, combiner: Any = None) -> RunSettings:
+    """The run's settings; ``InputError`` (naming the file or flag) on the first bad value.
+
+    ``combiner``: a ``feedback.Combiner`` of one's own (``tabletop.plugins``) in place of a named one;
+    ``options.combiner`` and ``options.combiner_params`` must then be left unset, and the scenario's
+    ``[combiner]`` table does not apply to it."""
     _check_choices(options)
     origins: dict[str, str] = {}
     config = _learning(scene, options, origins)
     physics = _physics(scene, origins)
     if config.success_rates == "auto":  # on where the scenario's physics varies outcomes
         config = replace(config, success_rates="on" if _varies(scene) else "off")
-    combiner, preset, trainer_params = _feedback(scene, options, origins)
+    combiner, preset, trainer_params = _feedback(scene, options, origins, combiner)
     heard = trainer_params is not None and combiner.uses_feedback  # none when the combiner ignores feedback
     knows: tuple[int, ...] = ()
     if trainer_params is not None:  # checked even when unheard: the scenario or flag is wrong either way
@@ -290,26 +294,36 @@ def _varies(scene: Scene) -> bool:
     return p.jitter > 0 or p.friction_variation > 0 or p.mass_variation > 0
 
 
-def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str]):
+def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str], own: Any = None):
     """The combiner, the trainer preset and its parameters (None without a trainer).
 
     The scenario's ``[trainer]`` and ``[combiner]`` tables are checked on their own first, so a
     bad value there is blamed on the file; the options' parameters win over them. The
     ``[combiner]`` table may hold parameters of any combiner; the chosen one takes those it has.
+    ``own``: a combiner object of one's own, taken as it is (see ``resolve``).
     """
     from feedback import make_combiner, make_trainer_params
     from feedback.combiners import combiner_table_params
 
     file = _file(scene)
-    name_source = blame(options, "combiner")
-    make_combiner(options.combiner, {}, name_source=name_source)  # an unknown combiner is reported first
-    table = combiner_table_params(options.combiner, scene.params.get("combiner", {}), source=f"{file}: combiner")
-    given = plain_params(options.combiner_params)
-    combiner = make_combiner(options.combiner, {**table, **given}, name_source=name_source,
-                             source=blame(options, "combiner_params"))
-    origins["combiner"] = name_source if options.combiner != Choices.combiner else DEFAULT
-    origins.update({f"combiner.{k}": f"{file}: combiner" for k in table})
-    origins.update({f"combiner.{k}": blame(options, "combiner_params") for k in given})
+    if own is not None:
+        for name, unset in (("combiner", options.combiner == Choices.combiner), ("combiner_params", not options.combiner_params)):
+            if not unset:
+                raise InputError(blame(options, name), "", "not with a combiner object of your own (it is used as it is)")
+        from tabletop.plugins import OWN_COMBINER
+
+        combiner = copy.deepcopy(own)
+        origins["combiner"] = OWN_COMBINER
+    else:
+        name_source = blame(options, "combiner")
+        make_combiner(options.combiner, {}, name_source=name_source)  # an unknown combiner is reported first
+        table = combiner_table_params(options.combiner, scene.params.get("combiner", {}), source=f"{file}: combiner")
+        given = plain_params(options.combiner_params)
+        combiner = make_combiner(options.combiner, {**table, **given}, name_source=name_source,
+                                 source=blame(options, "combiner_params"))
+        origins["combiner"] = name_source if options.combiner != Choices.combiner else DEFAULT
+        origins.update({f"combiner.{k}": f"{file}: combiner" for k in table})
+        origins.update({f"combiner.{k}": blame(options, "combiner_params") for k in given})
 
     trainer_table = dict(scene.params.get("trainer", {}))
     file_preset = trainer_table.pop("preset", None)
@@ -319,7 +333,7 @@ def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str]):
     given = plain_params(options.trainer_params)
     preset = trainer or file_preset
     if preset is None:
-        if options.combiner == "env-only" and not trainer_table and not given:
+        if not combiner.uses_feedback and not trainer_table and not given:
             return combiner, None, None
         preset = "non-expert"  # a combiner of feedback needs somebody giving it
     origins["trainer"] = (blame(options, "trainer") if trainer else f"{file}: trainer.preset" if file_preset

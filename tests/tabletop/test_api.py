@@ -37,8 +37,8 @@ def test_run_returns_the_summary_json_content_and_writes_only_with_out(tmp_path)
 def test_run_refuses_unknown_options_and_bad_values_before_running():
     with pytest.raises(TypeError, match="tabletop.run takes: .*seed"):
         tabletop.run("seed-triangle", sede=1)
-    with pytest.raises(InputError, match="--physics"):
-        tabletop.run("seed-triangle", physics="sometimes")
+    with pytest.raises(InputError, match=r"^tabletop\.run\.physics: sometimes: must be cached or every-step"):
+        tabletop.run("seed-triangle", physics="sometimes")  # named by its keyword, not by a flag
 
 
 @pytest.mark.parametrize(("old", "new", "names"), [

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import tabletop  # noqa: F401  (registers the ids)
+import tabletop  # registers the ids
 from kb.errors import InputError
 from kb.knowledge_base import KnowledgeBase
 from kb.rules import parse_rules
@@ -243,3 +243,15 @@ def test_the_example_trains_for_a_few_episodes():
     assert done.returncode == 0, done.stderr
     assert re.fullmatch(r"episodes 3  first-10 mean -?\d+\.\d  last-10 mean -?\d+\.\d  "
                         r"greedy return -?\d+\.\d  wall \d+\.\d s\n", done.stdout), done.stdout
+
+
+def test_the_pages_table_of_ids_lists_every_bundled_scenario():
+    from tabletop.scenario import bundled_scenarios
+
+    page = (ROOT / "docs" / "gymnasium.md").read_text(encoding="utf-8")
+    rows = re.findall(r"^\| `tabletop/(.+)-v0` \| (\d+) \| (\d+) \|$", page, flags=re.MULTILINE)
+    expected = []
+    for name in bundled_scenarios():
+        scene = tabletop.load(name)
+        expected.append((name, str(len(scene.blocks)), str(len(tuple(scene.actions())))))
+    assert sorted(rows) == sorted(expected)

@@ -1,0 +1,90 @@
+"""A researcher's own pieces in a scored run: ``tabletop.run(scene, trainer=..., combiner=..., learner=...)``.
+
+Where the command line names a preset, ``tabletop.run`` (and ``tabletop.closed_loop.run_scene``, as
+``plugins=Plugins(...)``) also takes an object, and the run is otherwise what a named choice gives:
+the same simulator, scoring probes and ``summary.json``, so a plug-in is scored as the bundled ones are.
+
+* ``trainer``: a function of one scene variation's blocks (``tuple[kb.types.Block, ...]``; the loop
+  asks once per variation) returning a trainer, an object with ``observe(transition) -> list[FeedbackEvent]``,
+  ``end_episode() -> list[FeedbackEvent]``, ``signals_given`` and optionally ``advise(step, state,
+  action) -> FeedbackEvent | None`` (docs/loop.md), or a whole ``learner.transitions.FeedbackHooks``.
+  It is heard only with a combiner that uses feedback (``uses_feedback``), so ``env-only`` refuses it.
+* ``combiner``: a ``feedback.Combiner`` (a subclass's instance); each run takes a copy, since combiners
+  keep state across episodes. The summary names it by its ``name``, else by its class.
+* ``learner``: a function called as ``learner.qlearning.learn_policy`` is (``ClosedLoop``'s ``learn``);
+  the summary's ``learner`` reads ``custom``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from kb.errors import InputError
+from kb.types import Block
+
+
+@dataclass(frozen=True)
+class Plugins:
+    """Objects of one's own in place of the named trainer, combiner and learner (None: the named one)."""
+
+    trainer: Callable[[tuple[Block, ...]], Any] | None = None
+    combiner: Any = None
+    learner: Callable[..., Any] | None = None
+
+    def make_feedback(self) -> Callable[[tuple[Block, ...]], Any] | None:
+        """``ClosedLoop``'s ``make_feedback`` from the trainer function (None without one)."""
+        if self.trainer is None:
+            return None
+        from feedback import HumanModel, Transition
+        from learner.transitions import FeedbackHooks
+
+        trainer = self.trainer
+
+        def make_feedback(blocks: tuple[Block, ...]) -> FeedbackHooks:
+            made = trainer(blocks)
+            if isinstance(made, FeedbackHooks):
+                return made
+            return FeedbackHooks(trainer=made, human=HumanModel(), transition_type=Transition)
+
+        return make_feedback
+
+
+NO_PLUGINS = Plugins()
+OWN_COMBINER = "combiner object"
+"""What ``RunSettings.origins["combiner"]`` says of a combiner of one's own."""
+
+
+def split(options: dict[str, Any]) -> tuple[dict[str, Any], Plugins]:
+    """``tabletop.run``'s keywords without the objects among ``trainer``, ``combiner`` and ``learner``,
+    and those objects (a name, or None, stays an option). ``TypeError`` for a value that is neither."""
+    from feedback import Combiner
+
+    found: dict[str, Any] = {}
+    for key, kind in (("trainer", "a preset name or a function of the blocks returning a trainer"),
+                      ("combiner", "a combiner name or a feedback.Combiner"),
+                      ("learner", "relational, tabular or a learning function (as learner.qlearning.learn_policy)")):
+        value = options.get(key)
+        if value is None or isinstance(value, str):
+            continue
+        usable = isinstance(value, Combiner) if key == "combiner" else callable(value)
+        if not usable:
+            raise TypeError(f"tabletop.run: {key} must be {kind}, not {type(value).__name__}")
+        found[key] = options.pop(key)
+    return options, Plugins(**found)
+
+
+def check(plugins: Plugins, combiner: Any) -> None:
+    """A trainer of one's own with a combiner that ignores feedback would never be heard: refused."""
+    if plugins.trainer is not None and not combiner.uses_feedback:
+        raise InputError("trainer", "", f"a trainer of your own is heard only by a combiner that uses feedback, "
+                         f"and {getattr(combiner, 'name', type(combiner).__name__)} does not")
+
+
+def combiner_name(combiner: Any) -> str:
+    """What the summary calls a combiner object: its class's own ``name``, else the class's name."""
+    from feedback import Combiner
+
+    own = type(combiner).name
+    return own if own != Combiner.name else type(combiner).__name__

@@ -1,0 +1,106 @@
+"""A researcher's own trainer, combiner, learner and rules in a scored run (``tabletop.plugins``)."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import pytest
+
+import tabletop
+from feedback import Combiner, FeedbackEvent
+from kb.errors import InputError
+from learner.qlearning import learn_policy
+
+FAST = {"episodes": 30, "variations": 0}
+TRIANGLE = "-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I)."
+
+
+class Echo:
+    """A trainer that says -1 after every failed put and nothing else."""
+
+    made: ClassVar[list[tuple]] = []
+
+    def __init__(self, blocks) -> None:
+        Echo.made.append(blocks)
+        self.signals_given = 0
+
+    def observe(self, transition):
+        if transition.succeeded:
+            return []
+        self.signals_given += 1
+        return [FeedbackEvent(delivered_step=transition.step, step=transition.step, state=transition.state,
+                              action=transition.action, value=-1.0)]
+
+    def end_episode(self):
+        return []
+
+
+class Shaping(Combiner):
+    name = "my-shaping"
+    targets = 0
+
+    def target_reward(self, env_reward: float, h: float) -> float:
+        Shaping.targets += 1
+        return env_reward + 50.0 * h
+
+
+class Unnamed(Combiner):
+    pass
+
+
+@pytest.mark.physics
+def test_a_trainer_and_a_combiner_of_ones_own_are_heard_and_scored():
+    Echo.made.clear()
+    Shaping.targets = 0
+    summary = tabletop.run("seed-triangle", seed=0, learning_params=FAST, trainer=Echo, combiner=Shaping()).summary
+    assert summary["trainer"] == "custom" and summary["combiner"] == "my-shaping"
+    assert Echo.made and all(isinstance(blocks, tuple) for blocks in Echo.made)
+    assert summary["feedback_signals"] > 0 and Shaping.targets > 0  # heard, and its rewards used
+    assert summary["rule_f1"] == 1.0  # scored against the probe as a named run is
+
+
+@pytest.mark.physics
+def test_a_learner_of_ones_own_and_known_rules_given_as_kb():
+    calls = []
+
+    def learn(*args, **kwargs):
+        calls.append(1)
+        return learn_policy(*args, **kwargs)
+
+    summary = tabletop.run("seed-triangle", seed=0, learning_params=FAST, learner=learn, kb=TRIANGLE).summary
+    assert calls and summary["learner"] == "custom"
+    assert summary["known_rules"] == [TRIANGLE]
+    assert TRIANGLE not in summary["learned_rules"]  # known already, so never learned
+    assert summary["combiner"] == "env-only" and summary["trainer"] is None
+
+
+def test_a_combiner_class_without_a_name_is_named_by_its_class():
+    from tabletop.plugins import combiner_name
+
+    assert combiner_name(Unnamed()) == "Unnamed" and combiner_name(Shaping()) == "my-shaping"
+
+
+@pytest.mark.parametrize(("options", "error", "match"), [
+    ({"trainer": 3}, TypeError, "trainer must be a preset name or a function"),
+    ({"combiner": object()}, TypeError, "combiner must be a combiner name or a feedback.Combiner"),
+    ({"learner": 1.5}, TypeError, "learner must be relational, tabular or a learning function"),
+    ({"trainer": Echo}, InputError, "heard only by a combiner that uses feedback, and env-only does not"),
+    ({"combiner": Shaping(), "combiner_params": {"beta": 2}}, InputError, "not with a combiner object"),
+    ({"kb": "-occurs(put(X,Y),I) :- nonsense(X)."}, InputError, "kb="),
+])
+def test_bad_pieces_are_refused_before_anything_runs(options, error, match):
+    with pytest.raises(error, match=match):
+        tabletop.run("seed-triangle", **options)
+
+
+@pytest.mark.physics
+def test_the_loop_pages_plug_in_example_runs():
+    import re
+    from pathlib import Path
+
+    page = (Path(__file__).parents[2] / "docs" / "loop.md").read_text(encoding="utf-8")
+    snippet = re.search(r"## Plugging in your own pieces.*?```python\n(.*?)```", page, flags=re.DOTALL).group(1)
+    namespace: dict = {}
+    exec(compile(snippet, "docs/loop.md", "exec"), namespace)  # noqa: S102  (our own page)
+    summary = namespace["result"].summary
+    assert (summary["trainer"], summary["combiner"]) == ("custom", "my-shaping") and summary["feedback_signals"] > 0
