@@ -49,17 +49,12 @@ def run(scenario: str | os.PathLike[str] | Scene, *, out: str | os.PathLike[str]
     the start besides the scenario's (a rule file, rule text, a ``Rule`` or a list of them, as
     ``gymnasium.make``'s ``kb=``); physics may revise them as it does the scenario's.
     """
-    from dataclasses import replace
-
     from tabletop.closed_loop import run_scene, write_run
     from tabletop.kb_mask import kb_rules
     from tabletop.plugins import split
     from tabletop.settings import RunOptions, resolve
 
-    scene = load(scenario)
-    extra = [r for r in kb_rules(kb) if r.text not in {k.text for k in scene.known_rules}]
-    if extra:
-        scene = replace(scene, known_rules=(*scene.known_rules, *extra))
+    scene = load(scenario).with_known_rules(kb_rules(kb))
     options, plugins = split(dict(options))
     options.setdefault("rerun", "save" if out is not None else "off")
     options.setdefault("source", "tabletop.run")  # errors name the keyword (tabletop.run.seed), not a flag

@@ -9,6 +9,7 @@ directives or unsafe rules.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -95,6 +96,15 @@ class Scene:
     def with_blocks(self, blocks: tuple[Block, ...], name: str | None = None) -> Scene:
         """The same scene with other block attributes (Algorithm 1's scene variations)."""
         return replace(self, blocks=blocks, name=name or self.name)
+
+    def with_known_rules(self, rules: Iterable[Rule]) -> Scene:
+        """The same scene knowing ``rules`` from the start too (``kb=``, ``--kb``), after its own
+        ``[rules] known``; a rule it knows already is not added twice."""
+        extra: dict[str, Rule] = {}
+        for rule in rules:
+            if rule.text not in extra and all(rule.text != r.text for r in self.known_rules):
+                extra[rule.text] = rule
+        return replace(self, known_rules=(*self.known_rules, *extra.values())) if extra else self
 
 
 def load_scene(path: str | os.PathLike[str]) -> Scene:

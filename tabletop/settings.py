@@ -307,9 +307,9 @@ def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str], own: A
 
     file = _file(scene)
     if own is not None:
-        for name, unset in (("combiner", options.combiner == Choices.combiner), ("combiner_params", not options.combiner_params)):
-            if not unset:
-                raise InputError(blame(options, name), "", "not with a combiner object of your own (it is used as it is)")
+        if options.combiner_params or options.combiner != Choices.combiner:
+            name = "combiner_params" if options.combiner_params else "combiner"
+            raise InputError(blame(options, name), "", "not with a combiner object of your own (it is used as it is)")
         from tabletop.plugins import OWN_COMBINER
 
         combiner = copy.deepcopy(own)

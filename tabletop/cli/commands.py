@@ -176,12 +176,16 @@ def run(
                                              help="auto | on | off: learn success rates of uncertain puts and plan "
                                                   "for reliability (default: the scenario's [learning], else auto: "
                                                   "on when its [physics] varies outcomes)"),
+    kb: list[str] | None = typer.Option(None, "--kb", metavar="FILE",
+                                        help="A rule file known from the start too, after the scenario's "
+                                             "[rules] known (repeatable; a learned.lp will do)."),
 ) -> None:
     """Run the closed loop on one scenario; write summary.json, learned.lp, run.rrd."""
+    from kb.rules import load_rule_file
     from tabletop.closed_loop import run_to_dir
     from tabletop.settings import NO_TRAINER, RunOptions, resolve
 
-    scene = _scene(scenario)
+    scene = _scene(scenario).with_known_rules(rule for path in kb or () for rule in load_rule_file(path))
     if trainer is not None and trainer.lower() == NO_TRAINER:
         trainer = None
     options = RunOptions(seed=seed, physics=physics, trainer=trainer, combiner=combiner,

@@ -88,6 +88,22 @@ def test_learned_rules_load_again_with_kb(demo):
     assert payload["reachable"] is True and payload["plan"][-1].startswith("put(b2,")
 
 
+def test_a_run_starts_from_learned_rules_given_with_kb(demo, tmp_path_factory):
+    first, out = demo
+    summary, _ = run_scenario(tmp_path_factory, "seed-triangle", "--rerun", "off", "--kb", str(out / "learned.lp"))
+    assert summary["known_rules"] == first["learned_rules"]  # known from the start ...
+    assert summary["learned_rules"] == []  # ... so nothing is left to learn
+    assert summary["rule_f1"] == 1.0 and summary["final_plan_succeeded"]
+
+
+def test_a_bad_kb_file_exits_2_before_anything_is_written(tmp_path):
+    bad = tmp_path / "bad.lp"
+    bad.write_text("foo(X).\n")
+    proc = tabletop("run", "seed-triangle", "--out", str(tmp_path / "o"), "--kb", str(bad))
+    assert proc.returncode == 2 and proc.stderr.startswith(f"error: {bad}: line 1:")
+    assert not (tmp_path / "o").exists()
+
+
 def test_three_triangles_end_unreachable(tmp_path_factory):
     summary, _ = run_scenario(tmp_path_factory, "fig3-triangles", "--rerun", "off")
     assert summary["first_plan_succeeded"] is False
