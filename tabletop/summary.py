@@ -54,11 +54,12 @@ class RunSummary:
                             metric=(1, "rule F1", "mean"))
     physics_trials: int = _field("int", "puts executed in MuJoCo during the run", contract=True,
                                  metric=(6, "physics trials", "mean"))
-    episodes: int = _field("int", "Q-learning episodes", contract=True, metric=(8, "episodes", "mean"))
+    episodes: int = _field("int", "Q-learning episodes, over every scene (the scenario's and its variations) and round",
+                           contract=True, metric=(12, "episodes (every scene)", "mean"))
     feedback_signals: int = _field("int", "trainer feedback events used", contract=True,
-                                   metric=(9, "feedback signals", "mean"))
+                                   metric=(13, "feedback signals", "mean"))
     wall_time_s: float = _field("float", "the closed loop's time (the scoring probe apart)", contract=True,
-                                metric=(10, "wall time s", "mean"))
+                                metric=(14, "wall time s", "mean"))
     learner: str = _field("str", "`relational` or `tabular`", contract=True)
     physics_failures: int = _field("int", "of `physics_trials`, the puts that failed", contract=True,
                                    metric=(7, "physics failures", "mean"))
@@ -75,7 +76,7 @@ class RunSummary:
                                                       "p_success) against the probed ones, "
                                                       "over the cells neither always nor never succeeding, "
                                                       "weighted by trials (CONTRACT 6d); null: none such",
-                                             contract=True, metric=(11, "calibration error", "mean"))
+                                             contract=True, metric=(10, "calibration error", "mean"))
     # the extras
     probe_time_s: float = _field("float", "time of the scoring probes, cells and transitions (cached per process)")
     exploration: str | None = _field("str", "the relational learner's exploration; null for tabular")
@@ -94,7 +95,7 @@ class RunSummary:
                                                 "each learning phase, after "
                                                 "the trials that tried them); null: never (the report averages over the "
                                                 "runs that got there)",
-                                         metric=(11, "trials to rules", "mean"))
+                                         metric=(8, "trials to rules", "mean"))
     rounds: int = _field("int", "learn-revise-replan rounds")
     faults: list[str] = _field("strs", "physics faults caught and recorded")
     plans: list[dict[str, Any]] = _field("json", "every plan executed, with its outcome")
@@ -126,7 +127,7 @@ class RunSummary:
     learning_curve_episodes: int = _field("int", "episodes behind `learning_curve`")
     episodes_to_goal: int | None = _field("int", "on the scenario's own scene, the first episode from which the "
                                                  "goal was reached 10 episodes in a row; null: never",
-                                          metric=(12, "episodes to goal", "mean"))
+                                          metric=(9, "episodes to goal", "mean"))
     utility_table: list[list[Any]] = _field("json", "the 12 most negative rows of Algorithm 1's table")
     calibration_cells: list[list[float]] = _field("json", "the cells behind `calibration_error`: `[predicted, "
                                                           "probed, trials]` per uncertain cell, the KB's rate 0 "

@@ -6,8 +6,12 @@ Per scenario and condition, over the seeds whose run finished (status ``ok``):
   outcome accuracy over the runs that learned a causal law), physics trials, episodes, feedback
   events and wall time: the mean and a Student-t 95% confidence interval of the mean (none for a
   single run), clipped to the metric's range (F1 and accuracy in [0, 1], counts and times >= 0);
-* success of the first plan (before learning) and of the final plan (after it): the
-  rate and a Wilson 95% score interval, which stays inside [0, 1] for small counts.
+* success of the first plan (before learning) and of the final plan (after it, over the runs whose
+  goal is reachable): the rate and a Wilson 95% score interval, which stays inside [0, 1] for small
+  counts.
+
+A value over fewer runs than its group's ok runs says so (``cell_text``: "(k of n)"), and a column
+no run has a value for is left out; ``summary.md`` opens with what each condition ran.
 
 The plots: a learning curve per scenario (the mean over seeds of each condition's
 ``learning_curve``, with its 95% band), and bars per condition and scenario of rule
@@ -124,8 +128,10 @@ _RANGE = {"rule_f1": (0.0, 1.0), "transition_f1": (0.0, 1.0), "outcome_accuracy"
 
 
 def estimate(records: Sequence[dict[str, Any]], field: str, kind: str) -> Estimate:
-    """The metric over the ok runs; a mean's interval is clipped to the metric's range (F1 in [0, 1], else >= 0)."""
-    values = [r.get(field) for r in records if r.get("status") == "ok"]
+    """The metric over the ok runs (the final plan's success over those whose goal is reachable: an
+    unreachable goal has no plan to succeed); a mean's interval is clipped to the metric's range (F1 in
+    [0, 1], else >= 0)."""
+    values = [r.get(field) for r in _counted(records, field)]
     if kind == "rate":
         return rate_interval(values)
     est = mean_interval(values)
@@ -133,6 +139,31 @@ def estimate(records: Sequence[dict[str, Any]], field: str, kind: str) -> Estima
         return est
     low, high = _RANGE.get(field, (0.0, math.inf))
     return Estimate(est.value, max(low, est.low), min(high, est.high), est.n)
+
+
+GOT_THERE = ("trials_to_rules", "episodes_to_goal")
+"""Metrics a run has only when it got there (the final rules, a goal reached reliably): none is "never"."""
+
+
+def _counted(records: Sequence[dict[str, Any]], field: str) -> list[dict[str, Any]]:
+    """The runs a metric is taken over: the ok ones, and for the final plan those whose goal is reachable."""
+    ok = [r for r in records if r.get("status") == "ok"]
+    return [r for r in ok if r.get("goal_reachable") is not False] if field == "final_plan_succeeded" else ok
+
+
+def cell_text(records: Sequence[dict[str, Any]], field: str, kind: str, digits: int) -> str:
+    """A report cell: the estimate, with how many runs it is over when some ok runs have no value
+    ("149.0 (1 of 3)": trials to rules and episodes to goal count the runs that got there), and
+    "unreachable" for the final plan where no run's goal could be reached."""
+    ok = [r for r in records if r.get("status") == "ok"]
+    counted = _counted(records, field)
+    if ok and not counted:
+        return "unreachable"
+    est = estimate(records, field, kind)
+    if est.n == 0 and counted and field in GOT_THERE:
+        return f"never (0 of {len(counted)})"
+    text = est.text(digits)
+    return f"{text} ({est.n} of {len(counted)})" if 0 < est.n < len(counted) else text
 
 
 def groups(records: Sequence[dict[str, Any]]) -> dict[tuple[str, str], list[dict[str, Any]]]:
@@ -155,17 +186,23 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
     lines = [f"# Benchmark `{suite}`", "",
              (f"{len(records)} of {planned} planned runs recorded: {ok} ok, {len(records) - ok} failed. "
               "Values are means (rates for plan success) with 95% intervals in brackets: Student-t for means, "
-              "Wilson for rates; over the runs with status ok (trials to rules and episodes to goal: over "
-              "those that got there)."), ""]
-    header = ["scenario", "condition", "runs ok"] + [title for _, title, _ in METRICS]
-    lines += _table(header, [[scenario, condition, f"{_ok(rs)}/{len(rs)}", *_cells(rs)]
-                             for (scenario, condition), rs in groups(records).items()])
+              "Wilson for rates; over the runs with status ok. \"(k of n)\": only k of the n runs have a value "
+              "(trials to rules and episodes to goal: those that got there; outcome accuracy: those that "
+              "learned a causal law). The first plan runs before any learning, on the scenario's incomplete "
+              "KB, so it is expected to fail; the final plan is counted over the runs whose goal is reachable. "
+              "Columns without a value in any run are left out."), ""]
     by_condition: dict[str, list[dict[str, Any]]] = {}
     for record in records:
         by_condition.setdefault(record["condition"]["name"], []).append(record)
+    lines += ["## Conditions", ""] + [f"- `{name}`: {describe_condition(rs)}" for name, rs in by_condition.items()]
+    shown = [m for m in METRICS if any(r.get(m[0]) is not None for r in records if r.get("status") == "ok")]
+    lines += ["", "## Per scenario and condition", ""]
+    header = ["scenario", "condition", "runs ok"] + [title for _, title, _ in shown]
+    lines += _table(header, [[scenario, condition, f"{_ok(rs)}/{len(rs)}", *_cells(rs, shown)]
+                             for (scenario, condition), rs in groups(records).items()])
     lines += ["", "## Per condition, over all scenarios", ""]
-    lines += _table(["condition", "runs ok"] + [title for _, title, _ in METRICS],
-                    [[name, f"{_ok(rs)}/{len(rs)}", *_cells(rs)] for name, rs in by_condition.items()])
+    lines += _table(["condition", "runs ok"] + [title for _, title, _ in shown],
+                    [[name, f"{_ok(rs)}/{len(rs)}", *_cells(rs, shown)] for name, rs in by_condition.items()])
     failed = [r for r in records if r["status"] != "ok"]
     if failed:
         lines += ["", "## Failed runs", ""]
@@ -181,10 +218,30 @@ def _ok(records: Sequence[dict[str, Any]]) -> int:
     return sum(r["status"] == "ok" for r in records)
 
 
-def _cells(records: Sequence[dict[str, Any]]) -> list[str]:
-    digits = {"rule_f1": 2, "transition_f1": 2, "outcome_accuracy": 2, "calibration_error": 3, "first_plan_succeeded": 2,
-              "final_plan_succeeded": 2, "wall_time_s": 1}
-    return [estimate(records, field, kind).text(digits.get(field, 1)) for field, _, kind in METRICS]
+DIGITS = {"rule_f1": 2, "transition_f1": 2, "outcome_accuracy": 2, "calibration_error": 3,
+          "transition_calibration_error": 3, "first_plan_succeeded": 2, "final_plan_succeeded": 2}
+"""Digits of a report column (1 for the others)."""
+
+
+def _cells(records: Sequence[dict[str, Any]], metrics: Sequence[tuple[str, str, str]] = METRICS) -> list[str]:
+    return [cell_text(records, field, kind, DIGITS.get(field, 1)) for field, _, kind in metrics]
+
+
+def describe_condition(records: Sequence[dict[str, Any]]) -> str:
+    """What a condition ran, for a reader: its combiner, the trainer that took part (as the runs report
+    it: a combiner that uses feedback gets the ``non-expert`` preset unless one is named) and the
+    choices it makes beyond the defaults."""
+    condition = records[0]["condition"]
+    combiners = sorted({str(r.get("combiner") or condition.get("combiner")) for r in records})
+    trainers = sorted({str(r["trainer"]) for r in records if r.get("status") == "ok" and r.get("trainer")})
+    parts = [f"combiner {', '.join(combiners)}", f"trainer {', '.join(trainers)}" if trainers else "no trainer"]
+    for key in ("physics", "learn", "learner", "rule_source", "rule_language", "physics_budget", "success_rates"):
+        if condition.get(key) not in (None, "cached"):
+            parts.append(f"{key} {condition[key]}")
+    for key in ("learning", "trainer_params", "combiner_params"):
+        if condition.get(key):
+            parts.append(f"{key} " + ", ".join(f"{k}={v}" for k, v in sorted(condition[key].items())))
+    return "; ".join(parts)
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
@@ -219,7 +276,7 @@ def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
 
     for scenario in scenarios:
         fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
-        drawn = False
+        drawn: dict[str, np.ndarray] = {}  # condition -> its mean curve, so identical curves are named so
         for condition in conditions:
             runs = [r for r in grouped.get((scenario, condition), []) if r["status"] == "ok"]
             curves = [np.asarray(r["learning_curve"], dtype=float) for r in runs if r.get("learning_curve")]
@@ -230,11 +287,13 @@ def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
                                   else np.full(CURVE_POINTS, c[0]) for c in curves])
             x = grid * float(np.median([r.get("learning_curve_episodes") or r.get("episodes") or 0 for r in runs]))
             mean = resampled.mean(axis=0)
-            ax.plot(x, mean, color=colors[condition], lw=1.6, label=f"{condition} (n={len(curves)})")
+            same = next((c for c, other in drawn.items() if np.array_equal(other, mean)), None)
+            label = f"{condition} (n={len(curves)})" + (f", the same as {same}" if same else "")
+            ax.plot(x, mean, color=colors[condition], lw=1.6, label=label, ls="--" if same else "-")
             if len(curves) > 1:
                 half = t95(len(curves) - 1) * resampled.std(axis=0, ddof=1) / math.sqrt(len(curves))
                 ax.fill_between(x, mean - half, mean + half, color=colors[condition], alpha=0.2, lw=0)
-            drawn = True
+            drawn[condition] = mean
         if not drawn:
             plt.close(fig)
             continue
@@ -247,24 +306,35 @@ def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
         plt.close(fig)
 
     for field, title, kind in BAR_PLOTS:
-        fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(scenarios) * max(1, len(conditions)) / 3), 4), dpi=100)
+        fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(scenarios) * max(1, len(conditions)) / 3) + 1.6, 4),
+                               dpi=100)
         width = 0.8 / max(1, len(conditions))
+        notes: list[tuple[float, str]] = []  # (x, text) under bars that are missing or over fewer runs
         for j, condition in enumerate(conditions):
             xs, heights, errors = [], [], [[], []]
             for i, scenario in enumerate(scenarios):
-                est = estimate(grouped.get((scenario, condition), []), field, kind)
+                records_here = grouped.get((scenario, condition), [])
+                x = i - 0.4 + width * (j + 0.5)
+                counted = len(_counted(records_here, field))
+                est = estimate(records_here, field, kind)
+                if est.n < counted or (not counted and _ok(records_here)):
+                    notes.append((x, "unreachable" if not counted else f"{est.n}/{counted}"))
                 if est.n == 0:
                     continue
-                xs.append(i - 0.4 + width * (j + 0.5))
+                xs.append(x)
                 heights.append(est.value)
                 errors[0].append(max(0.0, est.value - est.low) if est.low is not None else 0.0)
                 errors[1].append(max(0.0, est.high - est.value) if est.high is not None else 0.0)
             if xs:
                 ax.bar(xs, heights, width=width, yerr=errors, capsize=2, color=colors[condition], label=condition)
+        for x, text in notes:  # a missing bar is no zero: say why it is missing, or how few runs a bar is over
+            ax.annotate(text, (x, 0), xytext=(0, 3), textcoords="offset points", rotation=90, ha="center",
+                        va="bottom", fontsize=6, color="dimgrey")
         ax.set_xticks(range(len(scenarios)), scenarios, rotation=20, ha="right", fontsize=8)
         ax.set_ylabel(title)
-        ax.set_title(f"{title} per condition (95% intervals)")
-        ax.legend(fontsize=7, ncols=2)
+        ax.set_title(f"{title} per condition (95% intervals)" + ("; k/n: over k of n runs" if notes else ""),
+                     fontsize=10)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         fig.tight_layout()
         written.append(_save(fig, folder / f"{field}.png"))
         plt.close(fig)

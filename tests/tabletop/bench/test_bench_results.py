@@ -226,8 +226,9 @@ def test_summary_and_plots_from_records(tmp_path: Path, specs):
     row = next(line for line in text.splitlines() if line.startswith(f"| {specs[0].scenario} | "
                                                                      f"{specs[0].condition.name} |"))
     assert "| 2/2 | 0.55 [" in row  # F1 mean of 0.5 and 0.6 with its interval
-    assert "| runs ok | rule F1 | transition F1 | outcome accuracy |" in text
-    assert "| 2/2 | 0.55 [0.00, 1.00] | 0.55 [0.00, 1.00] | – |" in row  # no causal law: no accuracy
+    # no run learned a causal law, so no outcome accuracy: a column without a value anywhere is left out
+    assert "| runs ok | rule F1 | transition F1 | first plan ok |" in text and "outcome accuracy |" not in text
+    assert "| 2/2 | 0.55 [0.00, 1.00] | 0.55 [0.00, 1.00] | 0.00 [" in row
     assert "RuntimeError: boom \\| bang" in text
     assert "learned.lp, run.rrd, learning_curve.png" in text  # --rerun save, the default
     quiet = summary_markdown(records, suite="unit", planned=len(specs), out=tmp_path, rerun="off")
@@ -237,6 +238,26 @@ def test_summary_and_plots_from_records(tmp_path: Path, specs):
     assert {"rule_f1.png", "transition_f1.png", "physics_trials.png", "final_plan_succeeded.png"} <= names
     assert any(n.startswith("learning_curve_") for n in names)
     assert all(p.stat().st_size > 1000 for p in written)
+
+
+def test_the_report_says_what_a_missing_value_means(tmp_path: Path, specs):
+    seed_triangle = [s for s in specs if s.scenario == "seed-triangle"]
+    runs = []
+    for i, spec in enumerate(seed_triangle):  # env-only and policy-shaping, two seeds each
+        values = summary(spec, 1.0, True, [0.0, 1.0])
+        values.update(trainer="non-expert" if spec.condition.combiner != "env-only" else None,
+                      episodes_to_goal=12 if i == 0 else None, goal_reachable=spec.condition.combiner == "env-only")
+        if spec.condition.combiner != "env-only":
+            values.update(final_plan=None, final_plan_succeeded=False)
+        runs.append(ok_record(spec, values, "r"))
+    text = summary_markdown(runs, suite="unit", planned=len(runs), out=tmp_path)
+    assert "- `env-only`: combiner env-only; no trainer" in text
+    assert "- `policy-shaping`: combiner policy-shaping; trainer non-expert" in text
+    env, shaping = (next(line for line in text.splitlines() if line.startswith(f"| seed-triangle | {name} |"))
+                    for name in ("env-only", "policy-shaping"))
+    assert "| 12.0 (1 of 2) |" in env  # episodes to goal: one of the two runs got there
+    assert "| never (0 of 2) |" in shaping and "| unreachable |" in shaping  # no plan to succeed: no failure
+    assert "calibration error" not in text  # no run had an uncertain outcome
 
 
 def _square(x: int) -> tuple[int, int]:
