@@ -238,6 +238,10 @@ def check_number(value: Any, name: str, where: str) -> int:
 
 def _check_choices(options: RunOptions) -> None:
     """The modes and numbers, checked before any table is read (a bad flag is reported before a bad file)."""
+    for name in ("trainer", "combiner"):  # names here; objects of one's own go through tabletop.plugins
+        if getattr(options, name) is not None and not isinstance(getattr(options, name), str):
+            raise InputError(blame(options, name), "", f"a {name} name, not {type(getattr(options, name)).__name__} "
+                             "(an object of your own goes in tabletop.run, or in run_scene's plugins=)")
     for name, allowed in (("physics", PHYSICS_MODES), ("learn", LEARN_MODES), ("learner", LEARNERS),
                           ("rule_source", RULE_SOURCES), ("rule_language", RULE_LANGUAGES),
                           ("success_rates", SUCCESS_RATE_MODES)):

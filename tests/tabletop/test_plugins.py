@@ -104,3 +104,13 @@ def test_the_loop_pages_plug_in_example_runs():
     exec(compile(snippet, "docs/loop.md", "exec"), namespace)  # noqa: S102  (our own page)
     summary = namespace["result"].summary
     assert (summary["trainer"], summary["combiner"]) == ("custom", "my-shaping") and summary["feedback_signals"] > 0
+
+
+def test_run_options_take_names_and_say_where_objects_go():
+    from tabletop.closed_loop import RunOptions, run_scene
+
+    scene = tabletop.load("seed-triangle")
+    with pytest.raises(InputError, match="--combiner: a combiner name, not Shaping .*plugins="):
+        run_scene(scene, RunOptions(combiner=Shaping(), rerun="off"))
+    with pytest.raises(InputError, match="--trainer: a trainer name, not type"):
+        run_scene(scene, RunOptions(trainer=Echo, rerun="off"))
