@@ -55,6 +55,12 @@ class LearningConfig:
     exploration: str = "focused"
     """Relational learner: ``focused`` (explore the puts that test the explanations of observed
     failures first, ``learner.exploration``) or ``epsilon`` (uniform)."""
+    heed_advice: str = "where-failed"
+    """Relational learner: when a trainer's "no" before a put (advice, ``feedback.Trainer.advise``) stops
+    it: ``where-failed`` (only where physics has seen a put of the same moved and target attributes
+    fail; elsewhere the "no" is heard, H learns from it, and physics tries the put, since a vetoed put
+    is never evidence and heeding it there would withhold the failure its rule is learned from) or
+    ``always``. The tabular learner always heeds."""
     rule_source: str = "gated"
     """What rule induction learns from (docs/learner.md, "Ablations of the rule learner"): ``gated``
     (Algorithm 1's strongly negative rows that physics observed to fail; no rule covers a cell observed
@@ -115,7 +121,8 @@ RULE_SOURCES = ("gated", "physics", "utility")
 RULE_LANGUAGES = ("state", "attributes")
 REVISE_MODES = ("physics", "never")
 SUCCESS_RATE_MODES = ("auto", "on", "off")
-_CHOICES = {"success_rates": SUCCESS_RATE_MODES, "physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS,
+HEED_MODES = ("where-failed", "always")
+_CHOICES = {"heed_advice": HEED_MODES, "success_rates": SUCCESS_RATE_MODES, "physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS,
             "rule_source": RULE_SOURCES, "rule_language": RULE_LANGUAGES, "revise_known": REVISE_MODES}
 
 

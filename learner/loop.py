@@ -273,7 +273,8 @@ class ClosedLoop:
 
             if self.relational:
                 source = RelationalSource(self._env(blocks), blocks, self.scene.goal, self.memory, self.model,
-                                            self.budget, feedback=hooks, observer=self.observer)
+                                          self.budget, feedback=hooks, observer=self.observer,
+                                          heed_advice=config.heed_advice)
                 policy = learn_relational(self.scene.initial, self.scene.goal, legal, source, config, self.rng,
                                           n_blocks=len(blocks), explorer=self.explorer, combiner=self.combiner,
                                           human=human, on_episode=self._on_episode, on_progress=progress)

@@ -232,6 +232,7 @@ class OutcomeModel:
         self._explained: dict[frozenset, tuple[tuple[frozenset, ...], str]] = {}
         self._explained_version = -1
         self.version = 0  # grows with every change of the evidence
+        self._failed_pairs: set[tuple] = set()  # (moved, target) attributes physics saw fail, any context
 
     # -- asking ------------------------------------------------------------------------------
     def literals(self, features: PutFeatures) -> frozenset:
@@ -362,6 +363,7 @@ class OutcomeModel:
             evidence.failures += 1
             evidence.roles[role] = evidence.roles.get(role, 0) + 1
             failures += 1
+            self._failed_pairs.add((features.moved, features.target))
             if role is not None:
                 roles = {**roles, role: roles.get(role, 0) + 1}
         if features.target is not None:
@@ -444,6 +446,10 @@ class OutcomeModel:
             successes[cell] = successes.get(cell, 0) + evidence.successes
             failures[cell] = failures.get(cell, 0) + evidence.failures
         return successes, failures
+
+    def has_failed(self, features: PutFeatures) -> bool:
+        """Whether physics saw a put of these moved and target attributes fail, in any context."""
+        return (features.moved, features.target) in self._failed_pairs
 
     def items(self) -> Iterator[tuple[PutFeatures, Evidence]]:
         for key, evidence in self._evidence.items():

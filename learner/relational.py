@@ -51,9 +51,10 @@ class RelationalSource(TransitionSource):
 
     def __init__(self, env: Environment, blocks: tuple[Block, ...], goal: Goal, memory: TransitionMemory,
                  model: OutcomeModel, budget: PhysicsBudget, *, feedback: FeedbackHooks | None = None,
-                 observer: Observer | None = None) -> None:
+                 observer: Observer | None = None, heed_advice: str = "where-failed") -> None:
         super().__init__(env, blocks, goal, memory, mode="cached", feedback=feedback, observer=observer,
                          budget=budget)
+        self.heed_advice = heed_advice  # LearningConfig.heed_advice
         self.blocks = {b.name: b for b in blocks}
         self.attributes = attributes(self.blocks)  # shared by the features of every state
         self.model = model
@@ -68,6 +69,10 @@ class RelationalSource(TransitionSource):
                 self._views.clear()
             view = self._views[state] = StateView(self.attributes, state, self.goal)
         return view.features(action)
+
+    def _heeds(self, state: State, action: Action) -> bool:
+        """``where-failed``: a "no" stops the put only where physics has seen its attributes fail."""
+        return self.heed_advice == "always" or self.model.has_failed(self.features(state, action))
 
     def step(self, state: State, action: Action) -> Observed:
         features = self.features(state, action)

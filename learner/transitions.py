@@ -136,10 +136,16 @@ class TransitionSource:
             if event is None:
                 return None
             self._deliver([event])
+            if not self._heeds(state, action):  # heard (H learns from it), and physics tries the put
+                return None
             self._vetoed.add((state, action))
             self.vetoes += 1
         self.replayed = True  # no physics ran and nobody watched an act
         return Observed(state, 0.0, False, False, None, physical=False, vetoed=True)
+
+    def _heeds(self, state: State, action: Action) -> bool:
+        """Whether the trainer's "no" to this put stops it (the tabular learner: always)."""
+        return True
 
     def _deliver(self, events: list) -> None:
         if events:

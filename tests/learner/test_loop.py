@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from kb.types import Action, Block, Goal, State
 from learner.config import LearningConfig
@@ -255,8 +256,8 @@ def test_a_vetoed_put_runs_no_physics_and_is_never_evidence(monkeypatch):
         return FeedbackHooks(trainer=trainers[-1], human=HumanModel(), transition_type=Transition)
 
     loop = ClosedLoop(SEED, make_env=lambda blocks: Watched(blocks, SEED.goal, on_triangle),
-                      config=LearningConfig(episodes=40, variations=1), make_feedback=make_feedback,
-                      combiner=make_combiner("policy-shaping", {}))
+                      config=LearningConfig(episodes=40, variations=1, heed_advice="always"),
+                      make_feedback=make_feedback, combiner=make_combiner("policy-shaping", {}))
     result = loop.run()
     vetoed = [a for t in trainers for a in t.vetoed]
     assert vetoed and result.advice_vetoes == len(vetoed)
@@ -265,6 +266,36 @@ def test_a_vetoed_put_runs_no_physics_and_is_never_evidence(monkeypatch):
     assert executed and all(str(a) in plan_steps for a in executed)
     _successes, failures = loop._evidence()
     assert sum(failures.values()) == len(result.failures)  # the plans' failures are the only failing evidence
+
+
+@pytest.mark.parametrize("heed", ["where-failed", "always"])
+def test_a_no_stops_a_put_only_where_physics_saw_its_attributes_fail(heed):
+    from feedback import HumanModel, Transition
+    from learner.memory import TransitionMemory
+    from learner.outcomes import OutcomeModel
+    from learner.relational import RelationalSource
+    from learner.transitions import FeedbackHooks, PhysicsBudget
+
+    trainer = VetoingTrainer(SEED.blocks)
+    model = OutcomeModel()
+    source = RelationalSource(SymbolicEnv(SEED.blocks, SEED.goal, on_triangle), SEED.blocks, SEED.goal,
+                              TransitionMemory(), model, PhysicsBudget(),
+                              feedback=FeedbackHooks(trainer=trainer, human=HumanModel(), transition_type=Transition),
+                              heed_advice=heed)
+    heard = []
+    source._deliver = heard.extend  # what reaches the human model
+    onto_triangle, other = Action("b3", "b2"), Action("b1", "b2")  # a blue rectangle, a red square onto it
+    source.start_episode(SEED.initial)
+    first = source._advice(SEED.initial, onto_triangle)
+    # never seen to fail: the "no" is heard, and (where-failed) physics may try the put
+    assert len(heard) == 1 and heard[0].value == -1.0
+    assert (first is None) == (heed == "where-failed") and source.vetoes == (heed == "always")
+    model.record(source.features(SEED.initial, onto_triangle), succeeded=False, role="table", physical=True,
+                 reward=-100.0, goal_reached=False)
+    source.start_episode(SEED.initial)
+    again = source._advice(SEED.initial, onto_triangle)
+    assert again is not None and again.vetoed and not again.physical  # seen to fail: the "no" stops it
+    assert (source._advice(SEED.initial, other) is None) == (heed == "where-failed")  # other attributes
 
 
 def test_the_put_a_plan_failed_at_is_a_candidate_whatever_its_utility_under_the_gated_source():
