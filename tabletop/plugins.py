@@ -79,7 +79,7 @@ def check(plugins: Plugins, combiner: Any) -> None:
     """A trainer of one's own with a combiner that ignores feedback would never be heard: refused."""
     if plugins.trainer is not None and not combiner.uses_feedback:
         raise InputError("trainer", "", f"a trainer of your own is heard only by a combiner that uses feedback, "
-                         f"and {getattr(combiner, 'name', type(combiner).__name__)} does not")
+                         f"and {combiner_name(combiner)} does not")
 
 
 def combiner_name(combiner: Any) -> str:
