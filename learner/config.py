@@ -6,7 +6,7 @@ Defaults follow the paper where it gives a value (learning rate 0.01, discount
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -61,6 +61,13 @@ class LearningConfig:
     fail; elsewhere the "no" is heard, H learns from it, and physics tries the put, since a vetoed put
     is never evidence and heeding it there would withhold the failure its rule is learned from) or
     ``always``. The tabular learner always heeds."""
+    adopt_rules: str = "after-phase"
+    """Relational learner: when induced executability rules start to restrict the legal puts.
+    ``after-phase`` (Algorithm 1's order: induction, with its refutation trials, at the end of each
+    learning phase; the rules hold from the next plan and phase on) or ``at-checkpoints`` (besides, the
+    rules induction gives from the evidence so far, at each progress checkpoint and after each scene,
+    restrict the rest of the phase, without trials; the phase's induction then decides as before). The
+    tabular learner adopts after the phase."""
     rule_source: str = "gated"
     """What rule induction learns from (docs/learner.md, "Ablations of the rule learner"): ``gated``
     (Algorithm 1's strongly negative rows that physics observed to fail; no rule covers a cell observed
@@ -122,7 +129,8 @@ RULE_LANGUAGES = ("state", "attributes")
 REVISE_MODES = ("physics", "never")
 SUCCESS_RATE_MODES = ("auto", "on", "off")
 HEED_MODES = ("where-failed", "always")
-_CHOICES = {"heed_advice": HEED_MODES, "success_rates": SUCCESS_RATE_MODES, "physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS,
+ADOPT_MODES = ("after-phase", "at-checkpoints")
+_CHOICES = {"heed_advice": HEED_MODES, "adopt_rules": ADOPT_MODES, "success_rates": SUCCESS_RATE_MODES, "physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS,
             "rule_source": RULE_SOURCES, "rule_language": RULE_LANGUAGES, "revise_known": REVISE_MODES}
 
 
@@ -164,6 +172,25 @@ def _spell(value: Any) -> str:
     from kb.errors import toml_value
 
     return toml_value(value)
+
+
+def parse_assignments(items: Iterable[str], flag: str) -> dict[str, Any]:
+    """``KEY=VALUE`` strings (a benchmark's repeatable ``--learning-param``) as a ``[learning]`` table for
+    ``learning_config``: each VALUE read as a TOML value, a bare word as a string. ``InputError`` naming
+    ``flag`` on an item without ``=`` or key."""
+    import tomllib
+
+    table: dict[str, Any] = {}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        if not sep or not key.strip():
+            raise InputError(flag, repr(item), "expected KEY=VALUE")
+        try:
+            value = tomllib.loads(f"v = {raw}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = raw.strip()  # a bare word: a string
+        table[key.strip()] = value
+    return table
 
 
 def learning_config(params: Mapping[str, Any], *, source: str = "[learning]", base: LearningConfig | None = None

@@ -162,6 +162,9 @@ class ClosedLoop:
         self._entry_cells: dict = {}  # the cell of each tabular memory entry
         self.laws: list[Rule] = []  # causal laws of the learned rules' failures (CONTRACT 2c, ``learner.causal``)
         self.rates: list[Rule] = []  # learned success rates (CONTRACT 2d, ``learner.success_rates``)
+        # ``adopt_rules = "at-checkpoints"``: the executability rules induction gives from the evidence so
+        # far, restricting the legal puts for the rest of the learning phase (``_learning_phase``)
+        self._provisional: list[Rule] = []
         self._rate_trials = 0
         self._replans = 0
         self._envs: dict[Signature, Environment] = {}
@@ -245,13 +248,13 @@ class ClosedLoop:
         self._test_known(scenes)  # before Q-learning: a contradicted rule no longer limits it
         table = UtilityTable()
         for blocks in scenes:
-            kb = self._kb(blocks)
+            current = {"kb": self._kb(blocks)}
             legal_cache: dict[State, list[Action]] = {}
 
-            def legal(state: State, kb=kb, cache=legal_cache) -> list[Action]:
+            def legal(state: State, current=current, cache=legal_cache) -> list[Action]:
                 if state not in cache:
                     try:
-                        cache[state] = kb.legal_actions(state)
+                        cache[state] = current["kb"].legal_actions(state)
                     except ValueError as exc:  # physics left a configuration outside the vocabulary
                         self._faults.append(f"state outside the vocabulary: {exc}")
                         cache[state] = []  # the episode ends there
@@ -260,7 +263,7 @@ class ClosedLoop:
             hooks = self._hooks(blocks)
             human = hooks.human if hooks else None
 
-            def progress(values_now, blocks=blocks, done=table) -> None:
+            def progress(values_now, blocks=blocks, done=table, current=current, cache=legal_cache) -> None:
                 """Note the rules induction would give now, when ``next_checkpoint`` says so."""
                 trials = self._physics_trials()
                 if trials < self._next_checkpoint:
@@ -268,8 +271,12 @@ class ClosedLoop:
                 partial = UtilityTable()
                 partial.merge(done)
                 partial.add_policy(values_now(), blocks, per_state=self.relational)
-                self._history.append((trials, self._rules_now(partial)))
+                induced = self._induced_now(partial)
+                self._history.append((trials, tuple(sorted(r.text for r in induced))))
                 self._next_checkpoint = next_checkpoint(trials)
+                if self._adopt_at_checkpoints and self._hold_provisional(induced):
+                    current["kb"] = self._kb(blocks)
+                    cache.clear()
 
             if self.relational:
                 source = RelationalSource(self._env(blocks), blocks, self.scene.goal, self.memory, self.model,
@@ -292,8 +299,11 @@ class ClosedLoop:
             self.observer.log_series("learning/curves/reward", range(first, self._episode),
                                      policy.episode_rewards)
             self._history.append((self._physics_trials(), self._rules_now(table)))
+            if self._adopt_at_checkpoints:
+                self._hold_provisional(self._induced_now(table))
             if self.budget.reached:
                 break  # learning stops; the rules learned so far are kept
+        self._provisional = []  # induction decides now, with its trials
         self.utility.merge(table)
         self.observer.log_utility_table(self.utility.rows())
         self._induce(round_)
@@ -302,7 +312,25 @@ class ClosedLoop:
         # the rules as adopted, after the trials that tried them (``_rules_now`` reads no such trial)
         self._history.append((self._physics_trials(), tuple(sorted(r.text for r in self.learned))))
 
+    @property
+    def _adopt_at_checkpoints(self) -> bool:
+        """``adopt_rules = "at-checkpoints"`` (relational learner only; the tabular one is the paper's)."""
+        return self.relational and self.config.adopt_rules == "at-checkpoints"
+
+    def _hold_provisional(self, induced: list[Rule]) -> bool:
+        """Restrict the phase's remaining puts by the executability rules ``induced`` from the evidence
+        so far (no trials tried them); whether they changed."""
+        now = [r for r in induced if not r.is_law]
+        if [r.text for r in now] == [r.text for r in self._provisional]:
+            return False
+        self._provisional = now
+        return True
+
     def _rules_now(self, table: UtilityTable) -> tuple[str, ...]:
+        """The texts of ``_induced_now``."""
+        return tuple(sorted(r.text for r in self._induced_now(table)))
+
+    def _induced_now(self, table: UtilityTable) -> list[Rule]:
         """The rules induction would give from the evidence so far, under the config's rule source
         (no verification trials)."""
         utility = UtilityTable()
@@ -312,8 +340,7 @@ class ClosedLoop:
         induced = induce(candidates, blockers, utility.view(self.state).utility, failing,
                          max_literals=self.config.max_literals, blocked_by=BLOCKED_BY[self.config.rule_source],
                          state=self.state)
-        rules = self._merge([r.rule(scenes=utility.scenes, round_=0) for r in self._supported(induced)])
-        return tuple(sorted(r.text for r in rules))
+        return self._merge([r.rule(scenes=utility.scenes, round_=0) for r in self._supported(induced)])
 
     def _induce(self, round_: int) -> None:
         """Candidates that physics confirmed -> general rules that contradict no observed success.
@@ -780,7 +807,7 @@ class ClosedLoop:
         return sum(env.physics_trials for env in self._envs.values())
 
     def _kb(self, blocks: tuple[Block, ...]) -> KnowledgeBase:
-        return KnowledgeBase(blocks, self._known_now() + self.learned + self.laws + self.rates)
+        return KnowledgeBase(blocks, self._known_now() + self.learned + self._provisional + self.laws + self.rates)
 
     def _env(self, blocks: tuple[Block, ...]) -> Environment:
         sig = signature(blocks)

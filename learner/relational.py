@@ -149,7 +149,8 @@ class RelationalValues:
     def describe(self, state: State, actions: list[Action]) -> tuple[list[tuple], list[PutFeatures], dict]:
         """The Q keys and features of a state's legal puts, and each put's key (``legal`` gives the
         same list per state)."""
-        if state not in self._described:
+        entry = self._described.get(state)
+        if entry is None or not (entry[3] is actions or entry[3] == actions):  # legal may change (provisional rules)
             if len(self._described) >= self._keep:
                 self._described.clear()  # a bound on memory: states are described again when met again
             view = StateView(self.source.attributes, state, self.goal)
@@ -158,8 +159,14 @@ class RelationalValues:
             # plain tuples of strings hash fast (a frozen dataclass rehashes its fields on every lookup)
             keys = [(shape, f.moved, f.target, f.context.support, f.context.level, f.goal_support,
                      view.levels[a.block]) for f, a in zip(features, actions)]
-            self._described[state] = keys, features, dict(zip(actions, keys))
-        return self._described[state]
+            entry = self._described[state] = keys, features, dict(zip(actions, keys)), actions
+        return entry[:3]
+
+    def _key(self, state: State, action: Action) -> tuple:
+        """The Q key of a put, also of one no longer legal (a late signal about a put that rules
+        learned since forbid)."""
+        key = self.describe(state, self.legal(state))[2].get(action)
+        return key if key is not None else self.describe(state, [action])[0][0]
 
     def row(self, state: State, actions: list[Action]) -> np.ndarray:
         keys = self.describe(state, actions)[0]
@@ -180,7 +187,7 @@ class RelationalValues:
     def feedback_key(self, state: State, action: Action) -> tuple:
         """What the human model keeps the trainer's feedback by: the put's features (moved and target
         attributes, the target's support and level, whether it builds the goal), not the state."""
-        return self.describe(state, self.legal(state))[2][action][1:6]
+        return self._key(state, action)[1:6]
 
     def feedback_keys(self, state: State, actions: list[Action]) -> list[tuple]:
         """``feedback_key`` of each of a state's legal puts, from one description of the state."""
@@ -192,7 +199,7 @@ class RelationalValues:
         return self.source.model.literals(features) | {("goal_support", features.goal_support)}
 
     def update(self, state: State, action: Action, target: float) -> None:
-        key = self.describe(state, self.legal(state))[2][action]
+        key = self._key(state, action)
         old = self.q.get(key, 0.0)
         n = self.visits[key] = self.visits.get(key, 0) + 1
         self.q[key] = old + max(self.alpha, 1.0 / n) * (target - old)

@@ -312,3 +312,58 @@ def test_the_put_a_plan_failed_at_is_a_candidate_whatever_its_utility_under_the_
     onto_triangle = Cell(("blue", "rectangle", "medium"), ("red", "triangle", "medium"))
     assert loop_for("gated")._plan_failure_cells() == {onto_triangle}  # the first plan's put(b3,b2)
     assert loop_for("utility")._plan_failure_cells() == set()  # Algorithm 1 as the paper writes it: its table alone
+
+
+def _learning_puts_onto_triangles(adopt_rules):
+    """(puts onto a triangle physics ran while the loop held the triangle rule provisionally, failed puts onto
+    a triangle in all, whether it ever held the rule) of a run on a six-block scene."""
+    scene = Scene([Block(f"b{i}", color, shape) for i, (color, shape) in enumerate(
+                      [("red", "square"), ("red", "triangle"), ("blue", "rectangle"), ("blue", "square"),
+                       ("red", "rectangle"), ("blue", "triangle")], 1)],
+                  Space(["red", "blue"], ["square", "rectangle", "triangle"]))
+    holder: list[ClosedLoop] = []
+    seen = {"held": 0, "while_held": 0, "onto": 0}
+
+    class Watched(SymbolicEnv):
+        def execute(self, action):
+            held = any(r.text == TRIANGLE_RULE for r in holder[0]._provisional)
+            seen["held"] += held
+            if action.target != "table" and self.blocks[action.target].shape == "triangle":
+                seen["onto"] += 1
+                seen["while_held"] += held
+            return super().execute(action)
+
+    loop = ClosedLoop(scene, make_env=lambda blocks: Watched(blocks, scene.goal, on_triangle),
+                      config=LearningConfig(episodes=60, variations=3, adopt_rules=adopt_rules),
+                      rng=np.random.default_rng(3))
+    holder.append(loop)
+    result = loop.run()
+    assert [r.text for r in result.learned_rules if not r.is_law] == [TRIANGLE_RULE]  # learned either way
+    return seen
+
+
+def test_rules_induced_at_a_checkpoint_stop_the_puts_they_forbid_for_the_rest_of_the_phase():
+    at_checkpoints, after_phase = (_learning_puts_onto_triangles(m) for m in ("at-checkpoints", "after-phase"))
+    assert at_checkpoints["held"] > 0 and at_checkpoints["while_held"] == 0
+    assert after_phase["held"] == 0  # Algorithm 1's order: nothing restricts the phase before its induction
+    assert at_checkpoints["onto"] < after_phase["onto"]  # physics tried fewer doomed puts
+
+
+def test_a_late_signal_about_a_put_no_longer_legal_still_finds_its_key():
+    from learner.exploration import Explorer
+    from learner.memory import TransitionMemory
+    from learner.outcomes import OutcomeModel
+    from learner.relational import RelationalSource, RelationalValues
+    from learner.transitions import PhysicsBudget
+
+    model = OutcomeModel()
+    source = RelationalSource(SymbolicEnv(SEED.blocks, SEED.goal, on_triangle), SEED.blocks, SEED.goal,
+                              TransitionMemory(), model, PhysicsBudget())
+    legal = {"now": [Action("b3", "b2"), Action("b1", "b2"), Action("b1", "b3")]}
+    values = RelationalValues(source, SEED.goal, lambda state: legal["now"], Explorer("epsilon", model), 0.5)
+    before = values.feedback_key(SEED.initial, Action("b3", "b2"))
+    values.update(SEED.initial, Action("b3", "b2"), -100.0)
+    legal["now"] = [Action("b1", "b3")]  # a rule induced since forbids the puts onto the triangle
+    assert values.feedback_key(SEED.initial, Action("b3", "b2")) == before
+    assert len(values.row(SEED.initial, legal["now"])) == 1  # rows follow the legal puts of now
+    values.update(SEED.initial, Action("b3", "b2"), -100.0)  # no KeyError
