@@ -22,8 +22,10 @@ of trials-to-rules and physics failures with its 95% interval, and whether the i
 
     .venv/bin/python benchmarks/bench_feedback.py [--seeds 5] [--jobs 2] [--scenarios scale-6 scale-8]
         [--trainer non-expert] [--trainer-param knowledge=[1] ...] [--combiners policy-shaping ...]
-        [--no-adversarial] [--no-ablations]
+        [--no-adversarial] [--no-ablations] [--learning-param adopt_rules=at-checkpoints ...]
 
+``--learning-param NAME=VALUE`` (repeatable) sets a ``[learning]`` parameter of every row, env-only's
+too (``adopt_rules=at-checkpoints``: the learner's own rules restrict its puts as soon as induced).
 ``--trainer-param NAME=VALUE`` (repeatable) changes the ``--trainer`` preset's parameters (not the
 adversarial trainer's), as ``tabletop run --trainer-param`` does: ``knowledge=[1]`` is a non-expert
 told the scene's second hidden rule, what feedback and advice could add when the person knows more.
@@ -34,11 +36,12 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 from feedback import COMBINERS, PRESETS, make_trainer_params
 from kb.errors import InputError
+from learner.config import learning_config, parse_assignments
 from tabletop.bench.report import interval_cell as cell
 from tabletop.bench.report import paired_change as change
 from tabletop.bench.results import logged_map
@@ -62,9 +65,14 @@ class Row:
     trainer: str | None
     rule_source: str | None = None
     trainer_params: tuple[tuple[str, str], ...] = ()
+    learning_params: tuple[tuple[str, object], ...] = ()  # ``--learning-param``: every row's
 
 
 def rows(args: argparse.Namespace, scenario: str) -> list[Row]:
+    return [replace(row, learning_params=args.learning_params) for row in _rows(args, scenario)]
+
+
+def _rows(args: argparse.Namespace, scenario: str) -> list[Row]:
     out = [Row("env-only", "env-only", None)]
     ablations = [Row(f"env-only, rules from {s}", "env-only", None, s) for s in ("physics", "utility")]
     if scenario not in args.scenarios:  # an ablation scenario
@@ -81,7 +89,7 @@ def run_one(task: tuple[str, Row, int]) -> tuple[str, Row, int, dict]:
     scenario, row, seed = task
     scene = load_scene(resolve_scene_path(scenario))
     options = RunOptions(seed=seed, combiner=row.combiner, trainer=row.trainer, rule_source=row.rule_source,
-                         trainer_params=row.trainer_params, rerun="off")
+                         trainer_params=row.trainer_params, learning_params=row.learning_params, rerun="off")
     summary = run_scene(scene, options).summary
     return scenario, row, seed, {m: summary.get(m) for m in (*METRICS, "final_plan_succeeded")}
 
@@ -95,6 +103,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--trainer", default="non-expert")
     parser.add_argument("--trainer-param", dest="trainer_param", action="append", default=[], metavar="NAME=VALUE",
                         help="a parameter of the --trainer preset (repeatable), e.g. knowledge=[1]")
+    parser.add_argument("--learning-param", dest="learning_param", action="append", default=[], metavar="NAME=VALUE",
+                        help="a [learning] parameter of every run (repeatable), e.g. adopt_rules=at-checkpoints")
     parser.add_argument("--combiners", nargs="*", default=["policy-shaping", "action-biasing", "q-augmentation",
                                                          "reward-shaping", "adaptive"])
     parser.add_argument("--no-adversarial", dest="adversarial", action="store_false")
@@ -115,11 +125,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             parser.error(f"--trainer-param: expected NAME=VALUE, got {item!r}")
         args.trainer_params[name.strip()] = value.strip()
     try:
+        learning = parse_assignments(args.learning_param, "--learning-param")
+        learning_config(learning, source="--learning-param")
+        args.learning_params = tuple(learning.items())
         make_trainer_params(args.trainer, args.trainer_params, source="--trainer-param")
         for scenario in args.scenarios:  # what depends on the scene (the hidden rules a trainer may know)
             resolve(load_scene(resolve_scene_path(scenario)),
                     RunOptions(combiner=args.combiners[0] if args.combiners else "adaptive", trainer=args.trainer,
-                               trainer_params=tuple(args.trainer_params.items()), rerun="off"))
+                               trainer_params=tuple(args.trainer_params.items()),
+                               learning_params=args.learning_params, rerun="off"))
     except InputError as exc:
         parser.error(str(exc))
     if args.seeds < 2:

@@ -55,7 +55,6 @@ import sys
 import tempfile
 import threading
 import time
-import tomllib
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -342,16 +341,13 @@ def _parse_sizes(text: str) -> list[int]:
 
 
 def _parse_learning(items: list[str]) -> dict[str, object]:
-    learning: dict[str, object] = {}
-    for item in items:
-        key, sep, raw = item.partition("=")
-        if not sep or not key.strip():
-            raise BadOption(f"--learning-param: {item!r} is not KEY=VALUE")
-        try:
-            value = tomllib.loads(f"v = {raw}")["v"]
-        except tomllib.TOMLDecodeError:
-            value = raw  # a bare word: a string
-        learning[key.strip()] = value
+    from kb.errors import InputError
+    from learner.config import parse_assignments
+
+    try:
+        learning = parse_assignments(items, "--learning-param")
+    except InputError as exc:
+        raise BadOption(str(exc)) from None
     if "exploration" in learning:
         raise BadOption("--learning-param: exploration is set by the condition")
     return learning

@@ -49,3 +49,22 @@ def test_trainer_params_reach_the_trainer_rows_and_bad_ones_exit_2(capsys) -> No
             raise AssertionError(f"{bad} was accepted")
         err = capsys.readouterr().err.strip().splitlines()[-1]
         assert ": error: --trainer-param" in err and named in err
+
+
+def test_learning_params_reach_every_row_env_only_too_and_bad_ones_exit_2(capsys) -> None:
+    bench = load()
+    args = bench.parse_args(["--scenarios", "scale-6", "--combiners", "adaptive",
+                             "--learning-param", "adopt_rules=at-checkpoints", "--learning-param", "episodes=50"])
+    rows = bench.rows(args, "scale-6")
+    assert rows[0].label == "env-only" and len(rows) > 2
+    assert all(r.learning_params == (("adopt_rules", "at-checkpoints"), ("episodes", 50)) for r in rows)
+    for bad, named in ((["--learning-param", "adopt_rules=soon"], "adopt_rules"),
+                       (["--learning-param", "episodes=0"], "episodes"), (["--learning-param", "episodes"], "KEY=VALUE")):
+        try:
+            bench.parse_args(["--scenarios", "scale-6", *bad])
+        except SystemExit as exc:
+            assert exc.code == 2
+        else:
+            raise AssertionError(f"{bad} was accepted")
+        err = capsys.readouterr().err.strip().splitlines()[-1]
+        assert ": error: --learning-param" in err and named in err
