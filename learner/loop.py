@@ -67,6 +67,10 @@ DENSE_TRIALS = 40
 CHECKPOINT_TRIALS = 10
 
 
+def _texts(rules: Iterable[Rule]) -> tuple[str, ...]:
+    return tuple(sorted(r.text for r in rules))
+
+
 def next_checkpoint(trials: int) -> int:
     """The physics trials at which the rules are noted next, after a note at ``trials``."""
     if trials < DENSE_TRIALS:
@@ -272,7 +276,7 @@ class ClosedLoop:
                 partial.merge(done)
                 partial.add_policy(values_now(), blocks, per_state=self.relational)
                 induced = self._induced_now(partial)
-                self._history.append((trials, tuple(sorted(r.text for r in induced))))
+                self._history.append((trials, _texts(induced)))
                 self._next_checkpoint = next_checkpoint(trials)
                 if self._adopt_at_checkpoints and self._hold_provisional(induced):
                     current["kb"] = self._kb(blocks)
@@ -298,9 +302,10 @@ class ClosedLoop:
             first = self._episode - policy.episodes
             self.observer.log_series("learning/curves/reward", range(first, self._episode),
                                      policy.episode_rewards)
-            self._history.append((self._physics_trials(), self._rules_now(table)))
+            induced = self._induced_now(table)
+            self._history.append((self._physics_trials(), _texts(induced)))
             if self._adopt_at_checkpoints:
-                self._hold_provisional(self._induced_now(table))
+                self._hold_provisional(induced)
             if self.budget.reached:
                 break  # learning stops; the rules learned so far are kept
         self._provisional = []  # induction decides now, with its trials
@@ -309,8 +314,8 @@ class ClosedLoop:
         self._induce(round_)
         if self._explore_uncertain():  # trials for the goal's least certain puts, then induction again
             self._induce(round_)
-        # the rules as adopted, after the trials that tried them (``_rules_now`` reads no such trial)
-        self._history.append((self._physics_trials(), tuple(sorted(r.text for r in self.learned))))
+        # the rules as adopted, after the trials that tried them (``_induced_now`` reads no such trial)
+        self._history.append((self._physics_trials(), _texts(self.learned)))
 
     @property
     def _adopt_at_checkpoints(self) -> bool:
@@ -327,8 +332,8 @@ class ClosedLoop:
         return True
 
     def _rules_now(self, table: UtilityTable) -> tuple[str, ...]:
-        """The texts of ``_induced_now``."""
-        return tuple(sorted(r.text for r in self._induced_now(table)))
+        """The texts of ``_induced_now``, sorted: what the loop's history notes."""
+        return _texts(self._induced_now(table))
 
     def _induced_now(self, table: UtilityTable) -> list[Rule]:
         """The rules induction would give from the evidence so far, under the config's rule source

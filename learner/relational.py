@@ -143,14 +143,16 @@ class RelationalValues:
         self.q: dict[tuple, float] = {}
         self.visits: dict[tuple, int] = {}
         self.visited: dict[State, None] = {}  # the states a put was chosen in, for Algorithm 1
-        self._described: dict[State, tuple[list[tuple], list[PutFeatures], dict[Action, tuple]]] = {}
+        # per state: its puts' Q keys, features, each put's key, and the list of puts they describe
+        self._described: dict[State, tuple[list[tuple], list[PutFeatures], dict[Action, tuple], list[Action]]] = {}
         self._keep = described_states(len(source.blocks))
 
     def describe(self, state: State, actions: list[Action]) -> tuple[list[tuple], list[PutFeatures], dict]:
-        """The Q keys and features of a state's legal puts, and each put's key (``legal`` gives the
-        same list per state)."""
+        """The Q keys and features of a state's legal puts, and each put's key. ``legal`` gives the
+        same list per state until rules held at a checkpoint change it (``adopt_rules``): then the state
+        is described again."""
         entry = self._described.get(state)
-        if entry is None or not (entry[3] is actions or entry[3] == actions):  # legal may change (provisional rules)
+        if entry is None or not (entry[3] is actions or entry[3] == actions):
             if len(self._described) >= self._keep:
                 self._described.clear()  # a bound on memory: states are described again when met again
             view = StateView(self.source.attributes, state, self.goal)
