@@ -88,6 +88,16 @@ def test_the_standard_and_full_suites_hold_both_ablations(name):
     assert any(c.name == "env-only" and c.rule_source is None for c in suite.conditions)  # the gated baseline
 
 
+@pytest.mark.parametrize("name", ["standard", "full"])
+def test_the_standard_and_full_suites_hold_the_rules_held_condition(name):
+    suite = load_suite(name)
+    held = next(c for c in suite.conditions if c.name == "rules-held")
+    assert held.combiner == "env-only" and held.trainer is None and held.rule_source is None
+    assert dict(held.learning_params) == {"adopt_rules": "at-checkpoints"}
+    spec = next(s for s in suite.runs() if s.condition.name == "rules-held")
+    assert resolve(load_scene(Path(spec.scenario_path)), spec.options("off")).config.adopt_rules == "at-checkpoints"
+
+
 @pytest.mark.physics
 @pytest.mark.slow
 @pytest.mark.parametrize("source", ["gated", "physics", "utility"])
