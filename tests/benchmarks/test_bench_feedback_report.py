@@ -31,6 +31,19 @@ def test_the_report_prints_intervals_and_finds_who_met_the_target(capsys) -> Non
            "q / adversarial seed 1" in out
 
 
+def exits_2(bench, capsys, flag: str, bad: dict[str, str]) -> None:
+    """Each ``flag VALUE`` exits 2 with one ``error:`` line naming the flag and the word given for it."""
+    for value, named in bad.items():
+        try:
+            bench.parse_args(["--scenarios", "scale-6", flag, value])
+        except SystemExit as exc:
+            assert exc.code == 2
+        else:
+            raise AssertionError(f"{flag} {value} was accepted")
+        err = capsys.readouterr().err.strip().splitlines()[-1]
+        assert f": error: {flag}" in err and named in err
+
+
 def test_trainer_params_reach_the_trainer_rows_and_bad_ones_exit_2(capsys) -> None:
     bench = load()
     args = bench.parse_args(["--scenarios", "scale-6", "--combiners", "adaptive", "--trainer-param", "knowledge=[1]"])
@@ -39,16 +52,7 @@ def test_trainer_params_reach_the_trainer_rows_and_bad_ones_exit_2(capsys) -> No
     assert [r.label for r in told] == ["adaptive / non-expert, knowledge=[1]"]
     assert told[0].trainer_params == (("knowledge", "[1]"),)
     assert all(r.trainer_params == () for r in rows if r.trainer != "non-expert")  # not the adversarial's
-    for bad, named in ((["--trainer-param", "advice=2"], "advice"), (["--trainer-param", "knowledge=[7]"], "knowledge"),
-                       (["--trainer-param", "advice"], "NAME=VALUE")):
-        try:
-            bench.parse_args(["--scenarios", "scale-6", *bad])
-        except SystemExit as exc:
-            assert exc.code == 2
-        else:
-            raise AssertionError(f"{bad} was accepted")
-        err = capsys.readouterr().err.strip().splitlines()[-1]
-        assert ": error: --trainer-param" in err and named in err
+    exits_2(bench, capsys, "--trainer-param", {"advice=2": "advice", "knowledge=[7]": "knowledge", "advice": "NAME=VALUE"})
 
 
 def test_learning_params_reach_every_row_env_only_too_and_bad_ones_exit_2(capsys) -> None:
@@ -58,13 +62,5 @@ def test_learning_params_reach_every_row_env_only_too_and_bad_ones_exit_2(capsys
     rows = bench.rows(args, "scale-6")
     assert rows[0].label == "env-only" and len(rows) > 2
     assert all(r.learning_params == (("adopt_rules", "at-checkpoints"), ("episodes", 50)) for r in rows)
-    for bad, named in ((["--learning-param", "adopt_rules=soon"], "adopt_rules"),
-                       (["--learning-param", "episodes=0"], "episodes"), (["--learning-param", "episodes"], "KEY=VALUE")):
-        try:
-            bench.parse_args(["--scenarios", "scale-6", *bad])
-        except SystemExit as exc:
-            assert exc.code == 2
-        else:
-            raise AssertionError(f"{bad} was accepted")
-        err = capsys.readouterr().err.strip().splitlines()[-1]
-        assert ": error: --learning-param" in err and named in err
+    exits_2(bench, capsys, "--learning-param",
+            {"adopt_rules=soon": "adopt_rules", "episodes=0": "episodes", "episodes": "KEY=VALUE"})
