@@ -24,7 +24,7 @@ of trials-to-rules and physics failures with its 95% interval, and whether the i
         [--trainer non-expert] [--trainer-param knowledge=[1] ...] [--combiners policy-shaping ...]
         [--no-adversarial] [--no-ablations] [--learning-param adopt_rules=at-checkpoints ...]
 
-``--learning-param NAME=VALUE`` (repeatable) sets a ``[learning]`` parameter of every row, env-only's
+``--learning-param KEY=VALUE`` (repeatable) sets a ``[learning]`` parameter of every row, env-only's
 too (``adopt_rules=at-checkpoints``: the learner's own rules restrict its puts as soon as induced).
 ``--trainer-param NAME=VALUE`` (repeatable) changes the ``--trainer`` preset's parameters (not the
 adversarial trainer's), as ``tabletop run --trainer-param`` does: ``knowledge=[1]`` is a non-expert
@@ -103,7 +103,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--trainer", default="non-expert")
     parser.add_argument("--trainer-param", dest="trainer_param", action="append", default=[], metavar="NAME=VALUE",
                         help="a parameter of the --trainer preset (repeatable), e.g. knowledge=[1]")
-    parser.add_argument("--learning-param", dest="learning_param", action="append", default=[], metavar="NAME=VALUE",
+    parser.add_argument("--learning-param", dest="learning_param", action="append", default=[], metavar="KEY=VALUE",
                         help="a [learning] parameter of every run (repeatable), e.g. adopt_rules=at-checkpoints")
     parser.add_argument("--combiners", nargs="*", default=["policy-shaping", "action-biasing", "q-augmentation",
                                                          "reward-shaping", "adaptive"])

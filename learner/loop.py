@@ -253,16 +253,11 @@ class ClosedLoop:
         table = UtilityTable()
         for blocks in scenes:
             current = {"kb": self._kb(blocks)}
-            legal_cache: dict[State, list[Action]] = {}
-
-            def legal(state: State, current=current, cache=legal_cache) -> list[Action]:
-                if state not in cache:
-                    try:
-                        cache[state] = current["kb"].legal_actions(state)
-                    except ValueError as exc:  # physics left a configuration outside the vocabulary
-                        self._faults.append(f"state outside the vocabulary: {exc}")
-                        cache[state] = []  # the episode ends there
-                return cache[state]
+            legal, legal_cache = self._cached_legal(lambda current=current: current["kb"])
+            readout = None  # Algorithm 1 reads the puts allowed without held rules (``adopt_rules``)
+            if self._adopt_at_checkpoints:
+                base = self._kb(blocks, held=False)
+                readout = self._cached_legal(lambda base=base: base)[0]
 
             hooks = self._hooks(blocks)
             human = hooks.human if hooks else None
@@ -288,7 +283,8 @@ class ClosedLoop:
                                           heed_advice=config.heed_advice)
                 policy = learn_relational(self.scene.initial, self.scene.goal, legal, source, config, self.rng,
                                           n_blocks=len(blocks), explorer=self.explorer, combiner=self.combiner,
-                                          human=human, on_episode=self._on_episode, on_progress=progress)
+                                          human=human, on_episode=self._on_episode, on_progress=progress,
+                                          readout=readout)
             else:
                 source = TransitionSource(self._env(blocks), blocks, self.scene.goal, self.memory, mode=config.physics,
                                     feedback=hooks, observer=self.observer, budget=self.budget)
@@ -811,8 +807,28 @@ class ClosedLoop:
     def _physics_trials(self) -> int:
         return sum(env.physics_trials for env in self._envs.values())
 
-    def _kb(self, blocks: tuple[Block, ...]) -> KnowledgeBase:
-        return KnowledgeBase(blocks, self._known_now() + self.learned + self._provisional + self.laws + self.rates)
+    def _kb(self, blocks: tuple[Block, ...], *, held: bool = True) -> KnowledgeBase:
+        """The KB of now: known rules physics has not contradicted, learned rules, causal laws and
+        success rates, and (``held``) the rules held at checkpoints (``adopt_rules``)."""
+        provisional = self._provisional if held else []
+        return KnowledgeBase(blocks, self._known_now() + self.learned + provisional + self.laws + self.rates)
+
+    def _cached_legal(self, kb_of: Callable[[], KnowledgeBase]
+                      ) -> tuple[Callable[[State], list[Action]], dict[State, list[Action]]]:
+        """A state's legal puts under ``kb_of()``, each state solved once (one list per state until
+        the cache, also returned, is cleared)."""
+        cache: dict[State, list[Action]] = {}
+
+        def legal(state: State) -> list[Action]:
+            if state not in cache:
+                try:
+                    cache[state] = kb_of().legal_actions(state)
+                except ValueError as exc:  # physics left a configuration outside the vocabulary
+                    self._faults.append(f"state outside the vocabulary: {exc}")
+                    cache[state] = []  # the episode ends there
+            return cache[state]
+
+        return legal, cache
 
     def _env(self, blocks: tuple[Block, ...]) -> Environment:
         sig = signature(blocks)

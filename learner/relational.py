@@ -120,10 +120,12 @@ def state_shape(goal: Goal, state: State) -> tuple:
 def learn_relational(initial: State, goal: Goal, legal: Callable[[State], list[Action]], source: RelationalSource,
                      config: LearningConfig, rng: np.random.Generator, *, n_blocks: int, explorer: Explorer,
                      combiner=None, human=None, on_episode: Callable[[int, float], None] | None = None,
-                     on_progress: Progress | None = None) -> Policy:
+                     on_progress: Progress | None = None, readout: Callable[[State], list[Action]] | None = None
+                     ) -> Policy:
     """Q-learning over relational features for one scene; stops early, with what it learned so far,
-    when the physics budget runs out (``source.budget.reached``)."""
-    values = RelationalValues(source, goal, legal, explorer, config.alpha)
+    when the physics budget runs out (``source.budget.reached``). ``readout``: the puts of a state
+    whose values the policy gives Algorithm 1 (default ``legal``'s; ``RelationalValues``)."""
+    values = RelationalValues(source, goal, legal, explorer, config.alpha, readout)
     if human is not None:  # the trainer's H kept by the put's features, generalised over their literals
         human.key, human.keys, human.features = values.feedback_key, values.feedback_keys, values.feedback_features
     return q_learning(initial, goal, legal, source, config, rng, values, n_blocks=n_blocks, combiner=combiner,
@@ -138,37 +140,45 @@ class RelationalValues:
     """
 
     def __init__(self, source: RelationalSource, goal: Goal, legal: Callable[[State], list[Action]],
-                 explorer: Explorer, alpha: float) -> None:
+                 explorer: Explorer, alpha: float, readout: Callable[[State], list[Action]] | None = None) -> None:
         self.source, self.goal, self.legal, self.explorer, self.alpha = source, goal, legal, explorer, alpha
+        # the puts whose values Algorithm 1 reads (``table``): the legal ones, or, while rules are held
+        # (``adopt_rules``), those the KB allows without them, so a held rule keeps its evidence
+        self.readout = readout or legal
         self.q: dict[tuple, float] = {}
         self.visits: dict[tuple, int] = {}
         self.visited: dict[State, None] = {}  # the states a put was chosen in, for Algorithm 1
-        # per state: its puts' Q keys, features, each put's key, and the list of puts they describe
-        self._described: dict[State, tuple[list[tuple], list[PutFeatures], dict[Action, tuple], list[Action]]] = {}
+        # per state: (its puts' Q keys, features, each put's key), and the list of puts they describe
+        self._described: dict[State, tuple[tuple[list[tuple], list[PutFeatures], dict[Action, tuple]],
+                                           list[Action]]] = {}
         self._keep = described_states(len(source.blocks))
 
     def describe(self, state: State, actions: list[Action]) -> tuple[list[tuple], list[PutFeatures], dict]:
         """The Q keys and features of a state's legal puts, and each put's key. ``legal`` gives the
-        same list per state until rules held at a checkpoint change it (``adopt_rules``): then the state
-        is described again."""
+        same list per state until rules held at a checkpoint change it (``adopt_rules``): a new list
+        describes the state again."""
         entry = self._described.get(state)
-        if entry is None or not (entry[3] is actions or entry[3] == actions):
+        if entry is None or entry[1] is not actions:
             if len(self._described) >= self._keep:
                 self._described.clear()  # a bound on memory: states are described again when met again
-            view = StateView(self.source.attributes, state, self.goal)
-            shape = state_shape(self.goal, state)
-            features = [view.features(a) for a in actions]
-            # plain tuples of strings hash fast (a frozen dataclass rehashes its fields on every lookup)
-            keys = [(shape, f.moved, f.target, f.context.support, f.context.level, f.goal_support,
-                     view.levels[a.block]) for f, a in zip(features, actions)]
-            entry = self._described[state] = keys, features, dict(zip(actions, keys)), actions
-        return entry[:3]
+            keys, features = self._keys(state, actions)
+            entry = self._described[state] = (keys, features, dict(zip(actions, keys))), actions
+        return entry[0]
+
+    def _keys(self, state: State, actions: list[Action]) -> tuple[list[tuple], list[PutFeatures]]:
+        view = StateView(self.source.attributes, state, self.goal)
+        shape = state_shape(self.goal, state)
+        features = [view.features(a) for a in actions]
+        # plain tuples of strings hash fast (a frozen dataclass rehashes its fields on every lookup)
+        keys = [(shape, f.moved, f.target, f.context.support, f.context.level, f.goal_support,
+                 view.levels[a.block]) for f, a in zip(features, actions)]
+        return keys, features
 
     def _key(self, state: State, action: Action) -> tuple:
-        """The Q key of a put, also of one no longer legal (a late signal about a put that rules
-        learned since forbid)."""
+        """The Q key of a put, also of one not legal now (a late signal about a put that rules held
+        since forbid, or Algorithm 1's readout of one)."""
         key = self.describe(state, self.legal(state))[2].get(action)
-        return key if key is not None else self.describe(state, [action])[0][0]
+        return key if key is not None else self._keys(state, [action])[0][0]
 
     def row(self, state: State, actions: list[Action]) -> np.ndarray:
         keys = self.describe(state, actions)[0]
@@ -210,8 +220,8 @@ class RelationalValues:
         """Algorithm 1 reads a policy per concrete state: the learned values of each visited state's puts."""
         rows: dict[State, dict[Action, float]] = {}
         for state in self.visited:
-            actions = self.legal(state)
-            keys = self.describe(state, actions)[0]
+            actions = self.readout(state)
+            keys = [self._key(state, a) for a in actions]
             row = {a: self.q[k] for a, k in zip(actions, keys) if k in self.q}
             if row:
                 rows[state] = row

@@ -367,3 +367,31 @@ def test_a_late_signal_about_a_put_no_longer_legal_still_finds_its_key():
     assert values.feedback_key(SEED.initial, Action("b3", "b2")) == before
     assert len(values.row(SEED.initial, legal["now"])) == 1  # rows follow the legal puts of now
     values.update(SEED.initial, Action("b3", "b2"), -100.0)  # no KeyError
+
+
+def test_algorithm_1_reads_the_values_of_puts_that_held_rules_forbid():
+    from learner.exploration import Explorer
+    from learner.memory import TransitionMemory
+    from learner.outcomes import OutcomeModel
+    from learner.relational import RelationalSource, RelationalValues
+    from learner.transitions import PhysicsBudget
+
+    model = OutcomeModel()
+    source = RelationalSource(SymbolicEnv(SEED.blocks, SEED.goal, on_triangle), SEED.blocks, SEED.goal,
+                              TransitionMemory(), model, PhysicsBudget())
+    onto, other = Action("b3", "b2"), Action("b1", "b3")
+    every = [onto, other]
+    legal = {"now": every}
+
+    def tables(readout):
+        values = RelationalValues(source, SEED.goal, lambda state: legal["now"], Explorer("epsilon", model), 0.5,
+                                  readout=readout)
+        legal["now"] = every
+        values.visited[SEED.initial] = None
+        values.update(SEED.initial, onto, -100.0)
+        values.update(SEED.initial, other, -1.0)
+        legal["now"] = [other]  # a rule held since forbids the put onto the triangle
+        return values.table()[SEED.initial]
+
+    assert tables(lambda state: every) == {onto: -100.0, other: -1.0}  # the held rule keeps its evidence
+    assert tables(None) == {other: -1.0}  # without a readout, the legal puts of now
