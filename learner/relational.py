@@ -51,7 +51,7 @@ class RelationalSource(TransitionSource):
 
     def __init__(self, env: Environment, blocks: tuple[Block, ...], goal: Goal, memory: TransitionMemory,
                  model: OutcomeModel, budget: PhysicsBudget, *, feedback: FeedbackHooks | None = None,
-                 observer: Observer | None = None, heed_advice: str = "where-failed") -> None:
+                 observer: Observer | None = None, heed_advice: str = LearningConfig.heed_advice) -> None:
         super().__init__(env, blocks, goal, memory, mode="cached", feedback=feedback, observer=observer,
                          budget=budget)
         self.heed_advice = heed_advice  # LearningConfig.heed_advice
