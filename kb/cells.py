@@ -162,7 +162,7 @@ def success_rate_pairs(rules: Iterable[Rule], combos: Sequence[Mapping[str, str]
     ``p_success(put(x,y),P,0)`` derived for two blocks with those attributes on the table at step 0,
     with the facts of ``forbidden_pairs`` (pairs left out succeed with 100). The other rules are not
     read. One ground program, every pair one answer set."""
-    from kb.rules import split_rules
+    from kb.rule_kinds import split_rules
 
     rates = split_rules(validate_rules(rules))[2]
     combos = checked_combos(combos)

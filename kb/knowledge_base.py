@@ -42,7 +42,7 @@ Causal laws (CONTRACT section 2c) change what a put does, not whether it may be 
 step-zero program leaves them out. A third program, ground once per rule set when first asked,
 answers ``predict``. The planner takes a law only when it can fire on a put a plan may make: a
 law is *dormant* when an executability rule with the law's put and a subset of its body forbids
-every put it speaks of (``kb.rules.dormant``; the laws ``learner.causal`` learns are of this kind),
+every put it speaks of (``kb.rule_kinds.dormant``; the laws ``learner.causal`` learns are of this kind),
 and planning with dormant laws alone is planning without them (same program, same speed, the
 same completeness proof). Active laws switch the pruning of ``prune.lp`` off (its commuting and
 merging arguments assume the intended effect) and make the default bound no proof.
@@ -204,7 +204,7 @@ class KnowledgeBase:
 
     @property
     def planning_laws(self) -> tuple[Rule, ...]:
-        """The causal laws planning takes: those no executability rule makes dormant (``kb.rules.dormant``)."""
+        """The causal laws planning takes: those no executability rule makes dormant (``kb.rule_kinds.dormant``)."""
         return self._active_laws
 
     def add_rules(self, rules: Iterable[Rule]) -> None:
@@ -391,7 +391,7 @@ class KnowledgeBase:
         rates: tuple[Rule, ...] = ()
         active: tuple[Rule, ...] = ()
         if rules:
-            from kb.rules import dormant, split_rules
+            from kb.rule_kinds import dormant, split_rules
 
             _check_grounding(len(self._names), rules)
             exec_rules, laws, rates = split_rules(rules)
@@ -569,7 +569,7 @@ class _Planner:
         if laws:
             text.append(laws_part(laws))
         if rates:
-            from kb.rules import rate_of
+            from kb.rule_kinds import rate_of
 
             text += [encoding("reliability"), rates_part(rates), "#program base.\n"]
             values = sorted({rate_of(r) for r in rates} - {0, 100})

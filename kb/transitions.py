@@ -228,5 +228,5 @@ def _check_vocabulary(text: str) -> None:
     try:
         validate_rules([Rule(text, origin="learned")])
     except InputError as error:
-        if "may only derive -occurs" not in str(error):  # kb.rules' refusal of the head, nothing else
+        if "may only derive -occurs" not in str(error):  # kb.rule_checks' refusal of the head, nothing else
             raise

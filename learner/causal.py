@@ -28,7 +28,7 @@ by the put's cell with where its target stood, ``kb.cells.forbidden_cells``):
 A law needs ``min_support`` observed failures. Its ``%`` comments give the rule it explains and its
 evidence, as learned executability rules have theirs. Since a law has its rule's body (plus at most
 two literals), the rule forbids every put the law speaks of: the law is *dormant* for planning
-(``kb.rules.dormant``), which keeps planning as fast and complete as without it, and it predicts
+(``kb.rule_kinds.dormant``), which keeps planning as fast and complete as without it, and it predicts
 (``KnowledgeBase.predict``) what a forbidden put would do, which is what outcome scoring asks.
 
 Inputs, from either learner (adapters below): ``failures_from_model`` reads the relational
@@ -44,7 +44,8 @@ from dataclasses import dataclass
 
 from kb.cells import forbidden_cells
 from kb.errors import InputError
-from kb.rules import executability_parts, parse_rules, variables_of
+from kb.rule_kinds import executability_parts, variables_of
+from kb.rules import parse_rules
 from kb.types import TABLE, Action, Block, Cell, Rule, State
 from learner.induction import Literal, candidate_literals
 from learner.memory import TransitionMemory
@@ -262,7 +263,7 @@ def _literal_text(literal: Split, x: str, y: str, i: str, fresh: _Fresh) -> str:
 
 def law_text(parts: tuple[str, str, str, tuple[str, ...]], role: str, extra: str = "",
              used: Iterable[str] = ()) -> str:
-    """The causal law of ``role`` over an executability rule's parts (``kb.rules.executability_parts``),
+    """The causal law of ``role`` over an executability rule's parts (``kb.rule_kinds.executability_parts``),
     with ``extra`` body literals placed before the rule's body."""
     x, y, i, body = parts
     head, bind = "table", ""

@@ -102,7 +102,7 @@ def _transition_cells(rules: Iterable[Rule], transitions: dict) -> list[tuple[fl
     if not rows:
         return []
     from kb.knowledge_base import KnowledgeBase
-    from kb.rules import is_rate
+    from kb.rule_kinds import is_rate
     from kb.transitions import split_rules
     from tabletop.transition_probe import parse_state, truth_block_sets
 

@@ -13,17 +13,8 @@ import pytest
 
 from kb.errors import InputError
 from kb.knowledge_base import KnowledgeBase
-from kb.rules import (
-    dormant,
-    format_rules,
-    ground_estimate,
-    is_law,
-    load_rule_file,
-    parse_rules,
-    rule_shape,
-    save_rule_file,
-    split_laws,
-)
+from kb.rule_kinds import dormant, is_law, split_laws
+from kb.rules import format_rules, ground_estimate, load_rule_file, parse_rules, rule_shape, save_rule_file
 from kb.types import TABLE, Action, Block, Goal, Rule, State
 from tests.kb.blocksworld import random_state
 

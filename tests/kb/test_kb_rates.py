@@ -10,22 +10,17 @@ import pytest
 
 from kb.errors import InputError
 from kb.knowledge_base import KnowledgeBase, rate_weight
-from kb.rules import (
+from kb.rule_kinds import (
     dormant,
     executability_parts,
-    format_rules,
-    ground_estimate,
     is_law,
     is_rate,
-    load_rule_file,
-    parse_rules,
     rate_of,
     rate_parts,
-    rule_shape,
-    save_rule_file,
     split_laws,
     split_rules,
 )
+from kb.rules import format_rules, ground_estimate, load_rule_file, parse_rules, rule_shape, save_rule_file
 from kb.transitions import TransitionJudge
 from kb.types import TABLE, Action, Block, Goal, Rule, State
 from tests.kb.blocksworld import random_state

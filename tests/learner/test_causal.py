@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from kb.features import put_features
 from kb.knowledge_base import KnowledgeBase
-from kb.rules import dormant, format_rules, parse_rules
+from kb.rule_kinds import dormant
+from kb.rules import format_rules, parse_rules
 from kb.types import TABLE, Action, Block, Rule, State
 from learner.causal import Failure, failures_from_memory, failures_from_model, learn_laws
 from learner.memory import Observed, TransitionMemory, signature

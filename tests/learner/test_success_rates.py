@@ -7,7 +7,8 @@ import pytest
 
 from kb.features import put_features
 from kb.knowledge_base import KnowledgeBase
-from kb.rules import format_rules, parse_rules, rate_of
+from kb.rule_kinds import rate_of
+from kb.rules import format_rules, parse_rules
 from kb.types import TABLE, Action, Attributes, Block, Cell, State
 from learner.memory import Observed, TransitionMemory, signature
 from learner.outcomes import OutcomeModel
