@@ -53,7 +53,7 @@ class Estimate:
 
     def text(self, digits: int) -> str:
         if self.n == 0:
-            return "–"
+            return "-"
         if self.low is None or self.high is None:
             return f"{self.value:.{digits}f}"
         return f"{self.value:.{digits}f} [{self.low:.{digits}f}, {self.high:.{digits}f}]"
