@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from kb.errors import InputError
 from kb.rules import parse_rules
 from kb.types import SIZES, TABLE, Action, Block, Rule, State
 
@@ -17,6 +19,19 @@ RED_OFF_TABLE = "-occurs(put(X,Y),I) :- block_color(X,red), loc(Y), not block(Y)
 
 def rules(*texts: str) -> list[Rule]:
     return [r for text in texts for r in parse_rules(text, source="test")]
+
+
+def one(text: str) -> Rule:
+    """The one rule of ``text``."""
+    (rule,) = parse_rules(text, source="test")
+    return rule
+
+
+def refuse(text: str, **kw) -> InputError:
+    """The error ``parse_rules`` refuses ``text`` with, read as the file ``f.lp``."""
+    with pytest.raises(InputError) as info:
+        parse_rules(text, source="f.lp", **kw)
+    return info.value
 
 
 def python_rule(text: str, blocks: dict[str, Block]):

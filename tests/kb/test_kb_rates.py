@@ -8,7 +8,6 @@ import math
 import numpy as np
 import pytest
 
-from kb.errors import InputError
 from kb.knowledge_base import KnowledgeBase, rate_weight
 from kb.rule_kinds import (
     dormant,
@@ -24,23 +23,12 @@ from kb.rules import format_rules, ground_estimate, load_rule_file, parse_rules,
 from kb.transitions import TransitionJudge
 from kb.types import TABLE, Action, Block, Goal, Rule, State
 from tests.kb.blocksworld import random_state
-from tests.kb.rulebook import TRIANGLE
+from tests.kb.rulebook import TRIANGLE, one, refuse
 
 CYLINDER = ("p_success(put(X,Y),40,I) :- block(X), block_shape(Y,cylinder), block_size(Y,small), step(I).")
 TO_BLUE = "p_success(put(X,Y),40,I) :- block(X), block_color(Y,blue), step(I)."
 MOVE_BLUE = "p_success(put(X,Y),40,I) :- block_color(X,blue), loc(Y), step(I)."
 TO_TABLE = "holds(on(X,table),I+1) :- occurs(put(X,Y),I), block(X), block_shape(Y,triangle), step(I)."
-
-
-def one(text: str) -> Rule:
-    (rule,) = parse_rules(text, source="test")
-    return rule
-
-
-def refuse(text: str) -> InputError:
-    with pytest.raises(InputError) as info:
-        parse_rules(text, source="f.lp")
-    return info.value
 
 
 # --- the form -----------------------------------------------------------------------------------
