@@ -17,10 +17,9 @@ from kb.rule_kinds import dormant, is_law, split_laws
 from kb.rules import format_rules, ground_estimate, load_rule_file, parse_rules, rule_shape, save_rule_file
 from kb.types import TABLE, Action, Block, Goal, Rule, State
 from tests.kb.blocksworld import random_state
+from tests.kb.rulebook import TRIANGLE, refuse
 from tests.kb.rulebook import one as law
-from tests.kb.rulebook import refuse
 
-TRIANGLE = "-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I)."
 TO_TABLE = "holds(on(X,table),I+1) :- occurs(put(X,Y),I), block(X), block_shape(Y,triangle), step(I)."
 TO_SUPPORT = ("holds(on(X,L),I+1) :- occurs(put(X,Y),I), holds(on(Y,L),I), block(X), block_shape(Y,ball), "
               "step(I).")

@@ -9,9 +9,7 @@ import pytest
 from kb.errors import InputError
 from kb.rules import format_rules, load_rule_file, parse_rules, rule_shape, save_rule_file, validate_rules
 from kb.types import Rule
-from tests.kb.rulebook import refuse
-
-TRIANGLE = "-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I)."
+from tests.kb.rulebook import TRIANGLE, refuse
 
 
 def test_contract_rule_parses_with_comments_and_origin():
