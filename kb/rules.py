@@ -34,8 +34,7 @@ code or change the domain:
    and the "unsafe variables" error is turned into an :class:`InputError`.
 
 The checks of steps 1-4 live in :mod:`kb.rule_checks`; what kind a rule is and what it says
-(:func:`is_law`, :func:`split_rules`, :func:`rate_of`, :func:`dormant`, ...) in :mod:`kb.rule_kinds`,
-whose public names this module offers as well.
+(``is_law``, ``split_rules``, ``rate_of``, ``dormant``, ...) in :mod:`kb.rule_kinds`.
 
 Checking one text ends within ``TIME_LIMIT_S`` or is refused. :func:`ground_estimate`
 bounds what a rule costs to ground for a scene (the knowledge base refuses a rule set
@@ -65,8 +64,6 @@ from kb.files import atomic_write_text
 from kb.limits import MAX_RULE_FILE_BYTES, MAX_RULES, MAX_TEXT_LITERALS, TIME_LIMIT_S
 from kb.rule_checks import (
     _FORMS,
-    BODY_PREDICATES,
-    MAX_RATE,
     _check_rule,
     _check_safety,
     _check_size,
@@ -82,8 +79,6 @@ from kb.rule_checks import (
 from kb.types import Rule
 
 __all__ = [
-    "BODY_PREDICATES",
-    "MAX_RATE",
     "REVISED_KNOWN",
     "RuleShape",
     "format_rules",
@@ -98,8 +93,6 @@ __all__ = [
     "save_rule_file",
     "validate_rules",
 ]
-
-# What kind a rule is and what it says (``is_law``, ``split_rules``, ``dormant``, ...) is kb.rule_kinds'.
 
 _STATEMENTS = {
     ast.ASTType.Definition: "#const", ast.ASTType.ShowSignature: "#show", ast.ASTType.ShowTerm: "#show",
