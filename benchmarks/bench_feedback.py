@@ -174,6 +174,8 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
             cells = [cell([r[m] for r in records.values()], 2 if m.startswith("rule") else 1) for m in METRICS]
             ok = sum(bool(r["final_plan_succeeded"]) for r in records.values())
             print(f"| {row.label} | {' | '.join(cells)} | {ok}/{len(records)} |")
+        if len(plan) == 1:
+            continue  # env-only alone (``--combiners`` without names): nothing to compare
         base = results[(scenario, plan[0])]
         print(f"\nPaired change against env-only (same seeds; target: <= -{100 * TARGET:.0f}% with at most "
               f"{MAX_SIGNALS} signals per run)\n")
@@ -196,7 +198,10 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
                        if rec["rule_precision"] < base[s]["rule_precision"]]
             print(f"\nUnder the adversarial trainer: lowest rule precision {worst:.2f}; runs whose precision is below "
                   f"env-only's on the same seed: {', '.join(lowered) if lowered else 'none'}")
-    print(f"\nTarget met by: {', '.join(met) if met else 'no combiner'}")
+    if any(len(plan) > 1 for plan in plans.values()):
+        print(f"\nTarget met by: {', '.join(met) if met else 'no combiner'}")
+    else:
+        print("\nTarget: no combiner ran (env-only rows only)")
     return met
 
 

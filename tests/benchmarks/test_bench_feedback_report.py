@@ -31,6 +31,17 @@ def test_the_report_prints_intervals_and_finds_who_met_the_target(capsys) -> Non
            "q / adversarial seed 1" in out
 
 
+def test_env_only_rows_alone_print_no_paired_table_and_no_verdict(capsys) -> None:
+    bench = load()
+    base = bench.Row("env-only", "env-only", None)
+    met = bench.report({("s", base): {1: record(20, 20), 2: record(22, 24)}}, {"s": [base]}, 2, "non-expert")
+    out = capsys.readouterr().out
+    assert met == []
+    assert "| env-only | 21.0 [" in out
+    assert "Paired change" not in out and "Target met by" not in out
+    assert "no combiner ran (env-only rows only)" in out
+
+
 def exits_2(bench, capsys, flag: str, bad: dict[str, str]) -> None:
     """Each ``flag VALUE`` exits 2 with one ``error:`` line naming the flag and the word given for it."""
     for value, named in bad.items():
