@@ -101,9 +101,24 @@ class LearningConfig:
     rate_std: float = 0.1
     """With success rates on: the rate trials stop once the posterior standard deviation of every such
     put's cell is below this (``learner.uncertainty``)."""
+    rate_model: str = "auto"
+    """With success rates on: how trials become ``p_success`` rules: ``groups`` (the cells with enough
+    trials each, grouped by rate and covered, ``learner.success_rates``), ``tree`` (a regression tree
+    over the put's literals that pools cells with few trials each, ``learner.rate_tree``) or ``auto``
+    (``tree`` with a survey, ``survey_trials`` above 0, whose trials are one or two per cell; else
+    ``groups``)."""
+    survey_trials: int = 0
+    """With success rates on: physics trials per learning phase of puts of two blocks on the table
+    anywhere in the attribute space, the goal's or not, where the rates are least known
+    (``learner.survey``; 0: none). Within the physics budget."""
     replans: int = 2
     """With success rates on: replans from the observed state after a put the KB expected could fail
     (its success rate under 100 %) failed, per plan execution (execution monitoring)."""
+
+    @property
+    def rate_tree(self) -> bool:
+        """Whether success rates are learned by the tree (``rate_model``, ``auto`` resolved)."""
+        return self.rate_model == "tree" or (self.rate_model == "auto" and self.survey_trials > 0)
 
     @property
     def learner_kind(self) -> str:
@@ -130,7 +145,8 @@ REVISE_MODES = ("physics", "never")
 SUCCESS_RATE_MODES = ("auto", "on", "off")
 HEED_MODES = ("where-failed", "always")
 ADOPT_MODES = ("after-phase", "at-checkpoints")
-_CHOICES = {"heed_advice": HEED_MODES, "adopt_rules": ADOPT_MODES, "success_rates": SUCCESS_RATE_MODES, "physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS,
+RATE_MODELS = ("auto", "groups", "tree")
+_CHOICES = {"heed_advice": HEED_MODES, "adopt_rules": ADOPT_MODES, "success_rates": SUCCESS_RATE_MODES, "rate_model": RATE_MODELS, "physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "exploration": EXPLORATIONS,
             "rule_source": RULE_SOURCES, "rule_language": RULE_LANGUAGES, "revise_known": REVISE_MODES}
 
 
@@ -152,6 +168,7 @@ RANGES: dict[str, tuple[float, float]] = {
     "physics_budget": (0, 10**7),
     "rate_trials": (0, 10**5),
     "rate_std": (0.0, 0.5),
+    "survey_trials": (0, 10**5),
     "replans": (0, 100),
 }
 _OPEN_LOW = {"alpha"}  # a learning rate of 0 learns nothing

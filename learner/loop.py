@@ -29,6 +29,7 @@ from itertools import islice
 
 import numpy as np
 
+from kb.cells import forbidden_pairs
 from kb.errors import InputError, SolveTimeout
 from kb.features import put_features
 from kb.knowledge_base import KnowledgeBase
@@ -53,9 +54,11 @@ from learner.outcomes import OutcomeModel
 from learner.posterior import MIN_TRIALS, sometimes_succeeds
 from learner.protocol import Environment, NullObserver, Observer, SceneLike
 from learner.qlearning import Policy, learn_policy
+from learner.rate_tree import learn_rate_tree
 from learner.relational import RelationalSource, learn_relational
 from learner.revision import Revision, Tally
 from learner.success_rates import learn_success_rates, pooled, trials_from_memory, trials_from_model
+from learner.survey import survey
 from learner.transitions import FeedbackHooks, PhysicsBudget, TransitionSource
 from learner.utility import Cell, UtilityTable
 
@@ -114,6 +117,7 @@ class LoopResult:
     final_known: list[Rule] = field(default_factory=list)  # the known rules still in the final KB
     success_rates: bool = False  # outcomes read as success rates (``LearningConfig.success_rates``)
     rate_trials: int = 0  # of learning_trials, those spent on the goal's least certain puts (``learner.uncertainty``)
+    survey_trials: int = 0  # of learning_trials, those of the survey of the attribute space (``learner.survey``)
     replans: int = 0  # replans from the observed state after a failure the KB expected (execution monitoring)
 
 
@@ -170,6 +174,8 @@ class ClosedLoop:
         # far, restricting the legal puts for the rest of the learning phase (``_learning_phase``)
         self._provisional: list[Rule] = []
         self._rate_trials = 0
+        self._survey_trials = 0
+        self._survey_physics = 0  # physics trials of the survey's tabletops, which are not kept
         self._replans = 0
         self._envs: dict[Signature, Environment] = {}
         self._feedback: dict[Signature, FeedbackHooks] = {}
@@ -200,6 +206,7 @@ class ClosedLoop:
         self._trial_notes: dict[str, str] = {}  # a tried rule's text -> what its trial showed (learned.lp)
         self._refutation_trials = 0
         self._refutation_rng = _child_rng(self.rng)
+        self._survey_rng = _child_rng(self.rng)  # spawned last: the streams above stay as they were
         self._scenes: list[tuple[Block, ...]] = [scene.blocks]  # the last learning phase's scenes
 
     # -- public -----------------------------------------------------------------------------
@@ -310,6 +317,8 @@ class ClosedLoop:
         self._induce(round_)
         if self._explore_uncertain():  # trials for the goal's least certain puts, then induction again
             self._induce(round_)
+        if self._survey():  # trials where the space's rates are least known, then induction again
+            self._induce(round_)
         # the rules as adopted, after the trials that tried them (``_induced_now`` reads no such trial)
         self._history.append((self._physics_trials(), _texts(self.learned)))
 
@@ -373,8 +382,11 @@ class ClosedLoop:
         self.laws = learn_laws(failures, self.learned)
         if self.rates_on:
             trials = trials_from_model(self.model) if self.relational else trials_from_memory(self.memory)
-            self.rates = learn_success_rates(trials, max_literals=self.config.max_literals, state=self.state,
-                                             forbidden=self._forbidden_by_learned())
+            if self.config.rate_tree:
+                self.rates = learn_rate_tree(trials, state=self.state, forbidden=self._forbidden_by_learned())
+            else:
+                self.rates = learn_success_rates(trials, max_literals=self.config.max_literals, state=self.state,
+                                                 forbidden=self._forbidden_by_learned())
 
     def _forbidden_by_learned(self) -> Callable[[Cell], bool]:
         """Whether a learned executability rule forbids a cell's put (its body's literals hold)."""
@@ -419,6 +431,46 @@ class ClosedLoop:
                                         pooled(trials, state=self.state), self.config.rate_trials, attempt,
                                         more=lambda: not self.budget.reached, target_std=self.config.rate_std)
         self._rate_trials += made
+        return made > 0
+
+    def _survey(self) -> bool:
+        """With success rates on: up to ``survey_trials`` physics trials of a put of one block onto
+        another, the scene's blocks all on the table and the two given a cell's attributes, over the
+        cells of the space the KB allows, where the rates are least known (``learner.survey``); whether
+        any ran."""
+        if not self.rates_on or self.config.survey_trials <= 0 or self.budget.reached or len(self.scene.blocks) < 2:
+            return False
+        combos = self._combos
+        forbidden = forbidden_pairs(self._known_now() + self.learned, [c.as_dict() for c in combos])
+        cells = [Cell(m, t) for i, m in enumerate(combos) for j, t in enumerate(combos) if (i, j) not in forbidden]
+        trials = trials_from_model(self.model) if self.relational else trials_from_memory(self.memory)
+        allowed = set(cells)
+        counts = {c: n for c, n in pooled(trials).items() if c in allowed}  # Cell(m, t): t on the table
+        first, second, *rest = self.scene.blocks
+        state = State.all_on_table([b.name for b in self.scene.blocks])
+        action = Action(first.name, second.name)
+        envs: dict[Signature, Environment] = {}  # this survey's tabletops (a few hundred cells: not kept)
+
+        def attempt(cell: Cell) -> bool | None:
+            # the scene's blocks on the table, the first two with the cell's attributes
+            blocks = (Block(first.name, *cell.moved), Block(second.name, *cell.target), *rest)
+            env = envs.get(signature(blocks))
+            if env is None:
+                if len(envs) >= 64:
+                    self._survey_physics += sum(e.physics_trials for e in envs.values())
+                    envs.clear()
+                env = envs[signature(blocks)] = self.make_env(blocks)
+            if env.reset(state) != state:
+                return None
+            observed = Observed.from_outcome(env.execute(action))
+            self.budget.spent += 1
+            self._store(blocks, state, action, observed)
+            return observed.succeeded
+
+        made = survey(cells, counts, self.config.survey_trials, attempt, self._survey_rng,
+                      more=lambda: not self.budget.reached, order=lambda c: (c.moved[1:], c.target[1:]))
+        self._survey_physics += sum(e.physics_trials for e in envs.values())
+        self._survey_trials += made
         return made > 0
 
     def _supported(self, induced: list) -> list:
@@ -805,7 +857,7 @@ class ClosedLoop:
             self.model.file(features, blocks, state, action, observed)
 
     def _physics_trials(self) -> int:
-        return sum(env.physics_trials for env in self._envs.values())
+        return sum(env.physics_trials for env in self._envs.values()) + self._survey_physics
 
     def _kb(self, blocks: tuple[Block, ...], *, held: bool = True) -> KnowledgeBase:
         """The KB of now: known rules physics has not contradicted, learned rules, causal laws and
@@ -869,6 +921,7 @@ class ClosedLoop:
                    else r for r in learned]
         result.learned_rules = learned + list(self.laws) + list(self.rates)  # what learned.lp holds
         result.success_rates, result.rate_trials, result.replans = self.rates_on, self._rate_trials, self._replans
+        result.survey_trials = self._survey_trials
         result.revised_rules = [r.as_dict() for r in self._revised.values()]
         result.revision_trials = self._revision_trials
         result.refutation_trials = self._refutation_trials

@@ -110,6 +110,9 @@ class RunSummary:
                                          "where `[physics]` varies them): `p_success` rules, reliable plans")
     rate_trials: int = _field("int", "of `learning_trials`, those spent on the least certain puts of the plans "
                                      "that reach the goal (0 with success rates off)")
+    survey_trials: int = _field("int", "of `learning_trials`, those of the survey of the attribute space: two "
+                                       "blocks on the table, where the rates are least known (`[learning] "
+                                       "survey_trials`; 0 by default and with success rates off)")
     replans: int = _field("int", "replans from the observed state after a put the KB expected could fail failed "
                                  "(execution monitoring; 0 with success rates off)")
     transition_calibration_error: float | None = _field(

@@ -68,7 +68,7 @@ def summary(spec, f1: float, ok: bool, curve: list[float], faults: list[str] | N
             "exploration": "focused", "learning_trials": 10, "physics_budget": 0, "physics_budget_reached": False,
             "predicted_puts": 250, "trials_to_rules": 8, "episodes_to_goal": 12, "rule_source": "gated", "advice_vetoes": 0,
             "rule_language": "state", "revision_trials": 2, "refutation_trials": 1, "calibration_cells": [[0.4, 0.3333, 3], [0.0, 0.05, 20]],
-            "success_rates": True, "rate_trials": 4, "replans": 1,
+            "success_rates": True, "rate_trials": 4, "survey_trials": 0, "replans": 1,
             "revised_rules": [{"rule": "-occurs(put(X,Y),I) :- block(X), block_color(Y,red), step(I).",
                                "reason": "a put it forbids succeeded", "evidence": "1 of 1 cell ..."}]}
 
