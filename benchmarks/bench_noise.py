@@ -9,7 +9,11 @@ probe finds neither always nor never succeeding, the only ones CONTRACT 6d reads
 
 * ``rates``: ``[learning] success_rates = "on"``: ``p_success`` rules (CONTRACT 2d), planning for
   reliability, rate trials, execution monitoring;
-* ``majority``: ``success_rates = "off"``: the majority-vote learner (a put is allowed or forbidden).
+* ``majority``: ``success_rates = "off"``: the majority-vote learner (a put is allowed or forbidden);
+* ``survey``: as ``rates``, with ``survey_trials`` (``--survey-trials``, default 2500) physics trials of
+  puts anywhere in the attribute space where the rates are least known (``learner.survey``), whose
+  rates a tree over the put's literals learns (``rate_model = "auto"``, ``learner.rate_tree``): the
+  price of knowing the rates of puts the goal never needs, which calibration reads.
 
 Then the run's ``final_plan`` is executed ``--executions`` times from the initial state in the
 scenario's own seeded stochastic physics (``[physics]``: jitter, friction and mass drawn anew at
@@ -36,7 +40,9 @@ of the issue: "Calibration error at most 0.05 on noisy-towers; the final plan su
 deterministic scenes keep their results". Under the calibration verdict, the probe's own noise: the
 error a learner that knew the true rates would expect against a probe of that many trials per cell
 (the binomial spread of the probed rates; about 0.06 at 20 trials on noisy-towers, too coarse for the
-0.05 target, hence the refined puts: about 0.02 at 200).
+0.05 target, hence the refined puts: about 0.02 at 200). With the ``survey`` condition, one line
+more: the calibration target as the survey meets it, with its physics trials beside the rates
+condition's.
 
 The scoring probe is cached per process and keyed by (scene, trials, seed): every run seed probes
 once (about 30 s at 20 trials per cell on noisy-towers, and as long again for the refined probes,
@@ -44,7 +50,8 @@ whose first passes are the same), shared by the conditions of that seed, which r
 default run takes about 4 minutes on 2 cores (``--jobs 2``).
 
     .venv/bin/python benchmarks/bench_noise.py [--scenario noisy-towers] [--seeds 0,1,2]
-        [--executions 50] [--probe-trials 20] [--refine-trials 200] [--conditions rates,majority]
+        [--executions 50] [--probe-trials 20] [--refine-trials 200] [--survey-trials 2500]
+        [--conditions rates,majority,survey]
         [--deterministic seed-triangle] [--jobs 2] [--time-cap-s 1800] [--quick]
 """
 
@@ -64,14 +71,16 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling scripts, also when imported
 from probe_noise import plan_rate  # a sibling script: executes a plan in the scene's physics
 
-CONDITIONS = {"rates": "on", "majority": "off"}  # condition: [learning] success_rates
+# condition: its [learning] success_rates and the other [learning] choices it makes (``survey``'s
+# survey_trials come from --survey-trials)
+CONDITIONS: dict[str, tuple[str, dict]] = {"rates": ("on", {}), "majority": ("off", {}), "survey": ("on", {})}
 REFERENCE = "first plan"  # the scenario's first_plan, executed under the same seeds
 TARGET_PLAN = 0.90         # the final plan succeeds in at least 90% of the executions
 TARGET_CALIBRATION = 0.05  # calibration error at most 0.05
 AGREE = ("learned_rules", "physics_trials", "final_plan", "rule_f1")  # what a deterministic scene keeps
 EXECUTION_TAG = 16  # issue 16: mixed into the execution seeds, apart from the loop's own streams
-QUICK = {"seeds": "0", "executions": 10, "probe_trials": 2, "refine_trials": 0}
-DEFAULTS = {"seeds": "0,1,2", "executions": 50, "probe_trials": 20, "refine_trials": 200}
+QUICK = {"seeds": "0", "executions": 10, "probe_trials": 2, "refine_trials": 0, "survey_trials": 200}
+DEFAULTS = {"seeds": "0,1,2", "executions": 50, "probe_trials": 20, "refine_trials": 200, "survey_trials": 2500}
 
 
 class BadOption(Exception):
@@ -154,7 +163,7 @@ def execute_monitored(scene, plan: list[str], kb, replans: int, seed: int) -> tu
 
 SUMMARY_KEYS = ("final_plan", "calibration_error", "transition_calibration_error", "calibration_cells",
                 "transition_calibration_cells", "rule_f1", "physics_trials",
-                "physics_failures", "rate_trials", "replans", "success_rates", "learned_rules", "wall_time_s",
+                "physics_failures", "rate_trials", "survey_trials", "replans", "success_rates", "learned_rules", "wall_time_s",
                 "probe_time_s", "first_plan", "first_plan_succeeded", "final_plan_succeeded")
 
 
@@ -164,13 +173,13 @@ def load(scenario: str):
     return tabletop.load(scenario)
 
 
-def run_seed(task: tuple[str, int, tuple[str, ...], int, int]) -> list[Row]:
+def run_seed(task: tuple[str, int, tuple[str, ...], int, int, int, int]) -> list[Row]:
     """The conditions' runs of one seed, their final plans executed, and the first-plan reference row."""
     from kb.knowledge_base import KnowledgeBase
     from tabletop.closed_loop import run_scene
     from tabletop.settings import RunOptions, resolve
 
-    scenario, seed, conditions, executions, probe_trials, refine_trials = task
+    scenario, seed, conditions, executions, probe_trials, refine_trials, survey_trials = task
     scene = load(scenario)
     seeds = execution_seeds(seed, executions)
     rows = []
@@ -178,7 +187,10 @@ def run_seed(task: tuple[str, int, tuple[str, ...], int, int]) -> list[Row]:
         plan = [str(a) for a in scene.first_plan]
         rows.append(Row(REFERENCE, seed, plan, execute(scene, plan, seeds), executions))
     for condition in conditions:
-        settings = resolve(scene, RunOptions(seed=seed, success_rates=CONDITIONS[condition],
+        success_rates, params = CONDITIONS[condition]
+        if condition == "survey":
+            params = {**params, "survey_trials": survey_trials}
+        settings = resolve(scene, RunOptions(seed=seed, success_rates=success_rates, learning_params=params,
                                              probe_trials=probe_trials, rerun="off"))
         result = run_scene(scene, settings)
         summary = {k: result.summary.get(k) for k in SUMMARY_KEYS}
@@ -301,19 +313,21 @@ def noise_floor(cells: list | None) -> float | None:
 
 def print_runs(rows: list[Row]) -> None:
     print("| condition | seed | final plan | succeeded [95%] | with monitoring (replans) | calibration error | "
-          "over transitions | rule F1 | physics trials (failed) | rate trials | p_success rules | loop s |")
-    print("| --- |" + " --- |" * 11)
+          "over transitions | rule F1 | physics trials (failed) | rate trials | survey trials | p_success rules | "
+          "loop s |")
+    print("| --- |" + " --- |" * 12)
     for r in rows:
         s = r.summary
         if r.error:
-            print(f"| {r.condition} | {r.seed} | {plan_text(r.plan)} | {r.error} |" + " |" * 8)
+            print(f"| {r.condition} | {r.seed} | {plan_text(r.plan)} | {r.error} |" + " |" * 9)
             continue
         monitored = "-" if r.monitored is None else f"{interval(r.monitored, r.executions)} ({r.replans_used})"
         trials = "-" if not s else f"{s.get('physics_trials')} ({s.get('physics_failures')})"
         print(f"| {r.condition} | {r.seed} | {plan_text(r.plan)} | {interval(r.successes, r.executions)} | "
               f"{monitored} | {_num(s.get('calibration_error'), '.4f')} | "
               f"{_num(s.get('transition_calibration_error'), '.4f')} | {_num(s.get('rule_f1'), '.4f')} | "
-              f"{trials} | {_num(s.get('rate_trials'), 'd')} | {len(rate_rules(s)) if s else '-'} | "
+              f"{trials} | {_num(s.get('rate_trials'), 'd')} | {_num(s.get('survey_trials'), 'd')} | "
+              f"{len(rate_rules(s)) if s else '-'} | "
               f"{_num(s.get('wall_time_s'), '.1f')} |")
 
 
@@ -443,10 +457,29 @@ def verdicts(rows: list[Row], checks: list[dict], deterministic_agree: bool, exe
     else:
         lines.append(f"target: final plan >= {TARGET_PLAN:.0%} of {executions} executions: n/a (condition rates not run)")
         lines.append(f"target: calibration error <= {TARGET_CALIBRATION}: n/a (condition rates not run)")
+    survey = [r for r in rows if r.condition == "survey"]
+    if survey:
+        lines.append(survey_verdict(survey, rates, executions))
     if checks:
         lines.append(f"target: deterministic scenes keep their results: {'met' if deterministic_agree else 'not met'} "
                      f"({', '.join(sorted({c['scenario'] for c in checks}))})")
     return lines
+
+
+def survey_verdict(survey: list[Row], rates: list[Row], executions: int) -> str:
+    """The calibration target as the survey condition meets it, with what its trials cost beside the
+    rates condition's (the survey is a choice of the robot's owner: physics trials of puts the goal
+    never needs)."""
+    cal = _median([r.summary.get("calibration_error") for r in survey])
+    met = cal is not None and cal <= TARGET_CALIBRATION
+    runs = ", ".join(_num(r.summary.get("calibration_error"), ".4f") for r in survey)
+    ok = sum(r.rate is not None and r.rate >= TARGET_PLAN for r in survey)
+    cost = _median([r.summary.get("physics_trials") for r in survey])
+    versus = _median([r.summary.get("physics_trials") for r in rates]) if rates else None
+    return (f"target: calibration error <= {TARGET_CALIBRATION} with the survey: {'met' if met else 'not met'} "
+            f"(median {_num(cal, '.4f')}, runs {runs}; final plan >= {TARGET_PLAN:.0%} of {executions} executions "
+            f"in {ok}/{len(survey)} runs; physics trials median {_num(cost, '.0f')}"
+            + (f" against the rates condition's {_num(versus, '.0f')}" if versus is not None else "") + ")")
 
 
 def report(rows: list[Row], checks: list[dict], conditions: list[str], executions: int) -> list[str]:
@@ -491,6 +524,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--refine-trials", type=int, default=None,
                         help="cells and transitions uncertain in the scoring probe are tried again, this many "
                              f"trials in all, for calibration (0: not refined; default {DEFAULTS['refine_trials']})")
+    parser.add_argument("--survey-trials", type=int, default=None,
+                        help="the survey condition's [learning] survey_trials: trials of puts anywhere in the "
+                             f"attribute space (default {DEFAULTS['survey_trials']})")
     parser.add_argument("--conditions", default=",".join(CONDITIONS), help="a subset of " + ",".join(CONDITIONS))
     parser.add_argument("--deterministic", default="seed-triangle",
                         help="deterministic scenes to check, comma-separated ('' for none)")
@@ -519,6 +555,8 @@ def main(argv: list[str] | None = None) -> int:
             raise BadOption(f"--probe-trials: must be >= 1, got {args.probe_trials}")
         if args.refine_trials < 0:
             raise BadOption(f"--refine-trials: must be >= 0, got {args.refine_trials}")
+        if args.survey_trials < 1:
+            raise BadOption(f"--survey-trials: must be >= 1, got {args.survey_trials}")
         if args.jobs < 1:
             raise BadOption(f"--jobs: must be >= 1, got {args.jobs}")
         deterministic = _names(args.deterministic)
@@ -530,7 +568,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
     print(f"# bench_noise.py --scenario {args.scenario} --seeds {','.join(map(str, seeds))} "
-          f"--executions {args.executions} --probe-trials {args.probe_trials} --refine-trials {args.refine_trials} --conditions {','.join(conditions)} "
+          f"--executions {args.executions} --probe-trials {args.probe_trials} --refine-trials {args.refine_trials} "
+          f"--survey-trials {args.survey_trials} --conditions {','.join(conditions)} "
           f"--deterministic '{','.join(deterministic)}' --jobs {args.jobs}"
           + (" --quick" if args.quick else ""))
     print(f"{scene.name}: {len(seeds)} seeds x {len(conditions)} conditions, {args.executions} seeded executions "
@@ -541,7 +580,7 @@ def main(argv: list[str] | None = None) -> int:
 
     started = time.perf_counter()
     tasks = [("seed", (args.scenario, s, tuple(conditions), args.executions, args.probe_trials,
-                        args.refine_trials)) for s in seeds]
+                        args.refine_trials, args.survey_trials)) for s in seeds]
     tasks += [("det", (name, s)) for name in deterministic for s in seeds]
     results: list[tuple[tuple, object]] = []
     skipped: list[str] = []

@@ -77,14 +77,30 @@ def test_a_quick_run_prints_the_tables_and_the_verdicts(capsys) -> None:
     out = capsys.readouterr().out
     assert out.startswith("# bench_noise.py --scenario noisy-towers --seeds 0 --executions 3 --probe-trials 2")
     for row in ("| first plan | 0 | put(b2,b3); put(b1,b2) | ", "| rates | 0 | ", "| majority | 0 | ",
-                "| seed-triangle | 0 | no | yes |"):
+                "| survey | 0 | ", "| 200 | ", "| seed-triangle | 0 | no | yes |"):  # quick: 200 survey trials
         assert row in out
     for target in ("target: final plan >= 90% of 3 executions: ", "target: calibration error <= 0.05: ",
+                   "target: calibration error <= 0.05 with the survey: ",
                    "target: deterministic scenes keep their results: met"):
         assert target in out
 
 
+def test_the_survey_verdict_reads_its_own_runs_and_prices_them() -> None:
+    bench = load()
+    reliable = ["put(b3,b2)", "put(b1,b3)"]
+    survey = [bench.Row("survey", k, reliable, 50, 50, summary={**summary(cal), "physics_trials": 1600})
+              for k, cal in enumerate((0.04, 0.06, 0.045))]
+    rates = [bench.Row("rates", 0, reliable, 50, 50, summary=summary(0.2))]
+    line = bench.survey_verdict(survey, rates, 50)
+    assert line == ("target: calibration error <= 0.05 with the survey: met (median 0.0450, runs 0.0400, 0.0600, "
+                    "0.0450; final plan >= 90% of 50 executions in 3/3 runs; physics trials median 1600 against "
+                    "the rates condition's 100)")
+    assert bench.survey_verdict(survey[1:2], [], 50).startswith(
+        "target: calibration error <= 0.05 with the survey: not met (median 0.0600")
+
+
 @pytest.mark.parametrize("argv, option", [(["--refine-trials", "-1"], "--refine-trials"),
+                                          (["--survey-trials", "0"], "--survey-trials"),
                                           (["--probe-trials", "0"], "--probe-trials"),
                                           (["--seeds", "a"], "--seeds")])
 def test_a_bad_option_exits_2_with_one_line_naming_it(argv, option, capsys) -> None:
