@@ -144,7 +144,7 @@ class Induced:
         return all(lit.holds(cell) for lit in self.literals)
 
     def rule(self, *, scenes: int, round_: int) -> Rule:
-        cells = "; ".join(c.label() for c in self.covered[:6]) + (" ..." if len(self.covered) > 6 else "")
+        cells = cell_labels(self.covered)
         comments = (
             f"learned in round {round_}: {' and '.join(l.describe() for l in self.literals)}",
             (f"utility {self.utility:+.1f} over {len(self.covered)} candidate cells; "
@@ -152,6 +152,12 @@ class Induced:
             f"covers: {cells}",
         )
         return Rule(asp_rule(self.literals), origin="learned", comments=comments)
+
+
+def cell_labels(cells: Sequence[Cell], shown: int = 6) -> str:
+    """The first ``shown`` cells' labels, ``; ``-separated, `` ...`` when there are more (a rule's
+    ``covers:`` comment)."""
+    return "; ".join(c.label() for c in cells[:shown]) + (" ..." if len(cells) > shown else "")
 
 
 def asp_rule(literals: Sequence[Literal]) -> str:

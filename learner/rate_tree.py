@@ -31,12 +31,10 @@ import math
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 
-from kb.errors import InputError
-from kb.rules import parse_rules
 from kb.types import SIZES, Cell, Rule
-from learner.induction import ATTRS, Literal, rule_body
+from learner.induction import ATTRS, Literal
 from learner.posterior import LEVEL, LOW, MIN_TRIALS, posterior
-from learner.success_rates import Trials, pooled
+from learner.success_rates import Trials, cells_text, pooled, rate_rule
 
 DEPTH = 4
 PENALTY = 1.0  # BIC
@@ -175,17 +173,6 @@ def leaf_rule(leaf: Leaf, *, min_trials: int = MIN_TRIALS, level: float = LEVEL,
     p = posterior(leaf.successes, leaf.failures, level)
     if p.trials < min_trials or not p.failures or p.high >= reliable or p.high < low:
         return None
-    rate = min(99, max(1, round(100 * p.mean)))
-    text = f"p_success(put(X,Y),{rate},I) :- {', '.join(rule_body(leaf.literals))}."
-    try:
-        (parsed,) = parse_rules(text, source="learned", origin="learned")  # validated as any rule file's rules
-    except InputError:
-        return None
-    labels = "; ".join(c.label() for c in leaf.cells[:6]) + (" ..." if len(leaf.cells) > 6 else "")
-    comments = (
-        f"success rate {rate} %: {' and '.join(lit.describe() for lit in leaf.literals)}",
-        (f"leaf of the rate tree over {len(leaf.cells)} observed cell{'s' if len(leaf.cells) != 1 else ''}: "
-         f"{p.describe()} ({round(100 * level)} %, Beta(1+s,1+f))"),
-        f"covers: {labels}",
-    )
-    return Rule(parsed.text, origin="learned", comments=comments)
+    evidence = (f"leaf of the rate tree over {cells_text(len(leaf.cells), 'observed cell')}: {p.describe()} "
+                f"({round(100 * level)} %, Beta(1+s,1+f))")
+    return rate_rule(leaf.literals, min(99, max(1, round(100 * p.mean))), leaf.cells, evidence)

@@ -43,14 +43,14 @@ or more verification trials of disagreeing transitions give the evidence.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from kb.errors import InputError
 from kb.rules import parse_rules
 from kb.types import Cell, Rule
 from learner.evidence import memory_cells
-from learner.induction import Induced, induce, rule_body
+from learner.induction import Induced, Literal, cell_labels, induce, rule_body
 from learner.memory import TransitionMemory
 from learner.outcomes import OutcomeModel, cell_of
 from learner.posterior import (
@@ -192,22 +192,26 @@ def _rule(induced: Induced, group: int, posteriors: Mapping[Cell, Posterior], le
     s = sum(posteriors[c].successes for c in covered)
     f = sum(posteriors[c].failures for c in covered)
     together = posterior(s, f, level)
-    rate = min(100, max(0, round(100 * together.mean)))
-    text = f"p_success(put(X,Y),{rate},I) :- {', '.join(rule_body(induced.literals))}."
+    evidence = (f"group {group} %: {cells_text(len(induced.covered), 'uncertain cell')}; evidence over the "
+                f"{cells_text(len(covered), 'observed cell')} covered: {together.describe()} ({round(100 * level)} "
+                "%, Beta(1+s,1+f)); covers no cell of a clearly different rate")
+    return rate_rule(induced.literals, min(100, max(0, round(100 * together.mean))), covered, evidence)
+
+
+def rate_rule(literals: Sequence[Literal], rate: int, covered: Sequence[Cell], evidence: str) -> Rule | None:
+    """``p_success(put(X,Y),rate,I) :- body.`` over ``literals`` (origin ``learned``), validated as any
+    rule file's rules (None if refused), with its comments: what it says, ``evidence``, the cells it
+    covers."""
+    text = f"p_success(put(X,Y),{rate},I) :- {', '.join(rule_body(literals))}."
     try:
-        (parsed,) = parse_rules(text, source="learned", origin="learned")  # validated as any rule file's rules
+        (parsed,) = parse_rules(text, source="learned", origin="learned")
     except InputError:
         return None
-    labels = "; ".join(c.label() for c in covered[:6]) + (" ..." if len(covered) > 6 else "")
-    comments = (
-        f"success rate {rate} %: {' and '.join(lit.describe() for lit in induced.literals)}",
-        (f"group {group} %: {_cells(len(induced.covered), 'uncertain cell')}; evidence over the "
-         f"{_cells(len(covered), 'observed cell')} covered: {together.describe()} ({round(100 * level)} %, "
-         "Beta(1+s,1+f)); covers no cell of a clearly different rate"),
-        f"covers: {labels}",
-    )
+    comments = (f"success rate {rate} %: {' and '.join(lit.describe() for lit in literals)}", evidence,
+                f"covers: {cell_labels(covered)}")
     return Rule(parsed.text, origin="learned", comments=comments)
 
 
-def _cells(n: int, what: str) -> str:
+def cells_text(n: int, what: str) -> str:
+    """``1 cell`` / ``2 cells``: ``n`` of ``what``, plural when not one."""
     return f"{n} {what}{'s' if n != 1 else ''}"
