@@ -311,8 +311,10 @@ def _print_summary(summary: dict, out: Path) -> None:
     vetoes = summary.get("advice_vetoes") or 0
     heard = (f"  feedback {summary['feedback_signals']} signals" + (f" ({vetoes} vetoes)" if vetoes else "")
              if summary.get("feedback_signals") else "")
+    surveyed = summary.get("survey_trials") or 0
     typer.echo(f"rule F1 {summary['rule_f1']:.2f}  physics trials {summary['physics_trials']} "
-               f"({summary['physics_failures']} failed)  episodes {summary['episodes']}{heard}  "
+               f"({summary['physics_failures']} failed" + (f", {surveyed} of them the survey's" if surveyed else "")
+               + f")  episodes {summary['episodes']}{heard}  "
                f"{summary['wall_time_s']:.1f} s  [{summary['learner']} learner]{budget}")
     typer.echo(f"wrote {out}")
 

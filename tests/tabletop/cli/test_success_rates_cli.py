@@ -31,12 +31,24 @@ def test_a_bad_success_rates_flag_exits_2_naming_the_flag(tmp_path):
 @pytest.mark.parametrize("line, named", [('success_rates = "always"', "auto, on, off"),
                                          ("rate_trials = -1", "rate_trials"), ("rate_std = 0.7", "rate_std"),
                                          ("replans = 1000", "replans"),
-                                         ('replans = "2"', "replans")])
+                                         ('replans = "2"', "replans"),
+                                         ("survey_trials = -1", "survey_trials"),
+                                         ('rate_model = "forest"', "auto, groups, tree")])
 def test_bad_values_in_a_scenario_exit_2_naming_file_and_key(tmp_path, line, named):
     scenario = tmp_path / "bad.toml"
     scenario.write_text(resolve_scene_path("seed-triangle").read_text() + f"\n[learning]\n{line}\n")
     proc = tabletop("run", str(scenario), "--out", str(tmp_path / "out"), "--rerun", "off")
     one_error_line(proc, "bad.toml", line.split(" =")[0], named)
+
+
+@pytest.mark.physics
+def test_a_run_with_a_survey_says_how_many_of_its_trials_the_survey_made(tmp_path):
+    scenario = tmp_path / "survey.toml"
+    scenario.write_text(resolve_scene_path("noisy-towers").read_text()
+                        + "\n[learning]\nepisodes = 30\nvariations = 1\nsurvey_trials = 60\n")
+    proc = tabletop("run", str(scenario), "--out", str(tmp_path / "out"), "--rerun", "off")
+    assert proc.returncode == 0, proc.stderr
+    assert "failed, 60 of them the survey's)" in proc.stdout
 
 
 def test_a_bad_value_through_the_api_names_the_flag():
