@@ -454,7 +454,9 @@ class ClosedLoop:
         def attempt(cell: Cell) -> bool | None:
             # the scene's blocks on the table, the first two with the cell's attributes
             blocks = (Block(first.name, *cell.moved), Block(second.name, *cell.target), *rest)
-            env = envs.get(signature(blocks))
+            # the loop's own tabletop where it has one (the scene's, a variation's: counted there, and
+            # the scene's is the one drawn in 3-D), else one of the survey's
+            env = self._envs.get(signature(blocks)) or envs.get(signature(blocks))
             if env is None:
                 if len(envs) >= 64:
                     self._survey_physics += sum(e.physics_trials for e in envs.values())
@@ -467,7 +469,10 @@ class ClosedLoop:
             self._store(blocks, state, action, observed)
             return observed.succeeded
 
-        made = survey(cells, counts, self.config.survey_trials, attempt, self._survey_rng,
+        limit = self.config.survey_trials
+        if self.budget.limit:  # so that the budget never cuts a batch short (its trials run sorted)
+            limit = min(limit, self.budget.limit - self.budget.spent)
+        made = survey(cells, counts, limit, attempt, self._survey_rng,
                       more=lambda: not self.budget.reached, order=lambda c: (c.moved[1:], c.target[1:]))
         self._survey_physics += sum(e.physics_trials for e in envs.values())
         self._survey_trials += made

@@ -13,7 +13,8 @@ instead, as a regression tree over the trials pools them:
    literals, which is a rule body. The split taken is the one whose binomial log-likelihood gain is
    largest once the BIC penalty is taken off: ``(parts with trials - 1) / 2 * ln(trials in the
    node)``. A node is not split when no partition gains more than its penalty, or at ``depth``
-   literals (default 4: a geometry pair, the two blocks' shapes and sizes, is four).
+   literals (default 4: a geometry pair, the two blocks' shapes and sizes, is four; the tree's own
+   bound, not ``LearningConfig.max_literals``).
 2. *Rules.* A leaf with at least ``min_trials`` trials and a failure among them, whose posterior
    ``Beta(1+s, 1+f)`` has its central ``level`` interval below ``reliable`` (0.99) and not wholly
    below ``low`` (0.1: a put that always fails is an executability rule's), gives

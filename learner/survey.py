@@ -6,8 +6,8 @@ scene's goal never needs, so the goal's rate trials (``learner.uncertainty``) ne
 physics budget; the run's ``survey_trials`` says how many ran) of two blocks standing on the table,
 the cells of CONTRACT 6, chosen where the rates are least known:
 
-1. *Screening*: the first ``first`` trials go to the cells the knowledge base allows, in a seeded random
-   order (each once before any twice).
+1. *Screening*: the first ``min(first, cells)`` trials go to the cells the knowledge base allows, one
+   per cell, in a seeded random order.
 2. *Where outcomes vary*: then, ``batch`` trials at a time, the rate tree (``learner.rate_tree.grow``)
    is grown over every trial so far of the cells on the table, each allowed cell in its leaf, and a
    leaf gets trials in proportion to its cells times ``max(m (1 - m), floor)``, ``m`` its posterior
@@ -41,9 +41,10 @@ def survey(cells: Sequence[Cell], counts: dict[Cell, tuple[int, int]], limit: in
 
     ``counts`` (successes, failures per cell on the table, before the survey) is updated with every
     trial. ``attempt(cell)`` makes one: whether the put succeeded, or None when it could not be made
-    (the cell is dropped). ``more()`` false stops the survey (the physics budget). ``order`` sorts the
-    trials of a batch once they are drawn (the loop groups those whose tabletops share a compiled
-    model); it changes which trial runs when, not which are drawn."""
+    (the cell is dropped for the rest of the survey). ``more()`` false stops the survey. ``order``
+    sorts the trials of a batch once they are drawn (the loop groups those whose tabletops share a
+    compiled model): it changes which trial runs when, not which are drawn, as long as ``more()``
+    does not stop a batch midway (the loop passes a ``limit`` within its physics budget)."""
     todo = list(cells)
     alive = set(todo)
     made = 0

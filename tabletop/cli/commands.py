@@ -313,7 +313,7 @@ def _print_summary(summary: dict, out: Path) -> None:
              if summary.get("feedback_signals") else "")
     surveyed = summary.get("survey_trials") or 0
     typer.echo(f"rule F1 {summary['rule_f1']:.2f}  physics trials {summary['physics_trials']} "
-               f"({summary['physics_failures']} failed" + (f", {surveyed} of them the survey's" if surveyed else "")
+               f"({summary['physics_failures']} failed" + (f"; {surveyed} by the survey" if surveyed else "")
                + f")  episodes {summary['episodes']}{heard}  "
                f"{summary['wall_time_s']:.1f} s  [{summary['learner']} learner]{budget}")
     typer.echo(f"wrote {out}")

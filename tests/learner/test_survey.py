@@ -83,6 +83,13 @@ def test_the_loop_surveys_the_space_and_the_tree_learns_its_rate():
     assert without.survey_trials == 0 and without.physics_trials < result.physics_trials
 
 
+def test_the_survey_ends_within_the_physics_budget():
+    without = run(NOISY, coin(1), success_rates="on")
+    budget = without.learning_trials + 50
+    result = run(NOISY, coin(1), success_rates="on", survey_trials=300, physics_budget=budget)
+    assert result.survey_trials == 50 and result.learning_trials == budget and result.physics_budget_reached
+
+
 def test_no_survey_without_success_rates():
     assert run(NOISY, coin(1), success_rates="off", survey_trials=300).survey_trials == 0
 

@@ -48,7 +48,7 @@ def test_a_run_with_a_survey_says_how_many_of_its_trials_the_survey_made(tmp_pat
                         + "\n[learning]\nepisodes = 30\nvariations = 1\nsurvey_trials = 60\n")
     proc = tabletop("run", str(scenario), "--out", str(tmp_path / "out"), "--rerun", "off")
     assert proc.returncode == 0, proc.stderr
-    assert "failed, 60 of them the survey's)" in proc.stdout
+    assert "failed; 60 by the survey)" in proc.stdout
 
 
 def test_a_bad_value_through_the_api_names_the_flag():
