@@ -381,7 +381,7 @@ class ClosedLoop:
         failures = failures_from_model(self.model) if self.relational else failures_from_memory(self.memory)
         self.laws = learn_laws(failures, self.learned)
         if self.rates_on:
-            trials = trials_from_model(self.model) if self.relational else trials_from_memory(self.memory)
+            trials = self._rate_evidence()
             if self.config.rate_tree:
                 self.rates = learn_rate_tree(trials, state=self.state, forbidden=self._forbidden_by_learned())
             else:
@@ -415,17 +415,12 @@ class ClosedLoop:
                 return []
 
         puts = uncertainty.goal_puts(legal, scene.initial, scene.goal, len(shortest.actions) + kb.reliability_slack)
-        trials = trials_from_model(self.model) if self.relational else trials_from_memory(self.memory)
+        trials = self._rate_evidence()
         env = self._env(scene.blocks)
 
         def attempt(put: uncertainty.Put) -> tuple[bool, bool] | None:
-            state, action = put
-            if env.reset(state) != state:  # the layout does not hold in physics: no trials there
-                return None
-            observed = Observed.from_outcome(env.execute(action))
-            self.budget.spent += 1
-            self._store(scene.blocks, state, action, observed)
-            return observed.physical, observed.succeeded
+            observed = self._try(env, scene.blocks, *put)
+            return None if observed is None else (observed.physical, observed.succeeded)
 
         made = uncertainty.spend_trials(puts, uncertainty.put_cell(scene.blocks, self.state),
                                         pooled(trials, state=self.state), self.config.rate_trials, attempt,
@@ -443,7 +438,7 @@ class ClosedLoop:
         combos = self._combos
         forbidden = forbidden_pairs(self._known_now() + self.learned, [c.as_dict() for c in combos])
         cells = [Cell(m, t) for i, m in enumerate(combos) for j, t in enumerate(combos) if (i, j) not in forbidden]
-        trials = trials_from_model(self.model) if self.relational else trials_from_memory(self.memory)
+        trials = self._rate_evidence()
         allowed = set(cells)
         counts = {c: n for c, n in pooled(trials).items() if c in allowed}  # Cell(m, t): t on the table
         first, second, *rest = self.scene.blocks
@@ -462,12 +457,8 @@ class ClosedLoop:
                     self._survey_physics += sum(e.physics_trials for e in envs.values())
                     envs.clear()
                 env = envs[signature(blocks)] = self.make_env(blocks)
-            if env.reset(state) != state:
-                return None
-            observed = Observed.from_outcome(env.execute(action))
-            self.budget.spent += 1
-            self._store(blocks, state, action, observed)
-            return observed.succeeded
+            observed = self._try(env, blocks, state, action)
+            return None if observed is None else observed.succeeded
 
         limit = self.config.survey_trials
         if self.budget.limit:  # so that the budget never cuts a batch short (its trials run sorted)
@@ -477,6 +468,20 @@ class ClosedLoop:
         self._survey_physics += sum(e.physics_trials for e in envs.values())
         self._survey_trials += made
         return made > 0
+
+    def _rate_evidence(self) -> list:
+        """The physics trials per cell that success rates are learned from (either learner's)."""
+        return trials_from_model(self.model) if self.relational else trials_from_memory(self.memory)
+
+    def _try(self, env: Environment, blocks: tuple[Block, ...], state: State, action: Action) -> Observed | None:
+        """One learning trial of ``action`` from ``state`` (filed as every other); None when that
+        layout does not hold in physics (no trial there)."""
+        if env.reset(state) != state:
+            return None
+        observed = Observed.from_outcome(env.execute(action))
+        self.budget.spent += 1
+        self._store(blocks, state, action, observed)
+        return observed
 
     def _supported(self, induced: list) -> list:
         """The induced executability rules; with success rates on, only those whose covered cells failed
