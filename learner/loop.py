@@ -59,6 +59,7 @@ from learner.relational import RelationalSource, learn_relational
 from learner.revision import Revision, Tally
 from learner.success_rates import learn_success_rates, pooled, trials_from_memory, trials_from_model
 from learner.survey import survey
+from learner.tabletops import Tabletops, size_for
 from learner.transitions import FeedbackHooks, PhysicsBudget, TransitionSource
 from learner.utility import Cell, UtilityTable
 
@@ -444,19 +445,16 @@ class ClosedLoop:
         first, second, *rest = self.scene.blocks
         state = State.all_on_table([b.name for b in self.scene.blocks])
         action = Action(first.name, second.name)
-        envs: dict[Signature, Environment] = {}  # this survey's tabletops (a few hundred cells: not kept)
+        own = signature(self.scene.blocks)
+        tabletops = Tabletops(self.make_env, size_for(len(self.scene.blocks)))  # this survey's (a few hundred cells: not kept)
 
         def attempt(cell: Cell) -> bool | None:
             # the scene's blocks on the table, the first two with the cell's attributes
             blocks = (Block(first.name, *cell.moved), Block(second.name, *cell.target), *rest)
             # the loop's own tabletop where it has one (the scene's, a variation's: counted there, and
             # the scene's is the one drawn in 3-D), else one of the survey's
-            env = self._envs.get(signature(blocks)) or envs.get(signature(blocks))
-            if env is None:
-                if len(envs) >= 64:
-                    self._survey_physics += sum(e.physics_trials for e in envs.values())
-                    envs.clear()
-                env = envs[signature(blocks)] = self.make_env(blocks)
+            sig = signature(blocks)
+            env = self._env(blocks) if sig == own else self._envs.get(sig) or tabletops(blocks)
             observed = self._try(env, blocks, state, action)
             return None if observed is None else observed.succeeded
 
@@ -465,7 +463,7 @@ class ClosedLoop:
             limit = min(limit, self.budget.limit - self.budget.spent)
         made = survey(cells, counts, limit, attempt, self._survey_rng,
                       more=lambda: not self.budget.reached, order=lambda c: (c.moved[1:], c.target[1:]))
-        self._survey_physics += sum(e.physics_trials for e in envs.values())
+        self._survey_physics += tabletops.physics_trials
         self._survey_trials += made
         return made > 0
 

@@ -34,7 +34,12 @@ class Outcome(Protocol):
 
 
 class Environment(Protocol):
-    """A physical tabletop for one assignment of block attributes."""
+    """A physical tabletop for one assignment of block attributes.
+
+    It may also offer ``recolour(blocks)``: the same blocks in other colours, their names, shapes
+    and sizes unchanged (``tabletop.sim.Simulator`` does). The survey then keeps one tabletop per
+    shapes and sizes instead of one per colouring (``learner.tabletops``).
+    """
 
     physics_trials: int
 

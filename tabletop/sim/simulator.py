@@ -31,7 +31,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from kb.types import Action, State, check_put, put_error
+from kb.types import Action, Block, State, check_put, put_error
 from tabletop.scenario import Scene
 from tabletop.sim.backend import GL_BACKEND, mjcf
 from tabletop.sim.model import TableModel, model_signature
@@ -158,6 +158,15 @@ class Simulator:
         if reason is not None:
             return self._task.refused(action, reason, self._physics)
         return self.execute(action)
+
+    def recolour(self, blocks: Sequence[Block]) -> None:
+        """Give the blocks other colours (the same names, shapes and sizes, in scene order): the
+        model, the physics and the random stream carry on, the blocks are repainted and the hidden
+        rules judge the new colours. Colour changes no physics, so one simulator serves every
+        colouring of its blocks' shapes and sizes (the learner's survey does so). Raises
+        ``ValueError`` when anything but colour would change."""
+        self._task.recolour(self._physics, tuple(blocks))
+        self.scene = self._task.scene
 
     def check(self, action: Action) -> None:
         """Raise the ``ValueError`` that ``execute`` would raise for an impossible action."""

@@ -29,7 +29,7 @@ from collections.abc import Sequence
 import numpy as np
 from dm_env import specs
 
-from kb.types import TABLE, Action, State, check_put, check_state, put_error
+from kb.types import TABLE, Action, Block, State, check_put, check_state, put_error
 from tabletop.scenario import Scene
 from tabletop.sim.arena import TableArena
 from tabletop.sim.backend import composer, observable
@@ -162,6 +162,17 @@ class TabletopTask(composer.Task):
         painting the blocks in this scene's colours."""
         paint(physics, index, self._scene.blocks)
         self._bind(physics, index)
+
+    def recolour(self, physics, blocks: tuple[Block, ...]) -> None:
+        """Give the blocks other colours, their names, shapes and sizes unchanged: the same
+        compiled model serves them (colour changes no physics), repainted, with the hidden rules
+        judging the new colours."""
+        if model_signature(blocks) != self._model.signature:
+            raise ValueError("recolour changes only colours: the blocks' names, shapes and sizes must stay")
+        self._scene = self._scene.with_blocks(tuple(blocks))
+        self._rules = HiddenRules(self._scene.blocks, self._scene.hidden_rules)
+        if self._bound is not None:
+            paint(physics, self._bound.index, self._scene.blocks)
 
     def _bind(self, physics, index: ModelIndex) -> None:
         self._bound = bind(physics, index, self._scene.blocks, frame_callback=self._frame_callback,

@@ -311,6 +311,30 @@ def test_scenes_differing_only_in_colour_share_a_compiled_model(seed_scene):
     assert [first.execute(a).poses for a in plan] == [second.execute(a).poses for a in plan]
 
 
+def test_a_recoloured_simulator_is_repainted_and_judged_by_its_new_colours():
+    """One simulator serves every colouring of its shapes and sizes (the learner's survey): after
+    ``recolour`` the hidden rules judge the new colours, and only colour may change."""
+    from tabletop.sim.geometry import RGBA
+
+    scene = load_scene(DATA / "hidden-blue.toml")
+    sim = Simulator(scene)
+    assert not sim.execute(put("put(r1,u1)")).succeeded  # the hidden rule: nothing on a blue block
+    recoloured = tuple(Block(b.name, "red", b.shape, b.size) for b in scene.blocks)
+    sim.recolour(recoloured)
+    assert sim.scene.blocks == recoloured
+    for block in recoloured:
+        assert tuple(sim.physics.model.ptr.geom(f"{block.name}/geom").rgba) == pytest.approx(RGBA["red"])
+    sim.reset()
+    assert sim.execute(put("put(r1,u1)")).succeeded  # u1 is red now: physics alone decides
+    sim.recolour(scene.blocks)
+    sim.reset()
+    assert not sim.execute(put("put(r1,u1)")).succeeded
+    assert sim.physics_trials == 3
+    other = (Block(scene.blocks[0].name, "red", "triangle", scene.blocks[0].size), *scene.blocks[1:])
+    with pytest.raises(ValueError, match="only colours"):
+        sim.recolour(other)
+
+
 def test_a_task_shares_a_model_only_with_blocks_of_its_names_shapes_and_sizes(seed_scene):
     from tabletop.sim.model import TableModel
     from tabletop.sim.task import make_task
