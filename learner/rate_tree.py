@@ -13,8 +13,9 @@ instead, as a regression tree over the trials pools them:
    literals, which is a rule body. The split taken is the one whose binomial log-likelihood gain is
    largest once the BIC penalty is taken off: ``(parts with trials - 1) / 2 * ln(trials in the
    node)``. A node is not split when no partition gains more than its penalty, or at ``depth``
-   literals (default 4: a geometry pair, the two blocks' shapes and sizes, is four; the tree's own
-   bound, not ``LearningConfig.max_literals``).
+   literals (default 5: a geometry pair, the two blocks' shapes and sizes, is four attribute
+   literals, and a path that takes a relation on its way, ``X larger than Y`` first, needs a fifth
+   to fix the pair; the tree's own bound, not ``LearningConfig.max_literals``).
 2. *Rules.* A leaf with at least ``min_trials`` trials and a failure among them, whose posterior
    ``Beta(1+s, 1+f)`` has its central ``level`` interval below ``reliable`` (0.99) and not wholly
    below ``low`` (0.1: a put that always fails is an executability rule's), gives
@@ -37,7 +38,7 @@ from learner.induction import ATTRS, Literal
 from learner.posterior import LEVEL, LOW, MIN_TRIALS, posterior
 from learner.success_rates import Trials, cells_text, pooled, rate_rule
 
-DEPTH = 4
+DEPTH = 5  # see the module docstring; docs/learner.md gives the measurements behind it
 PENALTY = 1.0  # BIC
 RELIABLE = 0.99
 

@@ -110,3 +110,30 @@ def test_forbidden_cells_are_no_evidence_and_the_rules_plan():
 def test_the_same_trials_give_the_same_rules(seed):
     trials = sampled(large_onto_small_cylinder, 2, seed)
     assert [r.text for r in learn_rate_tree(trials, state=False)] == [r.text for r in learn_rate_tree(trials, state=False)]
+
+
+def test_a_path_that_takes_a_relation_first_still_reaches_a_geometry_pair():
+    """The default depth, 5: "X larger than Y" is split on first here, so telling a large square on a
+    small cylinder (0.28) from a medium one (0.46) takes the four attribute literals after it."""
+    combos = [Attributes("red", s, z) for s in ("square", "cylinder") for z in ("small", "medium", "large")]
+    order = {"small": 0, "medium": 1, "large": 2}
+
+    def rate(m: Attributes, t: Attributes) -> float:
+        if order[m.size] <= order[t.size]:
+            return 1.0
+        factors = [(t.shape == "cylinder", 0.8), (m.shape == "square", 0.8), (t.size == "small", 0.8),
+                   (m.size == "large", 0.6)]
+        r = 0.9
+        for holds, factor in factors:  # each a little worse, within the one before
+            if not holds:
+                break
+            r *= factor
+        return r
+
+    counts = {Cell(m, t): (round(400 * rate(m, t)), 400 - round(400 * rate(m, t))) for m in combos for t in combos}
+    leaves = {leaf.literals: leaf for leaf in grow(counts, state=False)}
+    path = (Literal("larger", "size", ""), Literal("y", "shape", "cylinder"), Literal("x", "shape", "square"),
+            Literal("y", "size", "small"))
+    assert leaves[(*path, Literal("x", "size", "large"))].mean == pytest.approx(0.28, abs=0.01)
+    assert leaves[(*path, Literal("x", "size", "medium"))].mean == pytest.approx(0.46, abs=0.01)
+    assert path in {leaf.literals for leaf in grow(counts, state=False, depth=4)}  # four: the two pooled
