@@ -35,6 +35,7 @@ from kb.types import Action, Attributes, Block, Cell, State
 from learner.survey import survey
 from learner.tabletops import DEFAULT_SIZE, Tabletops, size_for
 from tabletop.scenario import load_scene, resolve_scene_path
+from tabletop.sim.params import physics_params
 from tabletop.sim.simulator import Simulator
 
 
@@ -57,13 +58,16 @@ def run_arm(scenario: str, trials: int, seed: int, recolour: bool) -> dict:
     """One survey of ``trials`` puts on the scene's first two blocks, all its blocks on the table
     (in a fresh process: its own caches, its own peak memory)."""
     scene = load_scene(resolve_scene_path(scenario))
+    p = physics_params(scene.params.get("physics"), scene.source)  # the scene's physics, as a run has it
+    physics = {"jitter": p.jitter, "settle_cap_s": p.settle_cap_s, "early_settle": p.early_settle}
     seeds = np.random.SeedSequence(seed)
     built = 0
 
     def make_env(blocks):
         nonlocal built
         built += 1
-        sim = Simulator(scene.with_blocks(blocks), seed=int(seeds.spawn(1)[0].generate_state(1)[0]))
+        sim = Simulator(scene.with_blocks(blocks), seed=int(seeds.spawn(1)[0].generate_state(1)[0]),
+                        **physics)
         return sim if recolour else PerColouring(sim)
 
     tabletops = Tabletops(make_env, size_for(len(scene.blocks)) if recolour else DEFAULT_SIZE)
