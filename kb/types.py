@@ -70,6 +70,12 @@ class Block:
         return {"color": self.color, "shape": self.shape, "size": self.size}
 
 
+def geometry(blocks: Sequence[Block]) -> tuple[tuple[str, str, str], ...]:
+    """What a tabletop's physics depends on: every block's name, shape and size, in order (not its
+    colour, which changes no physics)."""
+    return tuple((b.name, b.shape, b.size) for b in blocks)
+
+
 @dataclass(frozen=True, order=True)
 class Action:
     """``put(block, target)``; ``target`` is a block name or ``table``."""

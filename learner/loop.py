@@ -446,7 +446,7 @@ class ClosedLoop:
         state = State.all_on_table([b.name for b in self.scene.blocks])
         action = Action(first.name, second.name)
         own = signature(self.scene.blocks)
-        tabletops = Tabletops(self.make_env, size_for(len(self.scene.blocks)))  # this survey's (a few hundred cells: not kept)
+        tabletops = Tabletops(self.make_env, size_for(len(self.scene.blocks)))  # this survey's, dropped after it
 
         def attempt(cell: Cell) -> bool | None:
             # the scene's blocks on the table, the first two with the cell's attributes

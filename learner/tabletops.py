@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from collections.abc import Callable
 
-from kb.types import Block
+from kb.types import Block, geometry
 from learner.memory import signature
 from learner.protocol import Environment
 
@@ -27,11 +27,6 @@ MEMORY_BLOCKS = 360
 def size_for(blocks: int) -> int:
     """How many tabletops of ``blocks`` blocks to keep (at least 16)."""
     return max(16, MEMORY_BLOCKS // max(1, blocks))
-
-
-def geometry(blocks: tuple[Block, ...]) -> tuple[tuple[str, str, str], ...]:
-    """What a tabletop's physics depends on: every block's name, shape and size, in order."""
-    return tuple((b.name, b.shape, b.size) for b in blocks)
 
 
 class Tabletops:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kb.types import Block, State
+from kb.types import Block, State, geometry
 from tabletop.sim.arena import TableArena
 from tabletop.sim.backend import mujoco
 from tabletop.sim.block import BlockEntity
@@ -37,8 +37,8 @@ WELD_SOLREF = (0.01, 1.0)
 
 
 def model_signature(blocks: tuple[Block, ...]) -> tuple[tuple[str, str, str], ...]:
-    """What a ``TableModel`` depends on: every block's name, shape and size (not its colour)."""
-    return tuple((b.name, b.shape, b.size) for b in blocks)
+    """What a ``TableModel`` depends on: ``kb.types.geometry``, every block's name, shape and size."""
+    return geometry(blocks)
 
 
 class TableModel:
