@@ -10,7 +10,7 @@ probe finds neither always nor never succeeding, the only ones CONTRACT 6d reads
 * ``rates``: ``[learning] success_rates = "on"``: ``p_success`` rules (CONTRACT 2d), planning for
   reliability, rate trials, execution monitoring;
 * ``majority``: ``success_rates = "off"``: the majority-vote learner (a put is allowed or forbidden);
-* ``survey``: as ``rates``, with ``survey_trials`` (``--survey-trials``, default 4000) physics trials of
+* ``survey``: as ``rates``, with ``survey_trials`` (``--survey-trials``, default 6000) physics trials of
   puts anywhere in the attribute space where the rates are least known (``learner.survey``), whose
   rates a tree over the put's literals learns (``rate_model = "auto"``, ``learner.rate_tree``): the
   price of knowing the rates of puts the goal never needs, which calibration reads.
@@ -50,7 +50,7 @@ whose first passes are the same), shared by the conditions of that seed, which r
 default run takes about 4 minutes on 2 cores (``--jobs 2``).
 
     .venv/bin/python benchmarks/bench_noise.py [--scenario noisy-towers] [--seeds 0,1,2]
-        [--executions 50] [--probe-trials 20] [--refine-trials 200] [--survey-trials 4000]
+        [--executions 50] [--probe-trials 20] [--refine-trials 200] [--survey-trials 6000]
         [--conditions rates,majority,survey]
         [--deterministic seed-triangle] [--jobs 2] [--time-cap-s 1800] [--quick]
 """
@@ -80,7 +80,7 @@ TARGET_CALIBRATION = 0.05  # calibration error at most 0.05
 AGREE = ("learned_rules", "physics_trials", "final_plan", "rule_f1")  # what a deterministic scene keeps
 EXECUTION_TAG = 16  # issue 16: mixed into the execution seeds, apart from the loop's own streams
 QUICK = {"seeds": "0", "executions": 10, "probe_trials": 2, "refine_trials": 0, "survey_trials": 200}
-DEFAULTS = {"seeds": "0,1,2", "executions": 50, "probe_trials": 20, "refine_trials": 200, "survey_trials": 4000}
+DEFAULTS = {"seeds": "0,1,2", "executions": 50, "probe_trials": 20, "refine_trials": 200, "survey_trials": 6000}
 
 
 class BadOption(Exception):
