@@ -47,7 +47,7 @@ condition's.
 The scoring probe is cached per process and keyed by (scene, trials, seed): every run seed probes
 once (about 30 s at 20 trials per cell on noisy-towers, and as long again for the refined probes,
 whose first passes are the same), shared by the conditions of that seed, which run in one worker. A
-default run takes about 4 minutes on 2 cores (``--jobs 2``).
+default run takes about 6 minutes on 2 cores (``--jobs 2``; 328 s measured with 4,000 survey trials).
 
     .venv/bin/python benchmarks/bench_noise.py [--scenario noisy-towers] [--seeds 0,1,2]
         [--executions 50] [--probe-trials 20] [--refine-trials 200] [--survey-trials 6000]

@@ -4,17 +4,17 @@ The survey of the attribute space (``[learning] survey_trials``, ``learner.surve
 one block onto another over hundreds of attribute cells, and building a tabletop (a PyMJCF model,
 its compiled physics) costs far more than a put. This runs the survey itself (screening, then
 batches where outcomes vary, every trial a put in MuJoCo) on a bundled scene twice per repeat, the
-arms alternating, each from an empty compiled-model cache:
+arms alternating, each in a fresh process (empty caches, its own peak memory):
 
 * ``recolour``: the survey's tabletops as the loop keeps them, one per shapes and sizes (a tabletop
   recolours its blocks), up to ``learner.tabletops.size_for(blocks)``;
-* ``per colouring`` (the baseline, the survey before): one tabletop per assignment of attributes,
-  64 kept.
+* ``per colouring`` (the baseline, as the survey before): one tabletop per assignment of
+  attributes, the 64 used last kept (the survey before cleared all 64 when full).
 
 Prints per arm the median wall time, tabletops built, puts per second, the survey's failed puts and
-the growth of the process's peak resident memory during the survey, then the ratio. Same seeds in both arms; the trials'
-outcomes differ only through the simulators' random streams (each tabletop is seeded in the order
-it is built).
+the growth of the process's peak resident memory during the survey, then the ratio. Same seeds in
+both arms; the outcomes differ through the simulators' random streams (each tabletop is seeded in
+the order it is built), and the later batches follow the outcomes.
 
 Usage: ``.venv/bin/python benchmarks/bench_survey.py [--scenario noisy-towers] [--trials 1000]
 [--repeats 3] [--seed 0]``

@@ -1,4 +1,5 @@
-"""The survey's tabletops: a bounded cache of environments, one per assignment of attributes.
+"""The survey's tabletops: a bounded cache of environments, one per shapes and sizes (or per
+assignment of attributes where an environment cannot recolour its blocks).
 
 Building a tabletop (a MuJoCo model, its physics) costs far more than a put, and the survey
 (``learner.survey``) visits hundreds of attribute cells. Colour changes no physics, so an

@@ -310,6 +310,8 @@ class _Recorder:
 class _RecordedEnv:
     """A simulator whose settled poses after every put go to the recording."""
 
+    recolour = None  # the recorded scene keeps its colours: no survey may repaint it (learner.tabletops)
+
     def __init__(self, sim, recorder: _Recorder) -> None:
         self._sim = sim
         self._recorder = recorder

@@ -69,6 +69,7 @@ class TabletopTask(composer.Task):
         self._put = put
         self._placer = placer
         self._rules = HiddenRules(scene.blocks, scene.hidden_rules) if rules is None else rules
+        self._own_rules = rules is not None  # a judge of the caller's: ``recolour`` cannot rebuild it
         self._rng = rng
         self._frame_callback = frame_callback
         self._frame_every = frame_every
@@ -155,7 +156,9 @@ class TabletopTask(composer.Task):
         return None if self._bound is None else self._bound.index
 
     def after_compile(self, physics, random_state) -> None:
-        self._bind(physics, self._model.index(physics, self._names))
+        index = self._model.index(physics, self._names)
+        paint(physics, index, self._scene.blocks)  # the colours of now (``recolour`` may come first)
+        self._bind(physics, index)
 
     def bind_copy(self, physics, index: ModelIndex) -> None:
         """Use a copy of a model compiled before from the same ``TableModel`` (same ids),
@@ -169,6 +172,8 @@ class TabletopTask(composer.Task):
         judging the new colours."""
         if model_signature(blocks) != self._model.signature:
             raise ValueError("recolour changes only colours: the blocks' names, shapes and sizes must stay")
+        if self._own_rules:
+            raise ValueError("recolour rebuilds the scene's hidden-rule judge; this task was given its own")
         self._scene = self._scene.with_blocks(tuple(blocks))
         self._rules = HiddenRules(self._scene.blocks, self._scene.hidden_rules)
         if self._bound is not None:

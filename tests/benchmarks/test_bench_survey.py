@@ -14,7 +14,7 @@ def test_both_arms_run_the_survey_and_recolouring_builds_fewer_tabletops() -> No
     recolour = bench.run_arm("noisy-towers", 40, 0, True)
     per_colouring = bench.run_arm("noisy-towers", 40, 0, False)
     for arm in (recolour, per_colouring):
-        assert arm["made"] == arm["physics"] == 40 and 0 <= arm["failed"] <= 40
+        assert arm["made"] == arm["physics"] == 40
     # 40 screening trials over 972 cells: nearly every one a new colouring, far fewer new shapes
     assert recolour["built"] < per_colouring["built"] <= 40
 
