@@ -66,6 +66,11 @@ def run(scenario: str | os.PathLike[str] | Scene, *, out: str | os.PathLike[str]
         known = ", ".join(f.name for f in fields(RunOptions) if f.name != "source")
         raise TypeError(f"{exc}; tabletop.run takes: out, kb, {known}") from None
     settings = resolve(scene, choices, combiner=plugins.combiner)
+    if settings.unheard is not None:  # as the command line warns: a named trainer nobody hears
+        import warnings
+
+        warnings.warn(f"{settings.unheard} takes no part: the combiner ignores feedback (choose one that "
+                      f"uses it, e.g. combiner='policy-shaping')", UserWarning, stacklevel=2)
     if out is None:
         return run_scene(scene, settings, plugins=plugins)
     from pathlib import Path

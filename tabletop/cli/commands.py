@@ -152,7 +152,7 @@ def run(
     scenario: str = typer.Argument(..., help="Scenario TOML file or bundled scenario name."),
     out: str = typer.Option(..., "--out", help="Output folder.", metavar="DIR"),
     seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED),
-    trainer: str | None = typer.Option(None, "--trainer", help="Trainer preset (feedback/presets)."),
+    trainer: str | None = typer.Option(None, "--trainer", help="Trainer preset (feedback.trainer_params.PRESETS)."),
     combiner: str = typer.Option("env-only", "--combiner", help="Reward combiner name."),
     physics: str | None = typer.Option(None, "--physics",
                                           help="cached | every-step (default: the scenario's [learning], else cached)"),

@@ -34,6 +34,17 @@ def test_run_returns_the_summary_json_content_and_writes_only_with_out(tmp_path)
     assert not (tmp_path / "o" / "run.rrd").exists()
 
 
+@pytest.mark.physics
+def test_a_trainer_the_combiner_ignores_is_warned_of_as_the_command_line_does():
+    with pytest.warns(UserWarning, match=r"^tabletop\.run\.trainer noisy takes no part: the combiner ignores feedback"):
+        result = tabletop.run("seed-triangle", seed=0, learning_params=FAST, trainer="noisy")
+    assert result.summary["trainer"] is None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # heard: no warning
+        heard = tabletop.run("seed-triangle", seed=0, learning_params=FAST, trainer="noisy", combiner="policy-shaping")
+    assert heard.summary["trainer"] == "noisy"
+
+
 def test_run_refuses_unknown_options_and_bad_values_before_running():
     with pytest.raises(TypeError, match="tabletop.run takes: .*seed"):
         tabletop.run("seed-triangle", sede=1)
