@@ -31,7 +31,7 @@ groundings, as the paper's "nothing can be placed on a triangle".
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import combinations, pairwise
 
 from kb.types import SIZES, Rule
@@ -152,6 +152,18 @@ class Induced:
             f"covers: {cells}",
         )
         return Rule(asp_rule(self.literals), origin="learned", comments=comments)
+
+
+LAW_SOURCE = "a causal law is learned from where the failed puts its rule forbids ended; support: those failures"
+RATE_SOURCE = "a success rate is learned from trial outcomes; support: the trials above"
+
+
+def provenance(rule: Rule, source: str, scenes: int) -> Rule:
+    """``rule`` (a causal law or a ``p_success`` rule) with a last comment line giving the provenance
+    that ``Induced.rule`` gives an executability rule (CONTRACT 4: utility, support, scenes): no
+    utility, as the utility table plays no part in it, ``source`` saying what it is learned from and
+    what its support is, and the scenes learning saw."""
+    return replace(rule, comments=(*rule.comments, f"utility none ({source}); scenes {scenes}"))
 
 
 def cell_labels(cells: Sequence[Cell], shown: int = 6) -> str:

@@ -47,7 +47,7 @@ from learner.evidence import (
     suspect_successes,
 )
 from learner.exploration import Explorer
-from learner.induction import induce
+from learner.induction import LAW_SOURCE, RATE_SOURCE, induce, provenance
 from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.monitoring import replan_after_failure
 from learner.outcomes import OutcomeModel
@@ -366,14 +366,16 @@ class ClosedLoop(RuleTrials):
             if not self._refute_learned():
                 break
         failures = failures_from_model(self.model) if self.relational else failures_from_memory(self.memory)
-        self.laws = learn_laws(failures, self.learned)
+        scenes = self.utility.scenes
+        self.laws = [provenance(law, LAW_SOURCE, scenes) for law in learn_laws(failures, self.learned)]
         if self.rates_on:
             trials = self._rate_evidence()
             if self.config.rate_tree:
-                self.rates = learn_rate_tree(trials, state=self.state, forbidden=self._forbidden_by_learned())
+                rates = learn_rate_tree(trials, state=self.state, forbidden=self._forbidden_by_learned())
             else:
-                self.rates = learn_success_rates(trials, max_literals=self.config.max_literals, state=self.state,
-                                                 forbidden=self._forbidden_by_learned())
+                rates = learn_success_rates(trials, max_literals=self.config.max_literals, state=self.state,
+                                            forbidden=self._forbidden_by_learned())
+            self.rates = [provenance(rate, RATE_SOURCE, scenes) for rate in rates]
 
     def _forbidden_by_learned(self) -> Callable[[Cell], bool]:
         """Whether a learned executability rule forbids a cell's put (its body's literals hold)."""
