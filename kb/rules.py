@@ -86,6 +86,7 @@ __all__ = [
     "load_rule_file",
     "names_apart",
     "parse_rules",
+    "read_kb_file",
     "read_rule_text",
     "revised_header",
     "revised_known",
@@ -289,8 +290,15 @@ def _is_null_device(info: os.stat_result) -> bool:
 
 def load_rule_file(path: str | Path) -> list[Rule]:
     """Read a rule file (:func:`read_rule_text`); errors name the file and the line."""
+    return read_kb_file(path)[0]
+
+
+def read_kb_file(path: str | Path) -> tuple[list[Rule], list[str]]:
+    """A rule file's rules (:func:`load_rule_file`) and the known rules its header declares revised
+    (:func:`revised_known`: a run's ``learned.lp``), which whoever loads it leaves out of the KB, as
+    the run did (``tabletop plan --kb``, ``tabletop run --kb``, ``kb=``)."""
     text = read_rule_text(path)
-    return parse_rules(text, source=str(path), origin=str(path))
+    return parse_rules(text, source=str(path), origin=str(path)), revised_known(text)
 
 
 def ground_estimate(rule: Rule, blocks: int, steps: int) -> int:

@@ -50,11 +50,11 @@ def run(scenario: str | os.PathLike[str] | Scene, *, out: str | os.PathLike[str]
     ``gymnasium.make``'s ``kb=``); physics may revise them as it does the scenario's.
     """
     from tabletop.closed_loop import run_scene, write_run
-    from tabletop.kb_mask import kb_rules
+    from tabletop.kb_mask import read_kb
     from tabletop.plugins import split
     from tabletop.settings import RunOptions, resolve
 
-    scene = load(scenario).with_known_rules(kb_rules(kb))
+    scene = load(scenario).with_known_rules(*read_kb(kb))
     options, plugins = split(dict(options))
     options.setdefault("rerun", "save" if out is not None else "off")
     options.setdefault("source", "tabletop.run")  # errors name the keyword (tabletop.run.seed), not a flag

@@ -39,20 +39,32 @@ MASK_CACHE_SIZE = 65536  # masks kept by state (first in, first out), as the KB 
 
 def kb_rules(kb: KbSource) -> list[Rule]:
     """The rules ``kb`` names or holds, parsed and validated by ``kb.rules``."""
+    return read_kb(kb)[0]
+
+
+def read_kb(kb: KbSource) -> tuple[list[Rule], list[str]]:
+    """The rules ``kb`` names or holds, and the known rules its rule files or text declare revised (a
+    run's ``learned.lp`` header, ``kb.rules.revised_known``): the scene's known rules to leave out."""
     if kb is None:
-        return []
+        return [], []
     if isinstance(kb, Rule):
-        return [kb]
+        return [kb], []
     if isinstance(kb, os.PathLike) or (isinstance(kb, str) and "(" not in kb):
-        from kb.rules import load_rule_file
+        from kb.rules import read_kb_file
 
-        return load_rule_file(os.fspath(kb))
+        return read_kb_file(os.fspath(kb))
     if isinstance(kb, str):
-        from kb.rules import parse_rules
+        from kb.rules import parse_rules, revised_known
 
-        return parse_rules(kb, source=TEXT_SOURCE, origin=TEXT_SOURCE)
+        return parse_rules(kb, source=TEXT_SOURCE, origin=TEXT_SOURCE), revised_known(kb)
     if isinstance(kb, (list, tuple)):
-        return [rule for item in kb for rule in kb_rules(item)]
+        rules: list[Rule] = []
+        revised: list[str] = []
+        for item in kb:
+            more, less = read_kb(item)
+            rules += more
+            revised += less
+        return rules, revised
     raise TypeError(f"kb must be a rule file, rule text, a kb.types.Rule or a list of them, "
                     f"not {type(kb).__name__}")
 
@@ -61,7 +73,7 @@ class KbMask:
     """Which of ``scene.actions()`` the knowledge base allows in a state."""
 
     def __init__(self, scene: Scene, kb: KbSource = None) -> None:
-        self.knowledge_base = KnowledgeBase(scene.blocks, [*scene.known_rules, *kb_rules(kb)])
+        self.knowledge_base = KnowledgeBase(scene.blocks, scene.with_known_rules(*read_kb(kb)).known_rules)
         self.actions = tuple(scene.actions())
         self._index = {action: i for i, action in enumerate(self.actions)}
         self._masks: dict[State, np.ndarray] = {}  # by state: the KB's answer mapped to indices

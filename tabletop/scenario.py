@@ -97,14 +97,20 @@ class Scene:
         """The same scene with other block attributes (Algorithm 1's scene variations)."""
         return replace(self, blocks=blocks, name=name or self.name)
 
-    def with_known_rules(self, rules: Iterable[Rule]) -> Scene:
+    def with_known_rules(self, rules: Iterable[Rule], revised: Iterable[str] = ()) -> Scene:
         """The same scene knowing ``rules`` from the start too (``kb=``, ``--kb``), after its own
-        ``[rules] known``; a rule it knows already is not added twice."""
+        ``[rules] known``; a rule it knows already is not added twice. Its own known rules whose text is
+        in ``revised`` (those a run's ``learned.lp`` says physics revised, ``kb.rules.read_kb_file``)
+        are left out, as that run left them out."""
+        revised = set(revised)
+        known = tuple(r for r in self.known_rules if r.text not in revised)
         extra: dict[str, Rule] = {}
         for rule in rules:
-            if rule.text not in extra and all(rule.text != r.text for r in self.known_rules):
+            if rule.text not in extra and all(rule.text != r.text for r in known):
                 extra[rule.text] = rule
-        return replace(self, known_rules=(*self.known_rules, *extra.values())) if extra else self
+        if not extra and len(known) == len(self.known_rules):
+            return self
+        return replace(self, known_rules=(*known, *extra.values()))
 
 
 def load_scene(path: str | os.PathLike[str]) -> Scene:
@@ -291,7 +297,14 @@ def _rules(raw: Any, source: str, fail) -> tuple[tuple[Rule, ...], tuple[Rule, .
             if len(items) > MAX_RULES:  # before parsing: each entry is a text of its own
                 raise fail(f"rules.{key}", f"{len(items)} entries: at most {MAX_RULES} rules (docs/limits.md)")
         for i, text in enumerate(items):
-            rules.extend(parse_rules(text, source=source, where=f"rules.{key}[{i}]", origin=key))
+            parsed = parse_rules(text, source=source, where=f"rules.{key}[{i}]", origin=key)
+            if key == "hidden":  # CONTRACT 1: executability rules the simulator enforces, and nothing else
+                from kb.rules import rule_shape
+
+                if any(rule_shape(r).law or rule_shape(r).rate for r in parsed):
+                    raise fail(f"rules.hidden[{i}]", "must be an executability rule (-occurs(put(X,Y),I) :- ...): "
+                                                     "the simulator enforces no causal law or p_success rule")
+            rules.extend(parsed)
         out.append(tuple(rules))
     return out[0], out[1]
 

@@ -181,11 +181,13 @@ def run(
                                              "[rules] known (repeatable; a learned.lp will do)."),
 ) -> None:
     """Run the closed loop on one scenario; write summary.json, learned.lp, run.rrd."""
-    from kb.rules import load_rule_file
+    from kb.rules import read_kb_file
     from tabletop.closed_loop import run_to_dir
     from tabletop.settings import NO_TRAINER, RunOptions, resolve
 
-    scene = _scene(scenario).with_known_rules(rule for path in kb or () for rule in load_rule_file(path))
+    scene = _scene(scenario)
+    for path in kb or ():  # a learned.lp's revised known rules are left out, as its run left them out
+        scene = scene.with_known_rules(*read_kb_file(path))
     if trainer is not None and trainer.lower() == NO_TRAINER:
         trainer = None
     options = RunOptions(seed=seed, physics=physics, trainer=trainer, combiner=combiner,

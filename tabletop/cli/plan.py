@@ -151,17 +151,13 @@ def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (),
     rules = list(scene.known_rules)
     dropped: list[str] = []
     if kb_files:
-        from kb.rules import (  # only with rule files (docs/performance.md)
-            parse_rules,
-            read_rule_text,
-            revised_known,
-        )
+        from kb.rules import read_kb_file  # only with rule files (docs/performance.md)
 
         learned: list = []
         for path in kb_files:
-            text = read_rule_text(path)
-            learned.extend(parse_rules(text, source=str(path), origin=str(path)))
-            dropped.extend(revised_known(text))  # a run's learned.lp: the known rules physics contradicted
+            more, less = read_kb_file(path)  # a run's learned.lp: the known rules physics contradicted
+            learned.extend(more)
+            dropped.extend(less)
         revised = set(dropped)
         dropped = [r.text for r in rules if r.text in revised]
         rules = [r for r in rules if r.text not in revised] + learned

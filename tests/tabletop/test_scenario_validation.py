@@ -65,6 +65,11 @@ CASES = {
     "too-many-blocks": (many_blocks(17), "block"),
     "hidden-rule-directive": (TWO_BLOCKS + GOAL + '[rules]\nhidden = ["#script (python) end."]\n',
                               "rules.hidden[0]"),
+    "hidden-rate-rule": (TWO_BLOCKS + GOAL + '[rules]\nhidden = ["p_success(put(X,Y),40,I) :- block(X), block(Y), step(I)."]\n',
+                         "rules.hidden[0]"),
+    "hidden-causal-law": (TWO_BLOCKS + GOAL + '[rules]\nhidden = ["-occurs(put(X,Y),I) :- block(X), block(Y), '
+                          'block_color(Y,green), step(I).", "holds(on(X,table),I+1) :- occurs(put(X,Y),I), '
+                          'block(Y), step(I)."]\n', "rules.hidden[1]"),
     "physics-bad-jitter": (TWO_BLOCKS + GOAL + "[physics]\njitter = -1\n", "physics.jitter"),
     "physics-unknown-key": (TWO_BLOCKS + GOAL + "[physics]\ngravity = 3\n", "physics.gravity"),
 }
