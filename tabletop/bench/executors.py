@@ -19,7 +19,9 @@ its worker, so both executors behave alike:
 
 * at the limit, ``SIGALRM`` raises :class:`RunTimeout` in the run (MuJoCo steps and
   clingo solves return to Python often), which becomes a ``failed`` record with the
-  traceback in the run's ``error.txt``;
+  traceback in the run's ``error.txt``; should code that catches everything swallow it
+  (an alarm landing in a ``__del__``), it fires again every ``REARM_S``, and a run that
+  returns after its limit without it is failed all the same;
 * a run stuck in native code that never returns to Python is ended ``HANG_GRACE_S``
   later by ``faulthandler``'s watchdog thread (it needs no GIL): it writes every
   thread's stack to the run's ``hang.txt`` and exits the worker; the driver records
@@ -70,6 +72,7 @@ EXECUTORS: tuple[str, ...] = ("local", "ray")
 WORKER_DIED = "worker process died during the run (killed, crashed in native code, or exited)"
 HUNG = "the run hung past its time limit and did not return to Python; its worker was ended (stacks in hang.txt)"
 HANG_GRACE_S = 10.0
+REARM_S = 0.05  # after the limit, the alarm fires again this often until the run is stopped
 HANG_FILE = "hang.txt"
 PARENT_POLL_S = 1.0  # how often a worker checks that its driver is alive
 _PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
@@ -151,8 +154,15 @@ def _time_limit(seconds: float | None, dump: Path) -> Iterator[None]:
         yield
         return
 
+    message = f"the run took longer than its time limit of {seconds:g} s"
+    fired = []
+
     def expired(signum: int, frame: object) -> None:
-        raise RunTimeout(f"the run took longer than its time limit of {seconds:g} s")
+        fired.append(True)
+        # again soon, in case the exception is swallowed on its way out (an alarm that lands in a
+        # __del__ or a library's catch-all would otherwise let the run go on past its limit)
+        signal.setitimer(signal.ITIMER_REAL, REARM_S)
+        raise RunTimeout(message)
 
     alarm = threading.current_thread() is threading.main_thread()  # signal handlers live in the main thread
     previous = signal.signal(signal.SIGALRM, expired) if alarm else None
@@ -173,6 +183,8 @@ def _time_limit(seconds: float | None, dump: Path) -> Iterator[None]:
                 signal.signal(signal.SIGALRM, previous)
             handle.close()
             dump.unlink(missing_ok=True)  # still alive, so the watchdog did not write it
+    if fired:  # the run went past its limit and what the alarm raised never reached here: still a timeout
+        raise RunTimeout(message)
 
 
 def _hooked(name: str, task: RunTask) -> bool:
