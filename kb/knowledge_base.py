@@ -65,7 +65,7 @@ import math
 import re
 import time
 from collections import OrderedDict
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -856,21 +856,31 @@ def _default_bound(blocks: int, rules: tuple[Rule, ...]) -> int:
 
 def _check_grounding(blocks: int, rules: tuple[Rule, ...]) -> None:
     """Refuse rules whose grounding in a plan call for ``blocks`` blocks would exceed ``MAX_GROUND_INSTANCES``
-    (estimated per step, summed over the rules, times the steps of the default horizon): clingo's
-    grounding cannot be interrupted, so the time limit could not end it."""
+    (``too_large_to_ground``): clingo's grounding cannot be interrupted, so the time limit could not end it."""
+    refused = too_large_to_ground(blocks, rules)
+    if refused is not None:
+        rule, message = refused
+        text = rule.text if len(rule.text) <= 100 else rule.text[:97] + "..."
+        raise InputError(rule.origin or "rules", f"rule {text}", message)
+
+
+def too_large_to_ground(blocks: int, rules: Sequence[Rule]) -> tuple[Rule, str] | None:
+    """None when ``rules`` ground within ``MAX_GROUND_INSTANCES`` in a plan call for ``blocks`` blocks
+    (estimated per step, summed over the rules, times the steps of the default horizon), else the rule
+    that grounds the most and why they are refused (scenario files are checked so at load)."""
     from kb.rules import ground_estimate
 
+    rules = tuple(rules)
     steps = _default_bound(blocks, tuple(r for r in rules if not r.is_p_success)) + 1  # rates: no waiting
     estimates = [(ground_estimate(rule, blocks, steps) * steps, rule) for rule in rules]
     total = sum(e for e, _ in estimates)
-    if total > MAX_GROUND_INSTANCES:
-        worst, rule = max(estimates, key=lambda pair: pair[0])
-        share = "" if worst == total else f" (all {len(rules)} rules: about {total:,})"
-        text = rule.text if len(rule.text) <= 100 else rule.text[:97] + "..."
-        raise InputError(rule.origin or "rules", f"rule {text}",
-                         f"too large to ground: about {worst:,} instances over {steps} steps for {blocks} blocks"
-                         f"{share}, at most {MAX_GROUND_INSTANCES:,} for all rules; use fewer variables or bind "
-                         "them by more specific atoms")
+    if total <= MAX_GROUND_INSTANCES:
+        return None
+    worst, rule = max(estimates, key=lambda pair: pair[0])
+    share = "" if worst == total else f" (all {len(rules)} rules: about {total:,})"
+    return rule, (f"too large to ground: about {worst:,} instances over {steps} steps for {blocks} blocks"
+                  f"{share}, at most {MAX_GROUND_INSTANCES:,} for all rules; use fewer variables or bind "
+                  "them by more specific atoms")
 
 
 def _interchangeable(blocks: tuple[Block, ...], rules: tuple[Rule, ...], state: State) -> list[tuple[str, str]]:

@@ -157,7 +157,7 @@ def scene_from_dict(data: dict[str, Any], source: str = "<scenario>") -> Scene:
 
     initial = _initial(data.get("initial", {}), names, fail)
     goal = _goal(data.get("goal"), names, fail)
-    known, hidden = _rules(data.get("rules", {}), source, fail)
+    known, hidden = _rules(data.get("rules", {}), source, fail, len(blocks))
     space = _space(data.get("space", {}), blocks, fail)
     first_plan = _first_plan(data.get("run", {}), names, fail)
     if first_plan:
@@ -278,7 +278,7 @@ def _goal(raw: Any, names: list[str], fail) -> Goal:
     return Goal("on", relations=tuple(sorted(value.items())))
 
 
-def _rules(raw: Any, source: str, fail) -> tuple[tuple[Rule, ...], tuple[Rule, ...]]:
+def _rules(raw: Any, source: str, fail, blocks: int) -> tuple[tuple[Rule, ...], tuple[Rule, ...]]:
     if not isinstance(raw, dict):
         raise fail("rules", "must be a table with known and hidden lists")
     extra = set(raw) - {"known", "hidden"}
@@ -290,6 +290,7 @@ def _rules(raw: Any, source: str, fail) -> tuple[tuple[Rule, ...], tuple[Rule, .
         if not isinstance(items, list) or not all(isinstance(r, str) for r in items):
             raise fail(f"rules.{key}", "must be a list of strings")
         rules: list[Rule] = []
+        entries: list[tuple[int, Rule]] = []  # (index of the entry, a rule of it)
         if items:
             from kb.limits import MAX_RULES
             from kb.rules import parse_rules  # imports a scene without rules skips (docs/performance.md)
@@ -305,6 +306,14 @@ def _rules(raw: Any, source: str, fail) -> tuple[tuple[Rule, ...], tuple[Rule, .
                     raise fail(f"rules.hidden[{i}]", "must be an executability rule (-occurs(put(X,Y),I) :- ...): "
                                                      "the simulator enforces no causal law or p_success rule")
             rules.extend(parsed)
+            entries.extend((i, rule) for rule in parsed)
+        if rules:  # as every command's knowledge base would refuse them, here, naming the entry
+            from kb.knowledge_base import too_large_to_ground
+
+            refused = too_large_to_ground(blocks, rules)
+            if refused is not None:
+                rule, message = refused
+                raise fail(f"rules.{key}[{next(i for i, r in entries if r is rule)}]", message)
         out.append(tuple(rules))
     return out[0], out[1]
 

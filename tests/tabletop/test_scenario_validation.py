@@ -38,6 +38,8 @@ def many_blocks(n: int) -> str:
     return 'name = "big"\n' + blocks + GOAL
 
 
+HUGE = ("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), " + ", ".join(f"loc({v})" for v in "ABCDEFGHJKLM")
+        + ".")  # about 10^9 ground instances: refused at load, as every command's knowledge base would
 CASES = {
     "bad-toml": ('name = "t"\n[[block]\nname = "b1"\n', "toml"),
     "unknown-color": (one_block(color='"pink"'), "block[0].color"),
@@ -70,6 +72,9 @@ CASES = {
     "hidden-causal-law": (TWO_BLOCKS + GOAL + '[rules]\nhidden = ["-occurs(put(X,Y),I) :- block(X), block(Y), '
                           'block_color(Y,green), step(I).", "holds(on(X,table),I+1) :- occurs(put(X,Y),I), '
                           'block(Y), step(I)."]\n', "rules.hidden[1]"),
+    "hidden-rule-too-large-to-ground": (TWO_BLOCKS + GOAL + f'[rules]\nhidden = ["{HUGE}"]\n', "rules.hidden[0]"),
+    "known-rule-too-large-to-ground": (TWO_BLOCKS + GOAL + f'[rules]\nknown = ["-occurs(put(X,Y),I) :- block(X), '
+                                       f'block_color(Y,green), step(I).", "{HUGE}"]\n', "rules.known[1]"),
     "physics-bad-jitter": (TWO_BLOCKS + GOAL + "[physics]\njitter = -1\n", "physics.jitter"),
     "physics-unknown-key": (TWO_BLOCKS + GOAL + "[physics]\ngravity = 3\n", "physics.gravity"),
 }
