@@ -149,7 +149,8 @@ def output_folder(folder: str | Path, outputs: Iterable[str], fixed_temps: Itera
     temporary files that a killed writer of ``outputs`` left, and, when the block fails (bad input,
     a failed write, Ctrl-C), removed again if this call made it and it is still empty.
 
-    A second writer into the same folder meanwhile is refused: ``InputError("--out", ...)``."""
+    A second writer into the same folder meanwhile is refused: ``InputError("--out", ...)``; so is a folder
+    where one of ``outputs`` is something other than a file (a folder of that name), before any work."""
     import fcntl
 
     from kb.errors import InputError
@@ -166,7 +167,12 @@ def output_folder(folder: str | Path, outputs: Iterable[str], fixed_temps: Itera
                 raise InputError("--out", str(folder), "another tabletop command is writing to this folder") from None
             except OSError:  # a file system without flock: go on unlocked, as before
                 pass
+            outputs, fixed_temps = tuple(outputs), tuple(fixed_temps)
             remove_stale_temps(folder, outputs, fixed_temps)
+            for name in (*outputs, *fixed_temps):  # found now, not after the work, with half the files renamed
+                if os.path.lexists(folder / name) and not (folder / name).is_file():
+                    raise InputError("--out", str(folder / name), "is in the way: not a file (a folder?), and "
+                                     "the command writes a file there")
             yield folder
         finally:
             os.close(fd)

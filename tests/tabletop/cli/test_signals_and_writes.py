@@ -131,6 +131,18 @@ def test_a_run_on_a_full_disk_leaves_the_folder_as_it_was(tmp_path):
     assert json.loads((out / "summary.json").read_text()) == {"old": True}
 
 
+@pytest.mark.parametrize("in_the_way", ["summary.json", "learned.lp", "run.rrd"])
+def test_a_folder_where_a_run_writes_a_file_is_refused_before_the_run(tmp_path, in_the_way):
+    out = tmp_path / "run"
+    (out / in_the_way).mkdir(parents=True)
+    # LONG would learn for hours: the refusal comes before the run
+    proc = subprocess.run([*TABLETOP, "run", str(scenario(tmp_path, LONG)), "--out", str(out), "--rerun", "save"],
+                          capture_output=True, text=True, timeout=TIMEOUT_S, check=False)
+    assert one_error_line(proc, 2) == f"error: --out: {out / in_the_way}: is in the way: not a file (a folder?), " \
+                                      "and the command writes a file there"
+    assert [p.name for p in out.iterdir()] == [in_the_way]  # nothing half-written beside it
+
+
 # --- item 11: signals -------------------------------------------------------------------------------
 
 
