@@ -209,8 +209,13 @@ def resolve(scene: Scene, options: RunOptions, *, combiner: Any = None) -> RunSe
         except InputError as exc:
             raise _in_table(exc, _file(scene), "trainer") from None
     unheard = None
-    if trainer_params is not None and not heard and origins.get("trainer", DEFAULT) != DEFAULT:
-        unheard = f"{origins['trainer']} {preset}"
+    if trainer_params is not None and not heard:
+        given = sorted(k for k, origin in origins.items()  # parameters given with this run, not a file's
+                       if k.startswith("trainer.") and origin == blame(options, "trainer_params"))
+        if origins.get("trainer", DEFAULT) != DEFAULT:
+            unheard = f"{origins['trainer']} {preset}"
+        elif given:
+            unheard = f"{blame(options, 'trainer_params')} {', '.join(k.split('.', 1)[1] for k in given)}"
     condition = json.dumps({"learning": asdict(config), "physics": dict(physics), "combiner": repr(combiner),
                             "trainer": repr(trainer_params) if heard else None,
                             "probe_trials": options.probe_trials}, sort_keys=True, default=str)

@@ -64,3 +64,17 @@ def test_one_resolved_settings_gives_the_same_run_twice(seed_scene):
     timing = {"wall_time_s", "probe_time_s"}
     assert {k: v for k, v in first.items() if k not in timing} == {k: v for k, v in second.items() if k not in timing}
     assert settings.recording_id() == before and first["feedback_signals"] > 0
+
+
+def test_trainer_parameters_given_to_a_combiner_that_ignores_feedback_are_said_to_take_no_part(seed_scene):
+    from dataclasses import replace
+
+    from tabletop.settings import RunOptions, resolve
+
+    unheard = resolve(seed_scene, RunOptions(trainer_params={"consistency": 0.5, "delay": 2}, rerun="off"))
+    assert unheard.trainer is None and unheard.unheard == "--trainer-param consistency, delay"
+    heard = resolve(seed_scene, RunOptions(trainer_params={"consistency": 0.5}, combiner="adaptive", rerun="off"))
+    assert heard.unheard is None and heard.trainer_params.consistency == 0.5
+    # a scenario's own [trainer] table is no choice of this run: env-only runs of it say nothing
+    table = replace(seed_scene, params={**seed_scene.params, "trainer": {"delay": 2}})
+    assert resolve(table, RunOptions(rerun="off")).unheard is None
