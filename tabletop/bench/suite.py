@@ -95,11 +95,14 @@ class RunSpec:
     scenario_path: str
     condition: Condition
     seed: int
+    suite_file: str = ""  # the suite's TOML file (errors name it), or "" for a suite made in Python
 
     def options(self, rerun: str) -> RunOptions:
-        """The ``RunOptions`` of this run: its condition's choices, its seed, the sweep's telemetry mode."""
+        """The ``RunOptions`` of this run: its condition's choices, its seed, the sweep's telemetry mode.
+        An error in them names the suite's file, the condition and the scenario it was checked against."""
         return RunOptions(**vars(self.condition.choices()), seed=self.seed, rerun=rerun,
-                          source=f"{self.suite}: condition {self.condition.name}")
+                          source=f"{self.suite_file or self.suite}: condition {self.condition.name} "
+                                 f"(scenario {self.scenario})")
 
 
 @dataclass(frozen=True)
@@ -126,7 +129,7 @@ class Suite:
     def runs(self) -> list[RunSpec]:
         """Every run, ordered scenario, condition, seed."""
         return [RunSpec(run_id=run_id(scenario, condition, seed), suite=self.name, scenario=scenario,
-                        scenario_path=path, condition=condition, seed=seed)
+                        scenario_path=path, condition=condition, seed=seed, suite_file=self.source)
                 for scenario, path in self.scenarios for condition in self.conditions for seed in self.seeds]
 
 
