@@ -50,6 +50,24 @@ _REFUSED_NODES: dict[ast.ASTType, str] = {
     ast.ASTType.Interval: "intervals (a..b)",  # they would ground the rule over ranges of numbers
     ast.ASTType.Pool: "pools (a;b)",
 }
+# Arithmetic: the vocabulary's only numbers are steps, counted on and back (I+1, J = I-1) and
+# compared (I > 3), so + and - (and a unary minus) are all a rule needs. The other operators are
+# refused: none means anything for steps, and with them a rule of small integers reaches far beyond
+# clingo's 32-bit range, which it wraps around without a word (1000**1000 became 0).
+_REFUSED_OPERATORS: dict[ast.BinaryOperator, str] = {
+    ast.BinaryOperator.Multiplication: "multiplication (*)",
+    ast.BinaryOperator.Division: "division (/)",
+    ast.BinaryOperator.Modulo: "modulo (\\)",
+    ast.BinaryOperator.Power: "power (**)",
+    ast.BinaryOperator.And: "bitwise and (&)",
+    ast.BinaryOperator.Or: "bitwise or (?)",
+    ast.BinaryOperator.XOr: "bitwise exclusive or (^)",
+}
+_REFUSED_UNARY: dict[ast.UnaryOperator, str] = {
+    ast.UnaryOperator.Negation: "bitwise negation (~)",
+    ast.UnaryOperator.Absolute: "absolute value (|...|)",
+}
+_ARITHMETIC = "arithmetic in rules is + and - on steps, as in I+1, J = I-1, I > 3"
 _LOCATION_RE = re.compile(r"^<(?:string|block)>:(\d+):\d+(?:-(?:\d+:)?\d+)?:\s*(?:error|note|info|warning):\s*")
 _UNSAFE_NOTE_RE = re.compile(r"note: '([^']+)' is unsafe")
 
@@ -237,11 +255,13 @@ def _check_rule(node: ast.AST, fail, out_of_range=None) -> tuple[str, str]:
         kind = "rule"
     law = kind == "law"
     _check_terms(head, fail)
+    _check_arithmetic(head, fail, out_of_range)
     for literal in node.body:
         if literal.ast_type != ast.ASTType.Literal:
             what = _REFUSED_NODES.get(literal.ast_type, str(literal.ast_type))
             raise fail(f"{what} are not allowed in rule bodies")
         _check_terms(literal, fail)
+        _check_arithmetic(literal, fail, out_of_range)
         body_atom = literal.atom
         if body_atom.ast_type == ast.ASTType.Comparison:
             continue
@@ -397,6 +417,81 @@ def _check_terms(node: ast.AST, fail) -> None:
                 stack.append(child)
             else:
                 stack.extend(c for c in child if isinstance(c, ast.AST))
+
+
+def _is_arithmetic(node: ast.AST) -> bool:
+    """Whether ``node`` is an arithmetic operation (a minus before a function is classical negation,
+    ``-occurs(...)``, or a negated symbol: no arithmetic)."""
+    if node.ast_type == ast.ASTType.BinaryOperation:
+        return True
+    return node.ast_type == ast.ASTType.UnaryOperation and not (
+        node.operator_type == ast.UnaryOperator.Minus and node.argument.ast_type == ast.ASTType.Function)
+
+
+def _shown(term: ast.AST) -> str:
+    text = str(term)
+    return text if len(text) <= 60 else f"{text[:56]} ..."
+
+
+def _check_arithmetic(node: ast.AST, fail, out_of_range=None) -> None:
+    """Every arithmetic term below ``node`` (each largest one: ``I+1``, ``I-1-1``, not its parts) uses
+    only ``+`` and ``-`` (binary or unary), holds at most one variable, and its integers add up, in
+    absolute value, to at most ``MAX_RULE_INTEGER``. So no term's value strays further from a step
+    than a written integer may, and no chain of equations (``J = I+I+I, K = J+J+J, ...``) multiplies
+    its way past clingo's 32-bit range: each of the at most ``MAX_RULE_VARIABLES`` variables is a
+    step (at most ``MAX_HORIZON``), a name, or bound by an equation to another variable moved by at
+    most 2 x ``MAX_RULE_INTEGER`` (the integers of both sides), so no value exceeds 1000 + 15 x 2000.
+    ``out_of_range`` makes the error of an integer beyond the bounds (clingo's parser has wrapped it
+    around, so the sum would be wrong), reported instead of the sum's."""
+    stack = [node]
+    while stack:
+        current = stack.pop()
+        if _is_arithmetic(current):
+            _check_arithmetic_term(current, fail, stack, out_of_range)
+            continue
+        for key in current.child_keys:
+            child = getattr(current, key)
+            if isinstance(child, ast.AST):
+                stack.append(child)
+            elif child is not None:
+                stack.extend(c for c in child if isinstance(c, ast.AST))
+
+
+def _check_arithmetic_term(term: ast.AST, fail, outer: list[ast.AST], out_of_range=None) -> None:
+    """Check one largest arithmetic term (see :func:`_check_arithmetic`); the functions inside it
+    (``f(J+1)``) go onto ``outer``, whose arguments are terms of their own. Iterative: a term of
+    ``1+1+...`` nests as deep as a rule is long."""
+    variables = 0
+    total = 0
+    stack = [term]
+    while stack:
+        current = stack.pop()
+        kind = current.ast_type
+        if kind == ast.ASTType.BinaryOperation:
+            if current.operator_type in _REFUSED_OPERATORS:
+                raise fail(f"{_REFUSED_OPERATORS[current.operator_type]} is not allowed: {_ARITHMETIC}; "
+                           f"found {_shown(current)}")
+            stack.extend((current.left, current.right))
+        elif _is_arithmetic(current):  # a unary operation
+            if current.operator_type in _REFUSED_UNARY:
+                raise fail(f"{_REFUSED_UNARY[current.operator_type]} is not allowed: {_ARITHMETIC}; "
+                           f"found {_shown(current)}")
+            stack.append(current.argument)
+        elif kind == ast.ASTType.Variable:
+            variables += 1
+        elif kind == ast.ASTType.SymbolicTerm and current.symbol.type == clingo.SymbolType.Number:
+            total += abs(current.symbol.number)
+        else:
+            outer.append(current)  # a function, -f(X), a name: no number of the term's own
+    if variables > 1:
+        raise fail(f"a term may add to or subtract from one variable only ({_ARITHMETIC}); found "
+                   f"{_shown(term)}: compare the variables instead (I > J+2, not I-J > 2)")
+    if total > MAX_RULE_INTEGER:
+        if out_of_range is not None:
+            raise out_of_range()
+        raise fail(f"the integers of {_shown(term)} add up to {total} in absolute value: the integers of one "
+                   f"term together lie in -{MAX_RULE_INTEGER}..{MAX_RULE_INTEGER}, as one integer does "
+                   "(steps; no plan is longer)")
 
 
 def _state_independent(node: ast.AST, step_term: str) -> bool:
