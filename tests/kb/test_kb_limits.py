@@ -8,6 +8,7 @@ stack in well under the time limit; symmetry breaking never makes a plan longer.
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -178,6 +179,65 @@ def test_integers_out_of_range_are_refused_at_parse_time(tmp_path, number):
     ok = parse_rules(f"-occurs(put(X,Y),I) :- block(X), block(Y), step(I), I > {MAX_RULE_INTEGER}, "
                      "b12 != b3, J = I-1, step(J).", source="t")
     assert len(ok) == 1  # digits inside names are no integers
+
+
+# --- arithmetic beyond clingo's range: operators the vocabulary has no use for, long sums -------------
+
+STEP_RULE = "-occurs(put(X,Y),I) :- block(X), block(Y), step(I), "
+# J = I+I+..., K = J+J+...: ten times I in each of ten equations, 10**10 * I, past 32 bits at step 1
+CHAIN = STEP_RULE + ", ".join(f"{v} = {'+'.join([u] * 10)}" for u, v in zip("IJKLMNOPQR", "JKLMNOPQRS")) + ", S < 0."
+
+
+@pytest.mark.parametrize("body, fragment", [
+    ("1000 ** 1000 = I", "power (**) is not allowed"),  # wrapped to 0: accepted, and the plan took 3 steps, not 2
+    ("I > 1000*1000*1000*1000", "multiplication (*) is not allowed"),  # wrapped negative: ground to the 10 s limit
+    (CHAIN.removeprefix(STEP_RULE).removesuffix("."), "a term may add to or subtract from one variable only"),
+    ("I > " + "+".join(["1000"] * 100), "add up to 100000 in absolute value"),
+])
+def test_arithmetic_beyond_the_integer_bound_is_refused_with_file_and_line(tmp_path, body, fragment):
+    text = f"% a comment line first\n{TRIANGLE}\n{STEP_RULE}{body}.\n"
+    out = plan_cli("seed-triangle", "--kb", rule_file(tmp_path / "arith.lp", text))
+    assert_refused(out, "arith.lp: line 3", fragment)
+
+
+@pytest.mark.parametrize("term, fragment", [
+    ("7/2", "division (/)"), ("7\\2", "modulo (\\)"), ("2**3", "power (**)"), ("2*3", "multiplication (*)"),
+    ("(1&2)", "bitwise and (&)"), ("(1?2)", "bitwise or (?)"), ("(1^2)", "bitwise exclusive or (^)"),
+    ("~2", "bitwise negation (~)"), ("|-2|", "absolute value (|...|)"), ("1+2*3", "multiplication (*)"),
+])
+def test_operators_the_vocabulary_has_no_use_for_are_refused(term, fragment):
+    for text in (f"{STEP_RULE}I > {term}.", f"{STEP_RULE}X != f({term}).",
+                 f"p_success(put(X,Y),40,I) :- block(X), block(Y), step(I), I != {term}.",
+                 f"holds(on(X,table),I+1) :- occurs(put(X,Y),I), step(I), I > {term}."):
+        with pytest.raises(InputError, match=re.escape(fragment) + " is not allowed: arithmetic in rules is"):
+            parse_rules(text, source="t")
+    with pytest.raises(InputError, match="holds\\(on\\(X,L\\),I\\+1\\)"):  # a law's head stays I+1
+        parse_rules(f"holds(on(X,table),I+{term}) :- occurs(put(X,Y),I), step(I).", source="t")
+
+
+def test_a_term_holds_one_variable_and_integers_within_the_bound(tmp_path):
+    for term in ("I-J", "I+I", "-I-J", "(I+1)+(J+1)", "f(I+I)"):
+        with pytest.raises(InputError, match="one variable only"):
+            parse_rules(f"{STEP_RULE}step(J), X != {term}.", source="t")
+    for term in ("500+501", "1000-1000", "I+1000+1", "-(1000+1)"):
+        with pytest.raises(InputError, match=f"in absolute value: the integers of one term together lie in "
+                                             f"-{MAX_RULE_INTEGER}..{MAX_RULE_INTEGER}"):
+            parse_rules(f"{STEP_RULE}X != {term}.", source="t")
+    # what the vocabulary writes: a step counted on or back, compared; names apart; classical negation
+    ok = [f"{STEP_RULE}J = I-1, step(J).", f"{STEP_RULE}I > J+2, step(J).", f"{STEP_RULE}I+1 > 3.",
+          f"{STEP_RULE}I != -5, I > 500+500, I < {MAX_RULE_INTEGER - 1}+1, X != -f(I+1,I-1).",
+          f"{STEP_RULE}holds(on(X,Z),I-1), block(Z).", f"{STEP_RULE}I > " + "+".join(["1"] * 900) + ".",
+          "holds(on(X,L),I+1) :- occurs(put(X,Y),I), holds(on(Y,L),I), block_shape(Y,ball), step(I).",
+          "p_success(put(X,Y),40,I) :- block(X), block_shape(Y,cylinder), block_size(Y,small), step(I)."]
+    assert len(parse_rules("\n".join(ok), source="t")) == len(ok)
+    # an integer out of range is named as such, not as the sum clingo's parser made of it
+    with pytest.raises(InputError, match="the integer 4294967297 is out of range"):
+        parse_rules(f"{STEP_RULE}I > 4294967297+1.", source="t")
+
+
+def test_arithmetic_in_a_scenario_rule_is_refused_by_name(tmp_path):
+    out = plan_cli(scenario(tmp_path / "power.toml", 3, known=[f"{STEP_RULE}1000 ** 1000 = I."]))
+    assert_refused(out, "power.toml: rules.known[0]", "power (**) is not allowed")
 
 
 def test_max_horizon_has_a_range():
