@@ -22,7 +22,9 @@ MAX_TEXT_LITERALS = 10_000  # body literals of all rules in one text: checking c
 MAX_RULE_VARIABLES = 16  # distinct variables in one rule
 # Integers written in a rule lie in -MAX_RULE_INTEGER..MAX_RULE_INTEGER. The only numbers of the
 # vocabulary are steps, and no plan the planner looks for is longer than MAX_HORIZON; within
-# clingo's 32-bit range, so no number wraps around.
+# clingo's 32-bit range, so no number wraps around. Arithmetic is + and - only, on at most one
+# variable a term, whose integers add up to at most MAX_RULE_INTEGER in absolute value
+# (kb.rule_checks._check_arithmetic), so no term's value wraps around either.
 MAX_RULE_INTEGER = 1000
 
 # --- grounding (kb.knowledge_base) --------------------------------------------------------------

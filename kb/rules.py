@@ -20,7 +20,9 @@ code or change the domain:
    ``-occurs(put(X,Y),I) :- body.``, whose body uses only ``block/1``,
    ``loc/1``, ``step/1``, the statics ``block_color/2``, ``block_shape/2``,
    ``block_size/2``, ``smaller/2``, the fluent ``holds(on(_,_),_)``,
-   comparisons and default negation; or a causal law of section 2c,
+   comparisons and default negation, and the arithmetic of steps (``+`` and
+   ``-``, one variable a term, its integers adding up to at most
+   ``MAX_RULE_INTEGER``: ``I+1``, ``J = I-1``); or a causal law of section 2c,
    ``holds(on(X,L),I+1) :- occurs(put(X,Y),I), body.``: the head moves the
    put's own block X one step on, ``L`` is ``table`` or a variable the body
    binds as a location (``holds(on(Y,L),I)``, ``loc(L)``, ``block(L)``, or Y),
