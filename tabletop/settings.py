@@ -47,10 +47,13 @@ DEFAULT = "default"  # the origin of a value nobody set
 # (the [learning] numbers, physics_budget among them, are learner.config.RANGES'; docs/limits.md, "Input
 # files and numbers", says why each bound). A seed is at most 32 bits, the range NumPy's legacy RandomState
 # takes, and fits results.parquet's int64; 1,000 probe trials per cell is 500 times the default of 2.
+# ``max_puts`` is the Gymnasium environment's put cap per episode (``tabletop.sim.gym_env``), at most
+# what [learning] max_steps allows a learning episode.
 RANGES: dict[str, tuple[int, int]] = {
     "seed": (0, 2**32 - 1),
     "probe_trials": (1, 1_000),
     "physics_budget": LEARNING_RANGES["physics_budget"],
+    "max_puts": (1, LEARNING_RANGES["max_steps"][1]),
 }
 MAX_SEED = RANGES["seed"][1]
 MAX_PROBE_TRIALS = RANGES["probe_trials"][1]

@@ -27,6 +27,15 @@ builds this class with ``scene="seed-triangle"``, ``max_puts=None`` and Gymnasiu
   (jitter, release spin) from ``self.np_random``; ``options={"state": State}``
   starts from another layout.
 * ``render_mode="rgb_array"``: an offscreen camera image (``None`` without GL).
+
+Every keyword is checked at construction, before the simulator is built, with the bounds the
+command line and the scenario files use: ``jitter``, ``settle_cap_s`` and ``early_settle`` as a
+scenario's ``[physics]`` table (``tabletop.sim.params.check_value``: ``jitter`` in [0, 0.05] m,
+``settle_cap_s`` in (0, 10] s, ``early_settle`` a ``bool``), ``seed`` as ``--seed``
+(``tabletop.settings.RANGES``: 0 to 2^32 - 1), ``max_puts`` ``None`` or a whole number from 1 to
+``RANGES["max_puts"]``. A bad one raises ``kb.errors.InputError`` naming
+``gymnasium.make(...).<keyword>`` (``gymnasium.make(...).jitter: 1000000.0 is outside [0.0, 0.05]``):
+unchecked, ``jitter=1e6`` hung the first put and ``inf`` overflowed inside it.
 """
 
 from __future__ import annotations
@@ -38,15 +47,19 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from kb.errors import InputError, toml_value
 from kb.types import State
 from tabletop.gym_registration import MAX_EPISODE_STEPS
 from tabletop.kb_mask import KbMask, KbSource
 from tabletop.scenario import Scene, load_scene, locate_scene
+from tabletop.settings import check_number
+from tabletop.sim.params import check_value
 from tabletop.sim.physics_loop import SettleConfig
 from tabletop.sim.simulator import Simulator
 
 DEFAULT_MAX_PUTS = MAX_EPISODE_STEPS
 POSE_BOUND = 2.0
+SOURCE = "gymnasium.make(...)"  # what a bad keyword's error names: gymnasium.make(...).jitter
 
 
 class TabletopGymEnv(gym.Env):
@@ -59,12 +72,24 @@ class TabletopGymEnv(gym.Env):
                  max_puts: int | None = DEFAULT_MAX_PUTS, render_mode: str | None = None,
                  seed: int = 0) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None")
+            raise InputError(f"{SOURCE}.render_mode", toml_value(render_mode),
+                             f"must be one of {self.metadata['render_modes']} or None")
+        # the physics as a scenario's [physics] table and the seed as --seed are checked: a jitter of
+        # 1e6 hung the first put, inf overflowed in it, and a text settle_cap_s failed deep inside
+        physics = {key: check_value(key, value, f"{SOURCE}.{key}", "")
+                   for key, value in (("jitter", jitter), ("settle_cap_s", settle_cap_s),
+                                      ("early_settle", early_settle))}
+        check_number(seed, "seed", f"{SOURCE}.seed")
+        if max_puts is not None:  # a put cap of 0, -1 or 2.5 is no cap anyone means
+            check_number(max_puts, "max_puts", f"{SOURCE}.max_puts")
+        if not isinstance(scene, (Scene, str, os.PathLike)):
+            raise TypeError(f"{SOURCE}.scene: a Scene, a bundled scenario's name or a scenario file's path, "
+                            f"not {type(scene).__name__}")
         if not isinstance(scene, Scene):
             scene = load_scene(locate_scene(os.fspath(scene)))
         self.scene = scene
         self.render_mode = render_mode
-        self.max_puts = None if max_puts is None else int(max_puts)
+        self.max_puts = max_puts
         self._kb_mask = KbMask(scene, kb)  # before the simulator: bad rules fail fast
         self._actions = scene.actions()
         self._names = scene.block_names
@@ -74,7 +99,7 @@ class TabletopGymEnv(gym.Env):
             "on": spaces.MultiDiscrete(np.full(n, n + 1, dtype=np.int64)),
             "poses": spaces.Box(-POSE_BOUND, POSE_BOUND, shape=(n, 7), dtype=np.float32),
         })
-        self._sim = Simulator(scene, seed=seed, jitter=jitter, settle_cap_s=settle_cap_s, early_settle=early_settle)
+        self._sim = Simulator(scene, seed=seed, **physics)
         self._seed: int | None = seed  # the first reset without a seed uses this one, not OS entropy
         self._puts = 0
 

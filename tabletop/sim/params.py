@@ -42,33 +42,38 @@ class PhysicsParams:
     mass_variation: float = 0.0
 
 
+# Each number key's range: (low, high, whether low itself is allowed); high is always allowed.
+_BOUNDS: dict[str, tuple[float, float, bool]] = {
+    "jitter": (0.0, MAX_JITTER, True),
+    "friction_variation": (0.0, MAX_VARIATION, True),
+    "mass_variation": (0.0, MAX_VARIATION, True),
+    "settle_cap_s": (0.0, MAX_SETTLE_CAP_S, False),
+}
+
+
+def check_value(key: str, value: Any, source: str, where: str) -> float | bool:
+    """One ``[physics]`` value, checked (a number as ``float``; ``early_settle`` a ``bool``), else
+    ``InputError(source, where, ...)``: the one place the bounds are applied, so a scenario's table
+    and the Gymnasium environment's keywords (``tabletop.sim.gym_env``) refuse the same values."""
+    if key == "early_settle":
+        if not isinstance(value, bool):
+            raise InputError(source, where, f"must be true or false, got {toml_value(value)}")
+        return value
+    low, high, low_inclusive = _BOUNDS[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(source, where, f"must be a number, got {toml_value(value)}")
+    ok = (value >= low if low_inclusive else value > low) and value <= high  # False for nan
+    if not ok:
+        bound = "[" if low_inclusive else "("
+        raise InputError(source, where, f"{toml_value(value)} is outside {bound}{low}, {high}]")
+    return float(value)
+
+
 def physics_params(params: dict[str, Any] | None, source: str = "<scenario>") -> PhysicsParams:
     """Validate a ``[physics]`` table; ``InputError`` naming ``physics.<key>`` on a bad entry."""
     raw = dict(params or {})
     unknown = sorted(set(raw) - set(KEYS))
     if unknown:
         raise InputError(source, f"physics.{unknown[0]}", f"unknown key (known: {', '.join(sorted(KEYS))})")
-
-    def number(key: str, low: float, high: float, low_inclusive: bool) -> float | None:
-        if key not in raw:
-            return None
-        value = raw[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InputError(source, f"physics.{key}", f"must be a number, got {toml_value(value)}")
-        ok = (value >= low if low_inclusive else value > low) and value <= high
-        if not ok:
-            bound = "[" if low_inclusive else "("
-            raise InputError(source, f"physics.{key}", f"{value} is outside {bound}{low}, {high}]")
-        return float(value)
-
-    jitter = number("jitter", 0.0, MAX_JITTER, True)
-    friction = number("friction_variation", 0.0, MAX_VARIATION, True)
-    mass = number("mass_variation", 0.0, MAX_VARIATION, True)
-    cap = number("settle_cap_s", 0.0, MAX_SETTLE_CAP_S, False)
-    early = raw.get("early_settle", True)
-    if not isinstance(early, bool):
-        raise InputError(source, "physics.early_settle", f"must be true or false, got {toml_value(early)}")
-    return PhysicsParams(jitter=0.0 if jitter is None else jitter,
-                         settle_cap_s=DEFAULT_SETTLE_CAP_S if cap is None else cap, early_settle=early,
-                         friction_variation=0.0 if friction is None else friction,
-                         mass_variation=0.0 if mass is None else mass)
+    checked = {key: check_value(key, raw[key], source, f"physics.{key}") for key in KEYS if key in raw}
+    return PhysicsParams(**checked)

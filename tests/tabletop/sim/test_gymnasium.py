@@ -182,6 +182,52 @@ def test_bad_kb_file_gives_the_plan_commands_error(tmp_path):
         make(kb=3)
 
 
+# --- the other keywords: refused as the command line and the scenario tables refuse them (no physics) ---
+
+
+@pytest.mark.parametrize(("kwargs", "line"), [
+    # jitter=1e6 hung the first put; inf overflowed in it; nan was taken
+    ({"jitter": 1e6}, "gymnasium.make(...).jitter: 1000000.0 is outside [0.0, 0.05]"),
+    ({"jitter": float("inf")}, "gymnasium.make(...).jitter: inf is outside [0.0, 0.05]"),
+    ({"jitter": float("nan")}, "gymnasium.make(...).jitter: nan is outside [0.0, 0.05]"),
+    ({"jitter": -0.01}, "gymnasium.make(...).jitter: -0.01 is outside [0.0, 0.05]"),
+    ({"settle_cap_s": float("inf")}, "gymnasium.make(...).settle_cap_s: inf is outside (0.0, 10.0]"),
+    ({"settle_cap_s": 0}, "gymnasium.make(...).settle_cap_s: 0 is outside (0.0, 10.0]"),
+    ({"settle_cap_s": "1"}, 'gymnasium.make(...).settle_cap_s: must be a number, got "1"'),
+    ({"early_settle": "no"}, 'gymnasium.make(...).early_settle: must be true or false, got "no"'),
+    ({"max_puts": -1}, "gymnasium.make(...).max_puts: -1: must be a whole number in [1, 10000]"),
+    ({"max_puts": 0}, "gymnasium.make(...).max_puts: 0: must be a whole number in [1, 10000]"),
+    ({"max_puts": 2.5}, "gymnasium.make(...).max_puts: 2.5: must be a whole number in [1, 10000]"),
+    ({"max_puts": 10**30}, f"gymnasium.make(...).max_puts: {10**30}: must be a whole number in [1, 10000]"),
+    ({"seed": 2**70}, f"gymnasium.make(...).seed: {2**70}: must be a whole number in [0, 4294967295]"),
+    ({"seed": -1}, "gymnasium.make(...).seed: -1: must be a whole number in [0, 4294967295]"),
+    ({"seed": 1.0}, "gymnasium.make(...).seed: 1.0: must be a whole number in [0, 4294967295]"),
+])
+def test_bad_keywords_are_input_errors_naming_them_before_any_physics(kwargs, line):
+    with pytest.raises(InputError) as raised:
+        make(**kwargs)
+    assert raised.value.line() == line
+
+
+def test_the_keywords_take_the_scenario_tables_bounds():
+    """The same values as a scenario's [physics] table: the bounds are ``tabletop.sim.params``'s."""
+    from tabletop.sim.gym_env import TabletopGymEnv
+    from tabletop.sim.params import MAX_JITTER, MAX_SETTLE_CAP_S, physics_params
+
+    table = {"jitter": MAX_JITTER * 2, "settle_cap_s": MAX_SETTLE_CAP_S + 1, "early_settle": 1}
+    for key, value in table.items():
+        with pytest.raises(InputError) as scenario:
+            physics_params({key: value}, "s.toml")
+        with pytest.raises(InputError) as made:
+            TabletopGymEnv("seed-triangle", **{key: value})
+        assert made.value.message == scenario.value.message
+        assert made.value.source == f"gymnasium.make(...).{key}"
+    with pytest.raises(TypeError, match=r"^gymnasium\.make\(\.\.\.\)\.scene: a Scene, .* not int"):
+        TabletopGymEnv(3)
+    with pytest.raises(InputError, match=r"^gymnasium\.make\(\.\.\.\)\.render_mode: \"rgb\": must be one of"):
+        TabletopGymEnv("seed-triangle", render_mode="rgb")  # make would warn of it first
+
+
 # --- Gymnasium's checker and time limit (physics) -----------------------------------------------
 
 
