@@ -23,6 +23,8 @@ import os
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from tabletop.closed_loop import RunResult
     from tabletop.scenario import Scene
 
@@ -47,7 +49,9 @@ def run(scenario: str | os.PathLike[str] | Scene, *, out: str | os.PathLike[str]
     also be objects of your own (``tabletop.plugins``: a function of the blocks returning a trainer, a
     ``feedback.Combiner``, a learning function), scored as the named ones are. ``kb``: rules known from
     the start besides the scenario's (a rule file, rule text, a ``Rule`` or a list of them, as
-    ``gymnasium.make``'s ``kb=``); physics may revise them as it does the scenario's.
+    ``gymnasium.make``'s ``kb=``); physics may revise them as it does the scenario's. ``out`` is
+    judged as ``tabletop run --out`` is, before the run: an empty one, an existing file or a folder
+    that cannot be made or written raises ``InputError`` naming ``tabletop.run.out``.
     """
     from tabletop.closed_loop import run_scene, write_run
     from tabletop.kb_mask import read_kb
@@ -65,14 +69,25 @@ def run(scenario: str | os.PathLike[str] | Scene, *, out: str | os.PathLike[str]
 
         known = ", ".join(f.name for f in fields(RunOptions) if f.name != "source")
         raise TypeError(f"{exc}; tabletop.run takes: out, kb, {known}") from None
+    folder = None if out is None else _out(out)  # as --out: before the run (out="" wrote into the current folder)
     settings = resolve(scene, choices, combiner=plugins.combiner)
     if settings.unheard is not None:  # as the command line warns: a named trainer nobody hears
         import warnings
 
         warnings.warn(f"{settings.unheard} takes no part: the combiner ignores feedback (choose one that "
                       f"uses it, e.g. combiner='policy-shaping')", UserWarning, stacklevel=2)
-    if out is None:
+    if folder is None:
         return run_scene(scene, settings, plugins=plugins)
-    from pathlib import Path
+    return write_run(scene, folder, settings, plugins=plugins)
 
-    return write_run(scene, Path(out), settings, plugins=plugins)
+
+def _out(out: str | os.PathLike[str]) -> Path:
+    """``out`` judged as ``tabletop run --out`` judges its folder (``tabletop.out_folder.check_out``:
+    not empty, names the file system takes, a folder or one that can be made, writable), the error
+    naming ``tabletop.run.out``."""
+    from tabletop.out_folder import check_out
+
+    path = os.fspath(out) if isinstance(out, (str, os.PathLike)) else None
+    if not isinstance(path, str):
+        raise TypeError(f"tabletop.run.out: a folder's path (a str or os.PathLike), not {type(out).__name__}")
+    return check_out(path, source="tabletop.run.out", here="out='.'")

@@ -52,6 +52,30 @@ def test_run_refuses_unknown_options_and_bad_values_before_running():
         tabletop.run("seed-triangle", physics="sometimes")  # named by its keyword, not by a flag
 
 
+@pytest.mark.parametrize("case", ["empty", "a file", "proc", "long name"])
+def test_run_judges_out_as_the_command_line_judges_out_before_running(case, tmp_path, monkeypatch):
+    """``out=""`` wrote summary.json into the current folder; a file, /proc/x and a 300-character name
+    were a FileExistsError, FileNotFoundError and OSError from inside the run."""
+    from tabletop.cli.commands import _out
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "afile").write_text("x")
+    out = {"empty": "", "a file": "afile", "proc": "/proc/x", "long name": "n" * 300}[case]
+    with pytest.raises(InputError) as cli:
+        _out(out)
+    with pytest.raises(InputError) as api:
+        tabletop.run("seed-triangle", out=out, learning_params=FAST)
+    assert api.value.source == "tabletop.run.out" and cli.value.source == "--out"
+    assert api.value.where == cli.value.where
+    if case == "empty":
+        assert api.value.line() == "tabletop.run.out: '': is empty: name a folder (out='.' for the current one)"
+    else:
+        assert api.value.message == cli.value.message
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]  # nothing written
+    with pytest.raises(TypeError, match=r"^tabletop\.run\.out: a folder's path"):
+        tabletop.run("seed-triangle", out=3)
+
+
 @pytest.mark.parametrize(("old", "new", "names"), [
     ("tabletop.executors", "tabletop.bench.executors", ("LocalExecutor", "RunTask", "RunTimeout", "_time_limit")),
     ("tabletop.suite", "tabletop.bench.suite", ("load_suite", "DEFAULT_SEEDS", "MAX_RUN_TIMEOUT_S", "run_timeout")),
