@@ -44,7 +44,9 @@ def run(scenario: str | os.PathLike[str] | Scene, *, out: str | os.PathLike[str]
 
     ``options``: any ``RunOptions`` field (``seed``, ``trainer``, ``combiner``, ``physics``, ``learn``,
     ``learner``, ``rule_source``, ``rule_language``, ``physics_budget``, ``success_rates``,
-    ``probe_trials``, ``learning_params``, ``trainer_params``, ``combiner_params``, ``rerun``). ``rerun``
+    ``probe_trials``, ``learning_params``, ``trainer_params``, ``combiner_params``, ``rerun``); the three
+    ``*_params`` are tables, dicts of name to value (anything else is an ``InputError`` naming the
+    keyword: ``tabletop.run.learning_params: [1]: must be a table ...``). ``rerun``
     defaults to ``save`` with ``out`` and ``off`` without. ``trainer``, ``combiner`` and ``learner`` may
     also be objects of your own (``tabletop.plugins``: a function of the blocks returning a trainer, a
     ``feedback.Combiner``, a learning function), scored as the named ones are. ``kb``: rules known from

@@ -22,7 +22,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import TYPE_CHECKING, Any
 
-from kb.errors import InputError
+from kb.errors import InputError, toml_value
 from learner.config import (
     EXPLORATIONS,
     LEARN_MODES,
@@ -65,9 +65,24 @@ __all__ = ["EXPLORATIONS", "LEARNERS", "LEARN_MODES", "PHYSICS_MODES", "RERUN_MO
            "RunOptions", "RunSettings", "frozen_params", "plain_params", "resolve"]
 
 
-def frozen_params(table: Mapping[str, Any] | Params) -> Params:
-    """A parameter table as sorted ``(name, value)`` pairs, lists as tuples: hashable, order-free."""
-    items = table.items() if isinstance(table, Mapping) else table
+def frozen_params(table: Mapping[str, Any] | Params, where: str = "parameters") -> Params:
+    """A parameter table as sorted ``(name, value)`` pairs, lists as tuples: hashable, order-free.
+
+    ``table`` is a mapping of names (``str``) to values, or such pairs already (``None``: no
+    parameters); anything else (a list of numbers, a text) is an ``InputError`` naming ``where``,
+    rather than an unpacking error from deep inside (``tabletop.run(learning_params=[1])``)."""
+    if table is None:
+        items = []
+    elif isinstance(table, Mapping):
+        items = list(table.items())
+    elif isinstance(table, (tuple, list)) and all(isinstance(p, (tuple, list)) and len(p) == 2 for p in table):
+        items = [tuple(p) for p in table]
+    else:
+        raise InputError(where, toml_value(table), f"must be a table of NAME = VALUE (a dict), "
+                                                   f"not {type(table).__name__}")
+    for name, _ in items:
+        if not isinstance(name, str):
+            raise InputError(where, toml_value(name), "a parameter's name must be a str (a dict of NAME = VALUE)")
     return tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in items))
 
 
@@ -98,8 +113,8 @@ class Choices:
     combiner_params: Params = ()
 
     def __post_init__(self) -> None:
-        for name in PARAM_FIELDS:
-            object.__setattr__(self, name, frozen_params(getattr(self, name)))
+        for name in PARAM_FIELDS:  # checked here, as they are frozen: errors name the keyword (blame)
+            object.__setattr__(self, name, frozen_params(getattr(self, name), blame(self, name)))
 
     def choices(self) -> Choices:
         """Only the choices (a ``RunOptions`` or a suite ``Condition`` without its extras)."""
@@ -126,9 +141,11 @@ _FLAGS = {"trainer": "--trainer", "combiner": "--combiner", "physics": "--physic
           "trainer_params": "--trainer-param", "combiner_params": "--combiner-param"}
 
 
-def blame(options: RunOptions, name: str) -> str:
-    """What an error about choice ``name`` names: its flag, or the suite condition's field."""
-    return _FLAGS[name] if options.source is None else f"{options.source}.{name}"
+def blame(options: Choices, name: str) -> str:
+    """What an error about choice ``name`` names: its flag, or the suite condition's field (a
+    ``Choices`` without a ``source``, a suite's ``Condition``, is blamed as the command line)."""
+    source = getattr(options, "source", None)
+    return _FLAGS[name] if source is None else f"{source}.{name}"
 
 
 @dataclass(frozen=True)
@@ -232,8 +249,6 @@ def check_number(value: Any, name: str, where: str) -> int:
     """``value`` when it is a whole number in ``RANGES[name]``, else ``InputError`` naming ``where``."""
     low, high = RANGES[name]
     if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        from kb.errors import toml_value
-
         extra = " (0: no limit)" if name == "physics_budget" else ""
         raise InputError(where, toml_value(value), f"must be a whole number in [{low}, {high}]{extra}")
     return value

@@ -52,6 +52,20 @@ def test_run_refuses_unknown_options_and_bad_values_before_running():
         tabletop.run("seed-triangle", physics="sometimes")  # named by its keyword, not by a flag
 
 
+@pytest.mark.parametrize(("kwargs", "line"), [
+    # these were unpacking errors from inside the settings (cannot unpack non-iterable int object)
+    ({"learning_params": [1]}, "tabletop.run.learning_params: [1]: must be a table of NAME = VALUE (a dict), not list"),
+    ({"trainer_params": "x"}, 'tabletop.run.trainer_params: "x": must be a table of NAME = VALUE (a dict), not str'),
+    ({"combiner_params": 5}, "tabletop.run.combiner_params: 5: must be a table of NAME = VALUE (a dict), not int"),
+    ({"combiner_params": {1: 2, "a": 3}},
+     "tabletop.run.combiner_params: 1: a parameter's name must be a str (a dict of NAME = VALUE)"),
+])
+def test_parameter_tables_that_are_no_tables_are_input_errors_naming_the_keyword(kwargs, line):
+    with pytest.raises(InputError) as raised:
+        tabletop.run("seed-triangle", **kwargs)
+    assert raised.value.line() == line
+
+
 @pytest.mark.parametrize("case", ["empty", "a file", "proc", "long name"])
 def test_run_judges_out_as_the_command_line_judges_out_before_running(case, tmp_path, monkeypatch):
     """``out=""`` wrote summary.json into the current folder; a file, /proc/x and a 300-character name
