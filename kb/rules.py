@@ -59,7 +59,7 @@ from pathlib import Path
 import clingo
 from clingo import ast
 
-from kb.errors import InputError
+from kb.errors import InputError, toml_value
 from kb.files import atomic_write_text
 from kb.limits import MAX_RULE_FILE_BYTES, MAX_RULES, MAX_TEXT_LITERALS, TIME_LIMIT_S
 from kb.rule_checks import (
@@ -242,12 +242,16 @@ def read_rule_text(path: str | Path) -> str:
 
     Anything else is refused with one ``InputError`` before a byte is read: a device such as
     ``/dev/zero`` would never end, a FIFO would block until a writer comes, a directory is no file.
-    The null device (``/dev/null``) reads as an empty file, as everywhere.
+    The null device (``/dev/null``) reads as an empty file, as everywhere. A name no file can have
+    (one with a NUL character) is no such file either, as a missing one is; an empty or unprintable
+    name is shown as TOML spells it (``"\u0000": no such file``), so the line says what was given.
     """
     source = str(path)
+    if not source or not source.isprintable():
+        source = toml_value(source)
     try:
         info = os.stat(path)
-    except FileNotFoundError:
+    except (FileNotFoundError, ValueError):  # ValueError: a NUL in the name, which no file has
         raise InputError(source, "", "no such file") from None
     except OSError as exc:
         raise InputError(source, "", f"cannot read: {exc.strerror or exc}") from None

@@ -9,10 +9,14 @@ state); a new state is then one propagation-only solve, and a state seen before 
 copy (figures: docs/performance.md).
 
 ``kb`` takes what ``tabletop plan --kb FILE`` takes, and the same parsing and
-validation (``kb.rules``): a rule file (a ``str`` without ``(``, or an
-``os.PathLike``), rule text (a ``str`` that contains ``(``, as every rule does), a
-``kb.types.Rule``, or a list or tuple of these. Bad rules raise ``kb.errors.InputError``
-naming the file (or ``kb=`` for rule text) and the line, as the plan command reports them.
+validation (``kb.rules``): a rule file (an ``os.PathLike``, or a ``str`` that is not rule
+text), rule text, a ``kb.types.Rule``, or a list or tuple of these. A ``str`` is rule text
+when it contains ``(`` (as every rule does) or a newline or ``:-``, or starts with ``#``
+(:func:`is_rule_text`); any other ``str`` is a file's path, and one that names no file that
+can be read (a missing one, a name with a NUL character, the empty name) raises the
+``InputError`` ``tabletop plan --kb`` gives for it (``missing.lp: no such file``). Bad rules raise
+``kb.errors.InputError`` naming the file (or ``kb=`` for rule text) and the line, as the
+plan command reports them.
 
 No MuJoCo here: only ``kb`` and numpy.
 """
@@ -42,6 +46,14 @@ def kb_rules(kb: KbSource) -> list[Rule]:
     return read_kb(kb)[0]
 
 
+def is_rule_text(text: str) -> bool:
+    """Whether a ``str`` given as ``kb`` is rule text rather than a file's path (see the module text):
+    it contains ``(``, a newline or ``:-``, or starts with ``#``. A path rarely holds any of these,
+    and rule text always does: every rule has an atom with arguments, and a text of comments,
+    directives or several lines is text all the same (and refused as text, by its line, when bad)."""
+    return "(" in text or "\n" in text or ":-" in text or text.startswith("#")
+
+
 def read_kb(kb: KbSource) -> tuple[list[Rule], list[str]]:
     """The rules ``kb`` names or holds, and the known rules its rule files or text declare revised (a
     run's ``learned.lp`` header, ``kb.rules.revised_known``): the scene's known rules to leave out."""
@@ -49,7 +61,7 @@ def read_kb(kb: KbSource) -> tuple[list[Rule], list[str]]:
         return [], []
     if isinstance(kb, Rule):
         return [kb], []
-    if isinstance(kb, os.PathLike) or (isinstance(kb, str) and "(" not in kb):
+    if isinstance(kb, os.PathLike) or (isinstance(kb, str) and not is_rule_text(kb)):
         from kb.rules import read_kb_file
 
         return read_kb_file(os.fspath(kb))

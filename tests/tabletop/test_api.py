@@ -66,6 +66,15 @@ def test_parameter_tables_that_are_no_tables_are_input_errors_naming_the_keyword
     assert raised.value.line() == line
 
 
+def test_a_kb_path_that_names_no_file_is_the_command_lines_error_before_running():
+    """``kb="\\x00"`` was a raw ValueError (embedded null byte) from ``os.stat``."""
+    with pytest.raises(InputError) as raised:
+        tabletop.run("seed-triangle", kb="\x00")
+    assert raised.value.line() == '"\\u0000": no such file'
+    with pytest.raises(InputError, match=r"^missing\.lp: no such file$"):
+        tabletop.run("seed-triangle", kb="missing.lp")
+
+
 @pytest.mark.parametrize("case", ["empty", "a file", "proc", "long name"])
 def test_run_judges_out_as_the_command_line_judges_out_before_running(case, tmp_path, monkeypatch):
     """``out=""`` wrote summary.json into the current folder; a file, /proc/x and a 300-character name

@@ -182,6 +182,36 @@ def test_bad_kb_file_gives_the_plan_commands_error(tmp_path):
         make(kb=3)
 
 
+@pytest.mark.parametrize(("kb", "line"), [
+    ("\x00", '"\\u0000": no such file'),  # a raw ValueError (embedded null byte) from os.stat
+    ("rules\x00.lp", '"rules\\u0000.lp": no such file'),
+    ("", '"": no such file'),
+    ("missing.lp", "missing.lp: no such file"),
+])
+def test_a_kb_str_that_is_no_rule_text_is_a_path_and_a_missing_one_is_the_plan_commands_error(kb, line):
+    with pytest.raises(InputError) as raised:
+        make(kb=kb)
+    assert raised.value.line() == line
+    if "\x00" not in kb:  # the command line cannot pass a NUL
+        with pytest.raises(InputError) as planned:
+            plan_payload("seed-triangle", [kb])
+        assert planned.value.line() == line
+
+
+@pytest.mark.parametrize("text", ["% no rules\n", "#const n = 3.", "a :- b."])
+def test_a_kb_str_with_a_newline_or_a_directive_or_a_rule_arrow_is_rule_text(text):
+    """Without ``(`` these were taken as file paths (``a :- b.: no such file``); they are rule text."""
+    from tabletop.kb_mask import is_rule_text, read_kb
+
+    assert is_rule_text(text) and not is_rule_text("rules.lp") and not is_rule_text("\x00")
+    if text.startswith("%"):
+        assert read_kb(text) == ([], [])
+    else:
+        with pytest.raises(InputError) as raised:
+            make(kb=text)
+        assert raised.value.source == "kb=" and raised.value.where == "line 1"
+
+
 # --- the other keywords: refused as the command line and the scenario tables refuse them (no physics) ---
 
 
