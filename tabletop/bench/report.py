@@ -334,7 +334,8 @@ def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
         ax.set_ylabel(title)
         ax.set_title(f"{title} per condition (95% intervals)" + ("; k/n: over k of n runs" if notes else ""),
                      fontsize=10)
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+        if ax.get_legend_handles_labels()[0]:  # no bar at all (every run failed): no legend, and no warning
+            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         fig.tight_layout()
         written.append(_save(fig, folder / f"{field}.png"))
         plt.close(fig)

@@ -62,9 +62,12 @@ class ResultsLog:
 
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
+        self.skipped = 0  # complete lines the last read found no run record in
 
     def read(self) -> list[dict[str, Any]]:
-        """Every complete, valid record in file order; a torn or garbled line is skipped."""
+        """Every complete, valid record in file order; a torn or garbled line is skipped (counted in
+        ``skipped``)."""
+        self.skipped = 0
         if not self.path.exists():
             return []
         records: list[dict[str, Any]] = []
@@ -73,9 +76,11 @@ class ResultsLog:
             try:
                 record = json.loads(line)
             except (json.JSONDecodeError, UnicodeDecodeError):
-                continue
+                record = None
             if isinstance(record, dict) and isinstance(record.get("run_id"), str):
                 records.append(record)
+            elif line.strip():
+                self.skipped += 1
         return records
 
     def repair(self) -> int:

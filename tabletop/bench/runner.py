@@ -96,6 +96,9 @@ def bench(options: BenchOptions) -> BenchOutcome:
 
     out = Path(options.out)
     log = ResultsLog(out / "results.jsonl")
+    if os.path.lexists(log.path) and not log.path.is_file():
+        raise InputError("--out", str(log.path), "is in the way: not a file (a folder?), and the sweep writes "
+                                                 "its results there")
     if log.path.exists() and not options.resume and log.read():
         raise InputError("--out", str(out), "results.jsonl already holds runs; pass --resume to finish or extend "
                                             "that sweep, or choose another folder")
@@ -108,6 +111,8 @@ def _sweep(suite: Suite, specs: list[RunSpec], settings: dict[str, RunSettings],
            executor: Executor, log: ResultsLog, out: Path, options: BenchOptions) -> BenchOutcome:
     log.repair()
     done = {r["run_id"] for r in log.read()}
+    if log.skipped:  # kept as they are; the sweep reads past them, as every reader of the file does
+        print(f"warning: {log.path}: {log.skipped} line(s) hold no run record and are skipped", file=sys.stderr)
     todo = largest_first([s for s in specs if s.run_id not in done], sizes)
     _write_manifest(out / "bench.json", suite, specs, options)
 

@@ -141,6 +141,23 @@ def test_a_folder_with_results_needs_resume_and_resume_of_a_finished_sweep_runs_
     assert "ran 0 in" in resumed.stdout and "4 were already recorded" in resumed.stdout
     assert (out / "results.jsonl").read_bytes() == before
     assert "4 ok, 0 failed" in (out / "summary.md").read_text(encoding="utf-8")
+    assert "warning" not in resumed.stderr.lower()  # not even matplotlib's, over plots of finished runs
+    # lines that hold no run record are read past, and said so
+    with (out / "results.jsonl").open("a", encoding="utf-8") as fh:
+        fh.write('garbage{\n{"run_id": 5}\n')
+    garbled = bench("--suite", str(baseline.suite), "--out", str(out), "--resume", "--rerun", "off")
+    assert garbled.returncode == 0 and "ran 0 in" in garbled.stdout
+    assert f"warning: {out / 'results.jsonl'}: 2 line(s) hold no run record and are skipped" in garbled.stderr
+
+
+def test_a_folder_where_the_results_go_is_refused_before_the_sweep(baseline: Baseline, tmp_path: Path):
+    out = tmp_path / "blocked"
+    (out / "results.jsonl").mkdir(parents=True)
+    refused = bench("--suite", str(baseline.suite), "--out", str(out), "--rerun", "off")
+    assert refused.returncode == 2 and refused.stderr.strip().splitlines() == [
+        (f"error: --out: {out / 'results.jsonl'}: is in the way: not a file (a folder?), and the sweep writes its "
+         "results there")]
+    assert [p.name for p in out.iterdir()] == ["results.jsonl"]
 
 
 def test_a_bad_suite_exits_2_and_writes_nothing(tmp_path: Path):

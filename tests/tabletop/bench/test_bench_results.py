@@ -80,7 +80,7 @@ def test_torn_last_line_is_ignored_and_cut_before_appending(tmp_path: Path, spec
     log.append(failed_record(specs[1], "RuntimeError: boom", "runs/y", 0.5))
     with log.path.open("a", encoding="utf-8") as fh:
         fh.write('{"run_id": "torn", "stat')  # a crash in the middle of a write
-    assert [r["run_id"] for r in log.read()] == [specs[0].run_id, specs[1].run_id]
+    assert [r["run_id"] for r in log.read()] == [specs[0].run_id, specs[1].run_id] and log.skipped == 0  # torn: not counted
     assert log.repair() == len('{"run_id": "torn", "stat')
     log.append(failed_record(specs[2], "x", "runs/z"))
     lines = log.path.read_text(encoding="utf-8").splitlines()
@@ -93,7 +93,7 @@ def test_a_garbled_line_in_the_middle_is_skipped(tmp_path: Path, specs):
     with log.path.open("a", encoding="utf-8") as fh:
         fh.write("not json\n")
     log.append(failed_record(specs[1], "x", "runs/b"))
-    assert [r["run_id"] for r in log.read()] == [specs[0].run_id, specs[1].run_id]
+    assert [r["run_id"] for r in log.read()] == [specs[0].run_id, specs[1].run_id] and log.skipped == 1
 
 
 def test_records_carry_the_contract_fields(specs):
