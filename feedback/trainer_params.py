@@ -33,6 +33,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 from feedback.coerce import ParamError, to_bool, to_float, to_index_set, to_int, to_probability, toml_value
 from kb.errors import InputError
@@ -274,6 +275,26 @@ PRESETS: dict[str, TrainerParams] = {
 }
 
 
+def targets_of(key: str) -> tuple[str, ...]:
+    """The fields an override named ``key`` sets: an alias's, a complement's, or its own."""
+    return ALIASES.get(key, (COMPLEMENTS.get(key, key),))
+
+
+def merged_overrides(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    """``base`` overridden by ``over`` (a scenario's ``[trainer]`` table by a run's parameters), field by
+    field under whatever name sets it: ``feedback_probability`` in ``over`` replaces ``L`` in ``base``,
+    and ``delay_min`` replaces half of ``delay`` (its ``delay_max`` stays)."""
+    taken = {t for key in over for t in targets_of(key)}
+    kept: dict[str, Any] = {}
+    for key, value in base.items():
+        targets = targets_of(key)
+        if taken.isdisjoint(targets):
+            kept[key] = value
+        elif key in ALIASES:  # an alias sets each of its fields to the same value: keep the untouched ones
+            kept.update({t: value for t in targets if t not in taken})
+    return {**kept, **over}
+
+
 def make_trainer_params(preset: str | None, overrides: Mapping[str, str | float | int | bool], *,
                         preset_source: str = "--trainer", source: str = "--trainer-param") -> TrainerParams:
     """The named preset (``non-expert`` when ``None``) with single parameters overridden.
@@ -288,11 +309,16 @@ def make_trainer_params(preset: str | None, overrides: Mapping[str, str | float 
     if name not in PRESETS:
         raise InputError(preset_source, name, f"unknown trainer preset; choose one of {', '.join(PRESETS)}")
     fields: dict[str, object] = {}
+    set_by: dict[str, str] = {}  # field -> the override that set it
     for key, raw in overrides.items():
-        targets = ALIASES.get(key, (COMPLEMENTS.get(key, key),))
+        targets = targets_of(key)
         if targets[0] not in _PARSERS:
             known = ", ".join([*_PARSERS, *ALIASES, *COMPLEMENTS])
             raise InputError(source, key, f"unknown trainer parameter; known: {known}")
+        other = next((set_by[t] for t in targets if t in set_by), None)
+        if other is not None:  # L = 0.3 and feedback_probability = 0.9: which one was meant?
+            raise InputError(source, key, f"sets {', '.join(targets)} as {other} does; give one of them")
+        set_by.update(dict.fromkeys(targets, key))
         try:
             value = _PARSERS[targets[0]](raw)
         except ValueError as exc:

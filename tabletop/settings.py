@@ -331,6 +331,7 @@ def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str], own: A
     """
     from feedback import make_combiner, make_trainer_params
     from feedback.combiners import combiner_table_params
+    from feedback.trainer_params import merged_overrides
 
     file = _file(scene)
     if own is not None:
@@ -371,7 +372,7 @@ def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str], own: A
         make_trainer_params(preset, trainer_table, preset_source=blame(options, "trainer"), source=f"{file}: trainer")
     except InputError as exc:
         raise _in_table(exc, file, "trainer") from None
-    params = make_trainer_params(preset, {**trainer_table, **given}, preset_source=blame(options, "trainer"),
+    params = make_trainer_params(preset, merged_overrides(trainer_table, given), preset_source=blame(options, "trainer"),
                                  source=blame(options, "trainer_params"))
     origins.update({f"trainer.{k}": f"{file}: trainer" for k in trainer_table})
     origins.update({f"trainer.{k}": blame(options, "trainer_params") for k in given})

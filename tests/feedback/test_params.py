@@ -135,3 +135,16 @@ def test_b_pref_rates_set_the_complements_of_feedback_probability_and_consistenc
     assert PRESETS["cederborg"].feedback_probability == pytest.approx(0.7)
     assert (PRESETS["skip"].feedback_probability, PRESETS["mistake"].consistency, PRESETS["equal"].equal) == \
         (0.9, 0.9, 0.1)
+
+
+def test_two_names_for_one_field_are_refused_and_a_run_overrides_a_table_field_by_field() -> None:
+    from feedback.trainer_params import merged_overrides
+
+    for overrides, second in (({"L": "0.3", "feedback_probability": "0.9"}, "feedback_probability"),
+                              ({"skip": "0.1", "L": "0.3"}, "L"), ({"delay": "1", "delay_max": "2"}, "delay_max")):
+        with pytest.raises(InputError, match=f"^--trainer-param: {second}: sets .* as .* does; give one of them"):
+            make_trainer_params(None, overrides)
+    merged = merged_overrides({"L": 0.3, "delay": 1, "consistency": 0.6}, {"feedback_probability": 0.9, "delay_min": 0})
+    assert merged == {"delay_max": 1, "consistency": 0.6, "feedback_probability": 0.9, "delay_min": 0}
+    params = make_trainer_params(None, merged)
+    assert (params.feedback_probability, params.delay_min, params.delay_max, params.consistency) == (0.9, 0, 1, 0.6)
