@@ -151,6 +151,8 @@ def execute(
             parsed.append(Action.parse(text))
         except ValueError as exc:
             raise InputError("--actions", f"action {i + 1}", str(exc)) from None
+    if not parsed:  # an empty trace is no experiment; a typo in the shell is likelier
+        raise InputError("--actions", repr(actions), 'no action given, e.g. "put(b3,b2);put(b1,b3)"')
     folder = _out(out)
     trace = execute_to_dir(scene, parsed, folder, seed=seed, jitter=jitter, rerun=rerun)
     for step in trace["steps"]:
