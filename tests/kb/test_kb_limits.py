@@ -156,8 +156,11 @@ def test_rules_of_the_vocabulary_ground_cheaply():
     (rule,) = parse_rules(THREE_HIGH, source="t")  # towers at most three high: two fluents, four blocks
     assert ground_estimate(rule, 16, 33) == 16 ** 4
     blocks = [Block(f"b{i}", "red", "square") for i in range(1, 17)]
-    result = KnowledgeBase(blocks, [rule]).plan(State.all_on_table([b.name for b in blocks]), Goal("stack_all"))
-    assert not result.reachable  # every horizon to 32 ground and solved within the KB's limit
+    # every horizon to 32 ground and solved: about 3 s alone, so the default 10 s limit holds on a quiet
+    # machine; the test allows more, as a loaded one (a benchmark beside the suite) took longer
+    kb = KnowledgeBase(blocks, [rule], time_limit_s=60)
+    result = kb.plan(State.all_on_table([b.name for b in blocks]), Goal("stack_all"))
+    assert not result.reachable and result.horizon == 32  # every horizon searched (a time-out raises SolveTimeout)
 
 
 def test_a_knowledge_base_holds_at_most_max_rules(monkeypatch):
