@@ -847,10 +847,11 @@ def rate_weight(rate: int) -> int:
 
 def _default_bound(blocks: int, rules: tuple[Rule, ...]) -> int:
     """The planner's default horizon: twice the blocks, plus the largest number a rule mentions when
-    a rule reads the state or the step (waiting steps); at most ``MAX_HORIZON``."""
+    a rule reads the state or the step (waiting steps); at most ``MAX_HORIZON``. A number after a minus
+    (``I > -1000``, ``J = I-1``) is no step to wait for."""
     bound = 2 * blocks
     if not rules_state_independent(rules):
-        bound += max((int(n) for r in rules for n in re.findall(r"\b\d+\b", r.text)), default=0)
+        bound += max((int(n) for r in rules for n in re.findall(r"(?<![\w-])\d+\b", r.text)), default=0)
     return min(bound, MAX_HORIZON)
 
 
