@@ -401,22 +401,12 @@ def _check_body_atom(symbol: ast.AST, fail) -> None:
 
 def _check_terms(node: ast.AST, fail) -> None:
     """Walk every sub-node: no refused constructs, no ``@`` calls into scripts."""
-    stack = [node]
-    while stack:
-        current = stack.pop()
+    for current in _nodes(node):
         kind = current.ast_type
         if kind in _REFUSED_NODES:
             raise fail(f"{_REFUSED_NODES[kind]} are not allowed in vocabulary rules")
         if kind == ast.ASTType.Function and current.external:
             raise fail(f"external function calls (@{current.name}) are not allowed")
-        for key in current.child_keys:
-            child = getattr(current, key)
-            if child is None:
-                continue
-            if isinstance(child, ast.AST):
-                stack.append(child)
-            else:
-                stack.extend(c for c in child if isinstance(c, ast.AST))
 
 
 def _is_arithmetic(node: ast.AST) -> bool:
@@ -449,12 +439,7 @@ def _check_arithmetic(node: ast.AST, fail, out_of_range=None) -> None:
         if _is_arithmetic(current):
             _check_arithmetic_term(current, fail, stack, out_of_range)
             continue
-        for key in current.child_keys:
-            child = getattr(current, key)
-            if isinstance(child, ast.AST):
-                stack.append(child)
-            elif child is not None:
-                stack.extend(c for c in child if isinstance(c, ast.AST))
+        stack.extend(_children(current))
 
 
 def _check_arithmetic_term(term: ast.AST, fail, outer: list[ast.AST], out_of_range=None) -> None:
@@ -541,12 +526,19 @@ def _nodes(node: ast.AST) -> Iterator[ast.AST]:
     while stack:
         current = stack.pop()
         yield current
-        for key in current.child_keys:
-            child = getattr(current, key)
-            if isinstance(child, ast.AST):
-                stack.append(child)
-            elif child is not None:
-                stack.extend(c for c in child if isinstance(c, ast.AST))
+        stack.extend(_children(current))
+
+
+def _children(node: ast.AST) -> list[ast.AST]:
+    """The nodes right below ``node`` of a clingo AST (a child key holds a node, a list of them, or None)."""
+    out: list[ast.AST] = []
+    for key in node.child_keys:
+        child = getattr(node, key)
+        if isinstance(child, ast.AST):
+            out.append(child)
+        elif child is not None:
+            out.extend(c for c in child if isinstance(c, ast.AST))
+    return out
 
 
 def _variables(node: ast.AST) -> set[str]:
