@@ -847,11 +847,12 @@ def rate_weight(rate: int) -> int:
 
 def _default_bound(blocks: int, rules: tuple[Rule, ...]) -> int:
     """The planner's default horizon: twice the blocks, plus the largest number a rule mentions when
-    a rule reads the state or the step (waiting steps); at most ``MAX_HORIZON``. A number after a minus
-    (``I > -1000``, ``J = I-1``) is no step to wait for."""
+    a rule reads the state or the step (waiting steps); at most ``MAX_HORIZON``. Every number counts,
+    whatever its sign: ``-I > -8`` waits as ``I < 8`` does, so ``I > -1000`` pads the horizon too (a
+    rule that forbids every put then searches up to 1,000 steps, and ends in the time limit)."""
     bound = 2 * blocks
     if not rules_state_independent(rules):
-        bound += max((int(n) for r in rules for n in re.findall(r"(?<![\w-])\d+\b", r.text)), default=0)
+        bound += max((int(n) for r in rules for n in re.findall(r"\b\d+\b", r.text)), default=0)
     return min(bound, MAX_HORIZON)
 
 

@@ -240,11 +240,10 @@ def test_step_dependent_rules_wait_and_do_not_claim_unreachable():
     assert result.reachable and len(result.actions) == 2 and result.horizon == 7
     capped = KnowledgeBase(blocks).plan(State.all_on_table(["b1", "b2", "b3"]), Goal("stack_all"), max_horizon=1)
     assert not capped.reachable and not capped.complete and not capped.unreachable
-    # a number after a minus is no step to wait for: I > -1000 forbids every put at once, and the
-    # search stops at the blocks' own bound instead of grounding a thousand steps (10 s, then a time-out)
-    never = parse_rules("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), I > -1000.", source="test")
-    result = KnowledgeBase(blocks, never).plan(State.all_on_table(["b1", "b2", "b3"]), Goal("stack_all"))
-    assert not result.reachable and result.horizon == 6 and not result.complete
+    # a negative number can be a step to wait for too: -I > -5 is I < 5
+    negated = parse_rules("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), -I > -5.", source="test")
+    result = KnowledgeBase(blocks, negated).plan(State.all_on_table(["b1", "b2", "b3"]), Goal("stack_all"))
+    assert result.reachable and len(result.actions) == 2 and result.horizon == 7
 
 
 def test_no_proof_of_unreachability_when_a_rule_forbids_puts_onto_the_table():
