@@ -20,7 +20,7 @@ its worker, so both executors behave alike:
 * at the limit, ``SIGALRM`` raises :class:`RunTimeout` in the run (MuJoCo steps and
   clingo solves return to Python often), which becomes a ``failed`` record with the
   traceback in the run's ``error.txt``; should code that catches everything swallow it
-  (an alarm landing in a ``__del__``), it fires again every ``REARM_S``, and a run that
+  (an alarm landing in a ``__del__``), it fires again every ``REARM_S`` (1 s), and a run that
   returns after its limit without it is failed all the same;
 * a run stuck in native code that never returns to Python is ended ``HANG_GRACE_S``
   later by ``faulthandler``'s watchdog thread (it needs no GIL): it writes every
@@ -72,7 +72,8 @@ EXECUTORS: tuple[str, ...] = ("local", "ray")
 WORKER_DIED = "worker process died during the run (killed, crashed in native code, or exited)"
 HUNG = "the run hung past its time limit and did not return to Python; its worker was ended (stacks in hang.txt)"
 HANG_GRACE_S = 10.0
-REARM_S = 0.05  # after the limit, the alarm fires again this often until the run is stopped
+REARM_S = 1.0  # after the limit, the alarm fires again this often until the run is stopped: long enough
+# for the run's own cleanup as its RunTimeout unwinds it (a recording's close: milliseconds)
 HANG_FILE = "hang.txt"
 PARENT_POLL_S = 1.0  # how often a worker checks that its driver is alive
 _PR_SET_PDEATHSIG = 1  # <linux/prctl.h>

@@ -29,6 +29,18 @@ def test_an_alarm_swallowed_on_its_way_out_fires_again(tmp_path):
     assert len(swallowed) == 1
 
 
+def test_the_run_s_own_cleanup_gets_its_time_as_the_timeout_unwinds_it(tmp_path):
+    cleaned = []
+    with pytest.raises(RunTimeout), _time_limit(0.05, tmp_path / "hang.txt"):
+        try:
+            time.sleep(5)
+        finally:  # a recording's close, a folder's tidying: well under REARM_S
+            for step in range(6):
+                time.sleep(0.05)
+                cleaned.append(step)
+    assert cleaned == list(range(6))
+
+
 def test_a_run_that_ends_after_its_limit_fails_even_when_the_alarm_was_swallowed(tmp_path):
     before = signal.getsignal(signal.SIGALRM)
     with pytest.raises(RunTimeout, match="time limit of 0.05 s"), _time_limit(0.05, tmp_path / "hang.txt"):
