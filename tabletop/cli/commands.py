@@ -16,7 +16,7 @@ from pathlib import Path
 
 import typer
 
-from kb.errors import InputError, SolveTimeout
+from kb.errors import InputError, SolveTimeout, toml_value
 from tabletop.cli.exits import fail, flush_streams, handle_signals, interrupted, signalled, write_failed
 from tabletop.out_folder import check_out
 from tabletop.settings import MAX_PROBE_TRIALS, MAX_SEED  # the ranges of numbers: docs/limits.md
@@ -97,9 +97,13 @@ def run(
     from tabletop.closed_loop import run_to_dir
     from tabletop.settings import NO_TRAINER, RunOptions, resolve
 
-    scene = _scene(scenario)
-    for path in kb or ():  # a learned.lp's revised known rules are left out, as its run left them out
-        scene = scene.with_known_rules(*read_kb_file(path))
+    rules, revised = [], []
+    for path in kb or ():
+        more, less = read_kb_file(path)
+        rules += more
+        revised += less
+    # a learned.lp's revised known rules are left out of the scenario's, as its run left them out
+    scene = _scene(scenario).with_known_rules(rules, revised)
     if trainer is not None and trainer.lower() == NO_TRAINER:
         trainer = None
     options = RunOptions(seed=seed, physics=physics, trainer=trainer, combiner=combiner,
@@ -152,7 +156,7 @@ def execute(
         except ValueError as exc:
             raise InputError("--actions", f"action {i + 1}", str(exc)) from None
     if not parsed:  # an empty trace is no experiment; a typo in the shell is likelier
-        raise InputError("--actions", repr(actions), 'no action given, e.g. "put(b3,b2);put(b1,b3)"')
+        raise InputError("--actions", toml_value(actions), 'no action given, e.g. "put(b3,b2);put(b1,b3)"')
     folder = _out(out)
     trace = execute_to_dir(scene, parsed, folder, seed=seed, jitter=jitter, rerun=rerun)
     for step in trace["steps"]:

@@ -148,21 +148,20 @@ def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (),
 
     scene_path = locate_scene(scenario)
     scene = load_scene(scene_path)
-    rules = list(scene.known_rules)
     dropped: list[str] = []
     if kb_files:
         from kb.rules import read_kb_file  # only with rule files (docs/performance.md)
 
         learned: list = []
+        revised: list[str] = []
         for path in kb_files:
             more, less = read_kb_file(path)  # a run's learned.lp: the known rules physics contradicted
             learned.extend(more)
-            dropped.extend(less)
-        revised = set(dropped)
-        dropped = [r.text for r in rules if r.text in revised]
-        rules = [r for r in rules if r.text not in revised] + learned
+            revised.extend(less)
+        dropped = [r.text for r in scene.known_rules if r.text in set(revised)]
+        scene = scene.with_known_rules(learned, revised)
     try:
-        knowledge = KnowledgeBase(scene.blocks, rules)
+        knowledge = KnowledgeBase(scene.blocks, list(scene.known_rules))
     except InputError as exc:  # a rule set the KB refuses (kb.limits): a scenario's rules are named by its file
         if exc.source == "known":
             raise InputError(scene_path, f"rules.known: {exc.where}", exc.message) from None
