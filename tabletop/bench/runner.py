@@ -176,7 +176,7 @@ def _resolve_runs(specs: list[RunSpec], rerun: str) -> tuple[dict[str, RunSettin
             if resolved[key].unheard is not None:
                 condition = spec.condition
                 unheard.setdefault(condition.name, f"trainer {condition.trainer}" if condition.trainer
-                                   else resolved[key].unheard)
+                                   else resolved[key].unheard.removeprefix(f"{spec.options(rerun).source}."))
         out[spec.run_id] = resolved[key].with_run(seed=spec.seed)
     combiners = {s.condition.name: s.condition.combiner for s in specs}
     for name, who in unheard.items():  # a grid of combiners x trainers crosses env-only with trainers

@@ -101,8 +101,8 @@ class RunSpec:
         """The ``RunOptions`` of this run: its condition's choices, its seed, the sweep's telemetry mode.
         An error in them names the suite's file, the condition and the scenario it was checked against."""
         return RunOptions(**vars(self.condition.choices()), seed=self.seed, rerun=rerun,
-                          source=f"{self.suite_file or self.suite}: condition {self.condition.name} "
-                                 f"(scenario {self.scenario})")
+                          source=f"{self.suite_file or self.suite}: scenario {self.scenario}: "
+                                 f"condition {self.condition.name}")
 
 
 @dataclass(frozen=True)

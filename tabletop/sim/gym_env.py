@@ -75,7 +75,10 @@ class TabletopGymEnv(gym.Env):
             raise InputError(f"{SOURCE}.render_mode", toml_value(render_mode),
                              f"must be one of {self.metadata['render_modes']} or None")
         # the physics as a scenario's [physics] table and the seed as --seed are checked: a jitter of
-        # 1e6 hung the first put, inf overflowed in it, and a text settle_cap_s failed deep inside
+        # 1e6 hung the first put, inf overflowed in it, and a text settle_cap_s failed deep inside;
+        # numpy's scalars (np.float32(0.01), np.int64(5)) are taken as the Python numbers they hold
+        jitter, settle_cap_s, early_settle, seed, max_puts = (
+            v.item() if isinstance(v, np.generic) else v for v in (jitter, settle_cap_s, early_settle, seed, max_puts))
         physics = {key: check_value(key, value, f"{SOURCE}.{key}", "")
                    for key, value in (("jitter", jitter), ("settle_cap_s", settle_cap_s),
                                       ("early_settle", early_settle))}

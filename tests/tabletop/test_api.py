@@ -28,6 +28,11 @@ def test_run_returns_the_summary_json_content_and_writes_only_with_out(tmp_path)
     result = tabletop.run("seed-triangle", seed=0, learning_params=FAST)
     assert result.summary["scenario"] == "seed-triangle" and result.summary["rule_f1"] == 1.0
     assert [r.text for r in result.learned_rules] == result.summary["learned_rules"]
+    # CONTRACT 4: every learned rule, a causal law as an executability rule, says its utility, support, scenes
+    assert any(r.text.startswith("holds(") for r in result.learned_rules)
+    for rule in result.learned_rules:
+        said = " ".join(rule.comments)
+        assert all(word in said for word in ("utility", "support", "scenes")), rule
     written = tabletop.run("seed-triangle", seed=0, learning_params=FAST, out=tmp_path / "o", rerun="off")
     on_disk = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert on_disk["learned_rules"] == written.summary["learned_rules"] == result.summary["learned_rules"]

@@ -199,3 +199,21 @@ def test_a_trainer_crossed_with_a_feedback_blind_combiner_is_warned_about(tmp_pa
     warned = capsys.readouterr().err.strip().splitlines()
     assert len(warned) == 1 and warned[0].startswith("warning: condition ")
     assert "trainer noisy takes no part: combiner env-only ignores feedback" in warned[0]
+
+
+def test_a_condition_s_bad_or_unheard_trainer_parameters_are_named_by_file_scenario_and_condition(
+        tmp_path: Path, capsys):
+    from tabletop.bench.runner import _resolve_runs
+
+    path = tmp_path / "params.toml"
+    path.write_text('name = "params"\nscenarios = ["seed-triangle"]\nseeds = [0]\n'
+                    '[defaults]\ntrainer_params = { knowledge = [0] }\n', encoding="utf-8")
+    with pytest.raises(InputError) as info:  # seed-triangle has no hidden rule to know
+        _resolve_runs(load_suite(str(path)).runs(), "off")
+    assert info.value.source == f"{path}: scenario seed-triangle: condition default.trainer_params"
+    path.write_text('name = "params"\nscenarios = ["seed-triangle"]\nseeds = [0]\n'
+                    '[defaults]\ntrainer_params = { consistency = 0.5 }\n', encoding="utf-8")
+    _resolve_runs(load_suite(str(path)).runs(), "off")
+    assert capsys.readouterr().err.strip().splitlines() == [
+        ("warning: condition default: trainer_params consistency takes no part: combiner env-only ignores feedback, "
+         "so its runs repeat those without a trainer")]

@@ -45,8 +45,8 @@ def test_execute_writes_the_trace(tmp_path):
     ("put(b1,b9)", "action 1"),
     ("put(b1;b2)", "action 1"),
     ("put(b1,b1)", "action 1"),
-    ("", "'': no action given"),
-    (" ; ", "' ; ': no action given"),
+    ("", '"": no action given'),
+    (" ; ", '" ; ": no action given'),
 ])
 def test_execute_refuses_bad_actions_and_writes_nothing(tmp_path, actions, where):
     out = tmp_path / "exec"

@@ -239,6 +239,16 @@ def test_bad_keywords_are_input_errors_naming_them_before_any_physics(kwargs, li
     assert raised.value.line() == line
 
 
+def test_numpy_scalars_are_taken_as_the_numbers_they_hold():
+    from tabletop.sim.gym_env import TabletopGymEnv
+
+    env = TabletopGymEnv("seed-triangle", jitter=np.float32(0.01), max_puts=np.int64(5), seed=np.int64(1),
+                         early_settle=np.bool_(True))
+    assert env.max_puts == 5 and type(env.max_puts) is int and env.simulator.jitter == pytest.approx(0.01)
+    with pytest.raises(InputError, match=r"^gymnasium\.make\(\.\.\.\)\.jitter: "):
+        TabletopGymEnv("seed-triangle", jitter=np.float64(1e6))
+
+
 def test_the_keywords_take_the_scenario_tables_bounds():
     """The same values as a scenario's [physics] table: the bounds are ``tabletop.sim.params``'s."""
     from tabletop.sim.gym_env import TabletopGymEnv
