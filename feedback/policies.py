@@ -16,6 +16,19 @@ _TIE_TOLERANCE = 1e-9
 _SUM_TOLERANCE = math.sqrt(np.finfo(np.float64).eps)  # numpy's own check that probabilities sum to 1
 
 
+def draw_action(rng: np.random.Generator, combiner, q: np.ndarray, *args) -> int:
+    """An action drawn from ``combiner.action_probabilities(q, *args)``: one probability per action of
+    ``q``, else a ``ValueError`` naming the combiner (a combiner of one's own is checked here, where its
+    vector is used)."""
+    p = combiner.action_probabilities(q, *args)
+    try:
+        if len(p) != len(q):
+            raise ValueError(f"{len(p)} probabilities for {len(q)} actions")
+        return draw(rng, p)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"combiner {type(combiner).__name__}.action_probabilities: {exc}") from None
+
+
 def draw(rng: np.random.Generator, p) -> int:
     """An index drawn from the probability vector ``p``: the same index as ``rng.choice(len(p), p=p)``,
     from the same single uniform draw, so a run repeats exactly either way.

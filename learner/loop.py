@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -283,9 +284,11 @@ class ClosedLoop(RuleTrials):
                 source = TransitionSource(self._env(blocks), blocks, self.scene.goal, self.memory, mode=config.physics,
                                     feedback=hooks, observer=self.observer, budget=self.budget)
                 extra = {"on_progress": progress} if self.learn is learn_policy else {}  # plug-ins need not take it
+                counted = self._episode
                 policy = self.learn(self.scene.initial, self.scene.goal, legal, source, config, self.rng,
                                     n_blocks=len(blocks), combiner=self.combiner, human=human,
                                     on_episode=self._on_episode, **extra)
+                self._check_policy(policy, counted)
             self._sources.append(source)
             self._goals.extend(getattr(policy, "episode_goals", None) or [None] * policy.episodes)
             table.add_policy(policy.q, blocks, per_state=self.relational)
@@ -694,8 +697,25 @@ class ClosedLoop(RuleTrials):
         """Observed successes and failures per cell, over every physics-executed put onto a block."""
         return self.model.cells() if self.relational else self._memory_cells(self.state)
 
+    def _check_policy(self, policy: Any, counted: int) -> None:
+        """What a learning function returned (``learn=``, docs/loop.md), checked where it is used: ``q``
+        a mapping, ``episodes`` a count and ``episode_rewards`` one per episode; a function that never
+        called ``on_episode`` has its ``episode_rewards`` counted here instead (the learning curve)."""
+        name = getattr(self.learn, "__name__", type(self.learn).__name__)
+        episodes, rewards = getattr(policy, "episodes", None), getattr(policy, "episode_rewards", None)
+        if not isinstance(getattr(policy, "q", None), dict) or isinstance(episodes, bool) \
+                or not isinstance(episodes, int) or episodes < 0 or not isinstance(rewards, (list, tuple)):
+            raise TypeError(f"learner {name} returned {type(policy).__name__}: expected an object with q (a dict "
+                            "state -> action -> value), episodes (a count) and episode_rewards (a list), as "
+                            "learner.qlearning.learn_policy returns")
+        if self._episode == counted:  # on_episode never called: the returned rewards are the curve
+            for i, reward in enumerate(rewards):
+                self._on_episode(i, reward)
+
     def _on_episode(self, _episode: int, reward: float) -> None:
-        self._rewards.append(reward)
+        if isinstance(reward, bool) or not isinstance(reward, (int, float, np.number)) or not np.isfinite(reward):
+            raise ValueError(f"on_episode: an episode's reward must be a finite number, got {reward!r}")
+        self._rewards.append(float(reward))
         self._episode += 1
         self.observer.set_time(episode=self._episode)
 

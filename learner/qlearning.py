@@ -23,7 +23,7 @@ from typing import Protocol
 import numpy as np
 
 from feedback import make_combiner
-from feedback.policies import draw
+from feedback.policies import draw_action
 from kb.types import Action, Goal, State
 from learner.config import LearningConfig
 from learner.protocol import REWARD_SCALE
@@ -73,7 +73,7 @@ class TabularValues:
         return np.array([values.get(a, 0.0) for a in actions])
 
     def choose(self, state, actions, q, h, delta, epsilon, combiner, rng) -> int:
-        return draw(rng, combiner.action_probabilities(q, h, delta, epsilon))
+        return draw_action(rng, combiner, q, h, delta, epsilon)
 
     def update(self, state: State, action: Action, target: float) -> None:
         old = self.q.get(state, {}).get(action, 0.0)

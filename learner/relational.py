@@ -29,7 +29,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from feedback.policies import draw
+from feedback.policies import draw_action
 from kb.features import PutFeatures, StateView, attributes
 from kb.types import Action, Block, Goal, State
 from learner.config import LearningConfig
@@ -189,12 +189,12 @@ class RelationalValues:
         features = self.describe(state, actions)[1]
         if h.any() or delta.any():  # the trainer's feedback weighs exploring too (policy shaping's labels)
             explore = self.explorer.distribution(features)
-            return draw(rng, combiner.action_probabilities(q, h, delta, epsilon, explore))
+            return draw_action(rng, combiner, q, h, delta, epsilon, explore)
         # without feedback on these puts the same distribution, drawn in two steps (as runs without a
         # trainer always were, so they repeat exactly)
         if rng.random() < epsilon:  # explore: uniformly, or where the explanations are tested
             return self.explorer.explore(features, rng)
-        return draw(rng, combiner.action_probabilities(q, h, delta, 0.0))
+        return draw_action(rng, combiner, q, h, delta, 0.0)
 
     def feedback_key(self, state: State, action: Action) -> tuple:
         """What the human model keeps the trainer's feedback by: the put's features (moved and target

@@ -15,6 +15,7 @@ close a way to the goal for good.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -52,6 +53,19 @@ class FeedbackHooks:
     human: HumanModel
     transition_type: type[Transition]  # the event the trainer judges (passed in: one owner of its fields)
 
+    def __post_init__(self) -> None:
+        """A trainer of one's own is checked when it is made, not when the run is over (docs/loop.md)."""
+        missing = [m for m in ("observe", "end_episode") if not callable(getattr(self.trainer, m, None))]
+        if not hasattr(self.trainer, "signals_given"):
+            missing.append("signals_given")
+        advise = getattr(self.trainer, "advise", None)
+        if advise is not None and not callable(advise):
+            missing.append("advise (callable, or absent)")
+        if missing:
+            raise TypeError(f"trainer {type(self.trainer).__name__}: has no {', '.join(missing)} "
+                            "(a trainer has observe(transition), end_episode(), signals_given and optionally "
+                            "advise(step, state, action); docs/loop.md)")
+
 
 class TransitionSource:
     def __init__(self, env: Environment, blocks: tuple[Block, ...], goal: Goal, memory: TransitionMemory,
@@ -84,7 +98,7 @@ class TransitionSource:
 
     def end_episode(self) -> None:
         if self.feedback is not None:
-            self._deliver(self.feedback.trainer.end_episode())
+            self._deliver(self.feedback.trainer.end_episode(), "end_episode")
 
     def step(self, state: State, action: Action) -> Observed:
         state = self._realised.get(state, state)
@@ -124,7 +138,7 @@ class TransitionSource:
             transition = self.feedback.transition_type(
                 step=self._step, state=state, action=action, expected=outcome.expected,
                 next_state=outcome.state_after, succeeded=observed.succeeded, goal_reached=observed.goal_reached)
-            self._deliver(self.feedback.trainer.observe(transition))
+            self._deliver(self.feedback.trainer.observe(transition), "observe")
         self._step += 1
         return observed
 
@@ -135,7 +149,7 @@ class TransitionSource:
             event = advise(self._step, state, action) if advise is not None else None
             if event is None:
                 return None
-            self._deliver([event])
+            self._deliver([event], "advise")
             if not self._heeds(state, action):  # heard (H learns from it), and physics tries the put
                 return None
             self._vetoed.add((state, action))
@@ -147,8 +161,26 @@ class TransitionSource:
         """Whether the trainer's "no" to this put stops it (the tabular learner: always)."""
         return True
 
-    def _deliver(self, events: list) -> None:
-        if events:
-            self.feedback.human.update(events)
-            for event in events:
-                self.observer.log_feedback(event.value, str(event.action))
+    def _deliver(self, events: list, method: str) -> None:
+        """The trainer's events to H and the telemetry; what is no list of ``FeedbackEvent`` with a finite
+        value in [-1, 1] is refused, naming the trainer's method that returned it."""
+        if not events:
+            return
+        items = list(events) if isinstance(events, (list, tuple)) else None
+        if items is None or not all(_good_event(e) for e in items):
+            bad = events if items is None else next(e for e in items if not _good_event(e))
+            raise TypeError(f"trainer {type(self.feedback.trainer).__name__}.{method} returned {bad!r}: "
+                            "expected a list of feedback.FeedbackEvent (a value in [-1, 1], a kb.types.State "
+                            "and Action), or nothing")
+        self.feedback.human.update(items)
+        for event in items:
+            self.observer.log_feedback(event.value, str(event.action))
+
+
+def _good_event(event: object) -> bool:
+    """Whether a trainer's event is one H can learn from: a finite value in [-1, 1] (a signal's sign
+    times its credit weight) for a put in a state."""
+    value = getattr(event, "value", None)
+    return (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+            and -1.0 <= value <= 1.0 and isinstance(getattr(event, "state", None), State)
+            and isinstance(getattr(event, "action", None), Action))

@@ -10,7 +10,7 @@ the same simulator, scoring probes and ``summary.json``, so a plug-in is scored 
   action) -> FeedbackEvent | None`` (docs/loop.md), or a whole ``learner.transitions.FeedbackHooks``.
   It is heard only with a combiner that uses feedback (``uses_feedback``), so ``env-only`` refuses it.
 * ``combiner``: a ``feedback.Combiner`` (a subclass's instance); each run takes a copy, since combiners
-  keep state across episodes. The summary names it by its ``name``, else by its class.
+  keep state across episodes. The summary names it by the ``name`` its class defines, else by its class.
 * ``learner``: a function called as ``learner.qlearning.learn_policy`` is (``ClosedLoop``'s ``learn``);
   the summary's ``learner`` reads ``custom``.
 """
@@ -83,8 +83,10 @@ def check(plugins: Plugins, combiner: Any) -> None:
 
 
 def combiner_name(combiner: Any) -> str:
-    """What the summary calls a combiner object: its class's own ``name``, else the class's name."""
+    """What the summary calls a combiner object: the ``name`` its class itself defines (a text), else the
+    class's name, so a subclass of a bundled combiner is not taken for that combiner
+    (``class MyShaping(PolicyShaping)`` is ``MyShaping``, not ``policy-shaping``)."""
     from feedback import Combiner
 
-    own = type(combiner).name
-    return own if own != Combiner.name else type(combiner).__name__
+    own = vars(type(combiner)).get("name")
+    return own if isinstance(own, str) and own and own != Combiner.name else type(combiner).__name__

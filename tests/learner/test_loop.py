@@ -283,7 +283,7 @@ def test_a_no_stops_a_put_only_where_physics_saw_its_attributes_fail(heed):
                               feedback=FeedbackHooks(trainer=trainer, human=HumanModel(), transition_type=Transition),
                               heed_advice=heed)
     heard = []
-    source._deliver = heard.extend  # what reaches the human model
+    source._deliver = lambda events, _method: heard.extend(events)  # what reaches the human model
     onto_triangle, other = Action("b3", "b2"), Action("b1", "b2")  # a blue rectangle, a red square onto it
     source.start_episode(SEED.initial)
     first = source._advice(SEED.initial, onto_triangle)

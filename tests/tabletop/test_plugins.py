@@ -78,6 +78,66 @@ def test_a_combiner_class_without_a_name_is_named_by_its_class():
     from tabletop.plugins import combiner_name
 
     assert combiner_name(Unnamed()) == "Unnamed" and combiner_name(Shaping()) == "my-shaping"
+    from feedback.combiners import PolicyShaping
+
+    class MyPolicyShaping(PolicyShaping):  # a variant of a bundled combiner is not taken for it
+        pass
+
+    assert combiner_name(MyPolicyShaping()) == "MyPolicyShaping" and combiner_name(PolicyShaping()) == "policy-shaping"
+
+
+class Silent:
+    """A trainer missing signals_given."""
+
+    def __init__(self, blocks) -> None:
+        pass
+
+    def observe(self, transition):
+        return []
+
+    def end_episode(self):
+        return []
+
+
+class Garbled(Echo):
+    def observe(self, transition):
+        return ["x"]
+
+
+class OneProbability(Combiner):
+    name = "one-probability"
+
+    def action_probabilities(self, q, h, delta, epsilon, explore=None):
+        import numpy as np
+
+        return np.array([1.0])
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize(("options", "error", "match"), [
+    ({"trainer": Silent, "combiner": "adaptive"}, TypeError, r"^trainer Silent: has no signals_given"),
+    ({"trainer": Garbled, "combiner": "adaptive"}, TypeError, r"^trainer Garbled\.observe returned 'x': expected"),
+    ({"combiner": OneProbability(), "trainer": Echo}, ValueError,
+     r"^combiner OneProbability\.action_probabilities: 1 probabilities for \d+ actions"),
+    ({"learner": lambda *a, **k: None}, TypeError, r"^learner <lambda> returned NoneType: expected an object with q"),
+])
+def test_a_misbehaving_piece_is_named_where_it_misbehaves(options, error, match):
+    with pytest.raises(error, match=match):
+        tabletop.run("seed-triangle", seed=0, learning_params=FAST, **options)
+
+
+@pytest.mark.physics
+def test_a_learner_that_never_calls_on_episode_has_its_returned_rewards_counted():
+    def quiet(*args, on_episode, **kwargs):
+        return learn_policy(*args, on_episode=lambda episode, reward: None, **kwargs)
+
+    def noisy(*args, on_episode, **kwargs):
+        on_episode(0, float("nan"))
+
+    summary = tabletop.run("seed-triangle", seed=0, learning_params=FAST, learner=quiet).summary
+    assert summary["episodes"] > 0 and len(summary["learning_curve"]) > 0
+    with pytest.raises(ValueError, match=r"^on_episode: an episode's reward must be a finite number, got nan"):
+        tabletop.run("seed-triangle", seed=0, learning_params=FAST, learner=noisy)
 
 
 @pytest.mark.parametrize(("options", "error", "match"), [
