@@ -33,6 +33,17 @@ class Plugins:
     combiner: Any = None
     learner: Callable[..., Any] | None = None
 
+    def __post_init__(self) -> None:
+        """Checked when made (``run_scene(plugins=...)``), not when first used after the probes."""
+        from feedback import Combiner
+
+        for key in ("trainer", "learner"):
+            value = getattr(self, key)
+            if value is not None and not callable(value):
+                raise TypeError(f"Plugins.{key} must be a function, not {type(value).__name__}")
+        if self.combiner is not None and not isinstance(self.combiner, Combiner):
+            raise TypeError(f"Plugins.combiner must be a feedback.Combiner, not {type(self.combiner).__name__}")
+
     def make_feedback(self) -> Callable[[tuple[Block, ...]], Any] | None:
         """``ClosedLoop``'s ``make_feedback`` from the trainer function (None without one)."""
         if self.trainer is None:

@@ -126,6 +126,16 @@ def test_a_misbehaving_piece_is_named_where_it_misbehaves(options, error, match)
         tabletop.run("seed-triangle", seed=0, learning_params=FAST, **options)
 
 
+def test_plugins_are_checked_when_made():
+    from tabletop.plugins import Plugins
+
+    for kwargs, match in (({"learner": 5}, r"^Plugins\.learner must be a function, not int"),
+                          ({"trainer": "noisy"}, r"^Plugins\.trainer must be a function, not str"),
+                          ({"combiner": "adaptive"}, r"^Plugins\.combiner must be a feedback\.Combiner, not str")):
+        with pytest.raises(TypeError, match=match):
+            Plugins(**kwargs)
+
+
 @pytest.mark.physics
 def test_a_learner_that_never_calls_on_episode_has_its_returned_rewards_counted():
     def quiet(*args, on_episode, **kwargs):
