@@ -62,7 +62,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import re
 import time
 from collections import OrderedDict
 from collections.abc import Callable, Iterable, Sequence
@@ -81,6 +80,7 @@ from kb.program import (
     rules_part,
     rules_read_step,
     rules_state_independent,
+    rules_waiting_steps,
     scene_facts,
 )
 from kb.solving import solve_within
@@ -337,8 +337,8 @@ class KnowledgeBase:
         (every block that moves goes to the table, then the goal towers are built
         bottom-up with puts the rules allow everywhere). Without a plan within it the
         goal is unreachable under this KB (``reachable=False``, ``complete=True``,
-        ``horizon`` = the bound). Rules that read the step get the largest number they
-        mention added to the bound (waiting steps), but neither they, nor rules that
+        ``horizon`` = the bound). Rules that read the step get the waiting steps they may
+        call for added to the bound (``_default_bound``), but neither they, nor rules that
         read the state, nor rules that forbid a put onto the table make the bound a
         proof (``complete=False``). No bound exceeds ``kb.limits.MAX_HORIZON``.
 
@@ -846,13 +846,13 @@ def rate_weight(rate: int) -> int:
 
 
 def _default_bound(blocks: int, rules: tuple[Rule, ...]) -> int:
-    """The planner's default horizon: twice the blocks, plus the largest number a rule mentions when
-    a rule reads the state or the step (waiting steps); at most ``MAX_HORIZON``. Every number counts,
-    whatever its sign: ``-I > -8`` waits as ``I < 8`` does, so ``I > -1000`` pads the horizon too (a
-    rule that forbids every put then searches up to 1,000 steps, and ends in the time limit)."""
+    """The planner's default horizon: twice the blocks, plus, when a rule reads the state or the step,
+    the most waiting steps a rule may call for (``RuleShape.waits``: where a comparison of the step
+    with integers changes truth, ``I < 8`` and ``-I > -8`` 8, ``I > -1000`` none; any other integer by
+    its absolute value); at most ``MAX_HORIZON``."""
     bound = 2 * blocks
     if not rules_state_independent(rules):
-        bound += max((int(n) for r in rules for n in re.findall(r"\b\d+\b", r.text)), default=0)
+        bound += rules_waiting_steps(rules)
     return min(bound, MAX_HORIZON)
 
 

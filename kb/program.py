@@ -126,6 +126,16 @@ def rules_read_step(rules: Iterable[Rule]) -> bool:
     return any(rule_shape(rule).reads_step for rule in rules)
 
 
+def rules_waiting_steps(rules: Iterable[Rule]) -> int:
+    """The most waiting steps a rule may call for in a plan (``RuleShape.waits``; 0 without rules)."""
+    rules = tuple(rules)
+    if not rules:
+        return 0
+    from kb.rules import rule_shape
+
+    return max(rule_shape(rule).waits for rule in rules)
+
+
 def rules_state_independent(rules: Iterable[Rule]) -> bool:
     """True when every rule forbids the same puts in every state and at every step."""
     rules = tuple(rules)

@@ -10,6 +10,7 @@ checked rule what ``kb.rules.RuleShape`` records.
 
 from __future__ import annotations
 
+import itertools
 import re
 from collections.abc import Iterator
 
@@ -569,3 +570,62 @@ def _check_safety(text: str, fail) -> None:
                            "positive body atom, e.g. block(X), loc(Y), step(I)") from None
         line, message = _first_error(messages, str(exc))
         raise fail(line, message) from None
+
+
+def _waiting_steps(node: ast.AST, step_term: str) -> int:
+    """The waiting steps a rule may call for: how far into a plan it may still judge a put differently.
+
+    A comparison of the step with integers alone (``I < 8``, ``-I > -8``, ``I+2 > 5``) changes truth
+    at the step where its sides meet, so it asks for that many steps (none when they meet before
+    step 1: ``I > -1000`` holds at every step). Any other integer of the body, an offset such as
+    ``holds(F,I-1)`` or one in a comparison of other variables (``I > J+2``), counts by its absolute
+    value, the bound's rule of thumb for rules that read the state."""
+    waits = 0
+    for literal in node.body:
+        atom = literal.atom
+        if atom.ast_type == ast.ASTType.Comparison:
+            meets = _meeting_step(atom, step_term)
+            if meets is not None:
+                waits = max(waits, meets)
+                continue
+        waits = max(waits, max(_integers(atom), default=0))
+    return waits
+
+
+def _integers(node: ast.AST) -> Iterator[int]:
+    for current in _nodes(node):
+        if current.ast_type == ast.ASTType.SymbolicTerm and current.symbol.type == clingo.SymbolType.Number:
+            yield abs(current.symbol.number)
+
+
+def _meeting_step(comparison: ast.AST, step_term: str) -> int | None:
+    """The last step at which a comparison of ``step_term`` with integers may change truth (``I < 8``:
+    8; ``I > -1000``: 0), or None when a side holds another variable or no linear sum of the step."""
+    sides = [_linear(comparison.term, step_term)] + [_linear(g.term, step_term) for g in comparison.guards]
+    if any(side is None for side in sides):
+        return None
+    meets = 0
+    for (a1, b1), (a2, b2) in itertools.pairwise(sides):
+        if a1 != a2:  # a1 I + b1 = a2 I + b2 at I = (b2 - b1) / (a1 - a2)
+            meets = max(meets, -((b1 - b2) // (a1 - a2)))
+    return meets
+
+
+def _linear(term: ast.AST, step_term: str) -> tuple[int, int] | None:
+    """``(a, b)`` with ``term`` = a * step + b, for sums and differences of the step and integers."""
+    kind = term.ast_type
+    if kind == ast.ASTType.SymbolicTerm and term.symbol.type == clingo.SymbolType.Number:
+        return 0, term.symbol.number
+    if kind == ast.ASTType.Variable:
+        return (1, 0) if term.name == step_term else None
+    if kind == ast.ASTType.UnaryOperation and term.operator_type == ast.UnaryOperator.Minus:
+        inner = _linear(term.argument, step_term)
+        return None if inner is None else (-inner[0], -inner[1])
+    if kind == ast.ASTType.BinaryOperation and term.operator_type in (ast.BinaryOperator.Plus,
+                                                                       ast.BinaryOperator.Minus):
+        left, right = _linear(term.left, step_term), _linear(term.right, step_term)
+        if left is None or right is None:
+            return None
+        sign = 1 if term.operator_type == ast.BinaryOperator.Plus else -1
+        return left[0] + sign * right[0], left[1] + sign * right[1]
+    return None

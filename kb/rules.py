@@ -77,6 +77,7 @@ from kb.rule_checks import (
     _scan,
     _state_independent,
     _variables,
+    _waiting_steps,
 )
 from kb.types import Rule
 
@@ -131,6 +132,7 @@ class RuleShape:
     reads_step: bool
     law: bool = False
     rate: bool = False
+    waits: int = 0  # the waiting steps it may call for in a plan (``kb.rule_checks._waiting_steps``)
 
 
 # Memo of rule texts that passed every check (pure: the checks depend on the text only).
@@ -197,7 +199,7 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
             raise fail(line, "this rule reads differently on one line (a comment inside it?); "
                              "write it without comments inside")
         shape = RuleShape(rule.text, step_term, not law and _state_independent(node, step_term),
-                          _reads_step(node, step_term), law, kind == "rate")
+                          _reads_step(node, step_term), law, kind == "rate", _waiting_steps(node, step_term))
         rules.append(rule)
         shapes.append(shape)
     if out_of_range is not None:

@@ -11,7 +11,7 @@ import pytest
 from kb.bounds import moves_lower_bound
 from kb.errors import SolveTimeout
 from kb.knowledge_base import KnowledgeBase
-from kb.rules import parse_rules
+from kb.rules import parse_rules, rule_shape
 from kb.solving import solve_within
 from kb.types import TABLE, Action, Block, Goal, State
 from tabletop.scenario import load_scene, resolve_scene_path
@@ -244,6 +244,28 @@ def test_step_dependent_rules_wait_and_do_not_claim_unreachable():
     negated = parse_rules("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), -I > -5.", source="test")
     result = KnowledgeBase(blocks, negated).plan(State.all_on_table(["b1", "b2", "b3"]), Goal("stack_all"))
     assert result.reachable and len(result.actions) == 2 and result.horizon == 7
+    shifted = parse_rules("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), I+2 < 7.", source="test")
+    result = KnowledgeBase(blocks, shifted).plan(State.all_on_table(["b1", "b2", "b3"]), Goal("stack_all"))
+    assert result.reachable and len(result.actions) == 2 and result.horizon == 7
+
+
+def test_a_comparison_true_at_every_step_asks_for_no_waiting():
+    """``I > -1000`` holds from step 0 on: the rule forbids every put at every step, so the search ends
+    at twice the blocks (it used to pad the horizon to 1,000 steps and end in the time limit)."""
+    blocks = (Block("b1", "red", "square"), Block("b2", "red", "triangle"), Block("b3", "blue", "rectangle"))
+    never = parse_rules("-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), I > -1000.", source="test")
+    result = KnowledgeBase(blocks, never).plan(State.all_on_table(["b1", "b2", "b3"]), Goal("stack_all"))
+    assert not result.reachable and not result.complete and result.horizon == 6
+
+
+@pytest.mark.parametrize(("body", "waits"), [
+    ("I < 8", 8), ("-I > -8", 8), ("I+2 > 5", 3), ("2 < I+3 < 9", 6), ("I > -1000", 0), ("I != 5", 5),
+    ("holds(on(X,Y),I-4)", 4), ("holds(on(X,Y),J), I > J+2, J > 1", 2),
+])
+def test_waiting_steps_of_a_rule(body, waits):
+    """Where a comparison of the step with integers changes truth; other integers by their size."""
+    rule, = parse_rules(f"-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), {body}.", source="test")
+    assert rule_shape(rule).waits == waits
 
 
 def test_no_proof_of_unreachability_when_a_rule_forbids_puts_onto_the_table():
