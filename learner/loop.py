@@ -53,7 +53,7 @@ from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.monitoring import replan_after_failure
 from learner.outcomes import OutcomeModel
 from learner.posterior import MIN_TRIALS, sometimes_succeeds
-from learner.protocol import Environment, NullObserver, Observer, SceneLike
+from learner.protocol import Environment, NullObserver, Observer, SceneLike, count_of
 from learner.qlearning import Policy, learn_policy
 from learner.rate_tree import learn_rate_tree
 from learner.relational import RelationalSource, learn_relational
@@ -290,7 +290,8 @@ class ClosedLoop(RuleTrials):
                                     on_episode=self._on_episode, **extra)
                 self._check_policy(policy, counted)
             self._sources.append(source)
-            self._goals.extend(getattr(policy, "episode_goals", None) or [None] * policy.episodes)
+            goals = getattr(policy, "episode_goals", None)
+            self._goals.extend([bool(g) for g in goals] if goals else [None] * policy.episodes)
             table.add_policy(policy.q, blocks, per_state=self.relational)
             first = self._episode - policy.episodes
             self.observer.log_series("learning/curves/reward", range(first, self._episode),
@@ -644,7 +645,8 @@ class ClosedLoop(RuleTrials):
             self.model.file(features, blocks, state, action, observed)
 
     def _physics_trials(self) -> int:
-        return sum(env.physics_trials for env in self._envs.values()) + self._survey_physics
+        return sum(count_of(env, "physics_trials", "environment") for env in self._envs.values()) \
+            + self._survey_physics
 
     def _kb(self, blocks: tuple[Block, ...], *, held: bool = True) -> KnowledgeBase:
         """The KB of now: known rules physics has not contradicted, learned rules, causal laws and
@@ -708,6 +710,12 @@ class ClosedLoop(RuleTrials):
             raise TypeError(f"learner {name} returned {type(policy).__name__}: expected an object with q (a dict "
                             "state -> action -> value), episodes (a count) and episode_rewards (a list), as "
                             "learner.qlearning.learn_policy returns")
+        goals = getattr(policy, "episode_goals", None)
+        if goals is not None and (not isinstance(goals, (list, tuple)) or len(goals) not in (0, episodes)
+                                  or not all(isinstance(g, (bool, np.bool_)) for g in goals)):
+            shown = repr(goals) if len(repr(goals)) <= 60 else repr(goals)[:56] + " ..."
+            raise TypeError(f"learner {name} returned episode_goals {shown}: expected a list of "
+                            f"{episodes} booleans (whether each episode ended in the goal), empty, or none")
         if self._episode == counted:  # on_episode never called: the returned rewards are the curve
             for i, reward in enumerate(rewards):
                 self._on_episode(i, reward)
@@ -740,7 +748,7 @@ class ClosedLoop(RuleTrials):
         result.advice_vetoes = sum(getattr(ex, "vetoes", 0) for ex in self._sources)
         result.rule_history = list(self._history)
         result.episodes = self._episode
-        result.feedback_signals = sum(int(h.trainer.signals_given) for h in self._feedback.values())
+        result.feedback_signals = sum(h.signals_given() for h in self._feedback.values())
         result.episode_rewards = list(self._rewards)
         result.episode_goals = list(self._goals)
         result.utility_rows = self.utility.rows()

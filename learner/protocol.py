@@ -8,8 +8,9 @@ what it does to an ``Observer`` (the Rerun telemetry implements it; the
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Sequence
-from typing import Protocol
+from typing import Any, Protocol
 
 from kb.types import Action, Block, Goal, State
 
@@ -19,6 +20,16 @@ GOAL_REWARD = 100.0
 FAILURE_REWARD = -100.0  # a put without its intended effect, whatever state it ends in
 STEP_REWARD = -1.0  # a step cost, so shorter plans earn more
 REWARD_SCALE = max(abs(GOAL_REWARD), abs(FAILURE_REWARD))  # what a relative beta is measured in (feedback.combiners)
+
+
+def count_of(owner: Any, name: str, what: str) -> int:
+    """``owner.name`` as a count (a whole number >= 0, numpy's included), or ``TypeError`` naming
+    ``what`` owns it: the counts of an environment or trainer of one's own reach ``summary.json``."""
+    value = getattr(owner, name, None)
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
+        raise TypeError(f"{what} {type(owner).__name__}: {name} must be a count (a whole number >= 0), "
+                        f"got {value!r}")
+    return int(value)
 
 
 class Outcome(Protocol):

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 
 from kb.types import Action, Block, Goal, State, put_error
 from learner.memory import Observed, Signature, TransitionMemory, signature
-from learner.protocol import FAILURE_REWARD, Environment, NullObserver, Observer
+from learner.protocol import FAILURE_REWARD, Environment, NullObserver, Observer, count_of
 
 if TYPE_CHECKING:
     from feedback import HumanModel, Trainer, Transition
@@ -65,6 +65,11 @@ class FeedbackHooks:
             raise TypeError(f"trainer {type(self.trainer).__name__}: has no {', '.join(missing)} "
                             "(a trainer has observe(transition), end_episode(), signals_given and optionally "
                             "advise(step, state, action); docs/loop.md)")
+        self.signals_given()
+
+    def signals_given(self) -> int:
+        """The trainer's ``signals_given``, checked to be a count."""
+        return count_of(self.trainer, "signals_given", "trainer")
 
 
 class TransitionSource:
@@ -99,6 +104,7 @@ class TransitionSource:
     def end_episode(self) -> None:
         if self.feedback is not None:
             self._deliver(self.feedback.trainer.end_episode(), "end_episode")
+            self.feedback.signals_given()  # a trainer of one's own that miscounts is named after one episode
 
     def step(self, state: State, action: Action) -> Observed:
         state = self._realised.get(state, state)

@@ -340,7 +340,11 @@ def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str], own: A
             raise InputError(blame(options, name), "", "not with a combiner object of your own (it is used as it is)")
         from tabletop.plugins import OWN_COMBINER
 
-        combiner = copy.deepcopy(own)
+        try:
+            combiner = copy.deepcopy(own)
+        except Exception as error:  # a lock, an open file, a generator: no run could take its copy
+            raise TypeError(f"combiner {type(own).__name__}: each run takes a copy (copy.deepcopy), and this one "
+                            f"cannot be copied: {error}") from error
         origins["combiner"] = OWN_COMBINER
     else:
         name_source = blame(options, "combiner")

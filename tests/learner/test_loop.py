@@ -395,3 +395,19 @@ def test_algorithm_1_reads_the_values_of_puts_that_held_rules_forbid():
 
     assert tables(lambda state: every) == {onto: -100.0, other: -1.0}  # the held rule keeps its evidence
     assert tables(None) == {other: -1.0}  # without a readout, the legal puts of now
+
+
+def test_an_environment_that_miscounts_its_trials_is_named():
+    """Its ``physics_trials`` reach summary.json: a count, or a TypeError naming the environment."""
+
+    class Miscounting(SymbolicEnv):
+        def execute(self, action):
+            outcome = super().execute(action)
+            self.physics_trials = -1
+            return outcome
+
+    cfg = LearningConfig(episodes=20, variations=0)
+    loop = ClosedLoop(SEED, make_env=lambda blocks: Miscounting(blocks, SEED.goal, on_triangle), config=cfg,
+                      rng=np.random.default_rng(0))
+    with pytest.raises(TypeError, match=r"^environment Miscounting: physics_trials must be a count .*got -1"):
+        loop.run()

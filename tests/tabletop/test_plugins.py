@@ -104,6 +104,27 @@ class Garbled(Echo):
         return ["x"]
 
 
+class Miscounting(Echo):
+    def end_episode(self):
+        self.signals_given = -1
+        return []
+
+
+class Locked(Combiner):
+    name = "locked"
+
+    def __init__(self) -> None:
+        import threading
+
+        self.lock = threading.Lock()
+
+
+def _goals_garbled(*args, **kwargs):
+    policy = learn_policy(*args, **kwargs)
+    policy.episode_goals = ["yes"] * policy.episodes
+    return policy
+
+
 class OneProbability(Combiner):
     name = "one-probability"
 
@@ -120,6 +141,10 @@ class OneProbability(Combiner):
     ({"combiner": OneProbability(), "trainer": Echo}, ValueError,
      r"^combiner OneProbability\.action_probabilities: 1 probabilities for \d+ actions"),
     ({"learner": lambda *a, **k: None}, TypeError, r"^learner <lambda> returned NoneType: expected an object with q"),
+    ({"trainer": Miscounting, "combiner": "adaptive"}, TypeError,
+     r"^trainer Miscounting: signals_given must be a count \(a whole number >= 0\), got -1"),
+    ({"learner": _goals_garbled}, TypeError,
+     r"^learner _goals_garbled returned episode_goals \['yes', .*: expected a list of \d+ booleans"),
 ])
 def test_a_misbehaving_piece_is_named_where_it_misbehaves(options, error, match):
     with pytest.raises(error, match=match):
@@ -156,6 +181,7 @@ def test_a_learner_that_never_calls_on_episode_has_its_returned_rewards_counted(
     ({"learner": 1.5}, TypeError, "learner must be relational, tabular or a learning function"),
     ({"trainer": Echo}, InputError, "heard only by a combiner that uses feedback, and env-only does not"),
     ({"combiner": Shaping(), "combiner_params": {"beta": 2}}, InputError, "not with a combiner object"),
+    ({"combiner": Locked()}, TypeError, r"^combiner Locked: each run takes a copy .*cannot pickle '_thread\.lock' object"),
     ({"kb": "-occurs(put(X,Y),I) :- nonsense(X)."}, InputError, "kb="),
 ])
 def test_bad_pieces_are_refused_before_anything_runs(options, error, match):
