@@ -37,6 +37,7 @@ that never returns to the interpreter would be deaf to it.
 
 from __future__ import annotations
 
+import contextlib
 import faulthandler
 import fnmatch
 import importlib.util
@@ -58,6 +59,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
 from kb.errors import InputError
+from kb.files import remove_stale_temps
 from tabletop.bench.results import failed_record, ok_record
 from tabletop.bench.suite import RunSpec
 
@@ -101,11 +103,25 @@ class RunTask:
         return f"runs/{self.spec.run_id}"
 
     def died_record(self) -> dict[str, Any]:
-        """The record of a run whose worker died: hung past its limit (a stack dump exists) or crashed."""
-        dump = Path(self.out) / self.run_dir / HANG_FILE
+        """The record of a run whose worker died: hung past its limit (a stack dump exists) or crashed.
+        What the dead writer left in the run's folder (its recording's ``.partial`` file) is removed, and
+        ``error.txt`` says why the folder holds no results, as it does for a run that raised."""
+        folder = Path(self.out) / self.run_dir
+        dump = folder / HANG_FILE
         hung = dump.exists() and dump.stat().st_size > 0
-        return failed_record(self.spec, HUNG if hung else WORKER_DIED, self.run_dir,
-                             what_ran=self.settings.what_ran())
+        reason = HUNG if hung else WORKER_DIED
+        with contextlib.suppress(OSError):  # the record counts; the folder's tidying is a courtesy
+            if folder.is_dir():
+                remove_stale_temps(folder)
+                if not hung:
+                    dump.unlink(missing_ok=True)  # armed, never written: the worker died before its limit
+                (folder / "error.txt").write_text(reason + "\n", encoding="utf-8")
+        return failed_record(self.spec, reason, self.run_dir, what_ran=self.settings.what_ran())
+
+    def forget(self) -> None:
+        """Remove the folder of a run that was stopped before it was recorded (Ctrl-C): it holds nothing
+        finished, only what its killed worker left, and ``--resume`` makes it afresh."""
+        shutil.rmtree(Path(self.out) / self.run_dir, ignore_errors=True)
 
 
 OnRecord = Callable[[dict[str, Any]], None]
@@ -122,8 +138,6 @@ def execute_run(task: RunTask) -> dict[str, Any]:
     Any exception becomes a ``failed`` record (with the traceback in the run's
     ``error.txt``), so one bad run never stops a sweep.
     """
-    if _hooked(CRASH_ENV, task):
-        os._exit(1)  # the documented test hook: a real worker crash
     start = time.perf_counter()
     out = Path(task.out) / task.run_dir
     try:
@@ -133,6 +147,8 @@ def execute_run(task: RunTask) -> dict[str, Any]:
         if out.exists():
             shutil.rmtree(out)  # leftovers of an interrupted attempt
         out.mkdir(parents=True)
+        if _hooked(CRASH_ENV, task):
+            os._exit(1)  # the documented test hook: a real worker crash, its run's folder made
         with _time_limit(task.timeout_s, out / HANG_FILE):
             _test_hangs(task)
             summary = run_to_dir(load_scene(task.spec.scenario_path), out, task.settings)

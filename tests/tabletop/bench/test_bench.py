@@ -202,6 +202,7 @@ def test_a_worker_that_crashes_is_recorded_and_the_others_go_on(baseline: Baseli
     records = {r["run_id"]: r for r in lines(out)}
     assert set(records) == baseline.ids
     assert records[victim]["status"] == "failed" and records[victim]["error"] == WORKER_DIED
+    assert (out / "runs" / victim / "error.txt").read_text(encoding="utf-8") == WORKER_DIED + "\n"
     survivors = [r for rid, r in records.items() if rid != victim]
     assert all(r["status"] == "ok" for r in survivors)
     expected = comparable(lines(baseline.out))
@@ -290,6 +291,28 @@ def test_ctrl_c_stops_cleanly_with_a_resume_hint(baseline: Baseline, tmp_path: P
     records = lines(out)  # every line complete and valid
     assert 1 <= len(records) <= 4 and len({r["run_id"] for r in records}) == len(records)
     assert group_ends(process.pid, within_s=15), "a worker outlived the driver"
+    # the runs the workers held are gone with them (their recordings' .partial files too): --resume redoes them
+    assert {p.name for p in (out / "runs").iterdir()} == {r["run_dir"].split("/")[-1] for r in records}
+
+
+def test_a_dead_workers_run_folder_says_why_and_keeps_no_partial_file(tmp_path: Path):
+    """What the killed writer left goes; ``error.txt`` says why the folder holds no results."""
+    import tabletop
+    from tabletop.bench.executors import RunTask
+    from tabletop.settings import RunOptions, resolve
+
+    suite = tmp_path / "tiny.toml"
+    suite.write_text(TINY_SUITE, encoding="utf-8")
+    spec = load_suite(str(suite)).runs()[0]
+    settings = resolve(tabletop.load("seed-triangle"), RunOptions(rerun="off"))
+    task = RunTask(spec, settings, str(tmp_path))
+    folder = tmp_path / task.run_dir
+    folder.mkdir(parents=True)
+    (folder / ".run.x1y2.partial.rrd").write_bytes(b"half a recording")
+    (folder / HANG_FILE).write_text("", encoding="utf-8")  # armed by the time limit, never written
+    record = task.died_record()
+    assert record["status"] == "failed" and record["error"] == WORKER_DIED
+    assert sorted(p.name for p in folder.iterdir()) == ["error.txt"]
 
 
 def group_ends(pgid: int, within_s: float) -> bool:
