@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterable, Iterator
-from contextlib import ExitStack, contextmanager
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -53,36 +53,85 @@ def atomic_path(path: str | Path, *, claim_unnamed: bool = True) -> Iterator[Pat
 
     An ``OSError`` that names the temporary file is made to name ``path``; one that names no file
     (a ``write`` on a full disk) too, unless ``claim_unnamed`` is false (the block writes others)."""
-    import tempfile  # here, not at the top: read-only commands such as `tabletop plan` start faster
-
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    try:
-        fd, name = tempfile.mkstemp(dir=folder, prefix=f".{path.stem}.", suffix=f"{TEMP_MARK}{path.suffix}")
-    except OSError as exc:
-        raise _named(exc, path, always=True) from None
-    os.close(fd)
-    tmp = Path(name)
-    try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; outputs are ordinary files
+    with atomic_paths(path, claim_unnamed=claim_unnamed) as (tmp,):
         yield tmp
-        os.replace(tmp, path)
-    except BaseException as exc:
-        tmp.unlink(missing_ok=True)
-        if isinstance(exc, OSError) and (claim_unnamed or exc.filename is not None):
-            _named(exc, path, name, str(tmp))
-        raise
 
 
 @contextmanager
-def atomic_paths(*paths: str | Path) -> Iterator[list[Path]]:
+def atomic_paths(*paths: str | Path, claim_unnamed: bool = False,
+                 first: Callable[[], object] | None = None) -> Iterator[list[Path]]:
     """Temporary paths for several files that belong together: renamed onto ``paths`` in the order
     given when the block ends without error; on an error none of them is written (the files there
-    before stay as they were)."""
-    with ExitStack() as stack:
-        tmps = [stack.enter_context(atomic_path(p, claim_unnamed=False))  # exits run last-in first
-                for p in reversed(paths)]
-        yield tmps[::-1]
+    before stay as they were). ``first``, another writer's commit (a recording's rename), runs just
+    before the renames. The renames, with ``first``, are one step that an interrupt cannot split
+    (:func:`signals_deferred`): after a Ctrl-C every file is new, or every file is as it was.
+
+    An ``OSError`` that names a temporary file is made to name its target; one that names no file
+    (a ``write`` on a full disk) names the only target when ``claim_unnamed`` is true."""
+    import tempfile  # here, not at the top: read-only commands such as `tabletop plan` start faster
+
+    targets = [Path(p) for p in paths]
+    tmps: list[Path] = []
+    try:
+        for path in targets:
+            folder = path.parent if str(path.parent) else Path(".")
+            try:
+                fd, name = tempfile.mkstemp(dir=folder, prefix=f".{path.stem}.", suffix=f"{TEMP_MARK}{path.suffix}")
+            except OSError as exc:
+                raise _named(exc, path, always=True) from None
+            os.close(fd)
+            tmps.append(Path(name))
+            os.chmod(tmps[-1], 0o666 & ~_umask())  # mkstemp makes 0600; outputs are ordinary files
+        yield list(tmps)
+        with signals_deferred():
+            if first is not None:
+                first()
+            for tmp, path in zip(tmps, targets, strict=True):
+                os.replace(tmp, path)
+    except BaseException as exc:
+        for tmp in tmps:
+            tmp.unlink(missing_ok=True)
+        if isinstance(exc, OSError):
+            own = [(tmp, path) for tmp, path in zip(tmps, targets, strict=False) if exc.filename == str(tmp)]
+            if own:
+                _named(exc, own[0][1], str(own[0][0]))
+            elif exc.filename is None and claim_unnamed and len(targets) == 1:
+                _named(exc, targets[0])
+        raise
+
+
+_DEFERRED_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
+
+
+@contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Ctrl-C, SIGTERM and SIGHUP wait until the block ends, then arrive as they would have (the first
+    of them, raised again): for a few renames that must all happen or none. In the main thread only,
+    where Python runs signal handlers; a signal that is ignored stays ignored."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    arrived: list[int] = []
+
+    def later(signum: int, _frame: object) -> None:
+        arrived.append(signum)
+
+    previous: dict[int, Any] = {}
+    try:
+        for name in _DEFERRED_SIGNALS:
+            signum = getattr(signal, name, None)
+            if signum is None or signal.getsignal(signum) in (signal.SIG_IGN, None):
+                continue  # no such signal here, ignored, or not Python's to handle
+            previous[signum] = signal.signal(signum, later)
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        if arrived:
+            signal.raise_signal(arrived[0])
 
 
 def write_synced(path: str | Path, data: str | bytes) -> None:

@@ -195,12 +195,11 @@ def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings, *, plugins
     with recording.writing(RUN_FILES) as rec:
         result = run_scene(scene, settings, telemetry=rec.open(), plugins=plugins)
         rec.close()
-        with atomic_paths(out / "learned.lp", out / "learning_curve.png", out / "summary.json") as (
-                rules_tmp, curve_tmp, summary_tmp):
+        with atomic_paths(out / "learned.lp", out / "learning_curve.png", out / "summary.json",
+                          first=rec.commit) as (rules_tmp, curve_tmp, summary_tmp):
             write_synced(rules_tmp, format_rules(result.learned_rules, revised_header(result.loop.revised_rules)))
             _plot_curve(result.loop.episode_rewards, scene.name, curve_tmp, per_scene=settings.config.episodes)
             write_synced(summary_tmp, json.dumps(result.summary, indent=2) + "\n")
-            rec.commit()
     return result
 
 

@@ -5,7 +5,8 @@
         telemetry = rec.open()                      # save: DIR/.run.rrd.partial, written as the run goes
         ...                                         # log to it
         rec.close()                                 # rerun's failed write -> that file's OSError
-        ... write the other outputs ...; rec.commit()  # .partial -> run.rrd (or an older run.rrd removed)
+        with atomic_paths(*OUTPUTS, first=rec.commit) as tmps:  # .partial -> run.rrd (or an older
+            ... write the other outputs ...         #   run.rrd removed), then them: one step no interrupt splits
 
 Leaving the ``with`` by an exception (bad input, a fault, a failed write, Ctrl-C, SIGTERM) closes the
 telemetry quietly and removes the ``.partial``: no half recording is ever left behind.

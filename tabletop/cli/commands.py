@@ -17,7 +17,15 @@ from pathlib import Path
 import typer
 
 from kb.errors import InputError, SolveTimeout, toml_value
-from tabletop.cli.exits import fail, flush_streams, handle_signals, interrupted, signalled, write_failed
+from tabletop.cli.exits import (
+    fail,
+    flush_streams,
+    handle_signals,
+    interrupted,
+    signalled,
+    write_failed,
+    written,
+)
 from tabletop.out_folder import check_out
 from tabletop.settings import MAX_PROBE_TRIALS, MAX_SEED  # the ranges of numbers: docs/limits.md
 
@@ -118,6 +126,7 @@ def run(
         typer.echo(f"warning: {settings.unheard} takes no part: --combiner {combiner} ignores feedback "
                    f"(choose one that uses it, e.g. --combiner policy-shaping)", err=True)
     summary = run_to_dir(scene, folder, settings)
+    written(folder)
     _print_summary(summary, folder)
 
 
@@ -132,6 +141,7 @@ def demo(
 
     folder = _out(out)
     summary = run_to_dir(_scene("seed-triangle"), folder, RunOptions(seed=seed, rerun=rerun))
+    written(folder)
     _print_summary(summary, folder)
 
 
@@ -159,6 +169,7 @@ def execute(
         raise InputError("--actions", toml_value(actions), 'no action given, e.g. "put(b3,b2);put(b1,b3)"')
     folder = _out(out)
     trace = execute_to_dir(scene, parsed, folder, seed=seed, jitter=jitter, rerun=rerun)
+    written(folder)
     for step in trace["steps"]:
         mark = "ok  " if step["succeeded"] else "FAIL"
         typer.echo(f"{mark} {step['action']:<14} -> {' '.join(step['state_after'])}")
@@ -178,6 +189,7 @@ def probe(
     scene = _scene(scenario, whole=True)
     folder = _out(out)
     truth = probe_to_dir(scene, folder, trials=trials, seed=seed)
+    written(folder)
     forbidden = sum(c["forbidden"] for c in truth["cells"])
     typer.echo(f"{forbidden} of {len(truth['cells'])} cells forbidden; wrote {folder / 'truth.json'}")
 
@@ -208,9 +220,11 @@ def bench(
     """Run a suite of scenarios x conditions x seeds; write results and plots."""
     from tabletop.bench.runner import BenchOptions, run_bench
 
+    folder = _out(out)
     report = run_bench(BenchOptions(suite=suite, seeds=seeds, jobs=jobs, executor=executor,
-                                    address=address, out=_out(out), resume=resume, rerun=rerun,
+                                    address=address, out=folder, resume=resume, rerun=rerun,
                                     run_timeout_s=run_timeout))
+    written(folder)
     typer.echo(report)
 
 

@@ -23,6 +23,7 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)  # each ends a command 
 RETRY_S = 0.05    # how soon an interrupt that could not be raised (inside an import) is raised again
 _received: int | None = None  # the first of SIGNALS that arrived
 _retry = False    # the next call of the handler is our own retry, not a second signal
+_written: str | None = None  # what the command has written whole, when an interrupt comes after that
 
 
 def fail(message: str, code: int) -> NoReturn:
@@ -110,6 +111,13 @@ class _QuietAfterInterrupt:
             _raise_soon(_received)
 
 
+def written(what: object) -> None:
+    """The command's outputs are in place (``what``: its folder or file): an interrupt from now on
+    says so, as ``aborted after writing DIR``, still with 128 + the signal (a shell loop stops)."""
+    global _written
+    _written = str(what)
+
+
 def interrupted() -> NoReturn:
     """Ctrl-C or a handled signal: say so and leave at once (exit 130, or 128 + the signal). Finished
     results are already on disk (fsynced); skipping the interpreter's exit hooks avoids
@@ -117,7 +125,9 @@ def interrupted() -> NoReturn:
     already tore down (a stray traceback)."""
     signum = _received if _received is not None else signal.SIGINT
     with contextlib.suppress(OSError, ValueError):  # stderr gone too (a closed terminal)
-        print("aborted" if signum == signal.SIGINT else f"aborted ({signal.Signals(signum).name})", file=sys.stderr)
+        after = "" if _written is None else f" after writing {_written}"
+        print(f"aborted{after}" if signum == signal.SIGINT else f"aborted ({signal.Signals(signum).name}){after}",
+              file=sys.stderr)
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(OSError, ValueError, AttributeError):
             stream.flush()

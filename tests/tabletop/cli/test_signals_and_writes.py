@@ -276,3 +276,37 @@ def test_files_that_belong_together_are_written_all_or_none(tmp_path):
         write_synced(b, "new b")
     assert (tmp_path / "a.txt").read_text() == "new a" and (tmp_path / "b.txt").read_text() == "new b"
     assert leftovers(tmp_path) == []
+
+
+def test_an_interrupt_during_the_renames_leaves_every_file_new_or_every_file_old(tmp_path, monkeypatch):
+    """Ctrl-C lands between two renames of files that belong together: it waits until all are done."""
+    from kb import files
+
+    for name in ("a.txt", "b.txt"):
+        (tmp_path / name).write_text("old")
+    renames = []
+    real_replace = os.replace
+
+    def replace_then_ctrl_c(src, dst):
+        real_replace(src, dst)
+        renames.append(dst)
+        if len(renames) == 1:
+            signal.raise_signal(signal.SIGINT)  # Python's handler would raise KeyboardInterrupt right here
+
+    monkeypatch.setattr(files.os, "replace", replace_then_ctrl_c)
+    committed = []
+    with pytest.raises(KeyboardInterrupt), files.atomic_paths(tmp_path / "a.txt", tmp_path / "b.txt",
+                                                              first=lambda: committed.append(True)) as (a, b):
+        files.write_synced(a, "new")
+        files.write_synced(b, "new")
+    assert committed and len(renames) == 2  # the interrupt came after both renames, not between them
+    assert (tmp_path / "a.txt").read_text() == (tmp_path / "b.txt").read_text() == "new"
+    assert leftovers(tmp_path) == []
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is back
+
+
+def test_an_interrupt_after_the_outputs_are_written_says_so():
+    """Still 130 (a shell loop over seeds stops), but the message does not suggest nothing was written."""
+    code = "from tabletop.cli import exits; exits.written('runs/x'); exits.interrupted()"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=False)
+    assert done.returncode == 130 and done.stderr.strip() == "aborted after writing runs/x"
