@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import compileall
+import importlib.util
 import itertools
 import json
 import math
@@ -381,6 +382,9 @@ def main() -> None:
     parser.add_argument("--legal-sizes", default="6,10,14")
     parser.add_argument("--skip-planning", action="store_true")
     args = parser.parse_args()
+    if not args.skip_planning and importlib.util.find_spec("unified_planning") is None:
+        parser.exit(2, "error: the comparison with Fast Downward needs the bench extra: "
+                       ".venv/bin/pip install -e '.[bench]' (or --skip-planning for the legal-action part)\n")
     if not args.skip_planning:
         bytecode()
         bench_startup(max(args.repeats, 10))
