@@ -1,7 +1,8 @@
 """What a simulated trainer adds, against env-only in the same run: combiners, teachers and ablations.
 
-For each scenario (by default the 6- and 8-block scaling scenes; ``--scenarios scale-10`` adds the
-10-block one, about 6 minutes for two combiners and 5 seeds on 2 cores) and seed it runs:
+For each scenario (by default the 6-, 8- and 10-block scaling scenes, the ones issue 14 measures on;
+``--scenarios scale-6 scale-8`` leaves out the 10-block one, the slowest: about 30 s a run) and seed it
+runs:
 
 * ``env-only`` (no trainer), the baseline every other row is compared with, seed by seed;
 * every combiner in ``--combiners`` with the ``--trainer`` preset (default ``non-expert``);
@@ -20,7 +21,7 @@ rule precision and F1, and final-plan successes; then, per row, the paired chang
 of trials-to-rules and physics failures with its 95% interval, and whether the issue's target
 (at least 30% fewer, at most 100 feedback signals per run) is met.
 
-    .venv/bin/python benchmarks/bench_feedback.py [--seeds 5] [--jobs 2] [--scenarios scale-6 scale-8]
+    .venv/bin/python benchmarks/bench_feedback.py [--seeds 5] [--jobs 2] [--scenarios scale-6 scale-8 scale-10]
         [--trainer non-expert] [--trainer-param knowledge=[1] ...] [--combiners policy-shaping ...]
         [--no-adversarial] [--no-ablations] [--learning-param adopt_rules=at-checkpoints ...]
 
@@ -49,7 +50,7 @@ from tabletop.closed_loop import RunOptions, run_scene
 from tabletop.scenario import load_scene, resolve_scene_path
 from tabletop.settings import resolve
 
-SCENARIOS = ("scale-6", "scale-8")
+SCENARIOS = ("scale-6", "scale-8", "scale-10")
 ABLATION_SCENARIOS = ("seed-triangle", "hidden-color")  # 3-block scenes where the rule sources differ
 FEEDBACK_COMBINERS = [c for c in COMBINERS if c != "env-only"]
 METRICS = ("trials_to_rules", "physics_failures", "physics_trials", "feedback_signals", "episodes_to_goal",
@@ -164,6 +165,7 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
            trainer: str) -> list[str]:
     """Print the tables; return the rows that met the target."""
     met: list[str] = []
+    missed: list[str] = []  # scenarios where no row of the trainer meets the target
     for scenario, plan in plans.items():
         print(f"\n## {scenario}: means over seeds 1-{seeds} [95% interval]\n")
         header = f"| row | {' | '.join(METRICS)} | final ok |"
@@ -177,6 +179,7 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
         if len(plan) == 1:
             continue  # env-only alone (``--combiners`` without names): nothing to compare
         base = results[(scenario, plan[0])]
+        closest: tuple[float, str] | None = None  # the trainer's row nearest the target, where none meets it
         print(f"\nPaired change against env-only (same seeds; target: <= -{100 * TARGET:.0f}% with at most "
               f"{MAX_SIGNALS} signals per run)\n")
         print("| row | trials to rules | physics failures | max signals | target |")
@@ -190,7 +193,13 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
                    and any(r is not None and r <= -TARGET for r in (rel_rules, rel_fail)))
             if hit:
                 met.append(f"{scenario}: {row.label}")
+            elif row.trainer == trainer and signals <= MAX_SIGNALS:
+                for rel, what, text in ((rel_rules, "trials to rules", to_rules), (rel_fail, "physics failures", failures)):
+                    if rel is not None and (closest is None or rel < closest[0]):
+                        closest = (rel, f"{row.label}, {what} {text}")
             print(f"| {row.label} | {to_rules} | {failures} | {signals} | {'met' if hit else '-'} |")
+        if closest is not None and not any(m.startswith(f"{scenario}: ") for m in met):
+            missed.append(f"{scenario} (closest: {closest[1]})")
         adversarial = [r for r in plan if r.trainer == "adversarial"]
         if adversarial:
             worst = min(min(rec["rule_precision"] for rec in results[(scenario, r)].values()) for r in adversarial)
@@ -200,6 +209,8 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
                   f"env-only's on the same seed: {', '.join(lowered) if lowered else 'none'}")
     if any(len(plan) > 1 for plan in plans.values()):
         print(f"\nTarget met by: {', '.join(met) if met else 'no combiner'}")
+        if missed:
+            print(f"Target not met on: {'; '.join(missed)}")
     else:
         print("\nTarget: no combiner ran (env-only rows only)")
     return met

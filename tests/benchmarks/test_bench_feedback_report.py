@@ -75,3 +75,20 @@ def test_learning_params_reach_every_row_env_only_too_and_bad_ones_exit_2(capsys
     assert all(r.learning_params == (("adopt_rules", "at-checkpoints"), ("episodes", 50)) for r in rows)
     exits_2(bench, capsys, "--learning-param",
             {"adopt_rules=soon": "adopt_rules", "episodes=0": "episodes", "episodes": "KEY=VALUE"})
+
+
+def test_a_scene_where_no_row_meets_the_target_is_named_with_its_closest_row(capsys) -> None:
+    bench = load()
+    base, near, far = (bench.Row("env-only", "env-only", None), bench.Row("a / non-expert", "a", "non-expert"),
+                       bench.Row("b / non-expert", "b", "non-expert"))
+    results = {
+        ("met", base): {1: record(20, 20), 2: record(22, 24)},
+        ("met", near): {1: record(20, 10, 30), 2: record(22, 12, 30)},
+        ("missed", base): {1: record(20, 20), 2: record(20, 24)},
+        ("missed", near): {1: record(20, 17, 30), 2: record(20, 19, 30)},
+        ("missed", far): {1: record(22, 20, 30), 2: record(21, 24, 30)},
+    }
+    met = bench.report(results, {"met": [base, near], "missed": [base, near, far]}, 2, "non-expert")
+    out = capsys.readouterr().out
+    assert met == ["met: a / non-expert"]
+    assert "Target not met on: missed (closest: a / non-expert, physics failures -18% [" in out
