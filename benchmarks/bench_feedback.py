@@ -180,6 +180,7 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
             continue  # env-only alone (``--combiners`` without names): nothing to compare
         base = results[(scenario, plan[0])]
         closest: tuple[float, str] | None = None  # the trainer's row nearest the target, where none meets it
+        tried = met_here = False  # rows of the trainer here; one of them met the target
         print(f"\nPaired change against env-only (same seeds; target: <= -{100 * TARGET:.0f}% with at most "
               f"{MAX_SIGNALS} signals per run)\n")
         print("| row | trials to rules | physics failures | max signals | target |")
@@ -191,15 +192,18 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
             signals = max(r["feedback_signals"] or 0 for r in records.values())
             hit = (signals <= MAX_SIGNALS and row.trainer == trainer
                    and any(r is not None and r <= -TARGET for r in (rel_rules, rel_fail)))
+            tried |= row.trainer == trainer
+            met_here |= hit
             if hit:
                 met.append(f"{scenario}: {row.label}")
-            elif row.trainer == trainer and signals <= MAX_SIGNALS:
+            elif row.trainer == trainer:
+                over = f", {signals} signals" if signals > MAX_SIGNALS else ""
                 for rel, what, text in ((rel_rules, "trials to rules", to_rules), (rel_fail, "physics failures", failures)):
                     if rel is not None and (closest is None or rel < closest[0]):
-                        closest = (rel, f"{row.label}, {what} {text}")
+                        closest = (rel, f"{row.label}, {what} {text}{over}")
             print(f"| {row.label} | {to_rules} | {failures} | {signals} | {'met' if hit else '-'} |")
-        if closest is not None and not any(m.startswith(f"{scenario}: ") for m in met):
-            missed.append(f"{scenario} (closest: {closest[1]})")
+        if tried and not met_here:
+            missed.append(f"{scenario} (closest: {closest[1] if closest else 'no row with a change to compare'})")
         adversarial = [r for r in plan if r.trainer == "adversarial"]
         if adversarial:
             worst = min(min(rec["rule_precision"] for rec in results[(scenario, r)].values()) for r in adversarial)

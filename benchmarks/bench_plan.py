@@ -382,7 +382,8 @@ def main() -> None:
     parser.add_argument("--legal-sizes", default="6,10,14")
     parser.add_argument("--skip-planning", action="store_true")
     args = parser.parse_args()
-    if not args.skip_planning and importlib.util.find_spec("unified_planning") is None:
+    if not args.skip_planning and any(importlib.util.find_spec(m) is None
+                                      for m in ("unified_planning", "up_fast_downward")):
         parser.exit(2, "error: the comparison with Fast Downward needs the bench extra: "
                        ".venv/bin/pip install -e '.[bench]' (or --skip-planning for the legal-action part)\n")
     if not args.skip_planning:

@@ -48,12 +48,14 @@ def temp_pattern(path: str | Path) -> str:
 
 
 @contextmanager
-def atomic_path(path: str | Path, *, claim_unnamed: bool = True) -> Iterator[Path]:
-    """A temporary path beside ``path``; renamed onto it when the block ends without error.
+def atomic_path(path: str | Path, *, claim_unnamed: bool = True,
+                first: Callable[[], object] | None = None) -> Iterator[Path]:
+    """A temporary path beside ``path``; renamed onto it when the block ends without error (after
+    ``first``, as :func:`atomic_paths` does).
 
     An ``OSError`` that names the temporary file is made to name ``path``; one that names no file
     (a ``write`` on a full disk) too, unless ``claim_unnamed`` is false (the block writes others)."""
-    with atomic_paths(path, claim_unnamed=claim_unnamed) as (tmp,):
+    with atomic_paths(path, claim_unnamed=claim_unnamed, first=first) as (tmp,):
         yield tmp
 
 
@@ -100,14 +102,17 @@ def atomic_paths(*paths: str | Path, claim_unnamed: bool = False,
         raise
 
 
-_DEFERRED_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP")
+_DEFERRED_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP", "SIGALRM")  # SIGALRM: a bench run's time limit
 
 
 @contextmanager
 def signals_deferred() -> Iterator[None]:
-    """Ctrl-C, SIGTERM and SIGHUP wait until the block ends, then arrive as they would have (the first
-    of them, raised again): for a few renames that must all happen or none. In the main thread only,
-    where Python runs signal handlers; a signal that is ignored stays ignored."""
+    """Ctrl-C, SIGTERM, SIGHUP and SIGALRM wait until the block ends, then arrive as they would have
+    (the first of them, raised again): for a few renames that must all happen or none. In the main
+    thread only, where Python runs signal handlers; a signal that is ignored stays ignored.
+
+    A signal that lands while the handlers are put back may end that loop early; a holding handler
+    left behind then hands every later signal on to the handler it stood in for."""
     import signal
     import threading
 
@@ -115,11 +120,16 @@ def signals_deferred() -> Iterator[None]:
         yield
         return
     arrived: list[int] = []
+    previous: dict[int, Any] = {}
+    holding = [True]
 
     def later(signum: int, _frame: object) -> None:
-        arrived.append(signum)
+        if holding[0]:
+            arrived.append(signum)
+            return
+        signal.signal(signum, previous[signum])  # left behind: hand this signal on from now
+        signal.raise_signal(signum)
 
-    previous: dict[int, Any] = {}
     try:
         for name in _DEFERRED_SIGNALS:
             signum = getattr(signal, name, None)
@@ -128,6 +138,7 @@ def signals_deferred() -> Iterator[None]:
             previous[signum] = signal.signal(signum, later)
         yield
     finally:
+        holding[0] = False
         for signum, handler in previous.items():
             signal.signal(signum, handler)
         if arrived:

@@ -847,9 +847,9 @@ def rate_weight(rate: int) -> int:
 
 def _default_bound(blocks: int, rules: tuple[Rule, ...]) -> int:
     """The planner's default horizon: twice the blocks, plus, when a rule reads the state or the step,
-    the most waiting steps a rule may call for (``RuleShape.waits``: where a comparison of the step
-    with integers changes truth, ``I < 8`` and ``-I > -8`` 8, ``I > -1000`` none; any other integer by
-    its absolute value); at most ``MAX_HORIZON``."""
+    the most waiting steps a rule may call for (``RuleShape.waits``: the step after the one where a
+    comparison of the step with integers meets, ``I < 8``, ``I <= 8`` and ``-I > -8`` 9, ``I > -1000``
+    none; any other integer by its absolute value); at most ``MAX_HORIZON``."""
     bound = 2 * blocks
     if not rules_state_independent(rules):
         bound += rules_waiting_steps(rules)

@@ -575,9 +575,10 @@ def _check_safety(text: str, fail) -> None:
 def _waiting_steps(node: ast.AST, step_term: str) -> int:
     """The waiting steps a rule may call for: how far into a plan it may still judge a put differently.
 
-    A comparison of the step with integers alone (``I < 8``, ``-I > -8``, ``I+2 > 5``) changes truth
-    at the step where its sides meet, so it asks for that many steps (none when they meet before
-    step 1: ``I > -1000`` holds at every step). Any other integer of the body, an offset such as
+    A comparison of the step with integers alone (``I < 8``, ``-I > -8``, ``I+2 > 5``) keeps its truth
+    from the first step after the one where its sides meet (``I <= 8`` changes at 9, ``I < 8`` at 8:
+    9 serves both), so it asks for that many steps; none when they meet before step 0 (``I > -1000``
+    holds at every step). Any other integer of the body, an offset such as
     ``holds(F,I-1)`` or one in a comparison of other variables (``I > J+2``), counts by its absolute
     value, the bound's rule of thumb for rules that read the state."""
     waits = 0
@@ -599,15 +600,16 @@ def _integers(node: ast.AST) -> Iterator[int]:
 
 
 def _meeting_step(comparison: ast.AST, step_term: str) -> int | None:
-    """The last step at which a comparison of ``step_term`` with integers may change truth (``I < 8``:
-    8; ``I > -1000``: 0), or None when a side holds another variable or no linear sum of the step."""
+    """The step from which a comparison of ``step_term`` with integers keeps its truth, at most one
+    late (``I < 8`` and ``I <= 8``: 9; ``I > -1000``: 0), or None when a side holds another variable
+    or no linear sum of the step."""
     sides = [_linear(comparison.term, step_term)] + [_linear(g.term, step_term) for g in comparison.guards]
     if any(side is None for side in sides):
         return None
     meets = 0
     for (a1, b1), (a2, b2) in itertools.pairwise(sides):
-        if a1 != a2:  # a1 I + b1 = a2 I + b2 at I = (b2 - b1) / (a1 - a2)
-            meets = max(meets, -((b1 - b2) // (a1 - a2)))
+        if a1 != a2:  # the sides meet at I = (b2 - b1) / (a1 - a2); from the next whole step on, no change
+            meets = max(meets, (b2 - b1) // (a1 - a2) + 1)
     return meets
 
 

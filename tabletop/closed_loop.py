@@ -186,8 +186,9 @@ def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings, *, plugins
     The folder is locked for the run (``kb.files.output_folder``: a second writer is refused) and
     cleared of the temporary files a killed run left. The outputs appear together at the end:
     written as temporary files, then renamed, ``summary.json`` last; a failed write (a full disk)
-    or an interrupt (Ctrl-C, SIGTERM) leaves none of them, no temporary file, and the folder as it
-    was (removed again when this run made it)."""
+    or an interrupt (Ctrl-C, SIGTERM) before the renames leaves none of them, no temporary file, and
+    the folder as it was (removed again when this run made it); one during the renames waits until
+    they are done (``kb.files.atomic_paths``), so it leaves all of them."""
     out = Path(out)
     settings = _settings(scene, run, plugins)  # bad input fails here, before the folder exists
     # a viewer that cannot start is bad input too: found before the folder is made

@@ -17,7 +17,7 @@ import json
 from pathlib import Path
 
 from kb.errors import InputError
-from kb.files import atomic_paths, write_synced
+from kb.files import atomic_path, write_synced
 from kb.types import Action, State, put_error
 from tabletop.recording import Recording
 from tabletop.scenario import Scene
@@ -98,6 +98,6 @@ def execute_to_dir(scene: Scene, actions: list[Action], out: Path, *, seed: int 
     with Recording(rerun, out, recording_id_for(f"{scene.name}-execute", seed)).writing((TRACE_FILE,)) as rec:
         trace = execute(scene, actions, seed=seed, jitter=jitter, telemetry=rec.open())
         rec.close()
-        with atomic_paths(out / TRACE_FILE, claim_unnamed=True, first=rec.commit) as (tmp,):
+        with atomic_path(out / TRACE_FILE, first=rec.commit) as tmp:
             write_synced(tmp, json.dumps(trace, indent=2) + "\n")
     return trace

@@ -92,3 +92,13 @@ def test_a_scene_where_no_row_meets_the_target_is_named_with_its_closest_row(cap
     out = capsys.readouterr().out
     assert met == ["met: a / non-expert"]
     assert "Target not met on: missed (closest: a / non-expert, physics failures -18% [" in out
+
+
+def test_a_scene_whose_only_hit_spends_too_many_signals_is_named_as_missed(capsys) -> None:
+    bench = load()
+    base, loud = bench.Row("env-only", "env-only", None), bench.Row("a / non-expert", "a", "non-expert")
+    results = {("s", base): {1: record(20, 20), 2: record(22, 24)},
+               ("s", loud): {1: record(20, 10, 150), 2: record(22, 12, 150)}}
+    assert bench.report(results, {"s": [base, loud]}, 2, "non-expert") == []
+    out = capsys.readouterr().out
+    assert "Target not met on: s (closest: a / non-expert, physics failures -50% [" in out and "150 signals)" in out

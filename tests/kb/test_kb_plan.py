@@ -259,13 +259,25 @@ def test_a_comparison_true_at_every_step_asks_for_no_waiting():
 
 
 @pytest.mark.parametrize(("body", "waits"), [
-    ("I < 8", 8), ("-I > -8", 8), ("I+2 > 5", 3), ("2 < I+3 < 9", 6), ("I > -1000", 0), ("I != 5", 5),
+    ("I < 8", 9), ("I <= 8", 9), ("-I > -8", 9), ("-I >= -8", 9), ("I+2 > 5", 4), ("I+2 <= 7", 6),
+    ("2 < I+3 < 9", 7), ("0 <= I <= 5", 6), ("I <= 8-I", 5), ("I > -1000", 0), ("I != 5", 6), ("I = 3", 4),
     ("holds(on(X,Y),I-4)", 4), ("holds(on(X,Y),J), I > J+2, J > 1", 2),
 ])
 def test_waiting_steps_of_a_rule(body, waits):
-    """Where a comparison of the step with integers changes truth; other integers by their size."""
+    """From that step on, a comparison of the step with integers keeps its truth (checked over steps
+    0-60 by clingo itself); other integers count by their size."""
     rule, = parse_rules(f"-occurs(put(X,Y),I) :- block(X), loc(Y), step(I), {body}.", source="test")
     assert rule_shape(rule).waits == waits
+    comparisons = [c for c in body.split(", ") if "holds" not in c and "J" not in c]
+    if comparisons:
+        program = f"step(0..60). t(I) :- step(I), {', '.join(comparisons)}."
+        control = clingo.Control()
+        control.add("base", [], program)
+        control.ground([("base", [])])
+        true_at = {atom.symbol.arguments[0].number for atom in control.symbolic_atoms.by_signature("t", 1)}
+        changes = [i for i in range(60) if (i in true_at) != (i + 1 in true_at)]
+        assert all(i + 1 <= waits for i in changes)  # the last change is within the wait
+        assert not changes or waits <= changes[-1] + 2  # ... and at most one step late
 
 
 def test_no_proof_of_unreachability_when_a_rule_forbids_puts_onto_the_table():

@@ -299,6 +299,7 @@ def test_a_dead_workers_run_folder_says_why_and_keeps_no_partial_file(tmp_path: 
     """What the killed writer left goes; ``error.txt`` says why the folder holds no results."""
     import tabletop
     from tabletop.bench.executors import RunTask
+    from tabletop.recording import RRD_TEMP
     from tabletop.settings import RunOptions, resolve
 
     suite = tmp_path / "tiny.toml"
@@ -308,7 +309,7 @@ def test_a_dead_workers_run_folder_says_why_and_keeps_no_partial_file(tmp_path: 
     task = RunTask(spec, settings, str(tmp_path))
     folder = tmp_path / task.run_dir
     folder.mkdir(parents=True)
-    (folder / ".run.x1y2.partial.rrd").write_bytes(b"half a recording")
+    (folder / RRD_TEMP).write_bytes(b"half a recording")  # what a killed run's Rerun sink leaves
     (folder / HANG_FILE).write_text("", encoding="utf-8")  # armed by the time limit, never written
     record = task.died_record()
     assert record["status"] == "failed" and record["error"] == WORKER_DIED

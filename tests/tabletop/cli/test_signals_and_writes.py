@@ -310,3 +310,36 @@ def test_an_interrupt_after_the_outputs_are_written_says_so():
     code = "from tabletop.cli import exits; exits.written('runs/x'); exits.interrupted()"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 130 and done.stderr.strip() == "aborted after writing runs/x"
+
+
+def test_a_holding_handler_left_behind_hands_signals_on(monkeypatch):
+    """A signal that ends the putting back of the handlers early leaves a holding handler in place: it
+    passes every later signal to the handler it stood in for, so none is lost."""
+    from kb import files
+
+    seen = []
+
+    def mine(signum, _frame):
+        seen.append(signum)
+
+    real_signal = signal.signal
+    before = real_signal(signal.SIGTERM, mine)
+    restoring = []
+
+    def interrupted_restore(signum, handler):
+        if restoring and signum == signal.SIGINT:  # SIGINT's handler is put back first: a Ctrl-C lands
+            real_signal(signum, handler)
+            raise KeyboardInterrupt
+        return real_signal(signum, handler)
+
+    try:
+        monkeypatch.setattr(signal, "signal", interrupted_restore)
+        with pytest.raises(KeyboardInterrupt), files.signals_deferred():
+            restoring.append(True)
+        monkeypatch.setattr(signal, "signal", real_signal)
+        assert signal.getsignal(signal.SIGTERM) is not mine  # the holding handler was left behind ...
+        signal.raise_signal(signal.SIGTERM)
+        assert seen == [signal.SIGTERM] and signal.getsignal(signal.SIGTERM) is mine  # ... and handed it on
+    finally:
+        real_signal(signal.SIGTERM, before)
+        real_signal(signal.SIGINT, signal.default_int_handler)
