@@ -132,11 +132,12 @@ def _sweep(suite: Suite, specs: list[RunSpec], settings: dict[str, RunSettings],
                 executor.run(tasks, on_record)
         except KeyboardInterrupt:
             progress.stop()
-            finished = {r["run_id"] for r in log.read()}
+            logged = log.read()
+            finished = {r["run_id"] for r in logged}
             for task in tasks:  # the workers are ended: what the runs they held left goes, --resume redoes them
                 if task.spec.run_id not in finished:
                     task.forget()
-            recorded = len(select(log.read(), specs))
+            recorded = len(select(logged, specs))
             print(f"interrupted: {recorded} of {len(specs)} runs recorded in {log.path}; "
                   f"the same command with --resume finishes the sweep", file=sys.stderr)
             raise
