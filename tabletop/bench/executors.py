@@ -128,6 +128,10 @@ OnRecord = Callable[[dict[str, Any]], None]
 
 
 class Executor(Protocol):
+    def session(self) -> contextlib.AbstractContextManager[None]:
+        """Where the runs will execute, made ready (a cluster connected): the sweep enters it before it
+        writes anything, so an executor that cannot start leaves no folder behind."""
+
     def run(self, tasks: Sequence[RunTask], on_record: OnRecord) -> None:
         """Execute every task, calling ``on_record`` once per task; KeyboardInterrupt stops all workers."""
 
@@ -264,6 +268,9 @@ class LocalExecutor:
             raise InputError("--jobs", str(jobs), "must be at least 1")
         self.jobs = jobs
 
+    def session(self) -> contextlib.AbstractContextManager[None]:
+        return contextlib.nullcontext()  # workers start with the first runs
+
     def run(self, tasks: Sequence[RunTask], on_record: OnRecord) -> None:
         pending = deque(tasks)
         slots: list[ProcessPoolExecutor | None] = [None] * min(self.jobs, max(1, len(pending)))
@@ -374,26 +381,42 @@ class RayExecutor:
         self.jobs = jobs
         self.address = address
 
+    @contextmanager
+    def session(self) -> Iterator[None]:
+        """Connected to the cluster (or a local Ray instance started) for the sweep, shut down after it
+        if it was started here."""
+        import ray
+
+        if ray.is_initialized():
+            yield
+            return
+        env = {name: os.environ[name] for name in TEST_HOOKS if name in os.environ}
+        options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
+                                   "configure_logging": False}
+        if env:
+            options["runtime_env"] = {"env_vars": env}
+        # ray.init installs its own SIGTERM handler (sys.exit(15)); keep ours, which ends the sweep
+        # as Ctrl-C does (workers cancelled, the resume hint, exit 143)
+        term = signal.getsignal(signal.SIGTERM)
+        if self.address:
+            ray.init(address=self.address, **options)
+        else:
+            ray.init(num_cpus=self.jobs, **options)
+        if threading.current_thread() is threading.main_thread() and term is not None:
+            signal.signal(signal.SIGTERM, term)
+        try:
+            yield
+        finally:
+            ray.shutdown()
+
     def run(self, tasks: Sequence[RunTask], on_record: OnRecord) -> None:
+        with self.session():  # already entered by a sweep: then this one does nothing
+            self._run(tasks, on_record)
+
+    def _run(self, tasks: Sequence[RunTask], on_record: OnRecord) -> None:
         import ray
         from ray.exceptions import RayError, RayTaskError
 
-        started_here = not ray.is_initialized()
-        if started_here:
-            env = {name: os.environ[name] for name in TEST_HOOKS if name in os.environ}
-            options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
-                                       "configure_logging": False}
-            if env:
-                options["runtime_env"] = {"env_vars": env}
-            # ray.init installs its own SIGTERM handler (sys.exit(15)); keep ours, which ends the sweep
-            # as Ctrl-C does (workers cancelled, the resume hint, exit 143)
-            term = signal.getsignal(signal.SIGTERM)
-            if self.address:
-                ray.init(address=self.address, **options)
-            else:
-                ray.init(num_cpus=self.jobs, **options)
-            if threading.current_thread() is threading.main_thread() and term is not None:
-                signal.signal(signal.SIGTERM, term)
         remote = ray.remote(num_cpus=1, max_retries=0)(execute_run)
         refs: dict[Any, RunTask] = {}
         try:
@@ -414,9 +437,6 @@ class RayExecutor:
             for ref in refs:
                 ray.cancel(ref, force=True)
             raise
-        finally:
-            if started_here:
-                ray.shutdown()
 
 
 def make_executor(kind: str, jobs: int, address: str | None) -> Executor:

@@ -102,9 +102,10 @@ def bench(options: BenchOptions) -> BenchOutcome:
     if log.path.exists() and not options.resume and log.read():
         raise InputError("--out", str(out), "results.jsonl already holds runs; pass --resume to finish or extend "
                                             "that sweep, or choose another folder")
-    out.mkdir(parents=True, exist_ok=True)
-    with _folder_lock(out):
-        return _sweep(suite, specs, settings, sizes, executor, log, out, options)
+    with executor.session():  # a cluster that cannot be reached fails the sweep before DIR is written
+        out.mkdir(parents=True, exist_ok=True)
+        with _folder_lock(out):
+            return _sweep(suite, specs, settings, sizes, executor, log, out, options)
 
 
 def _sweep(suite: Suite, specs: list[RunSpec], settings: dict[str, RunSettings], sizes: dict[str, int],

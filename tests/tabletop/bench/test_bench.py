@@ -334,3 +334,12 @@ def test_ray_executor_gives_the_local_results(baseline: Baseline, tmp_path: Path
                    "--rerun", "off")
     assert result.returncode == 0, result.stderr[-3000:]
     assert comparable(lines(out)) == comparable(lines(baseline.out))
+
+
+def test_an_unreachable_ray_cluster_writes_nothing(tmp_path: Path):
+    pytest.importorskip("ray")
+    out = tmp_path / "ray"
+    result = bench("--suite", "quick", "--executor", "ray", "--address", "auto", "--out", str(out))
+    assert result.returncode == 1, result.stderr[-3000:]
+    assert result.stderr.strip().splitlines()[-1].startswith("error: ")
+    assert not out.exists()  # not even bench.json: the cluster is reached before the sweep writes
