@@ -23,6 +23,7 @@ from typing import Protocol
 import numpy as np
 
 from feedback import make_combiner
+from feedback.combiner_calls import check_signatures, checked_bootstrap, checked_target
 from feedback.policies import draw_action
 from kb.types import Action, Goal, State
 from learner.config import LearningConfig
@@ -118,6 +119,7 @@ def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]
     (called only when needed).
     """
     combiner = combiner if combiner is not None else make_combiner("env-only", {})
+    check_signatures(combiner)
     combiner.start_learning(reward_scale=REWARD_SCALE)  # beta anneals within this run, as epsilon does
     policy = Policy()
     cap = config.step_cap(n_blocks)
@@ -141,14 +143,13 @@ def q_learning(initial: State, goal: Goal, legal: Callable[[State], list[Action]
                     continue
                 reward = observed.reward
                 h_value = human.h(state, action) if human is not None else 0.0
-                target = combiner.target_reward(reward, h_value)
+                target = checked_target(combiner, reward, h_value)
                 nxt = observed.next_state
                 if not observed.goal_reached:
                     next_actions = legal(nxt)
                     if next_actions:
-                        q_next = combiner.bootstrap_values(values.row(nxt, next_actions),
-                                                           human_rows(human, nxt, next_actions)[0])
-                        target += config.gamma * float(np.max(q_next))
+                        target += config.gamma * checked_bootstrap(combiner, values.row(nxt, next_actions),
+                                                                   human_rows(human, nxt, next_actions)[0])
                 values.update(state, action, target)
                 if not source.replayed:  # one sample per put physics executed and the trainer could judge
                     combiner.observe(reward, h_value, human is not None and human.count(state, action) > 0)

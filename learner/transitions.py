@@ -155,6 +155,9 @@ class TransitionSource:
             event = advise(self._step, state, action) if advise is not None else None
             if event is None:
                 return None
+            if not _good_event(event):
+                raise TypeError(f"trainer {type(self.feedback.trainer).__name__}.advise returned {event!r}: "
+                                f"expected one feedback.FeedbackEvent ({_EVENT}), or None")
             self._deliver([event], "advise")
             if not self._heeds(state, action):  # heard (H learns from it), and physics tries the put
                 return None
@@ -176,11 +179,13 @@ class TransitionSource:
         if items is None or not all(_good_event(e) for e in items):
             bad = events if items is None else next(e for e in items if not _good_event(e))
             raise TypeError(f"trainer {type(self.feedback.trainer).__name__}.{method} returned {bad!r}: "
-                            "expected a list of feedback.FeedbackEvent (a value in [-1, 1], a kb.types.State "
-                            "and Action), or nothing")
+                            f"expected a list of feedback.FeedbackEvent ({_EVENT}), or nothing")
         self.feedback.human.update(items)
         for event in items:
             self.observer.log_feedback(event.value, str(event.action))
+
+
+_EVENT = "a value in [-1, 1], a kb.types.State and Action"
 
 
 def _good_event(event: object) -> bool:

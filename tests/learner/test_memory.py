@@ -49,3 +49,41 @@ def test_a_replay_gives_the_majority_outcome():
     assert record.observed == slid and record.replayed == ok
     record = memory.store((), START, PUT, slid)  # 2 : 2, a tie: the latest
     assert record.replayed == slid
+
+
+class AdvisesWith:
+    """A trainer of one's own whose advice returns ``given``."""
+
+    signals_given = 0
+
+    def __init__(self, given) -> None:
+        self.given = given
+
+    def observe(self, transition):
+        return []
+
+    def end_episode(self):
+        return []
+
+    def advise(self, step, state, action):
+        return self.given
+
+
+def test_advice_that_is_not_one_event_is_named_as_advise_s():
+    import pytest
+
+    from feedback import FeedbackEvent, HumanModel, Transition
+    from learner.transitions import FeedbackHooks
+
+    event = FeedbackEvent(delivered_step=0, step=0, state=START, action=PUT, value=-1.0)
+    for given, shown in (([event], r"\[FeedbackEvent\("), (-1, "-1")):
+        hooks = FeedbackHooks(AdvisesWith(given), HumanModel(), Transition)
+        source = TransitionSource(FaultsOnce(), BLOCKS, GOAL, TransitionMemory(), mode="cached", feedback=hooks)
+        source.start_episode(START)
+        with pytest.raises(TypeError, match=rf"^trainer AdvisesWith\.advise returned {shown}.*: expected one "
+                                            r"feedback\.FeedbackEvent \(.*\), or None$"):
+            source.step(START, PUT)
+    hooks = FeedbackHooks(AdvisesWith(event), HumanModel(), Transition)
+    source = TransitionSource(FaultsOnce(), BLOCKS, GOAL, TransitionMemory(), mode="cached", feedback=hooks)
+    source.start_episode(START)
+    assert source.step(START, PUT).vetoed  # one event: a veto

@@ -166,3 +166,32 @@ def test_adaptive_counts_physics_executed_steps_not_replays():
     learn_policy(S0, GOAL, chain, Replaying(), config, np.random.default_rng(0), n_blocks=2,
                  combiner=replays, human=human)
     assert replays.comparisons == 0
+
+
+class NaNTarget(type(make_combiner("env-only", {}))):
+    def target_reward(self, env_reward, h):
+        return float("nan")
+
+
+class OneBootstrap(type(make_combiner("env-only", {}))):
+    def bootstrap_values(self, q, h):
+        return np.zeros(len(q) + 1)
+
+
+class OneArgTarget(type(make_combiner("env-only", {}))):
+    def target_reward(self, env_reward):
+        return env_reward
+
+
+@pytest.mark.parametrize(("combiner", "message"), [
+    # before, the NaN went into Q and was blamed on action_probabilities, a method not overridden
+    (NaNTarget(), "combiner NaNTarget.target_reward returned nan: expected a finite number"),
+    (OneBootstrap(), "combiner OneBootstrap.bootstrap_values returned shape (2,): expected 1 values"),
+    (OneArgTarget(), ("combiner OneArgTarget.target_reward(env_reward) cannot be called as "
+                      "target_reward(env_reward, h)")),
+])
+def test_a_combiner_of_ones_own_is_told_which_method_returned_what(combiner, message):
+    with pytest.raises((TypeError, ValueError)) as caught:
+        learn(chain, combiner=combiner)
+    assert str(caught.value).startswith(message)
+    assert "\n" not in str(caught.value)
