@@ -15,6 +15,7 @@ import gymnasium as gym
 import numpy as np
 
 import tabletop  # noqa: F401  (registers the tabletop/<scenario>-v0 ids)
+from kb.errors import InputError
 
 
 def episode(env, q, rng, seed, epsilon, alpha=0.5, gamma=0.95):
@@ -40,7 +41,10 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     start = time.perf_counter()
-    env = gym.make("tabletop/seed-triangle-v0", kb=args.kb, max_episode_steps=10)
+    try:
+        env = gym.make("tabletop/seed-triangle-v0", kb=args.kb, max_episode_steps=10)
+    except InputError as error:  # a missing or bad rule file: one line, as the tabletop commands say it
+        parser.exit(2, f"error: {error}\n")
     q = defaultdict(lambda: np.zeros(env.action_space.n))
     rng = np.random.default_rng(args.seed)
     returns = [episode(env, q, rng, args.seed + k, epsilon=0.2) for k in range(args.episodes)]

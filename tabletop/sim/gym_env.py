@@ -145,6 +145,9 @@ class TabletopGymEnv(gym.Env):
         return self._observation(), self._info()
 
     def step(self, action):
+        if not self.action_space.contains(action):  # a negative index would pick a put from the end
+            raise ValueError(f"action {action!r} is not in the action space {self.action_space}: an index into "
+                             f"the puts of the scene (info['action'] names the one taken)")
         chosen = self._actions[int(action)]
         outcome = self._sim.attempt(chosen)
         self._puts += 1

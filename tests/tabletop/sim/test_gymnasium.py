@@ -100,6 +100,18 @@ def test_make_gives_the_tabletop_with_one_put_per_step():
 
 
 @pytest.mark.physics
+@pytest.mark.parametrize("action", [-1, -9, 9, "1", 1.0])
+def test_an_action_outside_the_space_is_refused_before_anything_moves(action):
+    env = make()
+    env.reset(seed=0)
+    before = env.unwrapped.simulator.state
+    with pytest.raises(ValueError, match=r"^action .* is not in the action space Discrete\(9\)"):
+        env.step(action)  # -1 used to put b3 on b2 (the last put of the list)
+    assert env.unwrapped.simulator.state == before
+    assert env.step(np.int64(index("put(b3,b1)")))[4]["action"] == "put(b3,b1)"  # numpy integers are in it
+
+
+@pytest.mark.physics
 def test_kb_action_mask_is_the_kbs_answer_and_within_the_physical_mask():
     """seed-triangle knows no rules: the mask is the domain's executability conditions, state by state."""
     env = make()
