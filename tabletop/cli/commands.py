@@ -266,9 +266,10 @@ def main() -> None:
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
     except typer.TyperException as exc:  # typer's own click: usage errors (exit 2) and the like
-        if type(exc).__name__ == "NoArgsIsHelpError":  # the help is the answer to no arguments
-            exc.show()
-            sys.exit(2)
+        if type(exc).__name__ == "NoArgsIsHelpError":  # no command: the help on stdout, one error line
+            exc.show(file=sys.stdout)
+            commands = ", ".join(exc.ctx.command.list_commands(exc.ctx))
+            fail(f"no command given: choose one of {commands} (tabletop COMMAND --help)", 2)
         message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
         fail(message, getattr(exc, "exit_code", 1) or 1)
     except OSError as exc:  # a write failed (a full disk, stdout to /dev/full): one line, as `plan` says it

@@ -316,3 +316,14 @@ def test_the_recording_id_follows_what_runs_not_how_it_was_spelt():
         == shaped  # a --combiner-param string and a suite number
     assert recording_id(scene, RunOptions(seed=0, trainer_params={"consistency": 0.5})) \
         == recording_id(scene, RunOptions(seed=0))  # env-only: the trainer takes no part
+
+
+@pytest.mark.parametrize("entry", [[], ["-m", "tabletop"]])
+def test_no_command_is_one_error_line_with_the_help_on_stdout(entry):
+    """CONTRACT 3: bad input exits 2 with one ``error:`` line on stderr (the help went to stderr before)."""
+    command = [sys.executable, *entry] if entry else TABLETOP
+    result = subprocess.run(command, check=False, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    assert result.stderr.splitlines() == [("error: no command given: choose one of run, demo, execute, probe, plan, "
+                                          "bench (tabletop COMMAND --help)")]
+    assert result.stdout.startswith("Usage: ") and "bench" in result.stdout
