@@ -38,12 +38,14 @@ So x starts from the table even where it stands on a tower in the state (an assu
 the top block off a tower leaves the rest as it was), and the other towers of the state take no
 part.
 
-Caps (the cost of a run's scoring): at most ``MAX_TRANSITIONS`` transitions, ``MAX_KEYS`` physics
-keys and ``MAX_MODELS`` compiled models. States are taken first in a seeded order (the own block
-set's, then the variations' in turn) until ``SEEDED_SHARE`` of the keys are used, then those that
-need the fewest new keys per transition (ties in the seeded order) until nothing more fits; a state
-that would pass a cap is skipped whole. So any scene costs at most ``MAX_KEYS * trials`` puts plus
-the tower layouts, however many states it has. The figures of one probe (``physics_trials``,
+Up to ``FULL_STATES_UP_TO`` blocks every state of every block set is probed (CONTRACT 6b), whatever
+it costs (measured in docs/loop.md: seconds). Beyond, the sample is capped (the cost of a run's
+scoring): at most ``MAX_TRANSITIONS`` transitions, ``MAX_KEYS`` physics keys and ``MAX_MODELS``
+compiled models. States are taken first in a seeded order (the own block set's, then the
+variations' in turn) until ``SEEDED_SHARE`` of the keys are used, then those that need the fewest
+new keys per transition (ties in the seeded order) until nothing more fits; a state that would pass
+a cap is skipped whole. So a scene of more blocks costs at most ``MAX_KEYS * trials`` puts plus the
+tower layouts, however many states it has. Caps passed to ``probe_transitions`` apply at any size. The figures of one probe (``physics_trials``,
 ``layouts``, ``keys``, ``models``, ``wall_time_s``, the states kept, dropped as unstable and skipped
 by the caps) come with the result; docs/loop.md ("Scoring over transitions") has measured ones.
 """
@@ -51,6 +53,7 @@ by the caps) come with the result; docs/loop.md ("Scoring over transitions") has
 from __future__ import annotations
 
 import itertools
+import sys
 import time
 from collections import Counter
 from collections.abc import Iterator, Sequence
@@ -68,6 +71,7 @@ from tabletop.truth import precision_recall_f1
 FULL_STATES_UP_TO = 5   # every state of up to this many blocks
 SAMPLED_STATES = 200    # states drawn per block set beyond that
 VARIATIONS = 10         # attribute variations of the scene's blocks, besides the blocks themselves
+# Caps of the sampled states (scenes of more than FULL_STATES_UP_TO blocks):
 MAX_TRANSITIONS = 3000  # transitions probed at most
 MAX_KEYS = 80           # distinct put physics at most (each executed `trials` times)
 SEEDED_SHARE = 0.5      # of MAX_KEYS, spent in the seeded order before the states needing the fewest new keys
@@ -165,15 +169,17 @@ def _puts(state: State) -> list[tuple[Action, tuple[str, ...]]]:
 
 
 def probe_transitions(scene: Scene, *, trials: int = 2, seed: int = 0, variations: int = VARIATIONS,
-                      sampled_states: int = SAMPLED_STATES, max_transitions: int = MAX_TRANSITIONS,
-                      max_keys: int = MAX_KEYS, refine: int = 0) -> dict:
+                      sampled_states: int = SAMPLED_STATES, max_transitions: int | None = None,
+                      max_keys: int | None = None, refine: int = 0) -> dict:
     """The transition truth: ``{"block_sets": [[block, ...], ...], "rows": [...], ...figures}``.
 
     A row: ``blocks`` (index into ``block_sets``), ``state`` and ``outcome`` (sorted ``on(B,L)``
     atoms), ``action``, ``forbidden``, ``success_rate``, ``trials``. With ``refine`` above ``trials``,
     a put that neither always nor never succeeded is tried again, ``refine`` trials in all (after every
     put's first ``trials``, so the others are unchanged trial for trial; ``tabletop.probe.probe``'s
-    ``refine`` for the cells). A put whose trials tie then gets one trial more.
+    ``refine`` for the cells). A put whose trials tie then gets one trial more. ``max_transitions`` and
+    ``max_keys`` (None: ``MAX_TRANSITIONS`` and ``MAX_KEYS`` where states are sampled, else no cap) cap
+    what is probed.
     """
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
@@ -184,7 +190,12 @@ def probe_transitions(scene: Scene, *, trials: int = 2, seed: int = 0, variation
     rng = np.random.default_rng(plan_seq)
     sets = block_sets(scene, variations, rng)
     geometry = [{b.name: (b.shape, b.size) for b in blocks} for blocks in sets]
-    bench = _Bench(scene, sets, sim_seq, trials)
+    sampled = len(scene.blocks) > FULL_STATES_UP_TO  # else every state of every set, uncapped
+    if max_transitions is None:
+        max_transitions = MAX_TRANSITIONS if sampled else sys.maxsize
+    if max_keys is None:
+        max_keys = MAX_KEYS if sampled else sys.maxsize
+    bench = _Bench(scene, sets, sim_seq, trials, max_models=MAX_MODELS if sampled else sys.maxsize)
 
     # every candidate state, in a seeded order: the own block set's, then the variations' in turn
     per_set = []
@@ -222,7 +233,7 @@ def probe_transitions(scene: Scene, *, trials: int = 2, seed: int = 0, variation
             return None
         if not bench.hostable(c.index, [[k.moved, *k.tower] for k in new]
                               + [[where[b] for b in tower] for tower in c.state.towers()]):
-            return None  # its physics would need one more model than MAX_MODELS
+            return None  # its physics would need one more model than the cap
         if not all(bench.stands(c.index, tuple(where[b] for b in tower)) for tower in c.state.towers()):
             dropped += 1
             return False
@@ -287,8 +298,9 @@ class _Bench:
     costs more than a put)."""
 
     def __init__(self, scene: Scene, sets: Sequence[tuple[Block, ...]], seeds: np.random.SeedSequence,
-                 trials: int) -> None:
+                 trials: int, max_models: int = MAX_MODELS) -> None:
         self._scene, self._sets, self._seeds, self._trials = scene, sets, seeds, trials
+        self.max_models = max_models
         self._settings = physics_params(scene.params.get("physics"), scene.source)
         self.jitter = max(PROBE_JITTER, self._settings.jitter)  # as the cell probe: at least its own
         self.sims: list = []  # (simulator, {name: geometry})
@@ -317,10 +329,10 @@ class _Bench:
 
     def hostable(self, index: int, needs: Sequence[Sequence[Geometry]]) -> bool:
         """Whether these needs of block set ``index`` can run: on the models there are, else on the set's
-        own model, built now while there are fewer than ``MAX_MODELS``."""
+        own model, built now while there are fewer than ``max_models``."""
         if all(self._find(n) is not None for n in needs if len(n) > 1):
             return True
-        if len(self.sims) >= MAX_MODELS:
+        if len(self.sims) >= self.max_models:
             return False
         self._new_sim(self._sets[index])
         return True

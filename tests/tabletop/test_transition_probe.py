@@ -36,6 +36,20 @@ def test_every_state_up_to_five_blocks_and_a_sample_beyond():
 
 
 @pytest.mark.physics
+def test_a_scene_of_up_to_five_blocks_has_every_state_of_every_block_set_probed():
+    """CONTRACT 6b. The caps once skipped 49 of stability's 77 states: its sizes need a model per
+    block set, and only three were built."""
+    from tabletop.transition_probe import MAX_MODELS, truth_block_sets
+
+    truth = probe_transitions(load_scene(resolve_scene_path("stability")), trials=1, seed=0)
+    expected = sum(len([s for s in all_states([b.name for b in blocks]) if len(s.towers()) > 1])
+                   for blocks in truth_block_sets(truth))
+    assert truth["states_skipped"] == 0 and truth["states"] + truth["states_dropped"] == expected
+    assert truth["models"] > MAX_MODELS
+    assert len({(r["blocks"], tuple(r["state"])) for r in truth["rows"]}) == truth["states"]
+
+
+@pytest.mark.physics
 class TestTwoHigh:
     """Towers at most two high, a hidden rule that reads the state: invisible to the cells."""
 
