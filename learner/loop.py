@@ -97,6 +97,9 @@ class LoopResult:
     feedback_signals: int = 0
     episode_rewards: list[float] = field(default_factory=list)
     episode_goals: list[bool | None] = field(default_factory=list)  # None: a plug-in learner did not say
+    # episodes of each scene learned, in order (each learning phase: the scenario's own scene first, then its
+    # variations), so episode_rewards and episode_goals split by scene whatever episodes a learner ran
+    scene_episodes: list[int] = field(default_factory=list)
     utility_rows: list[tuple[str, float]] = field(default_factory=list)
     rounds: int = 0
     plans: list[list[str]] = field(default_factory=list)
@@ -184,6 +187,7 @@ class ClosedLoop(RuleTrials):
         self._episode = 0
         self._rewards: list[float] = []
         self._goals: list[bool | None] = []
+        self._scene_episodes: list[int] = []  # episodes of each scene learned (``LoopResult.scene_episodes``)
         self._faults: list[str] = []
         self._sources: list[TransitionSource] = []
         self._unproven = False  # the last planning ended without a proof (timeout or incomplete bound)
@@ -272,6 +276,7 @@ class ClosedLoop(RuleTrials):
                     current["kb"] = self._kb(blocks)
                     cache.clear()
 
+            started = self._episode
             if self.relational:
                 source = RelationalSource(self._env(blocks), blocks, self.scene.goal, self.memory, self.model,
                                           self.budget, feedback=hooks, observer=self.observer,
@@ -290,6 +295,7 @@ class ClosedLoop(RuleTrials):
                                     on_episode=self._on_episode, **extra)
                 self._check_policy(policy, counted)
             self._sources.append(source)
+            self._scene_episodes.append(self._episode - started)
             goals = getattr(policy, "episode_goals", None)
             self._goals.extend([bool(g) for g in goals] if goals else [None] * policy.episodes)
             table.add_policy(policy.q, blocks, per_state=self.relational)
@@ -751,6 +757,7 @@ class ClosedLoop(RuleTrials):
         result.feedback_signals = sum(h.signals_given() for h in self._feedback.values())
         result.episode_rewards = list(self._rewards)
         result.episode_goals = list(self._goals)
+        result.scene_episodes = list(self._scene_episodes)
         result.utility_rows = self.utility.rows()
         result.faults = self._faults + [f for ex in self._sources for f in ex.faults]
         return result

@@ -116,6 +116,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None,
     over_transitions = score_transitions(final, transitions, learned=result.learned_rules)
     calibration_error, calibration_cells = calibration(final, scene, truth)
     over_transitions["transition_calibration_error"], transition_cells = transition_calibration(final, transitions)
+    own = result.scene_episodes[0] if result.scene_episodes else 0  # the scenario's own scene, first phase
     summary = RunSummary(
         scenario=scene.name, seed=settings.seed, physics=config.physics,
         trainer="custom" if plugins.trainer is not None else settings.trainer,
@@ -145,10 +146,11 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None,
         truly_forbidden_transitions=sum(r["forbidden"] for r in transitions["rows"]),
         transitions=len(transitions["rows"]),
         # the scenario's own scene in the first learning phase (the paper's Figures 2 and 3),
-        # comparable across seeds; the variations after it differ from seed to seed
-        learning_curve=downsample(result.episode_rewards[:config.episodes], 50),
-        learning_curve_episodes=min(config.episodes, len(result.episode_rewards)),
-        episodes_to_goal=episodes_to_goal(result.episode_goals[:config.episodes]),
+        # comparable across seeds; the variations after it differ from seed to seed. Its episodes are
+        # those the learner ran on it (a learning function of one's own may run other than config.episodes)
+        learning_curve=downsample(result.episode_rewards[:own], 50),
+        learning_curve_episodes=own,
+        episodes_to_goal=episodes_to_goal(result.episode_goals[:own]),
         utility_table=[[label, value] for label, value in result.utility_rows[:12]],
         calibration_cells=calibration_cells, transition_calibration_cells=transition_cells,
     ).as_dict()
@@ -199,7 +201,8 @@ def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings, *, plugins
         with atomic_paths(out / "learned.lp", out / "learning_curve.png", out / "summary.json",
                           first=rec.commit) as (rules_tmp, curve_tmp, summary_tmp):
             write_synced(rules_tmp, format_rules(result.learned_rules, revised_header(result.loop.revised_rules)))
-            _plot_curve(result.loop.episode_rewards, scene.name, curve_tmp, per_scene=settings.config.episodes)
+            _plot_curve(result.loop.episode_rewards, scene.name, curve_tmp, scenes=result.loop.scene_episodes,
+                        per_scene=settings.config.episodes)
             write_synced(summary_tmp, json.dumps(result.summary, indent=2) + "\n")
     return result
 
@@ -332,11 +335,12 @@ class _RecordedEnv:
         return outcome
 
 
-def _plot_curve(rewards: list[float], title: str, path: Path, *, per_scene: int) -> None:
+def _plot_curve(rewards: list[float], title: str, path: Path, *, scenes: list[int], per_scene: int) -> None:
     """Reward per episode with a moving average, as the paper's Figures 2 and 3.
 
     Dotted lines separate the scenes Q-learning ran on (the scenario's own scene first,
-    then Algorithm 1's variations), where the curve starts again from scratch.
+    then Algorithm 1's variations; ``scenes``: the episodes of each), where the curve starts again from scratch;
+    the axis says how many episodes a scene had when all had as many (``per_scene`` when none ran).
     """
     import matplotlib
     matplotlib.use("Agg")
@@ -349,10 +353,13 @@ def _plot_curve(rewards: list[float], title: str, path: Path, *, per_scene: int)
         window = max(1, min(50, len(rewards) // 10))
         smooth = np.convolve(rewards, np.ones(window) / window, mode="valid")
         ax.plot(x[window - 1:], smooth, lw=1.6, label=f"moving average ({window})")
-        for start in range(per_scene, len(rewards), per_scene):
-            ax.axvline(start + 0.5, color="grey", lw=0.6, ls=":")
+        for start in np.cumsum(scenes[:-1]):
+            if 0 < start < len(rewards):
+                ax.axvline(int(start) + 0.5, color="grey", lw=0.6, ls=":")
         ax.legend(loc="lower right", fontsize=8)
-    ax.set_xlabel(f"episode ({per_scene} per scene; scenario's scene first, then its variations)")
+    counts = set(scenes) or {per_scene}
+    each = f"{counts.pop()} per scene; " if len(counts) == 1 else ""
+    ax.set_xlabel(f"episode ({each}scenario's scene first, then its variations)")
     ax.set_ylabel("reward")
     ax.set_title(f"learning curve: {title}")
     fig.tight_layout()

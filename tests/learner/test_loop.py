@@ -411,3 +411,23 @@ def test_an_environment_that_miscounts_its_trials_is_named():
                       rng=np.random.default_rng(0))
     with pytest.raises(TypeError, match=r"^environment Miscounting: physics_trials must be a count .*got -1"):
         loop.run()
+
+
+def test_each_scenes_episodes_are_counted_as_the_learner_ran_them():
+    """A learning function of one's own may run other than ``config.episodes``: the result says where
+    each scene's episodes begin (the summary's learning curve is the scenario's own scene's)."""
+    from dataclasses import replace
+
+    from learner.qlearning import learn_policy
+
+    def short(*args, **kwargs):
+        config = replace(args[4], episodes=7)
+        return learn_policy(*args[:4], config, *args[5:], **kwargs)
+
+    cfg = LearningConfig(episodes=30, variations=2)
+    result = ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle), config=cfg,
+                        learn=short).run()
+    assert result.scene_episodes == [7, 7, 7] * result.rounds
+    assert len(result.episode_rewards) == len(result.episode_goals) == 7 * 3 * result.rounds
+    built_in = run(SEED, on_triangle, episodes=30, variations=2)
+    assert built_in.scene_episodes == [30, 30, 30] * built_in.rounds

@@ -210,3 +210,25 @@ def test_run_options_take_names_and_say_where_objects_go():
         run_scene(scene, RunOptions(combiner=Shaping(), rerun="off"))
     with pytest.raises(InputError, match="--trainer: a trainer name, not type"):
         run_scene(scene, RunOptions(trainer=Echo, rerun="off"))
+
+
+@pytest.mark.physics
+def test_the_learning_curve_is_the_scenarios_own_scene_whatever_episodes_a_learner_runs():
+    """learning_curve, learning_curve_episodes and episodes_to_goal read the first scene's own episodes,
+    not config.episodes of the episodes of every scene."""
+    from dataclasses import replace
+
+    scenes = []
+
+    def short(initial, goal, legal, source, config, rng, *, n_blocks, combiner, human, on_episode):
+        policy = learn_policy(initial, goal, legal, source, replace(config, episodes=12), rng, n_blocks=n_blocks,
+                              combiner=combiner, human=human)
+        for i in range(policy.episodes):
+            on_episode(i, float(len(scenes)))  # the reward says which scene it is
+        scenes.append(1)
+        return policy
+
+    summary = tabletop.run("seed-triangle", seed=0, learning_params={"episodes": 30, "variations": 2},
+                           learner=short).summary
+    assert len(scenes) >= 3 and summary["episodes"] == 12 * len(scenes)
+    assert summary["learning_curve_episodes"] == 12 and summary["learning_curve"] == [0.0] * 12
