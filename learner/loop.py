@@ -293,7 +293,7 @@ class ClosedLoop(RuleTrials):
                 policy = self.learn(self.scene.initial, self.scene.goal, legal, source, config, self.rng,
                                     n_blocks=len(blocks), combiner=self.combiner, human=human,
                                     on_episode=self._on_episode, **extra)
-                self._check_policy(policy, counted)
+                self._check_policy(policy, counted, blocks)
             self._sources.append(source)
             self._scene_episodes.append(self._episode - started)
             goals = getattr(policy, "episode_goals", None)
@@ -705,10 +705,11 @@ class ClosedLoop(RuleTrials):
         """Observed successes and failures per cell, over every physics-executed put onto a block."""
         return self.model.cells() if self.relational else self._memory_cells(self.state)
 
-    def _check_policy(self, policy: Any, counted: int) -> None:
+    def _check_policy(self, policy: Any, counted: int, blocks: tuple[Block, ...]) -> None:
         """What a learning function returned (``learn=``, docs/loop.md), checked where it is used: ``q``
-        a mapping, ``episodes`` a count and ``episode_rewards`` one per episode; a function that never
-        called ``on_episode`` has its ``episode_rewards`` counted here instead (the learning curve)."""
+        a mapping of the scene's states to mappings of its puts to numbers, ``episodes`` a count and
+        ``episode_rewards`` one per episode; a function that never called ``on_episode`` has its
+        ``episode_rewards`` counted here instead (the learning curve)."""
         name = getattr(self.learn, "__name__", type(self.learn).__name__)
         episodes, rewards = getattr(policy, "episodes", None), getattr(policy, "episode_rewards", None)
         if not isinstance(getattr(policy, "q", None), dict) or isinstance(episodes, bool) \
@@ -719,9 +720,12 @@ class ClosedLoop(RuleTrials):
         goals = getattr(policy, "episode_goals", None)
         if goals is not None and (not isinstance(goals, (list, tuple)) or len(goals) not in (0, episodes)
                                   or not all(isinstance(g, (bool, np.bool_)) for g in goals)):
-            shown = repr(goals) if len(repr(goals)) <= 60 else repr(goals)[:56] + " ..."
-            raise TypeError(f"learner {name} returned episode_goals {shown}: expected a list of "
+            raise TypeError(f"learner {name} returned episode_goals {_shown(repr(goals))}: expected a list of "
                             f"{episodes} booleans (whether each episode ended in the goal), empty, or none")
+        if self.learn is not learn_policy and (bad := _bad_q_entry(policy.q, blocks)) is not None:
+            raise TypeError(f"learner {name} returned q with {bad}: expected a dict kb.types.State -> "
+                            "dict kb.types.Action -> number over the scene's blocks (Algorithm 1's utility "
+                            "table is built from it), as learner.qlearning.learn_policy returns")
         if self._episode == counted:  # on_episode never called: the returned rewards are the curve
             for i, reward in enumerate(rewards):
                 self._on_episode(i, reward)
@@ -761,6 +765,33 @@ class ClosedLoop(RuleTrials):
         result.utility_rows = self.utility.rows()
         result.faults = self._faults + [f for ex in self._sources for f in ex.faults]
         return result
+
+
+def _shown(text: str, limit: int = 60) -> str:
+    """``text`` cut short to fit a one-line message."""
+    return text if len(text) <= limit else text[:limit - 4] + " ..."
+
+
+def _bad_q_entry(q: dict, blocks: tuple[Block, ...]) -> str | None:
+    """The first entry of a learner's ``q`` that Algorithm 1 cannot read, described; None when all can:
+    a ``State`` of the scene's blocks -> a dict of ``Action``s of its blocks (onto one or the table) ->
+    a finite number."""
+    names = {b.name for b in blocks}
+    for state, row in q.items():
+        if not isinstance(state, State):
+            return f"the state {_shown(repr(state))} (a {type(state).__name__})"
+        if set(state.blocks) != names:
+            return f"the state {_shown(str(state))} (not of the scene's blocks {', '.join(sorted(names))})"
+        if not isinstance(row, dict):
+            return f"the row {_shown(repr(row))} (a {type(row).__name__}, not a dict) for the state {state}"
+        for action, value in row.items():
+            if not isinstance(action, Action) or action.block not in names \
+                    or (action.target != TABLE and action.target not in names):
+                return f"the action {_shown(repr(action))} (a {type(action).__name__}) in the state {state}"
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                    or not np.isfinite(value):
+                return f"the value {_shown(repr(value))} for {action} in the state {state}"
+    return None
 
 
 def _child_rng(rng: np.random.Generator) -> np.random.Generator:

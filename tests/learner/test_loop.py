@@ -431,3 +431,59 @@ def test_each_scenes_episodes_are_counted_as_the_learner_ran_them():
     assert len(result.episode_rewards) == len(result.episode_goals) == 7 * 3 * result.rounds
     built_in = run(SEED, on_triangle, episodes=30, variations=2)
     assert built_in.scene_episodes == [30, 30, 30] * built_in.rounds
+
+
+def _q_rewritten(rewrite):
+    """A learning function returning learn_policy's policy with its q rewritten."""
+    from learner.qlearning import learn_policy
+
+    def learn(*args, **kwargs):
+        policy = learn_policy(*args, **kwargs)
+        policy.q = rewrite(policy.q)
+        return policy
+
+    learn.__name__ = rewrite.__name__
+    return learn
+
+
+def text_values(q):
+    return {s: {a: "x" for a in row} for s, row in q.items()}
+
+
+def list_rows(q):
+    return {s: [1.0] for s in q}
+
+
+def tuple_keys(q):
+    return {("s",): {("a",): -50.0}}
+
+
+def text_actions(q):
+    return {s: {str(a): v for a, v in row.items()} for s, row in q.items()}
+
+
+def text_states(q):
+    return {str(s): row for s, row in q.items()}
+
+
+def other_blocks(q):
+    return {State.all_on_table(["x", "y"]): {Action("x", "y"): 1.0, Action("y", "x"): 0.0}}
+
+
+@pytest.mark.parametrize(("rewrite", "match"), [
+    (text_values, r"^learner text_values returned q with the value 'x' for put\(.*\) in the state on\("),
+    (list_rows, r"^learner list_rows returned q with the row \[1\.0\] \(a list, not a dict\) for the state on\("),
+    (tuple_keys, (r"^learner tuple_keys returned q with the state \('s',\) \(a tuple\): expected a dict "
+                  r"kb\.types\.State -> dict kb\.types\.Action -> number")),
+    (text_actions, r"^learner text_actions returned q with the action 'put\(.*\)' \(a str\) in the state on\("),
+    (text_states, r"^learner text_states returned q with the state 'on\(b1,table\) .*' \(a str\)"),
+    (other_blocks, (r"^learner other_blocks returned q with the state on\(x,table\) on\(y,table\) \(not of the "
+                    r"scene's blocks b1, b2, b3\)")),
+])
+def test_a_learners_q_that_algorithm_1_cannot_read_is_named(rewrite, match):
+    """q (state -> put -> value) builds the utility table: entries of other types are refused, not dropped."""
+    cfg = LearningConfig(episodes=10, variations=0)
+    loop = ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle), config=cfg,
+                      learn=_q_rewritten(rewrite))
+    with pytest.raises(TypeError, match=match):
+        loop.run()
