@@ -24,6 +24,7 @@ induced rules before adoption (``learner.refutation``), are ``learner.rule_trial
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -152,6 +153,8 @@ class ClosedLoop(RuleTrials):
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.make_feedback = make_feedback
         self.combiner = combiner
+        if learn is not None:
+            check_learn(learn)
         self.learn = learn or learn_policy
         self.observer = observer or NullObserver()
         self.memory = TransitionMemory()
@@ -710,13 +713,20 @@ class ClosedLoop(RuleTrials):
         a mapping of the scene's states to mappings of its puts to numbers, ``episodes`` a count and
         ``episode_rewards`` one per episode; a function that never called ``on_episode`` has its
         ``episode_rewards`` counted here instead (the learning curve)."""
-        name = getattr(self.learn, "__name__", type(self.learn).__name__)
+        name = learner_name(self.learn)
         episodes, rewards = getattr(policy, "episodes", None), getattr(policy, "episode_rewards", None)
         if not isinstance(getattr(policy, "q", None), dict) or isinstance(episodes, bool) \
                 or not isinstance(episodes, int) or episodes < 0 or not isinstance(rewards, (list, tuple)):
             raise TypeError(f"learner {name} returned {type(policy).__name__}: expected an object with q (a dict "
                             "state -> action -> value), episodes (a count) and episode_rewards (a list), as "
                             "learner.qlearning.learn_policy returns")
+        if len(rewards) != episodes:
+            raise TypeError(f"learner {name} returned episodes {episodes} and {len(rewards)} episode_rewards: "
+                            "expected one reward per episode (episodes counts the episodes it ran)")
+        calls = self._episode - counted
+        if calls and calls != episodes:
+            raise TypeError(f"learner {name} returned episodes {episodes} but called on_episode {calls} times: "
+                            "expected one call per episode, or none (its episode_rewards are then the curve)")
         goals = getattr(policy, "episode_goals", None)
         if goals is not None and (not isinstance(goals, (list, tuple)) or len(goals) not in (0, episodes)
                                   or not all(isinstance(g, (bool, np.bool_)) for g in goals)):
@@ -765,6 +775,32 @@ class ClosedLoop(RuleTrials):
         result.utility_rows = self.utility.rows()
         result.faults = self._faults + [f for ex in self._sources for f in ex.faults]
         return result
+
+
+LEARN_CALL = "learn(initial, goal, legal, source, config, rng, *, n_blocks, combiner, human, on_episode)"
+"""How the loop calls a learning function of one's own (``learn=``; docs/loop.md)."""
+
+
+def learner_name(learn: Callable[..., Any]) -> str:
+    """What errors call a learning function: its name, else its class's."""
+    return getattr(learn, "__name__", type(learn).__name__)
+
+
+def check_learn(learn: Callable[..., Any]) -> None:
+    """``TypeError`` naming a learning function that cannot take the loop's call (``LEARN_CALL``), before
+    anything runs; one whose signature Python cannot read (a builtin) is left to the call."""
+    if learn is learn_policy:
+        return
+    try:
+        signature = inspect.signature(learn)
+    except (TypeError, ValueError):
+        return
+    try:
+        signature.bind(*[None] * 6, n_blocks=None, combiner=None, human=None, on_episode=None)
+    except TypeError as exc:
+        hint = " (on_progress is passed to learner.qlearning.learn_policy only)" if "on_progress" in str(exc) else ""
+        raise TypeError(f"learner {learner_name(learn)} cannot take the loop's call {LEARN_CALL}: {exc}{hint}") \
+            from None
 
 
 def _shown(text: str, limit: int = 60) -> str:

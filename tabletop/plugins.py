@@ -43,6 +43,10 @@ class Plugins:
                 raise TypeError(f"Plugins.{key} must be a function, not {type(value).__name__}")
         if self.combiner is not None and not isinstance(self.combiner, Combiner):
             raise TypeError(f"Plugins.combiner must be a feedback.Combiner, not {type(self.combiner).__name__}")
+        if self.learner is not None:
+            from learner.loop import check_learn
+
+            check_learn(self.learner)  # before the probes, not at the first scene's learning
 
     def make_feedback(self) -> Callable[[tuple[Block, ...]], Any] | None:
         """``ClosedLoop``'s ``make_feedback`` from the trainer function (None without one)."""

@@ -487,3 +487,43 @@ def test_a_learners_q_that_algorithm_1_cannot_read_is_named(rewrite, match):
                       learn=_q_rewritten(rewrite))
     with pytest.raises(TypeError, match=match):
         loop.run()
+
+
+def _returning(episodes, rewards, calls=0):
+    """A learning function returning ``episodes`` and ``rewards``, having called on_episode ``calls`` times."""
+    from types import SimpleNamespace
+
+    def learn(initial, goal, legal, source, config, rng, *, n_blocks, combiner, human, on_episode):
+        for i in range(calls):
+            on_episode(i, -1.0)
+        return SimpleNamespace(q={}, episodes=episodes, episode_rewards=rewards)
+
+    return learn
+
+
+@pytest.mark.parametrize(("learn", "match"), [
+    (_returning(3, [1.0]), (r"^learner learn returned episodes 3 and 1 episode_rewards: expected one reward per "
+                           r"episode \(episodes counts the episodes it ran\)$")),
+    (_returning(5, [1.0] * 300), r"^learner learn returned episodes 5 and 300 episode_rewards: expected one"),
+    (_returning(2, [1.0, 2.0], calls=3), (r"^learner learn returned episodes 2 but called on_episode 3 times: "
+                                         r"expected one call per episode, or none")),
+])
+def test_a_learners_episodes_that_disagree_are_named(learn, match):
+    """episodes, episode_rewards and the calls of on_episode count the same episodes, or the learner is named."""
+    loop = ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle),
+                      config=LearningConfig(episodes=10, variations=0), learn=learn)
+    with pytest.raises(TypeError, match=match):
+        loop.run()
+
+
+def test_a_learner_that_cannot_take_the_loops_call_is_named_when_the_loop_is_made():
+    def positional(initial, goal, legal, source, config, rng):
+        raise AssertionError("never called")
+
+    with pytest.raises(TypeError, match=r"^learner positional cannot take the loop's call learn\(initial, .*\): "
+                                        r"got an unexpected keyword argument 'n_blocks'$"):
+        ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle), learn=positional)
+    ok = _returning(0, [])  # keywords only by name, and **kwargs, take it
+    ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle), learn=ok)
+    ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle),
+               learn=lambda *args, **kwargs: None)

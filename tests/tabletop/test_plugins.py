@@ -175,7 +175,21 @@ def test_a_learner_that_never_calls_on_episode_has_its_returned_rewards_counted(
         tabletop.run("seed-triangle", seed=0, learning_params=FAST, learner=noisy)
 
 
+def _no_keywords(initial, goal, legal, source, config, rng):
+    return learn_policy(initial, goal, legal, source, config, rng, n_blocks=3)
+
+
+def _wants_progress(*args, on_progress, **kwargs):
+    return learn_policy(*args, on_progress=on_progress, **kwargs)
+
+
 @pytest.mark.parametrize(("options", "error", "match"), [
+    ({"learner": _no_keywords}, TypeError,
+     (r"^learner _no_keywords cannot take the loop's call learn\(initial, goal, legal, source, config, rng, \*, "
+     r"n_blocks, combiner, human, on_episode\): got an unexpected keyword argument 'n_blocks'$")),
+    ({"learner": _wants_progress}, TypeError,
+     (r"^learner _wants_progress cannot take .*: missing a required argument: 'on_progress' \(on_progress is "
+     r"passed to learner\.qlearning\.learn_policy only\)$")),
     ({"trainer": 3}, TypeError, "trainer must be a preset name or a function"),
     ({"combiner": object()}, TypeError, "combiner must be a combiner name or a feedback.Combiner"),
     ({"learner": 1.5}, TypeError, "learner must be relational, tabular or a learning function"),
