@@ -54,7 +54,7 @@ from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.monitoring import replan_after_failure
 from learner.outcomes import OutcomeModel
 from learner.posterior import MIN_TRIALS, sometimes_succeeds
-from learner.protocol import Environment, NullObserver, Observer, SceneLike, count_of
+from learner.protocol import CheckedEnvironment, Environment, NullObserver, Observer, SceneLike, count_of
 from learner.qlearning import Policy, learn_policy
 from learner.rate_tree import learn_rate_tree
 from learner.relational import RelationalSource, learn_relational
@@ -147,6 +147,7 @@ class ClosedLoop(RuleTrials):
                  combiner=None, observer: Observer | None = None,
                  learn: Callable[..., Policy] | None = None) -> None:
         self.scene = scene
+        check_make_env(make_env)
         self.make_env = make_env
         self.known = tuple(known_rules)
         self.config = config or LearningConfig()
@@ -447,7 +448,8 @@ class ClosedLoop(RuleTrials):
         state = State.all_on_table([b.name for b in self.scene.blocks])
         action = Action(first.name, second.name)
         own = signature(self.scene.blocks)
-        tabletops = Tabletops(self.make_env, size_for(len(self.scene.blocks)))  # this survey's, dropped after it
+        tabletops = Tabletops(lambda blocks: CheckedEnvironment(self.make_env(blocks)),  # this survey's, dropped after it
+                              size_for(len(self.scene.blocks)))
 
         def attempt(cell: Cell) -> bool | None:
             # the scene's blocks on the table, the first two with the cell's attributes
@@ -683,7 +685,7 @@ class ClosedLoop(RuleTrials):
     def _env(self, blocks: tuple[Block, ...]) -> Environment:
         sig = signature(blocks)
         if sig not in self._envs:
-            self._envs[sig] = self.make_env(blocks)
+            self._envs[sig] = CheckedEnvironment(self.make_env(blocks))
         return self._envs[sig]
 
     def _hooks(self, blocks: tuple[Block, ...]) -> FeedbackHooks | None:
@@ -782,7 +784,7 @@ LEARN_CALL = "learn(initial, goal, legal, source, config, rng, *, n_blocks, comb
 
 
 def learner_name(learn: Callable[..., Any]) -> str:
-    """What errors call a learning function: its name, else its class's."""
+    """What errors call a learning function (or ``make_env``): its name, else its class's."""
     return getattr(learn, "__name__", type(learn).__name__)
 
 
@@ -801,6 +803,22 @@ def check_learn(learn: Callable[..., Any]) -> None:
         hint = " (on_progress is passed to learner.qlearning.learn_policy only)" if "on_progress" in str(exc) else ""
         raise TypeError(f"learner {learner_name(learn)} cannot take the loop's call {LEARN_CALL}: {exc}{hint}") \
             from None
+
+
+def check_make_env(make_env: Callable[..., Any]) -> None:
+    """``TypeError`` naming a ``make_env`` that cannot take the loop's call ``make_env(blocks)``, before
+    anything runs (the environment it returns is checked when made: ``protocol.CheckedEnvironment``)."""
+    try:
+        signature = inspect.signature(make_env)
+    except (TypeError, ValueError):  # not callable is said by the call; a builtin is left to it
+        if not callable(make_env):
+            raise TypeError(f"make_env must be a function of the blocks, not {type(make_env).__name__}") from None
+        return
+    try:
+        signature.bind(())
+    except TypeError as exc:
+        raise TypeError(f"make_env {learner_name(make_env)} cannot take the loop's call make_env(blocks) (blocks: "
+                        f"a tuple of kb.types.Block, one scene's): {exc}") from None
 
 
 def _shown(text: str, limit: int = 60) -> str:

@@ -8,9 +8,12 @@ what it does to an ``Observer`` (the Rerun telemetry implements it; the
 
 from __future__ import annotations
 
+import math
 import numbers
 from collections.abc import Sequence
 from typing import Any, Protocol
+
+import numpy as np
 
 from kb.types import Action, Block, Goal, State
 
@@ -57,6 +60,76 @@ class Environment(Protocol):
     def reset(self, state: State | None = None) -> State: ...
 
     def execute(self, action: Action) -> Outcome: ...
+
+
+ENVIRONMENT = ("an environment (what make_env(blocks) returns) has reset(state) -> kb.types.State, "
+               "execute(action) -> an outcome and physics_trials; learner/protocol.py, docs/loop.md")
+OUTCOME = "learner.protocol.Outcome: expected, state_after, succeeded, goal_reached, reward and fault"
+
+
+def outcome_error(outcome: Any) -> str | None:
+    """What is wrong with what an environment's ``execute`` returned, as the rest of a sentence
+    ("returned ..."), or None for an outcome the loop can read (the fields of ``Outcome`` it reads)."""
+    fields = ("expected", "state_after", "succeeded", "goal_reached", "reward", "fault")
+    missing = [f for f in fields if not hasattr(outcome, f)]
+    if missing:
+        return (f"a {type(outcome).__name__}, {_cut(repr(outcome))}, with no {', '.join(missing)}: expected an "
+                f"outcome ({OUTCOME}; a dataclass will do)")
+    for name in ("expected", "state_after"):
+        if not isinstance(value := getattr(outcome, name), State):
+            return f"an outcome whose {name} is {_cut(repr(value))}: expected a kb.types.State ({OUTCOME})"
+    for name in ("succeeded", "goal_reached"):
+        if not isinstance(value := getattr(outcome, name), (bool, np.bool_)):
+            return f"an outcome whose {name} is {_cut(repr(value))}: expected a bool ({OUTCOME})"
+    reward = outcome.reward
+    if isinstance(reward, (bool, np.bool_)) or not isinstance(reward, numbers.Real) or not math.isfinite(reward):
+        return f"an outcome whose reward is {_cut(repr(reward))}: expected a finite number ({OUTCOME})"
+    if outcome.fault is not None and not isinstance(outcome.fault, str):
+        return f"an outcome whose fault is {_cut(repr(outcome.fault))}: expected None or a text ({OUTCOME})"
+    return None
+
+
+def _cut(text: str, limit: int = 40) -> str:
+    return text if len(text) <= limit else text[:limit - 4] + " ..."
+
+
+class CheckedEnvironment:
+    """An environment as the loop uses it (``learner.loop.ClosedLoop`` wraps what ``make_env`` returns):
+    checked when made (``reset``, ``execute``, ``physics_trials`` a count) and at each step, cheaply (what
+    ``reset`` and ``execute`` return), so an environment of one's own that breaks the protocol is named
+    where it does, not deep in the learner. Everything else is the environment's own."""
+
+    def __init__(self, environment: Any) -> None:
+        self.environment = environment
+        self.name = type(environment).__name__
+        missing = [m for m in ("reset", "execute") if not callable(getattr(environment, m, None))]
+        if not hasattr(environment, "physics_trials"):
+            missing.append("physics_trials")
+        if missing:
+            raise TypeError(f"environment {self.name}: has no {', '.join(missing)} ({ENVIRONMENT})")
+        count_of(environment, "physics_trials", "environment")
+
+    def reset(self, state: State | None = None) -> State:
+        after = self.environment.reset(state)
+        if not isinstance(after, State):
+            raise TypeError(f"environment {self.name}: reset({state}) returned {_cut(repr(after))}: expected the "
+                            "kb.types.State the blocks then stand in")
+        return after
+
+    def execute(self, action: Action) -> Outcome:
+        outcome = self.environment.execute(action)
+        if (error := outcome_error(outcome)) is not None:
+            raise TypeError(f"environment {self.name}: execute({action}) returned {error}")
+        return outcome
+
+    @property
+    def physics_trials(self) -> int:
+        return count_of(self.environment, "physics_trials", "environment")
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "environment":  # not set yet (a failed __init__, a copy): no recursion
+            raise AttributeError(name)
+        return getattr(self.environment, name)
 
 
 class SpaceLike(Protocol):

@@ -527,3 +527,76 @@ def test_a_learner_that_cannot_take_the_loops_call_is_named_when_the_loop_is_mad
     ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle), learn=ok)
     ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle),
                learn=lambda *args, **kwargs: None)
+
+
+class _DictOutcome(SymbolicEnv):
+    def execute(self, action):
+        return dict(vars(super().execute(action)))
+
+
+class _BoolOutcome(SymbolicEnv):
+    def execute(self, action):
+        return super().execute(action).succeeded
+
+
+class _TextReward(SymbolicEnv):
+    def execute(self, action):
+        from dataclasses import replace
+
+        return replace(super().execute(action), reward="bad")
+
+
+class _NoState(SymbolicEnv):
+    def execute(self, action):
+        from dataclasses import replace
+
+        return replace(super().execute(action), state_after=None)
+
+
+class _NoReset:
+    physics_trials = 0
+
+    def __init__(self, blocks, goal, fails):
+        pass
+
+    def execute(self, action):
+        raise AssertionError("never called")
+
+
+class _NoTrials(SymbolicEnv):
+    def __getattribute__(self, name):
+        if name == "physics_trials":
+            raise AttributeError(name)
+        return super().__getattribute__(name)
+
+
+class _ResetsToNothing(SymbolicEnv):
+    def reset(self, state=None):
+        super().reset(state)
+
+
+@pytest.mark.parametrize(("env", "match"), [
+    (_DictOutcome, (r"^environment _DictOutcome: execute\(put\(b3,b2\)\) returned a dict, \{.*, with no expected, "
+                    r"state_after, succeeded, goal_reached, reward, fault: expected an outcome \(learner\.protocol")),
+    (_BoolOutcome, r"^environment _BoolOutcome: execute\(put\(b3,b2\)\) returned a bool, False, with no expected"),
+    (_TextReward, (r"^environment _TextReward: execute\(put\(b3,b2\)\) returned an outcome whose reward is 'bad': "
+                   r"expected a finite number")),
+    (_NoState, (r"^environment _NoState: execute\(put\(b3,b2\)\) returned an outcome whose state_after is None: "
+                r"expected a kb\.types\.State")),
+    (_NoReset, r"^environment _NoReset: has no reset \(an environment \(what make_env\(blocks\) returns\) has reset"),
+    (_NoTrials, r"^environment _NoTrials: has no physics_trials \("),
+    (_ResetsToNothing, (r"^environment _ResetsToNothing: reset\(on\(b1,table\) on\(b2,table\) on\(b3,table\)\) "
+                        r"returned None: expected the kb\.types\.State")),
+])
+def test_an_environment_that_breaks_the_protocol_is_named(env, match):
+    """What make_env returns and what its reset and execute return are checked where the loop takes them."""
+    loop = ClosedLoop(SEED, make_env=lambda blocks: env(blocks, SEED.goal, on_triangle),
+                      config=LearningConfig(episodes=5, variations=0), rng=np.random.default_rng(0))
+    with pytest.raises(TypeError, match=match):
+        loop.run()
+
+
+def test_a_make_env_that_cannot_take_the_blocks_is_named_when_the_loop_is_made():
+    with pytest.raises(TypeError, match=r"^make_env SymbolicEnv cannot take the loop's call make_env\(blocks\) .*: "
+                                        r"missing a required argument: 'goal'$"):
+        ClosedLoop(SEED, make_env=SymbolicEnv)
