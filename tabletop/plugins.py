@@ -43,6 +43,8 @@ class Plugins:
                 raise TypeError(f"Plugins.{key} must be a function, not {type(value).__name__}")
         if self.combiner is not None and not isinstance(self.combiner, Combiner):
             raise TypeError(f"Plugins.combiner must be a feedback.Combiner, not {type(self.combiner).__name__}")
+        if self.trainer is not None:
+            _check_trainer(self.trainer)
         if self.learner is not None:
             from learner.loop import check_learn
 
@@ -64,6 +66,25 @@ class Plugins:
             return FeedbackHooks(trainer=made, human=HumanModel(), transition_type=Transition)
 
         return make_feedback
+
+
+def _check_trainer(trainer: Callable[..., Any]) -> None:
+    """``TypeError`` naming a ``trainer=`` that cannot take the loop's call ``trainer(blocks)`` (its
+    signature, so a ``TypeError`` inside a right trainer's own code is left as it is); one whose
+    signature Python cannot read (a builtin) is left to the call."""
+    import inspect
+
+    try:
+        signature = inspect.signature(trainer)
+    except (TypeError, ValueError):
+        return
+    try:
+        signature.bind(())
+    except TypeError as exc:
+        name = getattr(trainer, "__name__", type(trainer).__name__)
+        raise TypeError(f"trainer={name} cannot take the loop's call trainer(blocks), made once per scene variation "
+                        f"(blocks: a tuple of kb.types.Block; a class whose constructor takes them will do): {exc}") \
+            from None
 
 
 NO_PLUGINS = Plugins()

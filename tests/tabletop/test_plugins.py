@@ -183,7 +183,15 @@ def _wants_progress(*args, on_progress, **kwargs):
     return learn_policy(*args, on_progress=on_progress, **kwargs)
 
 
+class _NoBlocks(Echo):
+    def __init__(self) -> None:
+        self.signals_given = 0
+
+
 @pytest.mark.parametrize(("options", "error", "match"), [
+    ({"trainer": _NoBlocks, "combiner": Shaping()}, TypeError,
+     (r"^trainer=_NoBlocks cannot take the loop's call trainer\(blocks\), made once per scene variation \(blocks: "
+      r"a tuple of kb\.types\.Block; a class whose constructor takes them will do\): too many positional arguments$")),
     ({"learner": _no_keywords}, TypeError,
      (r"^learner _no_keywords cannot take the loop's call learn\(initial, goal, legal, source, config, rng, \*, "
      r"n_blocks, combiner, human, on_episode\): got an unexpected keyword argument 'n_blocks'$")),
@@ -246,3 +254,16 @@ def test_the_learning_curve_is_the_scenarios_own_scene_whatever_episodes_a_learn
                            learner=short).summary
     assert len(scenes) >= 3 and summary["episodes"] == 12 * len(scenes)
     assert summary["learning_curve_episodes"] == 12 and summary["learning_curve"] == [0.0] * 12
+
+
+def test_a_type_error_inside_a_trainer_of_ones_own_is_its_own():
+    """Only the call trainer(blocks) is checked (its signature): what a right trainer raises is left as it is."""
+    from tabletop.plugins import Plugins
+
+    class Broken(Echo):
+        def __init__(self, blocks) -> None:
+            raise TypeError("my own mistake")
+
+    make_feedback = Plugins(trainer=Broken).make_feedback()
+    with pytest.raises(TypeError, match=r"^my own mistake$"):
+        make_feedback(tabletop.load("seed-triangle").blocks)
