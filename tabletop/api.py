@@ -72,7 +72,7 @@ def run(scenario: str | os.PathLike[str] | Scene, *, out: str | os.PathLike[str]
         known = ", ".join(f.name for f in fields(RunOptions) if f.name != "source")
         raise TypeError(f"{exc}; tabletop.run takes: out, kb, {known}") from None
     folder = None if out is None else _out(out)  # as --out: before the run (out="" wrote into the current folder)
-    settings = resolve(scene, choices, combiner=plugins.combiner)
+    settings = resolve(scene, choices, combiner=plugins.combiner, trainer=plugins.trainer)
     if settings.unheard is not None:  # as the command line warns: a named trainer nobody hears
         import warnings
 

@@ -27,7 +27,7 @@ from kb.types import Block, Rule
 from learner.loop import ClosedLoop, LoopResult
 from learner.transitions import FeedbackHooks
 from tabletop.calibration import calibration, transition_calibration
-from tabletop.plugins import NO_PLUGINS, OWN_COMBINER, Plugins, combiner_name
+from tabletop.plugins import NO_PLUGINS, OWN_COMBINER, OWN_TRAINER, Plugins, combiner_name
 from tabletop.plugins import check as check_plugins
 from tabletop.recording import Recording
 from tabletop.scenario import Scene
@@ -49,9 +49,11 @@ def _settings(scene: Scene, run: RunOptions | RunSettings, plugins: Plugins = NO
     if isinstance(run, RunSettings):
         if plugins.combiner is not None and run.origins.get("combiner") != OWN_COMBINER:
             raise TypeError("a combiner object goes in resolve(scene, options, combiner=...), or with RunOptions")
+        if plugins.trainer is not None and run.origins.get("trainer") != OWN_TRAINER:
+            raise TypeError("a trainer of your own goes in resolve(scene, options, trainer=...), or with RunOptions")
         settings = run
     else:
-        settings = resolve(scene, run, combiner=plugins.combiner)
+        settings = resolve(scene, run, combiner=plugins.combiner, trainer=plugins.trainer)
     check_plugins(plugins, settings.combiner_spec)
     return settings
 

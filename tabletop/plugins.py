@@ -8,7 +8,8 @@ the same simulator, scoring probes and ``summary.json``, so a plug-in is scored 
   asks once per variation) returning a trainer, an object with ``observe(transition) -> list[FeedbackEvent]``,
   ``end_episode() -> list[FeedbackEvent]``, ``signals_given`` and optionally ``advise(step, state,
   action) -> FeedbackEvent | None`` (docs/loop.md), or a whole ``learner.transitions.FeedbackHooks``.
-  It is heard only with a combiner that uses feedback (``uses_feedback``), so ``env-only`` refuses it.
+  It is heard only with a combiner that uses feedback (``uses_feedback``), so ``env-only`` refuses it;
+  ``trainer_params`` are refused with it and the scenario's ``[trainer]`` table does not apply to it.
 * ``combiner``: a ``feedback.Combiner`` (a subclass's instance); each run takes a copy, since combiners
   keep state across episodes. The summary names it by the ``name`` its class defines, else by its class.
 * ``learner``: a function called as ``learner.qlearning.learn_policy`` is (``ClosedLoop``'s ``learn``);
@@ -90,6 +91,8 @@ def _check_trainer(trainer: Callable[..., Any]) -> None:
 NO_PLUGINS = Plugins()
 OWN_COMBINER = "combiner object"
 """What ``RunSettings.origins["combiner"]`` says of a combiner of one's own."""
+OWN_TRAINER = "trainer function"
+"""What ``RunSettings.origins["trainer"]`` says of a trainer of one's own."""
 
 
 def split(options: dict[str, Any]) -> tuple[dict[str, Any], Plugins]:

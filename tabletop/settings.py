@@ -207,19 +207,21 @@ class RunSettings:
         return recording_id_for(self.scenario, self.seed, self.condition)
 
 
-def resolve(scene: Scene, options: RunOptions, *, combiner: Any = None) -> RunSettings:
+def resolve(scene: Scene, options: RunOptions, *, combiner: Any = None, trainer: Any = None) -> RunSettings:
     """The run's settings; ``InputError`` (naming the file or flag) on the first bad value.
 
     ``combiner``: a ``feedback.Combiner`` of one's own (``tabletop.plugins``) in place of a named one;
     ``options.combiner`` and ``options.combiner_params`` must then be left unset, and the scenario's
-    ``[combiner]`` table does not apply to it."""
+    ``[combiner]`` table does not apply to it. ``trainer``: a trainer of one's own (``tabletop.plugins``'s
+    function of the blocks) in place of a preset, the same way: ``options.trainer`` and
+    ``options.trainer_params`` left unset, and the scenario's ``[trainer]`` table not applied."""
     _check_choices(options)
     origins: dict[str, str] = {}
     config = _learning(scene, options, origins)
     physics = _physics(scene, origins)
     if config.success_rates == "auto":  # on where the scenario's physics varies outcomes
         config = replace(config, success_rates="on" if _varies(scene) else "off")
-    combiner, preset, trainer_params = _feedback(scene, options, origins, combiner)
+    combiner, preset, trainer_params = _feedback(scene, options, origins, combiner, trainer)
     heard = trainer_params is not None and combiner.uses_feedback  # none when the combiner ignores feedback
     knows: tuple[int, ...] = ()
     if trainer_params is not None:  # checked even when unheard: the scenario or flag is wrong either way
@@ -236,8 +238,9 @@ def resolve(scene: Scene, options: RunOptions, *, combiner: Any = None) -> RunSe
             unheard = f"{origins['trainer']} {preset}"
         elif given:
             unheard = f"{blame(options, 'trainer_params')} {', '.join(k.split('.', 1)[1] for k in given)}"
+    who = repr(trainer_params) if heard else origins["trainer"] if trainer is not None else None  # one's own: marked
     condition = json.dumps({"learning": asdict(config), "physics": dict(physics), "combiner": repr(combiner),
-                            "trainer": repr(trainer_params) if heard else None,
+                            "trainer": who,
                             "probe_trials": options.probe_trials}, sort_keys=True, default=str)
     return RunSettings(scenario=scene.name, options=options, config=config, physics=physics,
                        combiner_spec=combiner, trainer=preset if heard else None,
@@ -321,13 +324,14 @@ def _varies(scene: Scene) -> bool:
     return p.jitter > 0 or p.friction_variation > 0 or p.mass_variation > 0
 
 
-def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str], own: Any = None):
+def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str], own: Any = None, own_trainer: Any = None):
     """The combiner, the trainer preset and its parameters (None without a trainer).
 
     The scenario's ``[trainer]`` and ``[combiner]`` tables are checked on their own first, so a
     bad value there is blamed on the file; the options' parameters win over them. The
     ``[combiner]`` table may hold parameters of any combiner; the chosen one takes those it has.
-    ``own``: a combiner object of one's own, taken as it is (see ``resolve``).
+    ``own``: a combiner object of one's own, taken as it is; ``own_trainer``: a trainer of one's own,
+    which no preset or parameter describes (see ``resolve``).
     """
     from feedback import make_combiner, make_trainer_params
     from feedback.combiners import combiner_table_params
@@ -357,6 +361,14 @@ def _feedback(scene: Scene, options: RunOptions, origins: dict[str, str], own: A
         origins.update({f"combiner.{k}": f"{file}: combiner" for k in table})
         origins.update({f"combiner.{k}": blame(options, "combiner_params") for k in given})
 
+    if own_trainer is not None:
+        if options.trainer_params or options.trainer is not None:
+            name = "trainer_params" if options.trainer_params else "trainer"
+            raise InputError(blame(options, name), "", "not with a trainer of your own (it is used as it is)")
+        from tabletop.plugins import OWN_TRAINER
+
+        origins["trainer"] = OWN_TRAINER
+        return combiner, None, None
     trainer_table = dict(scene.params.get("trainer", {}))
     file_preset = trainer_table.pop("preset", None)
     if isinstance(file_preset, str) and file_preset.lower() == NO_TRAINER:

@@ -203,6 +203,8 @@ class _NoBlocks(Echo):
     ({"learner": 1.5}, TypeError, "learner must be relational, tabular or a learning function"),
     ({"trainer": Echo}, InputError, "heard only by a combiner that uses feedback, and env-only does not"),
     ({"combiner": Shaping(), "combiner_params": {"beta": 2}}, InputError, "not with a combiner object"),
+    ({"trainer": Echo, "combiner": Shaping(), "trainer_params": {"consistency": 0.5}}, InputError,
+     r"^tabletop\.run\.trainer_params: not with a trainer of your own \(it is used as it is\)$"),
     ({"combiner": Locked()}, TypeError, r"^combiner Locked: each run takes a copy .*cannot pickle '_thread\.lock' object"),
     ({"kb": "-occurs(put(X,Y),I) :- nonsense(X)."}, InputError, "kb="),
 ])
@@ -267,3 +269,31 @@ def test_a_type_error_inside_a_trainer_of_ones_own_is_its_own():
     make_feedback = Plugins(trainer=Broken).make_feedback()
     with pytest.raises(TypeError, match=r"^my own mistake$"):
         make_feedback(tabletop.load("seed-triangle").blocks)
+
+
+def test_a_scenarios_trainer_table_does_not_apply_to_a_trainer_of_ones_own():
+    """As the [combiner] table does not apply to a combiner object: a trainer of one's own is used as it is."""
+    from dataclasses import replace
+
+    from tabletop.closed_loop import RunOptions
+    from tabletop.plugins import OWN_TRAINER
+    from tabletop.settings import resolve
+
+    scene = tabletop.load("seed-triangle")
+    scene = replace(scene, params={**scene.params, "trainer": {"preset": "noisy", "consistency": 0.5}})
+    settings = resolve(scene, RunOptions(rerun="off"), combiner=Shaping(), trainer=Echo)
+    assert settings.trainer is None and settings.trainer_params is None and settings.unheard is None
+    assert settings.origins["trainer"] == OWN_TRAINER
+    assert resolve(scene, RunOptions(rerun="off"), combiner=Shaping()).trainer == "noisy"  # a preset's run reads it
+    with pytest.raises(InputError, match=r"^--trainer: not with a trainer of your own"):
+        resolve(scene, RunOptions(trainer="noisy", rerun="off"), trainer=Echo)
+    from tabletop.closed_loop import run_scene
+    from tabletop.plugins import Plugins
+
+    with pytest.raises(TypeError, match=r"^a trainer of your own goes in resolve\(scene, options, trainer=\.\.\.\)"):
+        run_scene(scene, resolve(scene, RunOptions(rerun="off"), combiner=Shaping()), plugins=Plugins(trainer=Echo))
+    from tabletop.closed_loop import run_scene
+    from tabletop.plugins import Plugins
+
+    with pytest.raises(TypeError, match=r"^a trainer of your own goes in resolve\(scene, options, trainer=\.\.\.\)"):
+        run_scene(scene, resolve(scene, RunOptions(rerun="off"), combiner=Shaping()), plugins=Plugins(trainer=Echo))
