@@ -297,3 +297,21 @@ def test_a_scenarios_trainer_table_does_not_apply_to_a_trainer_of_ones_own():
 
     with pytest.raises(TypeError, match=r"^a trainer of your own goes in resolve\(scene, options, trainer=\.\.\.\)"):
         run_scene(scene, resolve(scene, RunOptions(rerun="off"), combiner=Shaping()), plugins=Plugins(trainer=Echo))
+
+
+def test_the_loop_page_names_the_transition_sources_calls_as_the_code_has_them():
+    """docs/loop.md tells a learning function how to use its source: start_episode, step -> Observed, end_episode."""
+    import inspect
+    import re
+    from pathlib import Path
+
+    from learner.memory import Observed
+    from learner.transitions import TransitionSource
+
+    page = " ".join((Path(__file__).parents[2] / "docs" / "loop.md").read_text(encoding="utf-8").split())
+    for name, params in (("start_episode", ["initial"]), ("step", ["state", "action"]), ("end_episode", [])):
+        assert f"`source.{name}({', '.join(params)})`" in page
+        assert list(inspect.signature(getattr(TransitionSource, name)).parameters)[1:] == params
+    fields = re.search(r"returns a `learner\.memory\.Observed` \(([^)]*)\)", page).group(1)
+    assert set(re.findall(r"`(\w+)`", fields)) == set(Observed.__dataclass_fields__)
+    assert "any `FeedbackEvent` it returns vetoes the put, whatever its value, a +1 too" in page
