@@ -24,6 +24,7 @@ induced rules before adoption (``learner.refutation``), are ``learner.rule_trial
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -53,7 +54,7 @@ from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.monitoring import replan_after_failure
 from learner.outcomes import OutcomeModel
 from learner.posterior import MIN_TRIALS, sometimes_succeeds
-from learner.protocol import Environment, NullObserver, Observer, SceneLike, count_of
+from learner.protocol import CheckedEnvironment, Environment, NullObserver, Observer, SceneLike, count_of
 from learner.qlearning import Policy, learn_policy
 from learner.rate_tree import learn_rate_tree
 from learner.relational import RelationalSource, learn_relational
@@ -97,6 +98,9 @@ class LoopResult:
     feedback_signals: int = 0
     episode_rewards: list[float] = field(default_factory=list)
     episode_goals: list[bool | None] = field(default_factory=list)  # None: a plug-in learner did not say
+    # episodes of each scene learned, in order (each learning phase: the scenario's own scene first, then its
+    # variations), so episode_rewards and episode_goals split by scene whatever episodes a learner ran
+    scene_episodes: list[int] = field(default_factory=list)
     utility_rows: list[tuple[str, float]] = field(default_factory=list)
     rounds: int = 0
     plans: list[list[str]] = field(default_factory=list)
@@ -143,12 +147,15 @@ class ClosedLoop(RuleTrials):
                  combiner=None, observer: Observer | None = None,
                  learn: Callable[..., Policy] | None = None) -> None:
         self.scene = scene
+        check_make_env(make_env)
         self.make_env = make_env
         self.known = tuple(known_rules)
         self.config = config or LearningConfig()
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.make_feedback = make_feedback
         self.combiner = combiner
+        if learn is not None:
+            check_learn(learn)
         self.learn = learn or learn_policy
         self.observer = observer or NullObserver()
         self.memory = TransitionMemory()
@@ -184,6 +191,7 @@ class ClosedLoop(RuleTrials):
         self._episode = 0
         self._rewards: list[float] = []
         self._goals: list[bool | None] = []
+        self._scene_episodes: list[int] = []  # episodes of each scene learned (``LoopResult.scene_episodes``)
         self._faults: list[str] = []
         self._sources: list[TransitionSource] = []
         self._unproven = False  # the last planning ended without a proof (timeout or incomplete bound)
@@ -272,6 +280,7 @@ class ClosedLoop(RuleTrials):
                     current["kb"] = self._kb(blocks)
                     cache.clear()
 
+            started = self._episode
             if self.relational:
                 source = RelationalSource(self._env(blocks), blocks, self.scene.goal, self.memory, self.model,
                                           self.budget, feedback=hooks, observer=self.observer,
@@ -288,8 +297,9 @@ class ClosedLoop(RuleTrials):
                 policy = self.learn(self.scene.initial, self.scene.goal, legal, source, config, self.rng,
                                     n_blocks=len(blocks), combiner=self.combiner, human=human,
                                     on_episode=self._on_episode, **extra)
-                self._check_policy(policy, counted)
+                self._check_policy(policy, counted, blocks)
             self._sources.append(source)
+            self._scene_episodes.append(self._episode - started)
             goals = getattr(policy, "episode_goals", None)
             self._goals.extend([bool(g) for g in goals] if goals else [None] * policy.episodes)
             table.add_policy(policy.q, blocks, per_state=self.relational)
@@ -438,7 +448,8 @@ class ClosedLoop(RuleTrials):
         state = State.all_on_table([b.name for b in self.scene.blocks])
         action = Action(first.name, second.name)
         own = signature(self.scene.blocks)
-        tabletops = Tabletops(self.make_env, size_for(len(self.scene.blocks)))  # this survey's, dropped after it
+        tabletops = Tabletops(lambda blocks: CheckedEnvironment(self.make_env(blocks)),  # this survey's, dropped after it
+                              size_for(len(self.scene.blocks)))
 
         def attempt(cell: Cell) -> bool | None:
             # the scene's blocks on the table, the first two with the cell's attributes
@@ -674,7 +685,7 @@ class ClosedLoop(RuleTrials):
     def _env(self, blocks: tuple[Block, ...]) -> Environment:
         sig = signature(blocks)
         if sig not in self._envs:
-            self._envs[sig] = self.make_env(blocks)
+            self._envs[sig] = CheckedEnvironment(self.make_env(blocks))
         return self._envs[sig]
 
     def _hooks(self, blocks: tuple[Block, ...]) -> FeedbackHooks | None:
@@ -699,23 +710,34 @@ class ClosedLoop(RuleTrials):
         """Observed successes and failures per cell, over every physics-executed put onto a block."""
         return self.model.cells() if self.relational else self._memory_cells(self.state)
 
-    def _check_policy(self, policy: Any, counted: int) -> None:
+    def _check_policy(self, policy: Any, counted: int, blocks: tuple[Block, ...]) -> None:
         """What a learning function returned (``learn=``, docs/loop.md), checked where it is used: ``q``
-        a mapping, ``episodes`` a count and ``episode_rewards`` one per episode; a function that never
-        called ``on_episode`` has its ``episode_rewards`` counted here instead (the learning curve)."""
-        name = getattr(self.learn, "__name__", type(self.learn).__name__)
+        a mapping of the scene's states to mappings of its puts to numbers, ``episodes`` a count and
+        ``episode_rewards`` one per episode; a function that never called ``on_episode`` has its
+        ``episode_rewards`` counted here instead (the learning curve)."""
+        name = learner_name(self.learn)
         episodes, rewards = getattr(policy, "episodes", None), getattr(policy, "episode_rewards", None)
         if not isinstance(getattr(policy, "q", None), dict) or isinstance(episodes, bool) \
                 or not isinstance(episodes, int) or episodes < 0 or not isinstance(rewards, (list, tuple)):
             raise TypeError(f"learner {name} returned {type(policy).__name__}: expected an object with q (a dict "
                             "state -> action -> value), episodes (a count) and episode_rewards (a list), as "
                             "learner.qlearning.learn_policy returns")
+        if len(rewards) != episodes:
+            raise TypeError(f"learner {name} returned episodes {episodes} and {len(rewards)} episode_rewards: "
+                            "expected one reward per episode (episodes counts the episodes it ran)")
+        calls = self._episode - counted
+        if calls and calls != episodes:
+            raise TypeError(f"learner {name} returned episodes {episodes} but called on_episode {calls} times: "
+                            "expected one call per episode, or none (its episode_rewards are then the curve)")
         goals = getattr(policy, "episode_goals", None)
         if goals is not None and (not isinstance(goals, (list, tuple)) or len(goals) not in (0, episodes)
                                   or not all(isinstance(g, (bool, np.bool_)) for g in goals)):
-            shown = repr(goals) if len(repr(goals)) <= 60 else repr(goals)[:56] + " ..."
-            raise TypeError(f"learner {name} returned episode_goals {shown}: expected a list of "
+            raise TypeError(f"learner {name} returned episode_goals {_shown(repr(goals))}: expected a list of "
                             f"{episodes} booleans (whether each episode ended in the goal), empty, or none")
+        if self.learn is not learn_policy and (bad := _bad_q_entry(policy.q, blocks)) is not None:
+            raise TypeError(f"learner {name} returned q with {bad}: expected a dict kb.types.State -> "
+                            "dict kb.types.Action -> number over the scene's blocks (Algorithm 1's utility "
+                            "table is built from it), as learner.qlearning.learn_policy returns")
         if self._episode == counted:  # on_episode never called: the returned rewards are the curve
             for i, reward in enumerate(rewards):
                 self._on_episode(i, reward)
@@ -751,9 +773,79 @@ class ClosedLoop(RuleTrials):
         result.feedback_signals = sum(h.signals_given() for h in self._feedback.values())
         result.episode_rewards = list(self._rewards)
         result.episode_goals = list(self._goals)
+        result.scene_episodes = list(self._scene_episodes)
         result.utility_rows = self.utility.rows()
         result.faults = self._faults + [f for ex in self._sources for f in ex.faults]
         return result
+
+
+LEARN_CALL = "learn(initial, goal, legal, source, config, rng, *, n_blocks, combiner, human, on_episode)"
+"""How the loop calls a learning function of one's own (``learn=``; docs/loop.md)."""
+
+
+def learner_name(learn: Callable[..., Any]) -> str:
+    """What errors call a learning function (or ``make_env``): its name, else its class's."""
+    return getattr(learn, "__name__", type(learn).__name__)
+
+
+def check_learn(learn: Callable[..., Any]) -> None:
+    """``TypeError`` naming a learning function that cannot take the loop's call (``LEARN_CALL``), before
+    anything runs; one whose signature Python cannot read (a builtin) is left to the call."""
+    if learn is learn_policy:
+        return
+    try:
+        signature = inspect.signature(learn)
+    except (TypeError, ValueError):
+        return
+    try:
+        signature.bind(*[None] * 6, n_blocks=None, combiner=None, human=None, on_episode=None)
+    except TypeError as exc:
+        hint = " (on_progress is passed to learner.qlearning.learn_policy only)" if "on_progress" in str(exc) else ""
+        raise TypeError(f"learner {learner_name(learn)} cannot take the loop's call {LEARN_CALL}: {exc}{hint}") \
+            from None
+
+
+def check_make_env(make_env: Callable[..., Any]) -> None:
+    """``TypeError`` naming a ``make_env`` that cannot take the loop's call ``make_env(blocks)``, before
+    anything runs (the environment it returns is checked when made: ``protocol.CheckedEnvironment``)."""
+    try:
+        signature = inspect.signature(make_env)
+    except (TypeError, ValueError):  # not callable is said by the call; a builtin is left to it
+        if not callable(make_env):
+            raise TypeError(f"make_env must be a function of the blocks, not {type(make_env).__name__}") from None
+        return
+    try:
+        signature.bind(())
+    except TypeError as exc:
+        raise TypeError(f"make_env {learner_name(make_env)} cannot take the loop's call make_env(blocks) (blocks: "
+                        f"a tuple of kb.types.Block, one scene's): {exc}") from None
+
+
+def _shown(text: str, limit: int = 60) -> str:
+    """``text`` cut short to fit a one-line message."""
+    return text if len(text) <= limit else text[:limit - 4] + " ..."
+
+
+def _bad_q_entry(q: dict, blocks: tuple[Block, ...]) -> str | None:
+    """The first entry of a learner's ``q`` that Algorithm 1 cannot read, described; None when all can:
+    a ``State`` of the scene's blocks -> a dict of ``Action``s of its blocks (onto one or the table) ->
+    a finite number."""
+    names = {b.name for b in blocks}
+    for state, row in q.items():
+        if not isinstance(state, State):
+            return f"the state {_shown(repr(state))} (a {type(state).__name__})"
+        if set(state.blocks) != names:
+            return f"the state {_shown(str(state))} (not of the scene's blocks {', '.join(sorted(names))})"
+        if not isinstance(row, dict):
+            return f"the row {_shown(repr(row))} (a {type(row).__name__}, not a dict) for the state {state}"
+        for action, value in row.items():
+            if not isinstance(action, Action) or action.block not in names \
+                    or (action.target != TABLE and action.target not in names):
+                return f"the action {_shown(repr(action))} (a {type(action).__name__}) in the state {state}"
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                    or not np.isfinite(value):
+                return f"the value {_shown(repr(value))} for {action} in the state {state}"
+    return None
 
 
 def _child_rng(rng: np.random.Generator) -> np.random.Generator:

@@ -8,7 +8,8 @@ the same simulator, scoring probes and ``summary.json``, so a plug-in is scored 
   asks once per variation) returning a trainer, an object with ``observe(transition) -> list[FeedbackEvent]``,
   ``end_episode() -> list[FeedbackEvent]``, ``signals_given`` and optionally ``advise(step, state,
   action) -> FeedbackEvent | None`` (docs/loop.md), or a whole ``learner.transitions.FeedbackHooks``.
-  It is heard only with a combiner that uses feedback (``uses_feedback``), so ``env-only`` refuses it.
+  It is heard only with a combiner that uses feedback (``uses_feedback``), so ``env-only`` refuses it;
+  ``trainer_params`` are refused with it and the scenario's ``[trainer]`` table does not apply to it.
 * ``combiner``: a ``feedback.Combiner`` (a subclass's instance); each run takes a copy, since combiners
   keep state across episodes. The summary names it by the ``name`` its class defines, else by its class.
 * ``learner``: a function called as ``learner.qlearning.learn_policy`` is (``ClosedLoop``'s ``learn``);
@@ -43,6 +44,12 @@ class Plugins:
                 raise TypeError(f"Plugins.{key} must be a function, not {type(value).__name__}")
         if self.combiner is not None and not isinstance(self.combiner, Combiner):
             raise TypeError(f"Plugins.combiner must be a feedback.Combiner, not {type(self.combiner).__name__}")
+        if self.trainer is not None:
+            _check_trainer(self.trainer)
+        if self.learner is not None:
+            from learner.loop import check_learn
+
+            check_learn(self.learner)  # before the probes, not at the first scene's learning
 
     def make_feedback(self) -> Callable[[tuple[Block, ...]], Any] | None:
         """``ClosedLoop``'s ``make_feedback`` from the trainer function (None without one)."""
@@ -62,9 +69,30 @@ class Plugins:
         return make_feedback
 
 
+def _check_trainer(trainer: Callable[..., Any]) -> None:
+    """``TypeError`` naming a ``trainer=`` that cannot take the loop's call ``trainer(blocks)`` (its
+    signature, so a ``TypeError`` inside a right trainer's own code is left as it is); one whose
+    signature Python cannot read (a builtin) is left to the call."""
+    import inspect
+
+    try:
+        signature = inspect.signature(trainer)
+    except (TypeError, ValueError):
+        return
+    try:
+        signature.bind(())
+    except TypeError as exc:
+        name = getattr(trainer, "__name__", type(trainer).__name__)
+        raise TypeError(f"trainer={name} cannot take the loop's call trainer(blocks), made once per scene variation "
+                        f"(blocks: a tuple of kb.types.Block; a class whose constructor takes them will do): {exc}") \
+            from None
+
+
 NO_PLUGINS = Plugins()
 OWN_COMBINER = "combiner object"
 """What ``RunSettings.origins["combiner"]`` says of a combiner of one's own."""
+OWN_TRAINER = "trainer function"
+"""What ``RunSettings.origins["trainer"]`` says of a trainer of one's own."""
 
 
 def split(options: dict[str, Any]) -> tuple[dict[str, Any], Plugins]:

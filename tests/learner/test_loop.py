@@ -411,3 +411,192 @@ def test_an_environment_that_miscounts_its_trials_is_named():
                       rng=np.random.default_rng(0))
     with pytest.raises(TypeError, match=r"^environment Miscounting: physics_trials must be a count .*got -1"):
         loop.run()
+
+
+def test_each_scenes_episodes_are_counted_as_the_learner_ran_them():
+    """A learning function of one's own may run other than ``config.episodes``: the result says where
+    each scene's episodes begin (the summary's learning curve is the scenario's own scene's)."""
+    from dataclasses import replace
+
+    from learner.qlearning import learn_policy
+
+    def short(*args, **kwargs):
+        config = replace(args[4], episodes=7)
+        return learn_policy(*args[:4], config, *args[5:], **kwargs)
+
+    cfg = LearningConfig(episodes=30, variations=2)
+    result = ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle), config=cfg,
+                        learn=short).run()
+    assert result.scene_episodes == [7, 7, 7] * result.rounds
+    assert len(result.episode_rewards) == len(result.episode_goals) == 7 * 3 * result.rounds
+    built_in = run(SEED, on_triangle, episodes=30, variations=2)
+    assert built_in.scene_episodes == [30, 30, 30] * built_in.rounds
+
+
+def _q_rewritten(rewrite):
+    """A learning function returning learn_policy's policy with its q rewritten."""
+    from learner.qlearning import learn_policy
+
+    def learn(*args, **kwargs):
+        policy = learn_policy(*args, **kwargs)
+        policy.q = rewrite(policy.q)
+        return policy
+
+    learn.__name__ = rewrite.__name__
+    return learn
+
+
+def text_values(q):
+    return {s: {a: "x" for a in row} for s, row in q.items()}
+
+
+def list_rows(q):
+    return {s: [1.0] for s in q}
+
+
+def tuple_keys(q):
+    return {("s",): {("a",): -50.0}}
+
+
+def text_actions(q):
+    return {s: {str(a): v for a, v in row.items()} for s, row in q.items()}
+
+
+def text_states(q):
+    return {str(s): row for s, row in q.items()}
+
+
+def other_blocks(q):
+    return {State.all_on_table(["x", "y"]): {Action("x", "y"): 1.0, Action("y", "x"): 0.0}}
+
+
+@pytest.mark.parametrize(("rewrite", "match"), [
+    (text_values, r"^learner text_values returned q with the value 'x' for put\(.*\) in the state on\("),
+    (list_rows, r"^learner list_rows returned q with the row \[1\.0\] \(a list, not a dict\) for the state on\("),
+    (tuple_keys, (r"^learner tuple_keys returned q with the state \('s',\) \(a tuple\): expected a dict "
+                  r"kb\.types\.State -> dict kb\.types\.Action -> number")),
+    (text_actions, r"^learner text_actions returned q with the action 'put\(.*\)' \(a str\) in the state on\("),
+    (text_states, r"^learner text_states returned q with the state 'on\(b1,table\) .*' \(a str\)"),
+    (other_blocks, (r"^learner other_blocks returned q with the state on\(x,table\) on\(y,table\) \(not of the "
+                    r"scene's blocks b1, b2, b3\)")),
+])
+def test_a_learners_q_that_algorithm_1_cannot_read_is_named(rewrite, match):
+    """q (state -> put -> value) builds the utility table: entries of other types are refused, not dropped."""
+    cfg = LearningConfig(episodes=10, variations=0)
+    loop = ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle), config=cfg,
+                      learn=_q_rewritten(rewrite))
+    with pytest.raises(TypeError, match=match):
+        loop.run()
+
+
+def _returning(episodes, rewards, calls=0):
+    """A learning function returning ``episodes`` and ``rewards``, having called on_episode ``calls`` times."""
+    from types import SimpleNamespace
+
+    def learn(initial, goal, legal, source, config, rng, *, n_blocks, combiner, human, on_episode):
+        for i in range(calls):
+            on_episode(i, -1.0)
+        return SimpleNamespace(q={}, episodes=episodes, episode_rewards=rewards)
+
+    return learn
+
+
+@pytest.mark.parametrize(("learn", "match"), [
+    (_returning(3, [1.0]), (r"^learner learn returned episodes 3 and 1 episode_rewards: expected one reward per "
+                           r"episode \(episodes counts the episodes it ran\)$")),
+    (_returning(5, [1.0] * 300), r"^learner learn returned episodes 5 and 300 episode_rewards: expected one"),
+    (_returning(2, [1.0, 2.0], calls=3), (r"^learner learn returned episodes 2 but called on_episode 3 times: "
+                                         r"expected one call per episode, or none")),
+])
+def test_a_learners_episodes_that_disagree_are_named(learn, match):
+    """episodes, episode_rewards and the calls of on_episode count the same episodes, or the learner is named."""
+    loop = ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle),
+                      config=LearningConfig(episodes=10, variations=0), learn=learn)
+    with pytest.raises(TypeError, match=match):
+        loop.run()
+
+
+def test_a_learner_that_cannot_take_the_loops_call_is_named_when_the_loop_is_made():
+    def positional(initial, goal, legal, source, config, rng):
+        raise AssertionError("never called")
+
+    with pytest.raises(TypeError, match=r"^learner positional cannot take the loop's call learn\(initial, .*\): "
+                                        r"got an unexpected keyword argument 'n_blocks'$"):
+        ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle), learn=positional)
+    ok = _returning(0, [])  # keywords only by name, and **kwargs, take it
+    ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle), learn=ok)
+    ClosedLoop(SEED, make_env=lambda blocks: SymbolicEnv(blocks, SEED.goal, on_triangle),
+               learn=lambda *args, **kwargs: None)
+
+
+class _DictOutcome(SymbolicEnv):
+    def execute(self, action):
+        return dict(vars(super().execute(action)))
+
+
+class _BoolOutcome(SymbolicEnv):
+    def execute(self, action):
+        return super().execute(action).succeeded
+
+
+class _TextReward(SymbolicEnv):
+    def execute(self, action):
+        from dataclasses import replace
+
+        return replace(super().execute(action), reward="bad")
+
+
+class _NoState(SymbolicEnv):
+    def execute(self, action):
+        from dataclasses import replace
+
+        return replace(super().execute(action), state_after=None)
+
+
+class _NoReset:
+    physics_trials = 0
+
+    def __init__(self, blocks, goal, fails):
+        pass
+
+    def execute(self, action):
+        raise AssertionError("never called")
+
+
+class _NoTrials(SymbolicEnv):
+    def __getattribute__(self, name):
+        if name == "physics_trials":
+            raise AttributeError(name)
+        return super().__getattribute__(name)
+
+
+class _ResetsToNothing(SymbolicEnv):
+    def reset(self, state=None):
+        super().reset(state)
+
+
+@pytest.mark.parametrize(("env", "match"), [
+    (_DictOutcome, (r"^environment _DictOutcome: execute\(put\(b3,b2\)\) returned a dict, \{.*, with no expected, "
+                    r"state_after, succeeded, goal_reached, reward, fault: expected an outcome \(learner\.protocol")),
+    (_BoolOutcome, r"^environment _BoolOutcome: execute\(put\(b3,b2\)\) returned a bool, False, with no expected"),
+    (_TextReward, (r"^environment _TextReward: execute\(put\(b3,b2\)\) returned an outcome whose reward is 'bad': "
+                   r"expected a finite number")),
+    (_NoState, (r"^environment _NoState: execute\(put\(b3,b2\)\) returned an outcome whose state_after is None: "
+                r"expected a kb\.types\.State")),
+    (_NoReset, r"^environment _NoReset: has no reset \(an environment \(what make_env\(blocks\) returns\) has reset"),
+    (_NoTrials, r"^environment _NoTrials: has no physics_trials \("),
+    (_ResetsToNothing, (r"^environment _ResetsToNothing: reset\(on\(b1,table\) on\(b2,table\) on\(b3,table\)\) "
+                        r"returned None: expected the kb\.types\.State")),
+])
+def test_an_environment_that_breaks_the_protocol_is_named(env, match):
+    """What make_env returns and what its reset and execute return are checked where the loop takes them."""
+    loop = ClosedLoop(SEED, make_env=lambda blocks: env(blocks, SEED.goal, on_triangle),
+                      config=LearningConfig(episodes=5, variations=0), rng=np.random.default_rng(0))
+    with pytest.raises(TypeError, match=match):
+        loop.run()
+
+
+def test_a_make_env_that_cannot_take_the_blocks_is_named_when_the_loop_is_made():
+    with pytest.raises(TypeError, match=r"^make_env SymbolicEnv cannot take the loop's call make_env\(blocks\) .*: "
+                                        r"missing a required argument: 'goal'$"):
+        ClosedLoop(SEED, make_env=SymbolicEnv)

@@ -175,12 +175,36 @@ def test_a_learner_that_never_calls_on_episode_has_its_returned_rewards_counted(
         tabletop.run("seed-triangle", seed=0, learning_params=FAST, learner=noisy)
 
 
+def _no_keywords(initial, goal, legal, source, config, rng):
+    return learn_policy(initial, goal, legal, source, config, rng, n_blocks=3)
+
+
+def _wants_progress(*args, on_progress, **kwargs):
+    return learn_policy(*args, on_progress=on_progress, **kwargs)
+
+
+class _NoBlocks(Echo):
+    def __init__(self) -> None:
+        self.signals_given = 0
+
+
 @pytest.mark.parametrize(("options", "error", "match"), [
+    ({"trainer": _NoBlocks, "combiner": Shaping()}, TypeError,
+     (r"^trainer=_NoBlocks cannot take the loop's call trainer\(blocks\), made once per scene variation \(blocks: "
+      r"a tuple of kb\.types\.Block; a class whose constructor takes them will do\): too many positional arguments$")),
+    ({"learner": _no_keywords}, TypeError,
+     (r"^learner _no_keywords cannot take the loop's call learn\(initial, goal, legal, source, config, rng, \*, "
+     r"n_blocks, combiner, human, on_episode\): got an unexpected keyword argument 'n_blocks'$")),
+    ({"learner": _wants_progress}, TypeError,
+     (r"^learner _wants_progress cannot take .*: missing a required argument: 'on_progress' \(on_progress is "
+     r"passed to learner\.qlearning\.learn_policy only\)$")),
     ({"trainer": 3}, TypeError, "trainer must be a preset name or a function"),
     ({"combiner": object()}, TypeError, "combiner must be a combiner name or a feedback.Combiner"),
     ({"learner": 1.5}, TypeError, "learner must be relational, tabular or a learning function"),
     ({"trainer": Echo}, InputError, "heard only by a combiner that uses feedback, and env-only does not"),
     ({"combiner": Shaping(), "combiner_params": {"beta": 2}}, InputError, "not with a combiner object"),
+    ({"trainer": Echo, "combiner": Shaping(), "trainer_params": {"consistency": 0.5}}, InputError,
+     r"^tabletop\.run\.trainer_params: not with a trainer of your own \(it is used as it is\)$"),
     ({"combiner": Locked()}, TypeError, r"^combiner Locked: each run takes a copy .*cannot pickle '_thread\.lock' object"),
     ({"kb": "-occurs(put(X,Y),I) :- nonsense(X)."}, InputError, "kb="),
 ])
@@ -210,3 +234,84 @@ def test_run_options_take_names_and_say_where_objects_go():
         run_scene(scene, RunOptions(combiner=Shaping(), rerun="off"))
     with pytest.raises(InputError, match="--trainer: a trainer name, not type"):
         run_scene(scene, RunOptions(trainer=Echo, rerun="off"))
+
+
+@pytest.mark.physics
+def test_the_learning_curve_is_the_scenarios_own_scene_whatever_episodes_a_learner_runs():
+    """learning_curve, learning_curve_episodes and episodes_to_goal read the first scene's own episodes,
+    not config.episodes of the episodes of every scene."""
+    from dataclasses import replace
+
+    scenes = []
+
+    def short(initial, goal, legal, source, config, rng, *, n_blocks, combiner, human, on_episode):
+        policy = learn_policy(initial, goal, legal, source, replace(config, episodes=12), rng, n_blocks=n_blocks,
+                              combiner=combiner, human=human)
+        for i in range(policy.episodes):
+            on_episode(i, float(len(scenes)))  # the reward says which scene it is
+        scenes.append(1)
+        return policy
+
+    summary = tabletop.run("seed-triangle", seed=0, learning_params={"episodes": 30, "variations": 2},
+                           learner=short).summary
+    assert len(scenes) >= 3 and summary["episodes"] == 12 * len(scenes)
+    assert summary["learning_curve_episodes"] == 12 and summary["learning_curve"] == [0.0] * 12
+
+
+def test_a_type_error_inside_a_trainer_of_ones_own_is_its_own():
+    """Only the call trainer(blocks) is checked (its signature): what a right trainer raises is left as it is."""
+    from tabletop.plugins import Plugins
+
+    class Broken(Echo):
+        def __init__(self, blocks) -> None:
+            raise TypeError("my own mistake")
+
+    make_feedback = Plugins(trainer=Broken).make_feedback()
+    with pytest.raises(TypeError, match=r"^my own mistake$"):
+        make_feedback(tabletop.load("seed-triangle").blocks)
+
+
+def test_a_scenarios_trainer_table_does_not_apply_to_a_trainer_of_ones_own():
+    """As the [combiner] table does not apply to a combiner object: a trainer of one's own is used as it is."""
+    from dataclasses import replace
+
+    from tabletop.closed_loop import RunOptions
+    from tabletop.plugins import OWN_TRAINER
+    from tabletop.settings import resolve
+
+    scene = tabletop.load("seed-triangle")
+    scene = replace(scene, params={**scene.params, "trainer": {"preset": "noisy", "consistency": 0.5}})
+    settings = resolve(scene, RunOptions(rerun="off"), combiner=Shaping(), trainer=Echo)
+    assert settings.trainer is None and settings.trainer_params is None and settings.unheard is None
+    assert settings.origins["trainer"] == OWN_TRAINER
+    assert resolve(scene, RunOptions(rerun="off"), combiner=Shaping()).trainer == "noisy"  # a preset's run reads it
+    with pytest.raises(InputError, match=r"^--trainer: not with a trainer of your own"):
+        resolve(scene, RunOptions(trainer="noisy", rerun="off"), trainer=Echo)
+    from tabletop.closed_loop import run_scene
+    from tabletop.plugins import Plugins
+
+    with pytest.raises(TypeError, match=r"^a trainer of your own goes in resolve\(scene, options, trainer=\.\.\.\)"):
+        run_scene(scene, resolve(scene, RunOptions(rerun="off"), combiner=Shaping()), plugins=Plugins(trainer=Echo))
+    from tabletop.closed_loop import run_scene
+    from tabletop.plugins import Plugins
+
+    with pytest.raises(TypeError, match=r"^a trainer of your own goes in resolve\(scene, options, trainer=\.\.\.\)"):
+        run_scene(scene, resolve(scene, RunOptions(rerun="off"), combiner=Shaping()), plugins=Plugins(trainer=Echo))
+
+
+def test_the_loop_page_names_the_transition_sources_calls_as_the_code_has_them():
+    """docs/loop.md tells a learning function how to use its source: start_episode, step -> Observed, end_episode."""
+    import inspect
+    import re
+    from pathlib import Path
+
+    from learner.memory import Observed
+    from learner.transitions import TransitionSource
+
+    page = " ".join((Path(__file__).parents[2] / "docs" / "loop.md").read_text(encoding="utf-8").split())
+    for name, params in (("start_episode", ["initial"]), ("step", ["state", "action"]), ("end_episode", [])):
+        assert f"`source.{name}({', '.join(params)})`" in page
+        assert list(inspect.signature(getattr(TransitionSource, name)).parameters)[1:] == params
+    fields = re.search(r"returns a `learner\.memory\.Observed` \(([^)]*)\)", page).group(1)
+    assert set(re.findall(r"`(\w+)`", fields)) == set(Observed.__dataclass_fields__)
+    assert "any `FeedbackEvent` it returns vetoes the put, whatever its value, a +1 too" in page
