@@ -24,7 +24,6 @@ induced rules before adoption (``learner.refutation``), are ``learner.rule_trial
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -54,7 +53,17 @@ from learner.memory import Observed, Signature, TransitionMemory, signature
 from learner.monitoring import replan_after_failure
 from learner.outcomes import OutcomeModel
 from learner.posterior import MIN_TRIALS, sometimes_succeeds
-from learner.protocol import CheckedEnvironment, Environment, NullObserver, Observer, SceneLike, count_of
+from learner.protocol import (
+    CheckedEnvironment,
+    Environment,
+    NullObserver,
+    Observer,
+    SceneLike,
+    call_refused,
+    count_of,
+    finite_number,
+    shown,
+)
 from learner.qlearning import Policy, learn_policy
 from learner.rate_tree import learn_rate_tree
 from learner.relational import RelationalSource, learn_relational
@@ -732,7 +741,7 @@ class ClosedLoop(RuleTrials):
         goals = getattr(policy, "episode_goals", None)
         if goals is not None and (not isinstance(goals, (list, tuple)) or len(goals) not in (0, episodes)
                                   or not all(isinstance(g, (bool, np.bool_)) for g in goals)):
-            raise TypeError(f"learner {name} returned episode_goals {_shown(repr(goals))}: expected a list of "
+            raise TypeError(f"learner {name} returned episode_goals {shown(repr(goals))}: expected a list of "
                             f"{episodes} booleans (whether each episode ended in the goal), empty, or none")
         if self.learn is not learn_policy and (bad := _bad_q_entry(policy.q, blocks)) is not None:
             raise TypeError(f"learner {name} returned q with {bad}: expected a dict kb.types.State -> "
@@ -743,7 +752,7 @@ class ClosedLoop(RuleTrials):
                 self._on_episode(i, reward)
 
     def _on_episode(self, _episode: int, reward: float) -> None:
-        if isinstance(reward, bool) or not isinstance(reward, (int, float, np.number)) or not np.isfinite(reward):
+        if not finite_number(reward):
             raise ValueError(f"on_episode: an episode's reward must be a finite number, got {reward!r}")
         self._rewards.append(float(reward))
         self._episode += 1
@@ -793,37 +802,20 @@ def check_learn(learn: Callable[..., Any]) -> None:
     anything runs; one whose signature Python cannot read (a builtin) is left to the call."""
     if learn is learn_policy:
         return
-    try:
-        signature = inspect.signature(learn)
-    except (TypeError, ValueError):
-        return
-    try:
-        signature.bind(*[None] * 6, n_blocks=None, combiner=None, human=None, on_episode=None)
-    except TypeError as exc:
-        hint = " (on_progress is passed to learner.qlearning.learn_policy only)" if "on_progress" in str(exc) else ""
-        raise TypeError(f"learner {learner_name(learn)} cannot take the loop's call {LEARN_CALL}: {exc}{hint}") \
-            from None
+    why = call_refused(learn, *[None] * 6, n_blocks=None, combiner=None, human=None, on_episode=None)
+    if why is not None:
+        hint = " (on_progress is passed to learner.qlearning.learn_policy only)" if "on_progress" in why else ""
+        raise TypeError(f"learner {learner_name(learn)} cannot take the loop's call {LEARN_CALL}: {why}{hint}")
 
 
 def check_make_env(make_env: Callable[..., Any]) -> None:
     """``TypeError`` naming a ``make_env`` that cannot take the loop's call ``make_env(blocks)``, before
     anything runs (the environment it returns is checked when made: ``protocol.CheckedEnvironment``)."""
-    try:
-        signature = inspect.signature(make_env)
-    except (TypeError, ValueError):  # not callable is said by the call; a builtin is left to it
-        if not callable(make_env):
-            raise TypeError(f"make_env must be a function of the blocks, not {type(make_env).__name__}") from None
-        return
-    try:
-        signature.bind(())
-    except TypeError as exc:
+    if not callable(make_env):
+        raise TypeError(f"make_env must be a function of the blocks, not {type(make_env).__name__}")
+    if (why := call_refused(make_env, ())) is not None:
         raise TypeError(f"make_env {learner_name(make_env)} cannot take the loop's call make_env(blocks) (blocks: "
-                        f"a tuple of kb.types.Block, one scene's): {exc}") from None
-
-
-def _shown(text: str, limit: int = 60) -> str:
-    """``text`` cut short to fit a one-line message."""
-    return text if len(text) <= limit else text[:limit - 4] + " ..."
+                        f"a tuple of kb.types.Block, one scene's): {why}")
 
 
 def _bad_q_entry(q: dict, blocks: tuple[Block, ...]) -> str | None:
@@ -833,18 +825,17 @@ def _bad_q_entry(q: dict, blocks: tuple[Block, ...]) -> str | None:
     names = {b.name for b in blocks}
     for state, row in q.items():
         if not isinstance(state, State):
-            return f"the state {_shown(repr(state))} (a {type(state).__name__})"
+            return f"the state {shown(repr(state))} (a {type(state).__name__})"
         if set(state.blocks) != names:
-            return f"the state {_shown(str(state))} (not of the scene's blocks {', '.join(sorted(names))})"
+            return f"the state {shown(str(state))} (not of the scene's blocks {', '.join(sorted(names))})"
         if not isinstance(row, dict):
-            return f"the row {_shown(repr(row))} (a {type(row).__name__}, not a dict) for the state {state}"
+            return f"the row {shown(repr(row))} (a {type(row).__name__}, not a dict) for the state {state}"
         for action, value in row.items():
             if not isinstance(action, Action) or action.block not in names \
                     or (action.target != TABLE and action.target not in names):
-                return f"the action {_shown(repr(action))} (a {type(action).__name__}) in the state {state}"
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-                    or not np.isfinite(value):
-                return f"the value {_shown(repr(value))} for {action} in the state {state}"
+                return f"the action {shown(repr(action))} (a {type(action).__name__}) in the state {state}"
+            if not finite_number(value):
+                return f"the value {shown(repr(value))} for {action} in the state {state}"
     return None
 
 

@@ -8,9 +8,10 @@ what it does to an ``Observer`` (the Rerun telemetry implements it; the
 
 from __future__ import annotations
 
+import inspect
 import math
 import numbers
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
@@ -23,6 +24,35 @@ GOAL_REWARD = 100.0
 FAILURE_REWARD = -100.0  # a put without its intended effect, whatever state it ends in
 STEP_REWARD = -1.0  # a step cost, so shorter plans earn more
 REWARD_SCALE = max(abs(GOAL_REWARD), abs(FAILURE_REWARD))  # what a relative beta is measured in (feedback.combiners)
+
+
+def finite_number(value: Any) -> bool:
+    """Whether a plug-in's value is a finite real number: an int, a float, a numpy integer or float, or
+    a 0-d array of one (a bool, a text or a complex number is not)."""
+    if isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "iuf":
+        value = value.item()
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)) and math.isfinite(value)
+
+
+def shown(text: str, limit: int = 60) -> str:
+    """``text`` (a plug-in's value, as ``repr`` gives it) on one line, cut short to fit a message."""
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[:limit - 4] + " ..."
+
+
+def call_refused(function: Callable[..., Any], *args: Any, **kwargs: Any) -> str | None:
+    """Why ``function(*args, **kwargs)`` cannot be made, by its signature (``inspect``'s reason), else
+    None; a callable whose signature Python cannot read (a builtin) is left to the call. A plug-in is
+    checked this way before anything runs, so a ``TypeError`` inside a right one's code stays its own."""
+    try:
+        signature = inspect.signature(function)
+    except (TypeError, ValueError):
+        return None
+    try:
+        signature.bind(*args, **kwargs)
+    except TypeError as exc:
+        return str(exc)
+    return None
 
 
 def count_of(owner: Any, name: str, what: str) -> int:
@@ -73,24 +103,20 @@ def outcome_error(outcome: Any) -> str | None:
     fields = ("expected", "state_after", "succeeded", "goal_reached", "reward", "fault")
     missing = [f for f in fields if not hasattr(outcome, f)]
     if missing:
-        return (f"a {type(outcome).__name__}, {_cut(repr(outcome))}, with no {', '.join(missing)}: expected an "
+        return (f"a {type(outcome).__name__}, {shown(repr(outcome))}, with no {', '.join(missing)}: expected an "
                 f"outcome ({OUTCOME}; a dataclass will do)")
     for name in ("expected", "state_after"):
         if not isinstance(value := getattr(outcome, name), State):
-            return f"an outcome whose {name} is {_cut(repr(value))}: expected a kb.types.State ({OUTCOME})"
+            return f"an outcome whose {name} is {shown(repr(value))}: expected a kb.types.State ({OUTCOME})"
     for name in ("succeeded", "goal_reached"):
         if not isinstance(value := getattr(outcome, name), (bool, np.bool_)):
-            return f"an outcome whose {name} is {_cut(repr(value))}: expected a bool ({OUTCOME})"
+            return f"an outcome whose {name} is {shown(repr(value))}: expected a bool ({OUTCOME})"
     reward = outcome.reward
-    if isinstance(reward, (bool, np.bool_)) or not isinstance(reward, numbers.Real) or not math.isfinite(reward):
-        return f"an outcome whose reward is {_cut(repr(reward))}: expected a finite number ({OUTCOME})"
+    if not finite_number(reward):
+        return f"an outcome whose reward is {shown(repr(reward))}: expected a finite number ({OUTCOME})"
     if outcome.fault is not None and not isinstance(outcome.fault, str):
-        return f"an outcome whose fault is {_cut(repr(outcome.fault))}: expected None or a text ({OUTCOME})"
+        return f"an outcome whose fault is {shown(repr(outcome.fault))}: expected None or a text ({OUTCOME})"
     return None
-
-
-def _cut(text: str, limit: int = 40) -> str:
-    return text if len(text) <= limit else text[:limit - 4] + " ..."
 
 
 class CheckedEnvironment:
@@ -112,7 +138,7 @@ class CheckedEnvironment:
     def reset(self, state: State | None = None) -> State:
         after = self.environment.reset(state)
         if not isinstance(after, State):
-            raise TypeError(f"environment {self.name}: reset({state}) returned {_cut(repr(after))}: expected the "
+            raise TypeError(f"environment {self.name}: reset({state}) returned {shown(repr(after))}: expected the "
                             "kb.types.State the blocks then stand in")
         return after
 

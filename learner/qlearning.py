@@ -23,9 +23,9 @@ from typing import Protocol
 import numpy as np
 
 from feedback import make_combiner
-from feedback.combiner_calls import check_signatures, checked_bootstrap, checked_target
 from feedback.policies import draw_action
 from kb.types import Action, Goal, State
+from learner.combiner_calls import check_signatures, checked_bootstrap, checked_target
 from learner.config import LearningConfig
 from learner.protocol import REWARD_SCALE
 from learner.transitions import BudgetSpent, TransitionSource

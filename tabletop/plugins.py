@@ -71,21 +71,14 @@ class Plugins:
 
 def _check_trainer(trainer: Callable[..., Any]) -> None:
     """``TypeError`` naming a ``trainer=`` that cannot take the loop's call ``trainer(blocks)`` (its
-    signature, so a ``TypeError`` inside a right trainer's own code is left as it is); one whose
-    signature Python cannot read (a builtin) is left to the call."""
-    import inspect
+    signature, so a ``TypeError`` inside a right trainer's own code is left as it is)."""
+    from learner.loop import learner_name
+    from learner.protocol import call_refused
 
-    try:
-        signature = inspect.signature(trainer)
-    except (TypeError, ValueError):
-        return
-    try:
-        signature.bind(())
-    except TypeError as exc:
-        name = getattr(trainer, "__name__", type(trainer).__name__)
-        raise TypeError(f"trainer={name} cannot take the loop's call trainer(blocks), made once per scene variation "
-                        f"(blocks: a tuple of kb.types.Block; a class whose constructor takes them will do): {exc}") \
-            from None
+    if (why := call_refused(trainer, ())) is not None:
+        raise TypeError(f"trainer={learner_name(trainer)} cannot take the loop's call trainer(blocks), made once per "
+                        f"scene variation (blocks: a tuple of kb.types.Block; a class whose constructor takes them "
+                        f"will do): {why}")
 
 
 NO_PLUGINS = Plugins()

@@ -20,6 +20,7 @@ resume and re-raises ``KeyboardInterrupt`` (the CLI exits 130, 143 or 129).
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import os
 import sys
@@ -102,7 +103,10 @@ def bench(options: BenchOptions) -> BenchOutcome:
     if log.path.exists() and not options.resume and log.read():
         raise InputError("--out", str(out), "results.jsonl already holds runs; pass --resume to finish or extend "
                                             "that sweep, or choose another folder")
-    with executor.session():  # a cluster that cannot be reached fails the sweep before DIR is written
+    recorded = {r["run_id"] for r in log.read()} if log.path.is_file() else set()
+    pending = any(s.run_id not in recorded for s in specs)  # none: the report is rebuilt, nothing runs
+    # a cluster that cannot be reached fails the sweep before DIR is written
+    with executor.session() if pending else contextlib.nullcontext():
         out.mkdir(parents=True, exist_ok=True)
         with _folder_lock(out):
             return _sweep(suite, specs, settings, sizes, executor, log, out, options)

@@ -267,7 +267,10 @@ def main() -> None:
         sys.exit(exc.exit_code)
     except typer.TyperException as exc:  # typer's own click: usage errors (exit 2) and the like
         if type(exc).__name__ == "NoArgsIsHelpError":  # no command: the help on stdout, one error line
-            exc.show(file=sys.stdout)
+            try:
+                exc.show(file=sys.stdout)
+            except OSError:  # stdout full or closed: the error line still says what is wrong
+                pass
             commands = ", ".join(exc.ctx.command.list_commands(exc.ctx))
             fail(f"no command given: choose one of {commands} (tabletop COMMAND --help)", 2)
         message = exc.format_message() if hasattr(exc, "format_message") else str(exc)

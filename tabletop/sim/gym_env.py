@@ -40,6 +40,7 @@ unchecked, ``jitter=1e6`` hung the first put and ``inf`` overflowed inside it.
 
 from __future__ import annotations
 
+import numbers
 import os
 from typing import Any, ClassVar
 
@@ -145,10 +146,11 @@ class TabletopGymEnv(gym.Env):
         return self._observation(), self._info()
 
     def step(self, action):
-        if not self.action_space.contains(action):  # a negative index would pick a put from the end
+        index = _action_index(action, len(self._actions))
+        if index is None:  # a negative index would pick a put from the end of the list
             raise ValueError(f"action {action!r} is not in the action space {self.action_space}: an index into "
                              f"the puts of the scene (info['action'] names the one taken)")
-        chosen = self._actions[int(action)]
+        chosen = self._actions[index]
         outcome = self._sim.attempt(chosen)
         self._puts += 1
         terminated = outcome.goal_reached
@@ -161,3 +163,14 @@ class TabletopGymEnv(gym.Env):
         if self.render_mode == "rgb_array":
             return self._sim.render()
         return None
+
+
+def _action_index(action: Any, n: int) -> int | None:
+    """``action`` as an index in [0, n): any integer, numpy's (of any width) and 0-d integer arrays
+    included, as ``int()`` took them; None for anything else (a bool, a float, a text, out of range)."""
+    if isinstance(action, np.ndarray) and action.shape == () and action.dtype.kind in "iu":
+        action = action.item()
+    if isinstance(action, (bool, np.bool_)) or not isinstance(action, numbers.Integral):
+        return None
+    index = int(action)
+    return index if 0 <= index < n else None

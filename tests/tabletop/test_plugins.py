@@ -292,11 +292,6 @@ def test_a_scenarios_trainer_table_does_not_apply_to_a_trainer_of_ones_own():
 
     with pytest.raises(TypeError, match=r"^a trainer of your own goes in resolve\(scene, options, trainer=\.\.\.\)"):
         run_scene(scene, resolve(scene, RunOptions(rerun="off"), combiner=Shaping()), plugins=Plugins(trainer=Echo))
-    from tabletop.closed_loop import run_scene
-    from tabletop.plugins import Plugins
-
-    with pytest.raises(TypeError, match=r"^a trainer of your own goes in resolve\(scene, options, trainer=\.\.\.\)"):
-        run_scene(scene, resolve(scene, RunOptions(rerun="off"), combiner=Shaping()), plugins=Plugins(trainer=Echo))
 
 
 def test_the_loop_page_names_the_transition_sources_calls_as_the_code_has_them():

@@ -11,6 +11,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -343,3 +344,14 @@ def test_an_unreachable_ray_cluster_writes_nothing(tmp_path: Path):
     assert result.returncode == 1, result.stderr[-3000:]
     assert result.stderr.strip().splitlines()[-1].startswith("error: ")
     assert not out.exists()  # not even bench.json: the cluster is reached before the sweep writes
+
+
+def test_a_finished_sweep_rebuilds_its_report_without_reaching_the_cluster(baseline: Baseline, tmp_path: Path):
+    pytest.importorskip("ray")
+    out = tmp_path / "done"
+    shutil.copytree(baseline.out, out)
+    result = bench("--suite", str(baseline.suite), "--executor", "ray", "--address", "auto", "--resume",
+                   "--out", str(out), "--rerun", "off")  # no cluster at auto: nothing to run, so none is asked
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert (out / "summary.md").is_file()
+

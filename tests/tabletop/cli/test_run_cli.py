@@ -327,3 +327,10 @@ def test_no_command_is_one_error_line_with_the_help_on_stdout(entry):
     assert result.stderr.splitlines() == [("error: no command given: choose one of run, demo, execute, probe, plan, "
                                           "bench (tabletop COMMAND --help)")]
     assert result.stdout.startswith("Usage: ") and "bench" in result.stdout
+
+
+def test_no_command_with_stdout_full_still_says_what_is_wrong():
+    with open("/dev/full", "w") as full:
+        result = subprocess.run(TABLETOP, check=False, stdout=full, stderr=subprocess.PIPE, text=True, timeout=120)
+    assert result.returncode == 2 and result.stderr.splitlines()[0].startswith("error: no command given")
+

@@ -100,7 +100,7 @@ def test_make_gives_the_tabletop_with_one_put_per_step():
 
 
 @pytest.mark.physics
-@pytest.mark.parametrize("action", [-1, -9, 9, "1", 1.0])
+@pytest.mark.parametrize("action", [-1, -9, 9, "1", 1.0, True, np.array([1])])
 def test_an_action_outside_the_space_is_refused_before_anything_moves(action):
     env = make()
     env.reset(seed=0)
@@ -109,6 +109,14 @@ def test_an_action_outside_the_space_is_refused_before_anything_moves(action):
         env.step(action)  # -1 used to put b3 on b2 (the last put of the list)
     assert env.unwrapped.simulator.state == before
     assert env.step(np.int64(index("put(b3,b1)")))[4]["action"] == "put(b3,b1)"  # numpy integers are in it
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("action", [np.uint64(5), np.array(5), np.int8(5), 5])
+def test_every_integer_in_range_is_an_action(action):
+    env = make()
+    env.reset(seed=0)
+    assert env.step(action)[4]["action"] == ACTIONS[5]
 
 
 @pytest.mark.physics

@@ -8,11 +8,12 @@ vector is checked where it is drawn from (``feedback.policies.draw_action``).
 
 from __future__ import annotations
 
-import inspect
 import math
 from typing import Any
 
 import numpy as np
+
+from learner.protocol import call_refused, finite_number, shown
 
 # What the learner passes to each method, by position (``start_learning`` by keyword).
 _CALLS: dict[str, tuple[tuple[Any, ...], dict[str, Any]]] = {
@@ -35,30 +36,33 @@ _SHOWN = {
 
 def check_signatures(combiner: Any) -> None:
     """Every method the learner calls exists and takes the arguments it is called with, else a
-    ``TypeError`` naming the combiner and the method; checked once, before the first episode."""
+    ``TypeError`` naming the combiner and the method; checked once, before the first episode.
+    ``explore`` is asked of ``action_probabilities`` only where the combiner uses feedback: the
+    relational learner passes it once the trainer has spoken."""
     who = type(combiner).__name__
     for method, (args, kwargs) in _CALLS.items():
         call = getattr(combiner, method, None)
         if not callable(call):
             raise TypeError(f"combiner {who} has no method {method}{_SHOWN[method]}, which the learner calls")
-        try:
-            signature = inspect.signature(call)
-        except (TypeError, ValueError):  # a builtin or C callable without a signature: called as it is
-            continue
-        try:
-            signature.bind(*args, **kwargs)
-        except TypeError as exc:
-            raise TypeError(f"combiner {who}.{method}{signature} cannot be called as {method}"
-                            f"{_SHOWN[method]}: {exc}") from None
+        if method == "action_probabilities" and not getattr(combiner, "uses_feedback", True):
+            args = args[:-1]
+        if (why := call_refused(call, *args, **kwargs)) is not None:
+            raise TypeError(f"combiner {who}.{method}{_signature(call)} cannot be called as {method}"
+                            f"{_SHOWN[method]}: {why}")
+
+
+def _signature(call: Any) -> str:
+    import inspect
+
+    return str(inspect.signature(call))
 
 
 def checked_target(combiner: Any, env_reward: float, h: float) -> float:
     """``combiner.target_reward(env_reward, h)`` as a finite float."""
     value = combiner.target_reward(env_reward, h)
-    if (isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-            and math.isfinite(value)):
+    if finite_number(value):
         return float(value)
-    raise ValueError(f"combiner {type(combiner).__name__}.target_reward returned {_short(value)}: "
+    raise ValueError(f"combiner {type(combiner).__name__}.target_reward returned {shown(repr(value), 80)}: "
                      f"expected a finite number (the reward in the Q-learning target)")
 
 
@@ -74,11 +78,7 @@ def checked_bootstrap(combiner: Any, q: np.ndarray, h: np.ndarray) -> float:
         best = float(array.max())
         if math.isfinite(best):
             return best
-    shown = f"shape {array.shape}" if isinstance(values, np.ndarray) and array.shape != np.shape(q) else _short(values)
-    raise ValueError(f"combiner {type(combiner).__name__}.bootstrap_values returned {shown}: expected "
+    wrong_shape = isinstance(values, np.ndarray) and array is not None and array.shape != np.shape(q)
+    what = f"shape {array.shape}" if wrong_shape else shown(repr(values), 80)
+    raise ValueError(f"combiner {type(combiner).__name__}.bootstrap_values returned {what}: expected "
                      f"{len(q)} values, one per action of the next state, the largest finite")
-
-
-def _short(value: Any, limit: int = 80) -> str:
-    shown = " ".join(repr(value).split())
-    return shown if len(shown) <= limit else shown[:limit - 3] + "..."

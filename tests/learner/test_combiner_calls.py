@@ -1,4 +1,4 @@
-"""The learner's checked calls into a combiner (``feedback.combiner_calls``)."""
+"""The learner's checked calls into a combiner (``learner.combiner_calls``)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from feedback import make_combiner
-from feedback.combiner_calls import check_signatures, checked_bootstrap, checked_target
+from learner.combiner_calls import check_signatures, checked_bootstrap, checked_target
 
 Base = type(make_combiner("env-only", {}))
 
@@ -80,8 +80,14 @@ class NoEndEpisode:
 
 
 class FourArgProbabilities(Base):
+    uses_feedback = True
+
     def action_probabilities(self, q, h, delta, epsilon):  # no explore: the relational learner passes it
         return super().action_probabilities(q, h, delta, epsilon)
+
+
+class FourArgWithoutFeedback(FourArgProbabilities):
+    uses_feedback = False  # no trainer ever speaks: explore is never passed
 
 
 def test_a_missing_method_or_a_short_signature_is_named():
@@ -92,3 +98,4 @@ def test_a_missing_method_or_a_short_signature_is_named():
                                         r"epsilon\) cannot be called as action_probabilities\(q, h, delta, "
                                         r"epsilon, explore\): too many positional arguments$"):
         check_signatures(FourArgProbabilities())
+    check_signatures(FourArgWithoutFeedback())
