@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import json
 import os
 import sys
 import time
@@ -37,6 +38,7 @@ from tabletop.bench.executors import Executor, RunTask, make_executor
 from tabletop.bench.report import run_files, summary_markdown, write_plots
 from tabletop.bench.results import ResultsLog, select, write_parquet
 from tabletop.bench.suite import MAX_SEEDS, RunSpec, Suite, load_suite, run_timeout
+from tabletop.code_version import code_version
 from tabletop.settings import RERUN_MODES, RunSettings
 
 # Workers of one sweep (--jobs): each is a process (local) or a Ray task slot. A machine or a small
@@ -119,7 +121,10 @@ def _sweep(suite: Suite, specs: list[RunSpec], settings: dict[str, RunSettings],
     if log.skipped:  # kept as they are; the sweep reads past them, as every reader of the file does
         print(f"warning: {log.path}: {log.skipped} line(s) hold no run record and are skipped", file=sys.stderr)
     todo = largest_first([s for s in specs if s.run_id not in done], sizes)
-    _write_manifest(out / "bench.json", suite, specs, options)
+    code = code_version()
+    if done and todo:
+        _warn_if_other_code(out / "bench.json", code)
+    _write_manifest(out / "bench.json", suite, specs, options, code)
 
     start = time.perf_counter()
     counts = {"finished": 0, "failed": 0}
@@ -246,9 +251,25 @@ def _folder_lock(out: Path) -> Iterator[None]:
             handle.close()
 
 
-def _write_manifest(path: Path, suite: Suite, specs: list[RunSpec], options: BenchOptions) -> None:
-    """``bench.json``: what this folder's sweep is (suite, seeds, run ids), for people and scripts."""
-    payload = {"suite": suite.name, "source": suite.source, "seeds": list(suite.seeds),
+def _warn_if_other_code(path: Path, code: dict[str, str | None]) -> None:
+    """A resumed sweep whose recorded runs other code made: its table will mix the figures of both."""
+    try:
+        before = json.loads(path.read_text(encoding="utf-8")).get("code")
+    except (OSError, ValueError, AttributeError):
+        before = None
+    if before != code:
+        made = (f"version {before.get('version')}, commit {before.get('commit')}" if isinstance(before, dict)
+                else "code that recorded no version")
+        print(f"warning: {path}: the runs recorded so far were made by {made}; this is version "
+              f"{code['version']}, commit {code['commit']}: the table will mix the results of both",
+              file=sys.stderr)
+
+
+def _write_manifest(path: Path, suite: Suite, specs: list[RunSpec], options: BenchOptions,
+                    code: dict[str, str | None]) -> None:
+    """``bench.json``: what this folder's sweep is (suite, seeds, run ids, the code that ran it), for
+    people and scripts."""
+    payload = {"code": code, "suite": suite.name, "source": suite.source, "seeds": list(suite.seeds),
                "scenarios": [name for name, _ in suite.scenarios],
                "conditions": [c.as_dict() for c in suite.conditions],
                "executor": options.executor, "jobs": options.jobs, "rerun": options.rerun,

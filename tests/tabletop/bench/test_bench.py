@@ -355,3 +355,23 @@ def test_a_finished_sweep_rebuilds_its_report_without_reaching_the_cluster(basel
     assert result.returncode == 0, result.stderr[-3000:]
     assert (out / "summary.md").is_file()
 
+
+
+def test_a_resume_with_other_code_is_told_the_table_mixes_both(baseline: Baseline, tmp_path: Path):
+    from tabletop.code_version import code_version
+
+    out = tmp_path / "resumed"
+    shutil.copytree(baseline.out, out)
+    manifest = json.loads((out / "bench.json").read_text(encoding="utf-8"))
+    assert manifest["code"] == code_version()  # the sweep recorded the code that ran it
+    manifest["code"] = {"version": "0.0.9", "commit": "0123abc"}
+    (out / "bench.json").write_text(json.dumps(manifest), encoding="utf-8")
+    records = (out / "results.jsonl").read_text(encoding="utf-8").splitlines()
+    (out / "results.jsonl").write_text("\n".join(records[:-1]) + "\n", encoding="utf-8")  # one run left to do
+    result = bench("--suite", str(baseline.suite), "--resume", "--out", str(out), "--rerun", "off")
+    assert result.returncode == 0, result.stderr[-3000:]
+    warned = [line for line in result.stderr.splitlines() if line.startswith("warning:")]
+    assert warned == [(f"warning: {out / 'bench.json'}: the runs recorded so far were made by version 0.0.9, commit "
+                      f"0123abc; this is version {code_version()['version']}, commit {code_version()['commit']}: "
+                      "the table will mix the results of both")]
+    assert json.loads((out / "bench.json").read_text(encoding="utf-8"))["code"] == code_version()
