@@ -72,7 +72,7 @@ import clingo
 
 from kb.bounds import moves_lower_bound
 from kb.errors import InputError, SolveTimeout
-from kb.limits import MAX_GROUND_INSTANCES, MAX_HORIZON, TIME_LIMIT_S
+from kb.limits import MAX_GROUND_INSTANCES, MAX_HORIZON, SEARCH_BLOCKS, TIME_LIMIT_S
 from kb.program import (
     encoding,
     laws_part,
@@ -340,7 +340,11 @@ class KnowledgeBase:
         ``horizon`` = the bound). Rules that read the step get the waiting steps they may
         call for added to the bound (``_default_bound``), but neither they, nor rules that
         read the state, nor rules that forbid a put onto the table make the bound a
-        proof (``complete=False``). No bound exceeds ``kb.limits.MAX_HORIZON``.
+        proof (``complete=False``). No bound exceeds ``kb.limits.MAX_HORIZON``. Where rules read
+        the state but not the step and the scene has at most ``kb.limits.SEARCH_BLOCKS`` blocks, a
+        search of every state the KB's puts reach (its laws' outcomes) then decides: no state of the
+        goal among them proves it unreachable (``complete=True``), and one found further than the
+        default bound is planned at that distance.
 
         With outcome probabilities (CONTRACT section 2d) the plan is the most reliable one among the
         plans of at most the shortest length plus ``reliability_slack`` steps (default: the knowledge
@@ -366,13 +370,46 @@ class KnowledgeBase:
         planner = _Planner(self._blocks, self._exec_rules, state, relations, one_tower, prune=prune,
                            fewest_puts=rules_read_step(planning + rates), laws=self._active_laws,
                            rates=rates, slack=slack, conflicts=self.reliability_conflicts)
-        actions, horizon = planner.plan(bound, deadline=start + self.time_limit_s, limit_s=self.time_limit_s)
+        deadline = start + self.time_limit_s
+        actions, horizon = planner.plan(bound, deadline=deadline, limit_s=self.time_limit_s)
+        if actions is None and not complete and len(self._names) <= SEARCH_BLOCKS \
+                and not rules_read_step(planning + rates):
+            decided, distance = self._search(state, goal, deadline)
+            if decided and distance is None:
+                complete = True  # no state the KB's puts reach holds the goal
+            elif distance is not None and max_horizon is None and bound < distance <= MAX_HORIZON:
+                bound = distance  # the default bound was short of it: a plan that long exists
+                actions, horizon = planner.plan(bound, deadline=deadline, limit_s=self.time_limit_s)
         elapsed = time.perf_counter() - start
         if actions is None:
             return PlanResult((), False, bound, elapsed, complete)
         if not rates:
             return PlanResult(actions, True, horizon, elapsed, complete)
         return PlanResult(actions, True, horizon, elapsed, complete, planner.probability, planner.proven)
+
+    def _search(self, state: State, goal: Goal, deadline: float) -> tuple[bool, int | None]:
+        """Breadth-first over the states the KB's legal puts lead to (its laws' outcomes):
+        ``(True, the fewest puts to a state of the goal)``, ``(True, None)`` when no state reached
+        holds it, ``(False, None)`` when the deadline came first."""
+        if goal.satisfied(state):
+            return True, 0
+        seen, frontier, distance = {state}, [state], 0
+        while frontier:
+            distance += 1
+            reached: list[State] = []
+            for here in frontier:
+                if time.perf_counter() > deadline:
+                    return False, None
+                for action in self.legal_actions(here):
+                    after = self.predict(here, action)
+                    if after is None or after in seen:
+                        continue
+                    if goal.satisfied(after):
+                        return True, distance
+                    seen.add(after)
+                    reached.append(after)
+            frontier = reached
+        return True, None
 
     def _table_puts_ruled_out(self) -> bool:
         """Whether a rule forbids some block's put onto the table (for state-independent rules:

@@ -42,3 +42,7 @@ TIME_LIMIT_S = 10.0
 
 # --- planning ---------------------------------------------------------------------------------------
 MAX_HORIZON = 1000  # the longest plan (in steps) KnowledgeBase.plan and `tabletop plan --max-horizon` take
+# Up to this many blocks (501 states), a knowledge base whose rules read the state (not the step) and
+# give no plan within the default bound is decided by searching every state its puts reach: proven
+# unreachable, or planned at the distance found (KnowledgeBase.plan).
+SEARCH_BLOCKS = 5

@@ -259,10 +259,9 @@ def test_plans_with_laws_are_shortest_and_replay(texts):
             goal = Goal("on", relations=tuple(target.on)) if checked % 2 else Goal("stack_all")
             checked += 1
             result = kb.plan(start, goal)
-            expected = bfs(start, goal, result.horizon, laws, lambda a: False)
-            assert not result.complete  # laws that can fire make the bound no proof
-            if expected is None:
-                assert not result.reachable
+            expected = bfs(start, goal, 600, laws, lambda a: False)  # longer than any path over 501 states
+            if expected is None:  # laws that can fire make the bound no proof; the search over every state is
+                assert not result.reachable and result.complete
                 continue
             assert result.reachable and len(result.actions) == expected, (start, goal, result)
             end = replay(start, result.actions, laws, lambda a: False)

@@ -40,7 +40,7 @@ def test_a_law_alone_is_planned_with_and_its_puts_onto_the_triangle_land_on_the_
     assert not any(a.endswith(",b2)") for a in payload["plan"])
 
 
-def test_a_law_that_leaves_the_goal_out_of_reach_says_so_without_a_proof(tmp_path):
+def test_a_law_that_leaves_the_goal_out_of_reach_is_proven_so_by_search_on_small_scenes(tmp_path):
     scenario = write(tmp_path / "three.toml", """name = "three-triangles"
 [[block]]
 name = "t1"
@@ -60,10 +60,15 @@ stack_all = true
     law = write(tmp_path / "law.lp", f"{TO_TABLE}\n")
     out = tabletop("plan", scenario, "--kb", law, "--json")
     assert out.returncode == 0, out.stderr
-    assert json.loads(out.stdout)["reachable"] is None  # a law that can fire: the bound is no proof
+    assert json.loads(out.stdout)["reachable"] is False  # a law that can fire: the bound is no proof, the search is
     both = write(tmp_path / "both.lp", LEARNED)
     out = tabletop("plan", scenario, "--kb", both, "--json")
-    assert json.loads(out.stdout)["reachable"] is False  # dormant beside its rule: the proof stands
+    assert json.loads(out.stdout)["reachable"] is False  # dormant beside its rule: the bound's proof stands
+    six = "".join(f'[[block]]\nname = "t{i}"\ncolor = "red"\nshape = "triangle"\n' for i in range(1, 7))
+    scenario = write(tmp_path / "six.toml", f'name = "six-triangles"\n{six}[goal]\nstack_all = true\n')
+    out = tabletop("plan", scenario, "--kb", law, "--json")
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["reachable"] is None  # beyond kb.limits.SEARCH_BLOCKS: no proof
 
 
 @pytest.mark.parametrize("content, fragment", [

@@ -280,14 +280,33 @@ def test_waiting_steps_of_a_rule(body, waits):
         assert not changes or waits <= changes[-1] + 2  # ... and at most one step late
 
 
-def test_no_proof_of_unreachability_when_a_rule_forbids_puts_onto_the_table():
+def test_a_rule_that_forbids_puts_onto_the_table_needs_the_search_for_a_proof():
     """Clearing the table is what makes 2 x blocks a complete bound; a rule that forbids a table put
-    leaves plans that need more steps, so an empty search within the bound proves nothing."""
+    leaves plans that need more steps, so an empty search within the bound proves nothing. On up to
+    kb.limits.SEARCH_BLOCKS blocks the search over every state the puts reach decides instead."""
     blocks = [Block("a", "red", "square"), Block("b", "blue", "square")]
     no_table = "-occurs(put(X,Y),I) :- block_color(X,red), loc(Y), not block(Y), step(I)."
     kb = KnowledgeBase(blocks, rules(no_table))
     start = State.from_mapping({"a": "b", "b": TABLE})
     result = kb.plan(start, Goal("on", relations=(("b", "a"),)))
-    assert not result.reachable and not result.complete  # a cannot leave b: unreachable, but not proven
+    assert not result.reachable and result.complete  # a cannot leave b: the search proves it
+    within = kb.plan(start, Goal("on", relations=(("b", "a"),)), max_horizon=2)
+    assert not within.reachable and within.complete  # unreachable at any horizon, so within 2 too
     plain = KnowledgeBase(blocks, rules(TRIANGLE)).plan(start, Goal("on", relations=(("b", "a"),)))
     assert plain.reachable and plain.complete
+
+
+def test_the_search_plans_a_goal_further_than_the_default_bound(monkeypatch):
+    """Where rules read the state, a plan may need more than the default bound's steps; the search over
+    every state finds how many, and the plan is made at that horizon (the bound here cut to 1)."""
+    from kb import knowledge_base
+
+    blocks = cubes("a", "b", "c")
+    kb = KnowledgeBase(blocks, rules(OFF_BLUE))
+    start, goal = State.all_on_table(["a", "b", "c"]), Goal("tower", blocks=("a", "b", "c"))
+    full = kb.plan(start, goal)
+    assert full.reachable and full.horizon == 2
+    monkeypatch.setattr(knowledge_base, "_default_bound", lambda blocks, rules: 1)
+    cut = kb.plan(start, goal)
+    assert cut.reachable and cut.actions == full.actions and cut.horizon == 2
+    assert not kb.plan(start, goal, max_horizon=1).reachable  # a horizon asked for is kept
