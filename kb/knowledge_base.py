@@ -78,6 +78,7 @@ from kb.program import (
     laws_part,
     rates_part,
     rules_part,
+    rules_read_start,
     rules_read_step,
     rules_state_independent,
     rules_waiting_steps,
@@ -373,13 +374,16 @@ class KnowledgeBase:
         deadline = start + self.time_limit_s
         actions, horizon = planner.plan(bound, deadline=deadline, limit_s=self.time_limit_s)
         if actions is None and not complete and len(self._names) <= SEARCH_BLOCKS \
-                and not rules_read_step(planning + rates):
+                and not rules_read_step(planning + rates) and not rules_read_start(planning):
             decided, distance = self._search(state, goal, deadline)
             if decided and distance is None:
                 complete = True  # no state the KB's puts reach holds the goal
             elif distance is not None and max_horizon is None and bound < distance <= MAX_HORIZON:
-                bound = distance  # the default bound was short of it: a plan that long exists
-                actions, horizon = planner.plan(bound, deadline=deadline, limit_s=self.time_limit_s)
+                # the default bound was short of it: a plan that long exists (with rates, one up to the
+                # slack longer may be more reliable)
+                searched, bound = bound, min(distance + (slack if rates else 0), MAX_HORIZON)
+                actions, horizon = planner.plan(bound, deadline=deadline, limit_s=self.time_limit_s,
+                                                start=searched + 1)
         elapsed = time.perf_counter() - start
         if actions is None:
             return PlanResult((), False, bound, elapsed, complete)
@@ -671,9 +675,12 @@ class _Planner:
         self._ctl.assign_external(clingo.Function("query", [clingo.Number(t)]), True)
         self._query = t
 
-    def plan(self, bound: int, *, deadline: float, limit_s: float) -> tuple[tuple[Action, ...] | None, int]:
+    def plan(self, bound: int, *, deadline: float, limit_s: float,
+             start: int = 0) -> tuple[tuple[Action, ...] | None, int]:
+        """The shortest plan of at most ``bound`` steps, trying horizons from ``start`` (or the moves'
+        lower bound) on: ``(puts, horizon)``, or ``(None, bound)``."""
         what = f"planning for {self._n} blocks (time limit {limit_s:g} s)"
-        first = moves_lower_bound(self._state, self._relations, self._one_tower)
+        first = max(start, moves_lower_bound(self._state, self._relations, self._one_tower))
         if first > bound:
             return None, bound
         if self._rates:  # the shortest horizon first, as without rates; then optimise (_most_reliable)

@@ -126,6 +126,14 @@ def rules_read_step(rules: Iterable[Rule]) -> bool:
     return any(rule_shape(rule).reads_step for rule in rules)
 
 
+def rules_read_start(rules: Iterable[Rule]) -> bool:
+    """True when some rule reads the plan's start state (``holds(F,0)``): a put is then judged by where
+    the plan began as well as by the state it is in."""
+    from kb.rules import rule_shape
+
+    return any(rule_shape(rule).reads_start for rule in rules)
+
+
 def rules_waiting_steps(rules: Iterable[Rule]) -> int:
     """The most waiting steps a rule may call for in a plan (``RuleShape.waits``; 0 without rules)."""
     rules = tuple(rules)

@@ -521,6 +521,13 @@ def _reads_step(node: ast.AST, step_term: str) -> bool:
     return False
 
 
+def _reads_start(node: ast.AST) -> bool:
+    """Whether the body reads the plan's start state, ``holds(F,0)``: then the rule judges a put by where
+    the plan began, not only by the state it is in (``_reads_step`` does not count it as reading the step)."""
+    return any(literal.atom.ast_type == ast.ASTType.SymbolicAtom and literal.atom.symbol.name == "holds"
+               and str(literal.atom.symbol.arguments[-1]) == "0" for literal in node.body)
+
+
 def _nodes(node: ast.AST) -> Iterator[ast.AST]:
     """Every node of a clingo AST below ``node`` (itself included), depth first."""
     stack = [node]

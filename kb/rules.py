@@ -72,6 +72,7 @@ from kb.rule_checks import (
     _is_occurs,
     _nodes,
     _parse,
+    _reads_start,
     _reads_step,
     _reread,
     _scan,
@@ -133,6 +134,7 @@ class RuleShape:
     law: bool = False
     rate: bool = False
     waits: int = 0  # the waiting steps it may call for in a plan (``kb.rule_checks._waiting_steps``)
+    reads_start: bool = False  # the body reads the plan's start state, holds(F,0)
 
 
 # Memo of rule texts that passed every check (pure: the checks depend on the text only).
@@ -199,7 +201,8 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
             raise fail(line, "this rule reads differently on one line (a comment inside it?); "
                              "write it without comments inside")
         shape = RuleShape(rule.text, step_term, not law and _state_independent(node, step_term),
-                          _reads_step(node, step_term), law, kind == "rate", _waiting_steps(node, step_term))
+                          _reads_step(node, step_term), law, kind == "rate", _waiting_steps(node, step_term),
+                          _reads_start(node))
         rules.append(rule)
         shapes.append(shape)
     if out_of_range is not None:

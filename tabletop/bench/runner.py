@@ -38,7 +38,7 @@ from tabletop.bench.executors import Executor, RunTask, make_executor
 from tabletop.bench.report import run_files, summary_markdown, write_plots
 from tabletop.bench.results import ResultsLog, select, write_parquet
 from tabletop.bench.suite import MAX_SEEDS, RunSpec, Suite, load_suite, run_timeout
-from tabletop.code_version import code_version
+from tabletop.code_version import code_version, same_code
 from tabletop.settings import RERUN_MODES, RunSettings
 
 # Workers of one sweep (--jobs): each is a process (local) or a Ray task slot. A machine or a small
@@ -121,10 +121,8 @@ def _sweep(suite: Suite, specs: list[RunSpec], settings: dict[str, RunSettings],
     if log.skipped:  # kept as they are; the sweep reads past them, as every reader of the file does
         print(f"warning: {log.path}: {log.skipped} line(s) hold no run record and are skipped", file=sys.stderr)
     todo = largest_first([s for s in specs if s.run_id not in done], sizes)
-    code = code_version()
-    if done and todo:
-        _warn_if_other_code(out / "bench.json", code)
-    _write_manifest(out / "bench.json", suite, specs, options, code)
+    codes = _codes(out / "bench.json", code_version(), recorded=bool(done), running=bool(todo))
+    _write_manifest(out / "bench.json", suite, specs, options, codes)
 
     start = time.perf_counter()
     counts = {"finished": 0, "failed": 0}
@@ -251,25 +249,30 @@ def _folder_lock(out: Path) -> Iterator[None]:
             handle.close()
 
 
-def _warn_if_other_code(path: Path, code: dict[str, str | None]) -> None:
-    """A resumed sweep whose recorded runs other code made: its table will mix the figures of both."""
+def _codes(path: Path, code: dict[str, str | None], *, recorded: bool, running: bool) -> list[dict]:
+    """The code of every sweep that added runs to this folder, oldest first (``bench.json``'s ``code``),
+    this one's added when it runs something; a warning when runs recorded so far came from other code:
+    the table will mix the results of both."""
     try:
-        before = json.loads(path.read_text(encoding="utf-8")).get("code")
+        before = json.loads(path.read_text(encoding="utf-8")).get("code") if recorded else []
     except (OSError, ValueError, AttributeError):
         before = None
-    if before != code:
-        made = (f"version {before.get('version')}, commit {before.get('commit')}" if isinstance(before, dict)
-                else "code that recorded no version")
-        print(f"warning: {path}: the runs recorded so far were made by {made}; this is version "
-              f"{code['version']}, commit {code['commit']}: the table will mix the results of both",
-              file=sys.stderr)
+    codes = before if isinstance(before, list) else [before] if isinstance(before, dict) else []
+    if recorded and running and not any(same_code(c, code) for c in codes):
+        made = ("; ".join(f"version {c.get('version')}, commit {c.get('commit')}" for c in codes if isinstance(c, dict))
+                or "code that recorded no version")
+        print(f"warning: {path}: the runs recorded so far were made by {made}; this is version {code['version']}, "
+              f"commit {code['commit']}: the table will mix the results of both", file=sys.stderr)
+    if running and not (codes and same_code(codes[-1], code)):
+        codes.append(code)
+    return codes  # empty only for runs recorded by code that kept no record of itself
 
 
 def _write_manifest(path: Path, suite: Suite, specs: list[RunSpec], options: BenchOptions,
-                    code: dict[str, str | None]) -> None:
-    """``bench.json``: what this folder's sweep is (suite, seeds, run ids, the code that ran it), for
-    people and scripts."""
-    payload = {"code": code, "suite": suite.name, "source": suite.source, "seeds": list(suite.seeds),
+                    codes: list[dict]) -> None:
+    """``bench.json``: what this folder's sweep is (suite, seeds, run ids, the code of each sweep that
+    added runs), for people and scripts."""
+    payload = {"code": codes, "suite": suite.name, "source": suite.source, "seeds": list(suite.seeds),
                "scenarios": [name for name, _ in suite.scenarios],
                "conditions": [c.as_dict() for c in suite.conditions],
                "executor": options.executor, "jobs": options.jobs, "rerun": options.rerun,

@@ -310,3 +310,16 @@ def test_the_search_plans_a_goal_further_than_the_default_bound(monkeypatch):
     cut = kb.plan(start, goal)
     assert cut.reachable and cut.actions == full.actions and cut.horizon == 2
     assert not kb.plan(start, goal, max_horizon=1).reachable  # a horizon asked for is kept
+
+
+def test_a_rule_that_reads_the_start_state_is_not_searched():
+    """``holds(F,0)`` is where the plan began, not the state a put is made in: the search, which judges
+    every state it reaches as a start, would decide another problem (here it claimed a goal unreachable
+    within 2 steps that a plan of 3 reaches), so it is left out and no proof is claimed."""
+    started_on_table = "-occurs(put(X,Y),I) :- block(X), block(Y), holds(on(X,table),0), step(I)."
+    kb = KnowledgeBase(cubes("a", "b", "c"), rules(started_on_table))
+    start, goal = State.from_mapping({"a": "b", "b": "c", "c": TABLE}), Goal("on", relations=(("a", "c"),))
+    capped = kb.plan(start, goal, max_horizon=2)
+    assert not capped.reachable and not capped.complete
+    assert kb.plan(start, goal, max_horizon=3).actions == (Action("a", TABLE), Action("b", TABLE), Action("a", "c"))
+    assert rule_shape(rules(started_on_table)[0]).reads_start

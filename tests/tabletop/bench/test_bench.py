@@ -363,15 +363,35 @@ def test_a_resume_with_other_code_is_told_the_table_mixes_both(baseline: Baselin
     out = tmp_path / "resumed"
     shutil.copytree(baseline.out, out)
     manifest = json.loads((out / "bench.json").read_text(encoding="utf-8"))
-    assert manifest["code"] == code_version()  # the sweep recorded the code that ran it
-    manifest["code"] = {"version": "0.0.9", "commit": "0123abc"}
+    now = code_version()
+    assert manifest["code"] == [now]  # the sweep recorded the code that ran it
+    older = {"version": "0.0.9", "sources": "0" * 64, "commit": "0123abc"}
+    manifest["code"] = [older]
     (out / "bench.json").write_text(json.dumps(manifest), encoding="utf-8")
+    rebuilt = bench("--suite", str(baseline.suite), "--resume", "--out", str(out), "--rerun", "off")
+    assert rebuilt.returncode == 0 and "warning:" not in rebuilt.stderr  # nothing ran: nothing mixed
+    assert json.loads((out / "bench.json").read_text(encoding="utf-8"))["code"] == [older]  # nor rewritten
     records = (out / "results.jsonl").read_text(encoding="utf-8").splitlines()
     (out / "results.jsonl").write_text("\n".join(records[:-1]) + "\n", encoding="utf-8")  # one run left to do
     result = bench("--suite", str(baseline.suite), "--resume", "--out", str(out), "--rerun", "off")
     assert result.returncode == 0, result.stderr[-3000:]
     warned = [line for line in result.stderr.splitlines() if line.startswith("warning:")]
-    assert warned == [(f"warning: {out / 'bench.json'}: the runs recorded so far were made by version 0.0.9, commit "
-                      f"0123abc; this is version {code_version()['version']}, commit {code_version()['commit']}: "
-                      "the table will mix the results of both")]
-    assert json.loads((out / "bench.json").read_text(encoding="utf-8"))["code"] == code_version()
+    assert warned == [(f"warning: {out / 'bench.json'}: the runs recorded so far were made by version 0.0.9, "
+                       f"commit 0123abc; this is version {now['version']}, commit {now['commit']}: the table "
+                       "will mix the results of both")]
+    assert json.loads((out / "bench.json").read_text(encoding="utf-8"))["code"] == [older, now]
+
+
+def test_the_sources_digest_follows_every_edit(tmp_path: Path):
+    from tabletop.code_version import sources_digest
+
+    for top in ("kb", "tabletop"):
+        (tmp_path / top).mkdir()
+    (tmp_path / "kb" / "a.py").write_text("x = 1\n", encoding="utf-8")
+    first = sources_digest(tmp_path)
+    (tmp_path / "kb" / "a.py").write_text("x = 2\n", encoding="utf-8")
+    second = sources_digest(tmp_path)
+    (tmp_path / "tabletop" / "new.lp").write_text("a.\n", encoding="utf-8")  # an untracked file counts too
+    third = sources_digest(tmp_path)
+    (tmp_path / "kb" / "notes.txt").write_text("not a source\n", encoding="utf-8")
+    assert len({first, second, third}) == 3 and sources_digest(tmp_path) == third
