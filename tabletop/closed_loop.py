@@ -164,8 +164,12 @@ def trials_to_rules(history: list[tuple[int, tuple[str, ...]]], final_f1: float,
     """Physics trials until the rules induction would give (checked after each scene of learning, and
     the rules adopted at the end of each learning phase, after the trials that tried them), with
     the ``known`` rules (default: the scenario's; a run passes the known rules of its final KB), first
-    scored the run's final rule F1; None when learning never got there (or never ran)."""
+    scored the run's final rule F1; None when learning never got there (or never ran), and when the
+    final F1 is below 1.0 and no higher than the known rules' alone: learning that raised nothing
+    (learned nothing, say) reaches it at trial 0, which would read as the best score there is."""
     known = list(scene.known_rules) if known is None else list(known)
+    if final_f1 < 1.0 and final_f1 <= score_rules(known, scene, truth)[2]:
+        return None
     scores: dict[tuple[str, ...], float] = {}
     for trials, texts in history:
         if texts not in scores:

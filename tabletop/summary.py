@@ -93,8 +93,9 @@ class RunSummary:
                                                 "induction gives, read after every physics trial up to 40, then every 10 "
                                                 "or more, and after each scene, then the rules adopted at the end of "
                                                 "each learning phase, after "
-                                                "the trials that tried them); null: never (the report averages over the "
-                                                "runs that got there)",
+                                                "the trials that tried them); null: never, or learning never raised the F1 "
+                                                "above the known rules' alone (below 1.0): learning nothing is no trial 0 "
+                                                "(the report averages over the runs that got there)",
                                          metric=(8, "trials to rules", "mean"))
     rounds: int = _field("int", "learn-revise-replan rounds")
     faults: list[str] = _field("strs", "physics faults caught and recorded")
