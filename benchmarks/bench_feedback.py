@@ -18,12 +18,19 @@ learned rules first reach their final F1 (``trials_to_rules``), physics failures
 physics trials, feedback signals (button presses and vetoes: the human's effort), episodes until
 the goal is reached reliably in training (over the runs that got there; "none" counts the others),
 rule precision and F1, and final-plan successes; then, per row, the paired change against env-only (same seeds)
-of trials-to-rules and physics failures with its 95% interval, and whether the issue's target
-(at least 30% fewer, at most 100 feedback signals per run) is met.
+of trials-to-rules and physics failures (the ratio of the means less one, with Fieller's 95% interval),
+and whether the issue's target is met: at least 30% fewer by the mean change, at most 100 feedback
+signals per run, a mean rule F1 no lower than env-only's, over at least 5 seeds (``met, sure``: the
+interval's upper bound is below -30% too). The last lines name the rows that met it, and say how many
+comparisons they were chosen from, and the scenes where none did.
+
+``--report-only`` runs nothing: it prints the tables from the ``--records`` an earlier run with the same
+options wrote.
 
     .venv/bin/python benchmarks/bench_feedback.py [--seeds 5] [--jobs 2] [--scenarios scale-6 scale-8 scale-10]
         [--trainer non-expert] [--trainer-param knowledge=[1] ...] [--combiners policy-shaping ...]
         [--no-adversarial] [--no-ablations] [--learning-param adopt_rules=at-checkpoints ...]
+        [--records FILE] [--report-only]
 
 ``--learning-param KEY=VALUE`` (repeatable) sets a ``[learning]`` parameter of every row, env-only's
 too (``adopt_rules=at-checkpoints``: the learner's own rules restrict its puts as soon as induced).
@@ -35,6 +42,7 @@ told the scene's second hidden rule, what feedback and advice could add when the
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from dataclasses import asdict, dataclass, replace
@@ -43,6 +51,8 @@ from pathlib import Path
 from feedback import COMBINERS, PRESETS, make_trainer_params
 from kb.errors import InputError
 from learner.config import learning_config, parse_assignments
+from learner.loop import DENSE_TRIALS
+from tabletop.bench.report import change_estimate
 from tabletop.bench.report import interval_cell as cell
 from tabletop.bench.report import paired_change as change
 from tabletop.bench.results import logged_map
@@ -57,6 +67,7 @@ METRICS = ("trials_to_rules", "physics_failures", "physics_trials", "feedback_si
            "rule_precision", "rule_f1")
 TARGET = 0.30          # the issue's target: at least 30% fewer trials to the rules or physics failures
 MAX_SIGNALS = 100      # ... using at most 100 feedback signals per run
+MIN_SEEDS = 5          # ... means over at least 5 seeds
 
 
 @dataclass(frozen=True)
@@ -113,6 +124,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--ablation-scenarios", nargs="*", default=list(ABLATION_SCENARIOS))
     parser.add_argument("--records", type=Path, default=Path("runs/bench_feedback.jsonl"),
                         help="each finished run is appended here (one JSON line), so none is lost")
+    parser.add_argument("--report-only", dest="report_only", action="store_true",
+                        help="run nothing: print the tables from the --records of an earlier run with the same options")
     args = parser.parse_args(argv)
     if args.trainer not in PRESETS:
         parser.error(f"unknown trainer {args.trainer!r}; known: {', '.join(PRESETS)}")
@@ -149,16 +162,49 @@ def main(argv: list[str] | None = None) -> int:
     plans = {scenario: rows(args, scenario) for scenario in scenarios}
     tasks = [(scenario, row, seed) for scenario in scenarios for row in plans[scenario]
              for seed in range(1, args.seeds + 1)]
+    results: dict[tuple[str, Row], dict[int, dict]] = {}
+    if args.report_only:
+        for scenario, row, seed, record in recorded(args.records, tasks):
+            results.setdefault((scenario, row), {})[seed] = record
+        report(results, plans, args.seeds, args.trainer)
+        return 0
     print(f"{len(tasks)} runs ({len(scenarios)} scenarios, {args.seeds} seeds), {args.jobs} workers", flush=True)
     started = time.perf_counter()
-    results: dict[tuple[str, Row], dict[int, dict]] = {}
-    line = lambda r: {"scenario": r[0], **asdict(r[1]), "seed": r[2], **r[3]}
     for scenario, row, seed, record in logged_map(run_one, tasks, args.jobs, args.records, line):
         results.setdefault((scenario, row), {})[seed] = record
     wall = time.perf_counter() - started
     report(results, plans, args.seeds, args.trainer)
     print(f"wall time {wall:.0f} s for {len(tasks)} runs; records in {args.records}")
     return 0
+
+
+def line(result: tuple[str, Row, int, dict]) -> dict:
+    """A finished run as one JSON line of the records."""
+    scenario, row, seed, record = result
+    return {"scenario": scenario, **asdict(row), "seed": seed, **record}
+
+
+def recorded(path: Path, tasks: list[tuple[str, Row, int]]) -> list[tuple[str, Row, int, dict]]:
+    """The records of ``tasks`` in the JSON lines at ``path`` (the last line of each, if a run was
+    repeated); exits 2 naming the first task the file has no record of."""
+    try:
+        lines = [json.loads(text) for text in path.read_text(encoding="utf-8").splitlines() if text.strip()]
+    except (OSError, ValueError) as exc:
+        raise SystemExit(f"error: --records {path}: cannot read its JSON lines ({exc})") from None
+    found = {}
+    for item in lines:
+        row = Row(item["label"], item["combiner"], item["trainer"], item.get("rule_source"),
+                  tuple(tuple(p) for p in item.get("trainer_params") or ()),
+                  tuple(tuple(p) for p in item.get("learning_params") or ()))
+        found[(item["scenario"], row, item["seed"])] = {m: item.get(m) for m in (*METRICS, "final_plan_succeeded")}
+    out = []
+    for task in tasks:
+        if task not in found:
+            scenario, row, seed = task
+            raise SystemExit(f"error: --records {path}: no run of {scenario}, row {row.label!r}, seed {seed} "
+                             "(--report-only takes the options of the run that wrote it)")
+        out.append((*task, found[task]))
+    return out
 
 
 def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, list[Row]], seeds: int,
@@ -173,16 +219,19 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
         print("|" + " --- |" * (len(METRICS) + 2))
         for row in plan:
             records = results[(scenario, row)]
-            cells = [cell([r[m] for r in records.values()], 2 if m.startswith("rule") else 1) for m in METRICS]
+            cells = [cell([r[m] for r in records.values()], 2 if m.startswith("rule") else 1, m) for m in METRICS]
             ok = sum(bool(r["final_plan_succeeded"]) for r in records.values())
             print(f"| {row.label} | {' | '.join(cells)} | {ok}/{len(records)} |")
         if len(plan) == 1:
             continue  # env-only alone (``--combiners`` without names): nothing to compare
         base = results[(scenario, plan[0])]
+        base_f1 = mean_of(base, "rule_f1")
         closest: tuple[float, str] | None = None  # the trainer's row nearest the target, where none meets it
         tried = met_here = False  # rows of the trainer here; one of them met the target
-        print(f"\nPaired change against env-only (same seeds; target: <= -{100 * TARGET:.0f}% with at most "
-              f"{MAX_SIGNALS} signals per run)\n")
+        print(f"\nPaired change against env-only (same seeds; ratio of the means, Fieller 95% interval; target: "
+              f"<= -{100 * TARGET:.0f}% with at most {MAX_SIGNALS} signals per run and a rule F1 no lower than "
+              f"env-only's, judged by the mean change; \"sure\": the interval's upper bound is below it too; trials "
+              f"to rules are read after every trial up to {DENSE_TRIALS}, beyond at the next reading)\n")
         print("| row | trials to rules | physics failures | max signals | target |")
         print("| --- | --- | --- | --- | --- |")
         for row in plan[1:]:
@@ -190,18 +239,25 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
             to_rules, rel_rules = change(records, base, "trials_to_rules")
             failures, rel_fail = change(records, base, "physics_failures")
             signals = max(r["feedback_signals"] or 0 for r in records.values())
-            hit = (signals <= MAX_SIGNALS and row.trainer == trainer
+            worse_rules = mean_of(records, "rule_f1") < base_f1
+            hit = (signals <= MAX_SIGNALS and row.trainer == trainer and not worse_rules and seeds >= MIN_SEEDS
                    and any(r is not None and r <= -TARGET for r in (rel_rules, rel_fail)))
+            sure = hit and any(est is not None and est.high is not None and est.high <= -TARGET
+                               for est in (change_estimate(records, base, m) for m in ("trials_to_rules",
+                                                                                          "physics_failures")))
             tried |= row.trainer == trainer
             met_here |= hit
             if hit:
-                met.append(f"{scenario}: {row.label}")
+                met.append(f"{scenario}: {row.label}" + (" (sure)" if sure else ""))
             elif row.trainer == trainer:
                 over = f", {signals} signals" if signals > MAX_SIGNALS else ""
+                over += ", rule F1 below env-only's" if worse_rules else ""
                 for rel, what, text in ((rel_rules, "trials to rules", to_rules), (rel_fail, "physics failures", failures)):
                     if rel is not None and (closest is None or rel < closest[0]):
                         closest = (rel, f"{row.label}, {what} {text}{over}")
-            print(f"| {row.label} | {to_rules} | {failures} | {signals} | {'met' if hit else '-'} |")
+            verdict = (("met, sure" if sure else "met") if hit else
+                       "- (rule F1 below env-only's)" if worse_rules and row.trainer == trainer else "-")
+            print(f"| {row.label} | {to_rules} | {failures} | {signals} | {verdict} |")
         if tried and not met_here:
             missed.append(f"{scenario} (closest: {closest[1] if closest else 'no row with a change to compare'})")
         adversarial = [r for r in plan if r.trainer == "adversarial"]
@@ -209,15 +265,28 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
             worst = min(min(rec["rule_precision"] for rec in results[(scenario, r)].values()) for r in adversarial)
             lowered = [f"{r.label} seed {s}" for r in adversarial for s, rec in results[(scenario, r)].items()
                        if rec["rule_precision"] < base[s]["rule_precision"]]
-            print(f"\nUnder the adversarial trainer: lowest rule precision {worst:.2f}; runs whose precision is below "
+            below = [f"{r.label} seed {s}" for r in adversarial for s, rec in results[(scenario, r)].items()
+                     if rec["rule_precision"] < 1.0]
+            print(f"\nUnder the adversarial trainer: lowest rule precision {worst:.2f}; target (1.0 on every run): "
+                  f"{'met' if not below else 'not met, ' + ', '.join(below)}; runs whose precision is below "
                   f"env-only's on the same seed: {', '.join(lowered) if lowered else 'none'}")
     if any(len(plan) > 1 for plan in plans.values()):
-        print(f"\nTarget met by: {', '.join(met) if met else 'no combiner'}")
+        if seeds < MIN_SEEDS:
+            print(f"\nTarget: no verdict with {seeds} seeds (the issue asks for means over at least {MIN_SEEDS})")
+        compared = max(sum(r.trainer == trainer for r in plan) for plan in plans.values())
+        print(f"\nTarget met by: {', '.join(met) if met else 'no combiner'} (the best of {compared} combiners x 2 "
+              f"metrics per scene, by the mean change: a choice after the fact, so read the intervals)")
         if missed:
             print(f"Target not met on: {'; '.join(missed)}")
     else:
         print("\nTarget: no combiner ran (env-only rows only)")
     return met
+
+
+def mean_of(records: dict[int, dict], metric: str) -> float:
+    """The mean of a metric over the runs that have it, rounded as the table prints it (2 digits)."""
+    values = [r[metric] for r in records.values() if r.get(metric) is not None]
+    return round(sum(values) / len(values), 2) if values else 0.0
 
 
 if __name__ == "__main__":

@@ -56,6 +56,8 @@ class Estimate:
             return "-"
         if self.low is None or self.high is None:
             return f"{self.value:.{digits}f}"
+        if self.low == self.high:  # no spread at all: a bracket [3.0, 3.0] would read as certainty
+            return f"{self.value:.{digits}f} (all {self.n} alike)"
         return f"{self.value:.{digits}f} [{self.low:.{digits}f}, {self.high:.{digits}f}]"
 
 
@@ -84,28 +86,76 @@ def mean_interval(values: Sequence[float]) -> Estimate:
 
 def paired_change(results: Mapping[Any, Mapping[str, Any]], base: Mapping[Any, Mapping[str, Any]],
                   metric: str) -> tuple[str, float | None]:
-    """The change of ``metric`` against ``base`` over the seeds (the keys: a seed, or any key that pairs two
-    runs) both have it for, relative to base's mean:
-    the mean per-seed difference with its Student-t 95% interval, as text ("-12% [-30, +6]"), and the
-    relative mean (None when fewer than two seeds pair up or base's mean is 0)."""
+    """``change_estimate`` as text ("-12% [-30, +6]"; "(4 paired)" added when fewer seeds pair up than
+    ``results`` has) and the relative change (None where there is no estimate)."""
+    est = change_estimate(results, base, metric)
+    if est is None:
+        return "-", None
+    bounds = "unbounded" if est.low is None or est.high is None else f"{100 * est.low:+.0f}, {100 * est.high:+.0f}"
+    paired = f" ({est.n} paired)" if est.n < len(results) else ""
+    return f"{100 * est.value:+.0f}% [{bounds}]{paired}", est.value
+
+
+def change_estimate(results: Mapping[Any, Mapping[str, Any]], base: Mapping[Any, Mapping[str, Any]],
+                    metric: str) -> Estimate | None:
+    """The relative change of ``metric`` against ``base`` over the seeds (the keys: a seed, or any key that
+    pairs two runs) both have it for: the ratio of the two means less one, with Fieller's 95% interval for a
+    ratio of paired means (``fieller_ratio``; the bounds None where it is unbounded); ``n`` the seeds that
+    pair up. None when fewer than two pair up or base's mean is 0."""
     seeds = [s for s in results if results[s].get(metric) is not None and base.get(s, {}).get(metric) is not None]
     if len(seeds) < 2:
-        return "-", None
-    reference = float(np.mean([base[s][metric] for s in seeds]))
-    if reference == 0:
-        return "-", None
-    est = mean_interval([results[s][metric] - base[s][metric] for s in seeds])
-    rel = est.value / reference
-    return f"{100 * rel:+.0f}% [{100 * est.low / reference:+.0f}, {100 * est.high / reference:+.0f}]", rel
+        return None
+    new = [float(results[s][metric]) for s in seeds]
+    old = [float(base[s][metric]) for s in seeds]
+    if float(np.mean(old)) == 0:
+        return None
+    ratio, low, high = fieller_ratio(new, old)
+    if low is None or high is None:
+        return Estimate(ratio - 1.0, None, None, len(seeds))
+    return Estimate(ratio - 1.0, low - 1.0, high - 1.0, len(seeds))
 
 
-def interval_cell(values: Sequence[float | None], digits: int = 1) -> str:
-    """Mean [95% interval] of the values present, noting how many are None."""
+def fieller_ratio(new: Sequence[float], old: Sequence[float]) -> tuple[float, float | None, float | None]:
+    """``mean(new) / mean(old)`` over paired values, with Fieller's 95% interval (Student-t, n - 1 degrees
+    of freedom), which carries the uncertainty of both means and their covariance (dividing the interval
+    of the mean difference by ``mean(old)`` treats that mean as known: before 2026-12-25 the reports did,
+    and scale-6's -32% [-42, -23] reads [-47, -21] this way). The bounds
+    are None where the interval is unbounded (``mean(old)`` not clearly away from 0)."""
+    x, y = np.asarray(new, dtype=float), np.asarray(old, dtype=float)
+    n = len(x)
+    mx, my = float(x.mean()), float(y.mean())
+    ratio = mx / my
+    t2 = t95(n - 1) ** 2
+    cov = np.cov(x, y, ddof=1) / n  # variances and covariance of the two means
+    a = my * my - t2 * cov[1, 1]
+    b = mx * my - t2 * cov[0, 1]
+    c = mx * mx - t2 * cov[0, 0]
+    disc = b * b - a * c
+    if -1e-9 * b * b < disc < 0:
+        disc = 0.0  # rounding, where the ratio has no spread at all
+    if a <= 0 or disc < 0:
+        return ratio, None, None
+    root = math.sqrt(disc)
+    return ratio, min(ratio, (b - root) / a), max(ratio, (b + root) / a)  # ratio inside, despite rounding
+
+
+GOT_THERE = ("trials_to_rules", "episodes_to_goal")
+"""Metrics a run has only when it got there (the final rules, a goal reached reliably): none is "never"."""
+
+
+def interval_cell(values: Sequence[float | None], digits: int = 1, field: str | None = None) -> str:
+    """Mean [95% interval] of the values present, noting how many are None; with ``field``, the interval
+    clipped to that metric's range, as ``summary.md``'s are (``clipped``), and for a metric a run has only
+    when it got there (``GOT_THERE``) the runs that did, "(k of n)", or "never (0 of n)"."""
     present = [float(v) for v in values if v is not None]
+    got_there = field in GOT_THERE
     if not present:
-        return "-"
-    missing = f" ({len(values) - len(present)} none)" if len(present) < len(values) else ""
-    return mean_interval(present).text(digits) + missing
+        return f"never (0 of {len(values)})" if got_there and values else "-"
+    missing = ""
+    if len(present) < len(values):
+        missing = f" ({len(present)} of {len(values)})" if got_there else f" ({len(values) - len(present)} none)"
+    est = mean_interval(present)
+    return (clipped(est, field) if field else est).text(digits) + missing
 
 
 def rate_interval(flags: Sequence[bool]) -> Estimate:
@@ -124,7 +174,8 @@ def rate_interval(flags: Sequence[bool]) -> Estimate:
 
 
 # shares in [0, 1]; every other metric is a count or a duration: >= 0
-_RANGE = {"rule_f1": (0.0, 1.0), "transition_f1": (0.0, 1.0), "outcome_accuracy": (0.0, 1.0)}
+_RANGE = {name: (0.0, 1.0) for name in ("rule_precision", "rule_recall", "rule_f1", "transition_precision",
+                                        "transition_recall", "transition_f1", "outcome_accuracy")}
 
 
 def estimate(records: Sequence[dict[str, Any]], field: str, kind: str) -> Estimate:
@@ -134,15 +185,15 @@ def estimate(records: Sequence[dict[str, Any]], field: str, kind: str) -> Estima
     values = [r.get(field) for r in _counted(records, field)]
     if kind == "rate":
         return rate_interval(values)
-    est = mean_interval(values)
+    return clipped(mean_interval(values), field)
+
+
+def clipped(est: Estimate, field: str) -> Estimate:
+    """A mean's interval clipped to the metric's range (F1 and accuracy in [0, 1], else >= 0)."""
     if est.low is None or est.high is None:
         return est
     low, high = _RANGE.get(field, (0.0, math.inf))
     return Estimate(est.value, max(low, est.low), min(high, est.high), est.n)
-
-
-GOT_THERE = ("trials_to_rules", "episodes_to_goal")
-"""Metrics a run has only when it got there (the final rules, a goal reached reliably): none is "never"."""
 
 
 def _counted(records: Sequence[dict[str, Any]], field: str) -> list[dict[str, Any]]:
@@ -200,7 +251,10 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
     header = ["scenario", "condition", "runs ok"] + [title for _, title, _ in shown]
     lines += _table(header, [[scenario, condition, f"{_ok(rs)}/{len(rs)}", *_cells(rs, shown)]
                              for (scenario, condition), rs in groups(records).items()])
-    lines += ["", "## Per condition, over all scenarios", ""]
+    lines += ["", "## Per condition, over all scenarios", "",
+              ("Every ok run of every scenario pooled as one sample: the intervals hold the spread between "
+               "scenarios too, and a value over fewer runs (\"k of n\") may come from other scenarios in each "
+               "condition. Compare conditions within a scenario, above."), ""]
     lines += _table(["condition", "runs ok"] + [title for _, title, _ in shown],
                     [[name, f"{_ok(rs)}/{len(rs)}", *_cells(rs, shown)] for name, rs in by_condition.items()])
     failed = [r for r in records if r["status"] != "ok"]
@@ -298,7 +352,7 @@ def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
             plt.close(fig)
             continue
         ax.set_xlabel("episode (the scenario's own scene, first learning phase)")
-        ax.set_ylabel("reward per episode")
+        ax.set_ylabel("reward per episode (means of at most 50 chunks a run)")
         ax.set_title(f"learning curves: {scenario} (mean and 95% band over seeds)")
         ax.legend(fontsize=7, loc="lower right")
         fig.tight_layout()
@@ -331,6 +385,7 @@ def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
             ax.annotate(text, (x, 0), xytext=(0, 3), textcoords="offset points", rotation=90, ha="center",
                         va="bottom", fontsize=6, color="dimgrey")
         ax.set_xticks(range(len(scenarios)), scenarios, rotation=20, ha="right", fontsize=8)
+        ax.set_xlim(-0.5, len(scenarios) - 0.5)  # every slot, so a note beside the last bar is drawn too
         ax.set_ylabel(title)
         ax.set_title(f"{title} per condition (95% intervals)" + ("; k/n: over k of n runs" if notes else ""),
                      fontsize=10)

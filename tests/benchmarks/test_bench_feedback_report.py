@@ -14,21 +14,43 @@ def record(rules: float, failures: float, signals: int = 0, precision: float = 1
             "episodes_to_goal": None, "rule_precision": precision, "rule_f1": 1.0, "final_plan_succeeded": True}
 
 
+def runs(*records: dict) -> dict[int, dict]:
+    """Records by seed 1, 2, ..."""
+    return dict(enumerate(records, start=1))
+
+
 def test_the_report_prints_intervals_and_finds_who_met_the_target(capsys) -> None:
     bench = load()
     base, good, bad = (bench.Row("env-only", "env-only", None), bench.Row("q / non-expert", "q", "non-expert"),
                        bench.Row("q / adversarial", "q", "adversarial"))
     results = {
-        ("s", base): {1: record(20, 20), 2: record(22, 24), 3: record(18, 22)},
-        ("s", good): {1: record(19, 12, 40), 2: record(21, 14, 50), 3: record(17, 13, 45)},
-        ("s", bad): {1: record(25, 22, 40, 0.9), 2: record(None, 23, 50), 3: record(20, 21, 45)},
+        ("s", base): runs(record(20, 20), record(22, 24), record(18, 22), record(20, 21), record(21, 23)),
+        ("s", good): runs(record(19, 12, 40), record(21, 14, 50), record(17, 13, 45), record(20, 12, 40),
+                          record(20, 14, 45)),
+        ("s", bad): runs(record(25, 22, 40, 0.9), record(None, 23, 50), record(20, 21, 45), record(20, 21, 45),
+                         record(21, 22, 45)),
     }
-    met = bench.report(results, {"s": [base, good, bad]}, 3, "non-expert")
+    met = bench.report(results, {"s": [base, good, bad]}, 5, "non-expert")
     out = capsys.readouterr().out
-    assert met == ["s: q / non-expert"]
-    assert "20.0 [" in out and "(1 none)" in out  # a mean with its interval; a run that never got there
-    assert "lowest rule precision 0.90; runs whose precision is below env-only's on the same seed: " \
-           "q / adversarial seed 1" in out
+    assert met == ["s: q / non-expert (sure)"]  # -41% [-43, -39]: its upper bound is below -30% too
+    assert "20.2 [" in out and "(4 of 5)" in out  # a mean with its interval; a run that never got there
+    assert "| q / adversarial | +9% [" in out and "(4 paired)" in out
+    assert "lowest rule precision 0.90; target (1.0 on every run): not met, q / adversarial seed 1; runs whose " \
+           "precision is below env-only's on the same seed: q / adversarial seed 1" in out
+    assert "the best of 1 combiners x 2 metrics per scene" in out
+
+
+def test_fewer_than_five_seeds_give_no_verdict_and_worse_rules_meet_nothing(capsys) -> None:
+    bench = load()
+    base, good = bench.Row("env-only", "env-only", None), bench.Row("q / non-expert", "q", "non-expert")
+    two = {("s", base): runs(record(20, 20), record(22, 24)), ("s", good): runs(record(10, 10, 30), record(11, 12, 30))}
+    assert bench.report(two, {"s": [base, good]}, 2, "non-expert") == []
+    assert "no verdict with 2 seeds (the issue asks for means over at least 5)" in capsys.readouterr().out
+    worse = [dict(record(10, 10, 30), rule_f1=0.5) for _ in range(5)]  # fewer failures, by learning wrong rules
+    five = {("s", base): runs(*[record(20, 20)] * 5), ("s", good): runs(*worse)}
+    assert bench.report(five, {"s": [base, good]}, 5, "non-expert") == []
+    out = capsys.readouterr().out
+    assert "| - (rule F1 below env-only's) |" in out and "rule F1 below env-only's)" in out.splitlines()[-1]
 
 
 def test_env_only_rows_alone_print_no_paired_table_and_no_verdict(capsys) -> None:
@@ -82,23 +104,39 @@ def test_a_scene_where_no_row_meets_the_target_is_named_with_its_closest_row(cap
     base, near, far = (bench.Row("env-only", "env-only", None), bench.Row("a / non-expert", "a", "non-expert"),
                        bench.Row("b / non-expert", "b", "non-expert"))
     results = {
-        ("met", base): {1: record(20, 20), 2: record(22, 24)},
-        ("met", near): {1: record(20, 10, 30), 2: record(22, 12, 30)},
-        ("missed", base): {1: record(20, 20), 2: record(20, 24)},
-        ("missed", near): {1: record(20, 17, 30), 2: record(20, 19, 30)},
-        ("missed", far): {1: record(22, 20, 30), 2: record(21, 24, 30)},
+        ("met", base): runs(*[record(20, 20), record(22, 24)] * 2, record(21, 22)),
+        ("met", near): runs(*[record(20, 10, 30), record(22, 12, 30)] * 2, record(21, 11, 30)),
+        ("missed", base): runs(*[record(20, 20), record(20, 24)] * 2, record(20, 22)),
+        ("missed", near): runs(*[record(20, 17, 30), record(20, 19, 30)] * 2, record(20, 18, 30)),
+        ("missed", far): runs(*[record(22, 20, 30), record(21, 24, 30)] * 2, record(21, 22, 30)),
     }
-    met = bench.report(results, {"met": [base, near], "missed": [base, near, far]}, 2, "non-expert")
+    met = bench.report(results, {"met": [base, near], "missed": [base, near, far]}, 5, "non-expert")
     out = capsys.readouterr().out
-    assert met == ["met: a / non-expert"]
+    assert met == ["met: a / non-expert (sure)"]
     assert "Target not met on: missed (closest: a / non-expert, physics failures -18% [" in out
 
 
 def test_a_scene_whose_only_hit_spends_too_many_signals_is_named_as_missed(capsys) -> None:
     bench = load()
     base, loud = bench.Row("env-only", "env-only", None), bench.Row("a / non-expert", "a", "non-expert")
-    results = {("s", base): {1: record(20, 20), 2: record(22, 24)},
-               ("s", loud): {1: record(20, 10, 150), 2: record(22, 12, 150)}}
-    assert bench.report(results, {"s": [base, loud]}, 2, "non-expert") == []
+    results = {("s", base): runs(*[record(20, 20), record(22, 24)] * 2, record(21, 22)),
+               ("s", loud): runs(*[record(20, 10, 150), record(22, 12, 150)] * 2, record(21, 11, 150))}
+    assert bench.report(results, {"s": [base, loud]}, 5, "non-expert") == []
     out = capsys.readouterr().out
     assert "Target not met on: s (closest: a / non-expert, physics failures -50% [" in out and "150 signals)" in out
+
+
+def test_report_only_reads_the_records_back_and_names_a_missing_run(tmp_path, capsys) -> None:
+    bench = load()
+    base, good = bench.Row("env-only", "env-only", None), bench.Row("q / non-expert, k=[1]", "q", "non-expert",
+                                                                     trainer_params=(("k", "[1]"),))
+    tasks = [("s", row, seed) for row in (base, good) for seed in (1, 2)]
+    path = tmp_path / "r.jsonl"
+    path.write_text("".join(bench.json.dumps(bench.line((*t, record(20, 20 - t[2])))) + "\n" for t in tasks))
+    assert [r[3]["physics_failures"] for r in bench.recorded(path, tasks)] == [19, 18, 19, 18]
+    try:
+        bench.recorded(path, [*tasks, ("s", base, 3)])
+    except SystemExit as exc:
+        assert str(exc).startswith(f"error: --records {path}: no run of s, row 'env-only', seed 3")
+    else:
+        raise AssertionError("a missing run was not named")

@@ -12,6 +12,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from tabletop.bench.report import (
+    change_estimate,
+    fieller_ratio,
     interval_cell,
     mean_interval,
     paired_change,
@@ -202,20 +204,42 @@ def test_interval_arithmetic():
 
 
 def test_paired_change_pairs_by_seed_relative_to_the_baseline_mean():
-    base = {0: {"m": 10.0}, 1: {"m": 20.0}, 2: {"m": 30.0}, 3: {"m": 5.0}}
-    new = {0: {"m": 8.0}, 1: {"m": 14.0}, 2: {"m": 26.0}, 4: {"m": 1.0}}  # seeds 3 and 4 do not pair up
+    base = {0: {"m": 20.0}, 1: {"m": 22.0}, 2: {"m": 24.0}, 3: {"m": 5.0}}
+    new = {0: {"m": 16.0}, 1: {"m": 17.0}, 2: {"m": 20.0}, 4: {"m": 1.0}}  # seeds 3 and 4 do not pair up
     text, rel = paired_change(new, base, "m")
-    assert math.isclose(rel, -4.0 / 20.0)  # mean difference -4 over base's mean 20 on seeds 0-2
-    half = t95(2) * float(np.std([-2.0, -6.0, -4.0], ddof=1)) / math.sqrt(3) / 20.0
-    assert text == f"-20% [{100 * (rel - half):+.0f}, {100 * (rel + half):+.0f}]"
+    assert math.isclose(rel, 53.0 / 66.0 - 1)  # the ratio of the means on seeds 0-2, less one
+    est = change_estimate(new, base, "m")
+    assert est.n == 3 and est.value == rel
+    assert text == f"-20% [{100 * est.low:+.0f}, {100 * est.high:+.0f}] (3 paired)"
     assert paired_change({0: {"m": 1.0}}, base, "m") == ("-", None)  # one seed: no interval
     assert paired_change(new, {s: {"m": 0.0} for s in base}, "m") == ("-", None)
     assert paired_change({0: {"m": None}, 1: {"m": 2.0}}, base, "m") == ("-", None)
 
 
+def test_fieller_bounds_are_where_the_paired_t_statistic_reaches_its_quantile():
+    new, old = [12.0, 14.0, 13.0, 12.0, 15.0], [20.0, 24.0, 19.0, 21.0, 25.0]
+    ratio, low, high = fieller_ratio(new, old)
+    assert ratio == np.mean(new) / np.mean(old) and low < ratio < high
+
+    def t_at(r: float) -> float:  # new - r * old has mean 0 exactly at the true ratio r
+        d = np.asarray(new) - r * np.asarray(old)
+        return abs(d.mean()) / (d.std(ddof=1) / math.sqrt(len(d)))
+
+    assert math.isclose(t_at(low), t95(4), rel_tol=1e-9) and math.isclose(t_at(high), t95(4), rel_tol=1e-9)
+    assert fieller_ratio([1.0, 2.0, 3.0], [4.0, 4.0, 4.0])[1:] != (None, None)
+    assert fieller_ratio([1.0, 2.0, 3.0], [-5.0, 0.5, 5.0])[1:] == (None, None)  # old's mean not clear of 0
+    assert fieller_ratio([10.0, 11.0, 12.0], [20.0, 22.0, 24.0]) == (0.5, 0.5, 0.5)  # no spread in the ratio
+    assert "unbounded" in paired_change({0: {"m": 1.0}, 1: {"m": 3.0}}, {0: {"m": 1.0}, 1: {"m": 9.0}}, "m")[0]
+
+
 def test_interval_cell_notes_the_missing_values():
     assert interval_cell([1.0, 2.0, 3.0]) == mean_interval([1.0, 2.0, 3.0]).text(1)
     assert interval_cell([4.0, None], 2) == "4.00 (1 none)" and interval_cell([None]) == "-"
+    # a metric a run has only when it got there: how many did, or "never"
+    assert interval_cell([4.0, None], 1, "episodes_to_goal") == "4.0 (1 of 2)"
+    assert interval_cell([None, None], 1, "trials_to_rules") == "never (0 of 2)"
+    assert interval_cell([1.0, 1.0], 2) == "1.00 (all 2 alike)"  # no "[1.00, 1.00]", which reads as certainty
+    assert interval_cell([0.9, 1.0], 2, "rule_f1").endswith(", 1.00]")  # clipped to F1's range, as summary.md is
 
 
 def test_summary_and_plots_from_records(tmp_path: Path, specs):
