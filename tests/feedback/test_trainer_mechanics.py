@@ -147,16 +147,14 @@ def test_advice_says_no_to_doomed_puts_at_its_rate_and_wrongly_to_good_ones(advi
         assert abs(hits / n - p) <= 4 * se + 1e-12, (action, hits / n, p)
 
 
-def test_a_veto_is_a_minus_one_label_and_a_signal_and_advice_leaves_the_feedback_stream_alone() -> None:
+def test_a_veto_is_a_minus_one_label_and_a_signal() -> None:
     params = dataclasses.replace(PRESETS["non-expert"], advice=1.0, advice_consistency=1.0)
     trainer = Trainer(params, GOAL, np.random.default_rng(2), DISTANCE.get, foresee=lambda a, _s: a == DOOMED)
     event = trainer.advise(7, PAIR, DOOMED)
     assert event == FeedbackEvent(delivered_step=7, step=7, state=PAIR, action=DOOMED, value=-1.0)
     assert trainer.vetoes == 1 and trainer.signals[-1].reason == "advice" and trainer.signals[-1].correct == -1
     assert trainer.advise(8, PAIR, GOOD) is None
-    quiet = Trainer(dataclasses.replace(params, advice=0.0), GOAL, np.random.default_rng(2), DISTANCE.get)
-    assert feed(trainer, sample(200))[: 50] != [] and \
-        feed(Trainer(params, GOAL, np.random.default_rng(2), DISTANCE.get), sample(200)) == feed(quiet, sample(200))
+    # that advice leaves the feedback stream alone: tests/feedback/test_trainer_attention.py
 
 
 def test_no_advice_without_a_model_of_what_fails() -> None:

@@ -323,3 +323,16 @@ def test_a_rule_that_reads_the_start_state_is_not_searched():
     assert not capped.reachable and not capped.complete
     assert kb.plan(start, goal, max_horizon=3).actions == (Action("a", TABLE), Action("b", TABLE), Action("a", "c"))
     assert rule_shape(rules(started_on_table)[0]).reads_start
+
+
+TWO_HIGH_ONLY = "-occurs(put(X,Y),I) :- block(X), holds(on(Y,Z),I), block(Z), step(I)."
+
+
+def test_a_search_cut_by_its_deadline_decides_nothing():
+    blocks = [Block(n, "red", "square") for n in ("a", "b", "c")]
+    kb = KnowledgeBase(blocks, parse_rules(TWO_HIGH_ONLY, source="t"))
+    start = State.all_on_table(["a", "b", "c"])
+    goal = Goal("tower", blocks=("a", "b", "c"))
+    assert kb._search(start, goal, time.perf_counter() + 60) == (True, None)  # towers at most two high
+    assert kb._search(start, Goal("tower", blocks=("a", "b")), time.perf_counter() + 60) == (True, 1)
+    assert kb._search(start, goal, time.perf_counter() - 1) == (False, None)  # no time: no proof

@@ -27,3 +27,11 @@ def test_a_bad_value_names_its_key(key, value):
     with pytest.raises(InputError) as caught:
         learning_config({key: value}, source="s.toml: learning")
     assert caught.value.line().startswith("s.toml: learning") and key in caught.value.line()
+
+
+def test_the_epsilon_schedule():
+    config = LearningConfig(episodes=10, epsilon_start=1.0, epsilon_end=0.0, epsilon_decay_fraction=0.5)
+    assert config.epsilon(0) == 1.0
+    assert config.epsilon(1) == pytest.approx(0.8)
+    assert config.epsilon(5) == 0.0 and config.epsilon(9) == 0.0
+    assert config.step_cap(4) == 12 and LearningConfig(max_steps=7).step_cap(4) == 7

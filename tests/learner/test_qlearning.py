@@ -195,3 +195,29 @@ def test_a_combiner_of_ones_own_is_told_which_method_returned_what(combiner, mes
         learn(chain, combiner=combiner)
     assert str(caught.value).startswith(message)
     assert "\n" not in str(caught.value)
+
+
+S2 = State.from_mapping({"a": TABLE, "b": "a"})
+UNDO = Action("b", TABLE)
+
+
+class LikesUndoingTheGoal:
+    """H = +1 for the put out of the goal state; nothing else."""
+
+    def arrays(self, state, actions):
+        return np.array([1.0 if (state, a) == (S2, UNDO) else 0.0 for a in actions]), np.zeros(len(actions))
+
+    def h(self, state, action) -> float:
+        return 1.0 if (state, action) == (S2, UNDO) else 0.0
+
+    def count(self, state, action) -> int:
+        return int((state, action) == (S2, UNDO))
+
+
+def test_the_goal_is_terminal_for_the_bootstrap():
+    def legal(state):
+        return [A1] if state == S0 else [A2] if state == S1 else [UNDO]
+
+    aug = make_combiner("q-augmentation", {"beta": 1.0, "beta_decay": 1.0, "beta_relative": False})
+    policy = learn(legal, episodes=1, combiner=aug, human=LikesUndoingTheGoal())
+    assert policy.value(S1, A2) == pytest.approx(50.0)  # .5 x 100, no .8 x (Q + H) of the goal's puts

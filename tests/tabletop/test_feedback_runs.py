@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from feedback import COMBINERS
@@ -46,9 +48,11 @@ def test_adversarial_trainer_cannot_create_a_rule_physics_contradicts(combiner):
 def test_feedback_is_seeded(seed_scene):
     options = RunOptions(seed=5, trainer="noisy", combiner="reward-shaping", rerun="off", learning_params=FAST)
     a, b = run_scene(seed_scene, options).summary, run_scene(seed_scene, options).summary
-    for s in (a, b):
+    other = run_scene(seed_scene, dataclasses.replace(options, seed=6)).summary
+    for s in (a, b, other):
         s.pop("wall_time_s"), s.pop("probe_time_s")
     assert a == b
+    assert other["learning_curve"] != a["learning_curve"]  # and the seed is used: another one learns otherwise
 
 
 def test_one_resolved_settings_gives_the_same_run_twice(seed_scene):

@@ -160,3 +160,11 @@ def test_refine_tries_the_uncertain_puts_again_and_leaves_the_others_as_they_wer
     assert all(2 * round(r["success_rate"] * r["trials"]) != r["trials"] for r in plain["rows"])  # ties decided
     with pytest.raises(ValueError):
         probe_transitions(scene, trials=2, refine=-1)
+
+
+def test_the_transition_probe_draws_its_variations_from_its_seed():
+    scene = load_scene(resolve_scene_path("seed-triangle"))
+    a = probe_transitions(scene, trials=1, seed=0, max_keys=1)
+    b = probe_transitions(scene, trials=1, seed=1, max_keys=1)
+    assert a["block_sets"][0] == b["block_sets"][0]  # the scene's own blocks come first
+    assert a["block_sets"] != b["block_sets"]  # the attribute variations are seeded

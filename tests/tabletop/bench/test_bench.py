@@ -395,3 +395,16 @@ def test_the_sources_digest_follows_every_edit(tmp_path: Path):
     third = sources_digest(tmp_path)
     (tmp_path / "kb" / "notes.txt").write_text("not a source\n", encoding="utf-8")
     assert len({first, second, third}) == 3 and sources_digest(tmp_path) == third
+
+
+def test_resume_does_not_rerun_a_recorded_failure(baseline: Baseline, tmp_path: Path):
+    out = tmp_path / "copy"
+    out.mkdir()
+    records = [json.loads(line) for line in (baseline.out / "results.jsonl").read_text().splitlines()]
+    records[0].update(status="failed", error="RuntimeError: recorded earlier")
+    (out / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    before = (out / "results.jsonl").read_bytes()
+    resumed = bench("--suite", str(baseline.suite), "--out", str(out), "--resume", "--rerun", "off")
+    assert resumed.returncode == 0, resumed.stderr[-3000:]
+    assert "ran 0 in" in resumed.stdout
+    assert (out / "results.jsonl").read_bytes() == before
