@@ -10,6 +10,9 @@ Per scenario and condition, over the seeds whose run finished (status ``ok``):
   goal is reachable): the rate and a Wilson 95% score interval, which stays inside [0, 1] for small
   counts.
 
+Per scenario, each condition's physics trials, physics failures and trials to the rules against the
+suite's first condition, paired by seed (``paired_section``).
+
 A value over fewer runs than its group's ok runs says so (``cell_text``: "(k of n)"), and a column
 no run has a value for is left out; ``summary.md`` opens with what each condition ran.
 
@@ -91,8 +94,10 @@ def paired_change(results: Mapping[Any, Mapping[str, Any]], base: Mapping[Any, M
     est = change_estimate(results, base, metric)
     if est is None:
         return "-", None
-    bounds = "unbounded" if est.low is None or est.high is None else f"{100 * est.low:+.0f}, {100 * est.high:+.0f}"
     paired = f" ({est.n} paired)" if est.n < len(results) else ""
+    if est.low is not None and est.low == est.high:
+        return f"{100 * est.value:+.0f}% (all {est.n} alike){paired}", est.value
+    bounds = "unbounded" if est.low is None or est.high is None else f"{100 * est.low:+.0f}, {100 * est.high:+.0f}"
     return f"{100 * est.value:+.0f}% [{bounds}]{paired}", est.value
 
 
@@ -101,7 +106,8 @@ def change_estimate(results: Mapping[Any, Mapping[str, Any]], base: Mapping[Any,
     """The relative change of ``metric`` against ``base`` over the seeds (the keys: a seed, or any key that
     pairs two runs) both have it for: the ratio of the two means less one, with Fieller's 95% interval for a
     ratio of paired means (``fieller_ratio``; the bounds None where it is unbounded); ``n`` the seeds that
-    pair up. None when fewer than two pair up or base's mean is 0."""
+    pair up. None when fewer than two pair up or base's mean is 0. Every metric compared is a count or a
+    share (>= 0), so the lower bound is at most a fall of 100%."""
     seeds = [s for s in results if results[s].get(metric) is not None and base.get(s, {}).get(metric) is not None]
     if len(seeds) < 2:
         return None
@@ -112,7 +118,7 @@ def change_estimate(results: Mapping[Any, Mapping[str, Any]], base: Mapping[Any,
     ratio, low, high = fieller_ratio(new, old)
     if low is None or high is None:
         return Estimate(ratio - 1.0, None, None, len(seeds))
-    return Estimate(ratio - 1.0, low - 1.0, high - 1.0, len(seeds))
+    return Estimate(ratio - 1.0, max(0.0, low) - 1.0, high - 1.0, len(seeds))
 
 
 def fieller_ratio(new: Sequence[float], old: Sequence[float]) -> tuple[float, float | None, float | None]:
@@ -251,6 +257,7 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
     header = ["scenario", "condition", "runs ok"] + [title for _, title, _ in shown]
     lines += _table(header, [[scenario, condition, f"{_ok(rs)}/{len(rs)}", *_cells(rs, shown)]
                              for (scenario, condition), rs in groups(records).items()])
+    lines += paired_section(records)
     lines += ["", "## Per condition, over all scenarios", "",
               ("Every ok run of every scenario pooled as one sample: the intervals hold the spread between "
                "scenarios too, and a value over fewer runs (\"k of n\") may come from other scenarios in each "
@@ -266,6 +273,35 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
                    f"`{out / 'runs'}/<run id>/`; every record is in `{out / 'results.jsonl'}` and "
                    f"`{out / 'results.parquet'}`."), ""]
     return "\n".join(lines)
+
+
+PAIRED = (("physics_trials", "physics trials"), ("physics_failures", "physics failures"),
+          ("trials_to_rules", "trials to rules"))
+"""The costs ``summary.md`` compares between conditions, seed by seed."""
+
+
+def paired_section(records: Sequence[dict[str, Any]]) -> list[str]:
+    """Per scenario, each condition against the suite's first, paired by seed (``paired_change``: the ratio
+    of the means less one, Fieller's 95% interval); nothing with one condition."""
+    grouped = groups(records)
+    conditions = list(dict.fromkeys(c for _, c in grouped))
+    if len(conditions) < 2:
+        return []
+    first = conditions[0]
+    rows = []
+    for (scenario, condition), runs in grouped.items():
+        base = grouped.get((scenario, first))
+        if condition == first or not base:
+            continue
+        by_seed = {r["seed"]: r for r in runs if r.get("status") == "ok"}
+        base_by_seed = {r["seed"]: r for r in base if r.get("status") == "ok"}
+        rows.append([scenario, condition, *(paired_change(by_seed, base_by_seed, field)[0] for field, _ in PAIRED)])
+    return ["", f"## Against `{first}`, seed by seed", "",
+            (f"Per scenario, the change of each condition's mean against `{first}`'s (the suite's first condition) "
+             "over the seeds both ran: the ratio of the means less one, with Fieller's 95% interval for a ratio of "
+             "paired means; \"unbounded\" where the baseline's mean is not clear of 0, \"-\" with fewer than "
+             "two seeds to pair."), "",
+            *_table(["scenario", "condition", *(title for _, title in PAIRED)], rows)]
 
 
 def _ok(records: Sequence[dict[str, Any]]) -> int:

@@ -254,6 +254,9 @@ def test_summary_and_plots_from_records(tmp_path: Path, specs):
     assert "| runs ok | rule F1 | transition F1 | first plan ok |" in text and "outcome accuracy |" not in text
     assert "| 2/2 | 0.55 [0.00, 1.00] | 0.55 [0.00, 1.00] | 0.00 [" in row
     assert "RuntimeError: boom \\| bang" in text
+    # each condition against the suite's first, seed by seed: every run here made 12 trials, 3 failures
+    assert f"## Against `{specs[0].condition.name}`, seed by seed" in text
+    assert f"| {specs[0].scenario} | {specs[2].condition.name} | +0% (all 2 alike) | +0% (all 2 alike) |" in text
     assert "learned.lp, run.rrd, learning_curve.png" in text  # --rerun save, the default
     quiet = summary_markdown(records, suite="unit", planned=len(specs), out=tmp_path, rerun="off")
     assert "run.rrd" not in quiet and "(summary.json, learned.lp, learning_curve.png)" in quiet
