@@ -225,3 +225,15 @@ def test_a_scenario_combiner_table_gives_each_combiner_the_parameters_it_takes()
     with pytest.raises(InputError) as caught:  # fine for reward-shaping, not for control-sharing's probability
         combiner_table_params("control-sharing", {"beta": 2.0}, source="s.toml: combiner")
     assert caught.value.line().startswith("s.toml: combiner: beta: ")
+
+
+def test_a_relative_beta_weighs_h_in_the_reward_scale_the_learner_gives() -> None:
+    relative, absolute = RewardShaping(beta=0.5, beta_decay=1.0), RewardShaping(beta=0.5, beta_decay=1.0,
+                                                                                 beta_relative=False)
+    for shaping in (relative, absolute):
+        shaping.start_learning(reward_scale=100.0)
+    assert relative.target_reward(1.0, 1.0) == 51.0  # H on the environment's scale: 0.5 x 100 x 1
+    assert absolute.target_reward(1.0, 1.0) == 1.5  # the old absolute form
+    augmented = QAugmentation(beta=0.5, beta_decay=1.0)
+    augmented.start_learning(reward_scale=100.0)
+    close(augmented.bootstrap_values(A([1.0, 2.0]), A([1.0, -1.0])), [51.0, -48.0])
