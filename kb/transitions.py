@@ -16,8 +16,8 @@ A *transition* is a put ``put(x,y)`` in a state. Two questions, both answered by
   prediction (``None``).
 
 The causal laws are checked here for their form (one plain rule each, head
-``holds(on(_,_),_)``, body literals over atoms and comparisons: no directive reaches clingo);
-the full vocabulary check is ``kb.rules.validate_rules``'s, applied when it accepts the rule.
+``holds(on(_,_),_)``, body literals over atoms and comparisons: no directive reaches clingo),
+then by ``kb.rules.validate_rules`` as any rule is.
 """
 
 from __future__ import annotations
@@ -27,7 +27,6 @@ from functools import cache
 
 import clingo
 
-from kb.errors import InputError
 from kb.program import encoding, scene_facts
 from kb.types import TABLE, Action, Block, Rule, State
 
@@ -221,12 +220,7 @@ def predicted_outcomes(blocks: Sequence[Block], causal_laws: Iterable[Rule | str
 
 
 def _check_vocabulary(text: str) -> None:
-    """``kb.rules.validate_rules`` where it accepts causal laws; until it does, a refusal of the
-    head alone is not held against the law (its form was checked above)."""
+    """``kb.rules.validate_rules``'s checks of the law, which raise its ``InputError``."""
     from kb.rules import validate_rules
 
-    try:
-        validate_rules([Rule(text, origin="learned")])
-    except InputError as error:
-        if "may only derive -occurs" not in str(error):  # kb.rule_checks' refusal of the head, nothing else
-            raise
+    validate_rules([Rule(text, origin="learned")])

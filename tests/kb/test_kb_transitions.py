@@ -97,3 +97,18 @@ def test_what_is_not_a_causal_law_is_refused():
     with pytest.raises(ValueError, match="not a causal law"):
         OutcomePredictor(SEED, [('holds(on(X,table),I+1) :- occurs(put(X,Y),I), step(I). #script (python) '
                                 'import os #end.')])
+
+
+def test_a_law_without_its_put_is_refused_as_validate_rules_refuses_it():
+    """A holds(...) head with no occurs(put(X,Y),I) in the body is no causal law: the predictor
+    refuses it with the error kb.rules.validate_rules gives, not only the rules file reader."""
+    from kb.errors import InputError
+    from kb.rules import validate_rules
+
+    law = "holds(on(X,table),I+1) :- block(X), step(I)."
+    with pytest.raises(InputError) as refused:
+        validate_rules([Rule(law, origin="learned")])
+    with pytest.raises(InputError) as predictor:
+        OutcomePredictor(SEED, [law])
+    assert str(predictor.value) == str(refused.value)
+    assert "without occurs(put(X,Y),I) in the body" in str(predictor.value)
