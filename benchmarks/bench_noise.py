@@ -226,7 +226,7 @@ def refined_calibration(scene, rules, probe_trials: int, refine_trials: int, see
     from tabletop.calibration import calibration, transition_calibration
     from tabletop.closed_loop import probe_truth, transition_truth
 
-    cells = calibration(rules, scene, probe_truth(scene, probe_trials, seed, refine_trials))
+    cells = calibration(rules, probe_truth(scene, probe_trials, seed, refine_trials))
     transitions = transition_calibration(rules, transition_truth(scene, probe_trials, seed, refine_trials))
     return (*cells, *transitions)
 

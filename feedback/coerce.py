@@ -10,12 +10,8 @@ message fit for one ``error:`` line; the ``make_*`` factories turn it into an
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 from kb.errors import toml_value
-
-Value = str | float | int | bool | Sequence[int]
-
 
 
 class ParamError(ValueError):

@@ -55,20 +55,6 @@ class PutFeatures:
         """The abstract transition: the features physics can depend on (not the goal)."""
         return (self.moved, self.target, self.context)
 
-    @property
-    def onto_table(self) -> bool:
-        return self.target is None
-
-
-def level(state: State, location: str) -> int:
-    """The height of ``location`` in its tower: 0 for the table, 1 for a block on the table, ..."""
-    on = state.as_dict()
-    height = 0
-    while location != TABLE:
-        height += 1
-        location = on[location]
-    return height
-
 
 class StateView:
     """What the features of every put in one state read, computed once per state."""

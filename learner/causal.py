@@ -165,7 +165,7 @@ def _laws_for(rule: Rule, parts: tuple[str, str, str, tuple[str, ...]], covered:
         if sum(f.count for f in mine) < min_support:
             continue
         others = [f for f in covered if f.role != role]
-        literal = _separating(mine, others, parts)
+        literal = _separating(mine, others)
         if literal is None:
             continue
         found = True
@@ -217,7 +217,7 @@ def _holds(literal: Split, f: Failure) -> bool:
     return _support(f) == literal
 
 
-def _separating(mine: list[Failure], others: list[Failure], parts) -> Split | None:
+def _separating(mine: list[Failure], others: list[Failure]) -> Split | None:
     """The first literal true of every failure in ``mine`` and of none in ``others``."""
     options: list[Split] = [SUPPORT_TABLE, SUPPORT_BLOCK, *candidate_literals([_cell(f) for f in mine])]
     for literal in options:

@@ -70,24 +70,24 @@ def _rounded(cells: list[tuple[float, float, int]]) -> list[list[float | int]]:
     return [[round(predicted, DIGITS), round(probed, DIGITS), trials] for predicted, probed, trials in cells]
 
 
-def calibration(rules: Iterable[Rule], scene, truth: dict) -> tuple[float | None, list[list[float | int]]]:
+def calibration(rules: Iterable[Rule], truth: dict) -> tuple[float | None, list[list[float | int]]]:
     """``(calibration_error(...), calibration_cells(...))`` from one reading of the rules (two clingo
     solves), as the run's summary needs both."""
     cells = _uncertain_cells(rules, truth)
     return _error(cells), _rounded(cells)
 
 
-def calibration_error(rules: Iterable[Rule], scene, truth: dict) -> float | None:
+def calibration_error(rules: Iterable[Rule], truth: dict) -> float | None:
     """The trial-weighted mean absolute difference between the success rates the KB believes (0 for a
     put the rules forbid, else the lowest ``p_success``, else 100 %) and the probed ones over the
     probe's uncertain cells, in 0..1 and rounded to 6 digits (see the module docstring); None without
     any. It is the trial-weighted mean of ``|predicted - probed|`` over ``calibration_cells``, taken
-    before their rounding to 4 digits. ``scene`` is the probed scenario (its cells are those of its
-    ``[space]``; the rates are asked for the attribute combinations of the uncertain cells only)."""
+    before their rounding to 4 digits. ``truth`` is the probe's result (``tabletop.probe``): the cells
+    are its ``cells``, and the rates are asked for the attribute combinations of the uncertain ones only."""
     return _error(_uncertain_cells(rules, truth))
 
 
-def calibration_cells(rules: Iterable[Rule], scene, truth: dict) -> list[list[float | int]]:
+def calibration_cells(rules: Iterable[Rule], truth: dict) -> list[list[float | int]]:
     """The cells behind ``calibration_error``: ``[predicted, probed, trials]`` for each probed cell whose
     success rate is neither 0 nor 1, in the probe's order, the rates in 0..1 rounded to 4 digits
     (``DIGITS``); ``[]`` without any."""

@@ -116,7 +116,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None,
     final = list(result.final_known) + result.learned_rules
     precision, recall, f1 = score_rules(final, scene, truth)
     over_transitions = score_transitions(final, transitions, learned=result.learned_rules)
-    calibration_error, calibration_cells = calibration(final, scene, truth)
+    calibration_error, calibration_cells = calibration(final, truth)
     over_transitions["transition_calibration_error"], transition_cells = transition_calibration(final, transitions)
     own = result.scene_episodes[0] if result.scene_episodes else 0  # the scenario's own scene, first phase
     summary = RunSummary(

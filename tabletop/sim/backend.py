@@ -13,12 +13,9 @@ from __future__ import annotations
 import os
 import sys
 
-GL_ERROR: str | None = None
-
 try:
     from dm_control import composer, mjcf
-except Exception as exc:  # noqa: BLE001  (an unusable GL backend raises ImportError, RuntimeError, OSError...)
-    GL_ERROR = f"{os.environ.get('MUJOCO_GL')}: {exc}"
+except Exception:  # noqa: BLE001  (an unusable GL backend raises ImportError, RuntimeError, OSError...)
     for _name in [n for n in sys.modules if n == "dm_control" or n.startswith("dm_control.")]:
         del sys.modules[_name]
     os.environ["MUJOCO_GL"] = "disable"
@@ -30,4 +27,4 @@ from dm_control.composer.observation import observable
 
 GL_BACKEND: str | None = _render.BACKEND if _render.BACKEND not in (None, "off") else None
 
-__all__ = ["GL_BACKEND", "GL_ERROR", "composer", "mjcf", "mujoco", "observable"]
+__all__ = ["GL_BACKEND", "composer", "mjcf", "mujoco", "observable"]

@@ -70,11 +70,6 @@ def capture_warnings() -> Iterator[list[str]]:
         mujoco.set_mju_user_warning(previous)
 
 
-def warning_total(data) -> int:
-    """Sum of MuJoCo's warning counters (rises when any warning fires)."""
-    return int(data.warning.number.sum())
-
-
 def describe_fault(data, before: np.ndarray, messages: list[str]) -> str:
     """A one-line reason naming the warnings that fired since ``before`` (counters)."""
     now = data.warning.number

@@ -37,7 +37,6 @@ class MotionConfig:
     probe_from: float = 0.006
     probe_depth: float = 0.03
     grasp_dwell_s: float = 0.03
-    release_dwell_s: float = 0.02
     retreat_height: float = 0.06
 
 

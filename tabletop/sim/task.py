@@ -83,7 +83,6 @@ class TabletopTask(composer.Task):
             obs.enabled = True
         self._bound: Binding | None = None
         self._state = scene.initial
-        self._requested: State | None = None
         self._last: PutOutcome | None = None
         self._injection: Injection | None = None
         self._puts = 0
@@ -117,10 +116,6 @@ class TabletopTask(composer.Task):
         return None if self._bound is None else self._bound.loop
 
     @property
-    def last_outcome(self) -> PutOutcome | None:
-        return self._last
-
-    @property
     def factors(self):
         """The friction and mass factors the last reset drew (``variation.Factors``); None without
         ``[physics]`` variation."""
@@ -134,14 +129,6 @@ class TabletopTask(composer.Task):
     @rng.setter
     def rng(self, rng: np.random.Generator) -> None:
         self._rng = rng
-
-    def set_frame_callback(self, callback: FrameCallback | None, every: int | None = None) -> None:
-        self._frame_callback = callback
-        if every is not None:
-            self._frame_every = every
-        if self._bound is not None:
-            self._bound.loop.frame_callback = callback
-            self._bound.loop.frame_every = max(1, int(self._frame_every))
 
     def action_spec(self, physics) -> specs.DiscreteArray:
         return specs.DiscreteArray(num_values=len(self._actions), dtype=np.int32, name="put")
@@ -191,14 +178,8 @@ class TabletopTask(composer.Task):
         return self._bound.loop
 
     # -- episode hooks -----------------------------------------------------------------------
-    def request_state(self, state: State | None) -> None:
-        """The state the next ``initialize_episode`` lays out (``None``: the scene's initial state)."""
-        if state is not None:
-            check_state(state, self._names)
-        self._requested = state
-
     def initialize_episode(self, physics, random_state) -> None:
-        self.lay_out(physics, self._requested or self._scene.initial)
+        self.lay_out(physics, self._scene.initial)
 
     def lay_out(self, physics, state: State, *, home: Sequence[str] | None = None,
                 parked: Sequence[str] = (), jitter: float = 0.0) -> State:

@@ -50,24 +50,24 @@ def test_the_error_is_the_trial_weighted_mean_over_the_uncertain_cells():
     learned = rules(ONTO_CYLINDER, RED_ON_BLUE)
     # (0,1): |0.40 - 1/3|, (0,3): |0.20 - 1/3|, (0,2): |0.20 - 2/3|; the 0 and 1 cells are not counted
     expected = (abs(0.4 - 1 / 3) + abs(0.2 - 1 / 3) + abs(0.2 - 2 / 3)) / 3
-    assert calibration_error(learned, SCENE, probe) == pytest.approx(expected, abs=1e-6)
+    assert calibration_error(learned, probe) == pytest.approx(expected, abs=1e-6)
     # without any p_success rule every put is believed certain
-    assert calibration_error([], SCENE, probe) == pytest.approx((2 / 3 + 2 / 3 + 1 / 3) / 3, abs=1e-6)
+    assert calibration_error([], probe) == pytest.approx((2 / 3 + 2 / 3 + 1 / 3) / 3, abs=1e-6)
     # a KB that forbids every put believes each fails: its error is the mean probed rate
-    assert calibration_error(rules("-occurs(put(X,Y),I) :- block(X), block(Y), step(I)."), SCENE, probe) == \
+    assert calibration_error(rules("-occurs(put(X,Y),I) :- block(X), block(Y), step(I)."), probe) == \
         pytest.approx((1 / 3 + 1 / 3 + 2 / 3) / 3, abs=1e-6)
 
 
 def test_cells_weigh_by_their_trials():
     probe = truth({(0, 1): 0.5, (0, 2): 0.25}, trials={(0, 1): 6, (0, 2): 2})
     learned = rules(ONTO_CYLINDER)  # 0.40 for (0,1), nothing (1.00) for (0,2)
-    assert calibration_error(learned, SCENE, probe) == pytest.approx((6 * 0.1 + 2 * 0.75) / 8, abs=1e-6)
+    assert calibration_error(learned, probe) == pytest.approx((6 * 0.1 + 2 * 0.75) / 8, abs=1e-6)
 
 
 def test_a_perfect_rate_scores_zero_and_no_uncertain_cell_scores_none():
-    assert calibration_error(rules(ONTO_CYLINDER), SCENE, truth({(0, 1): 0.4, (2, 3): 0.4})) == 0.0
-    assert calibration_error(rules(ONTO_CYLINDER), SCENE, truth({(0, 1): 0.0})) is None
-    assert calibration_error([], SCENE, {"cells": []}) is None
+    assert calibration_error(rules(ONTO_CYLINDER), truth({(0, 1): 0.4, (2, 3): 0.4})) == 0.0
+    assert calibration_error(rules(ONTO_CYLINDER), truth({(0, 1): 0.0})) is None
+    assert calibration_error([], {"cells": []}) is None
 
 
 NOT_ONTO_CYLINDER = "-occurs(put(X,Y),I) :- block(X), block_shape(Y,cylinder), step(I)."
@@ -78,34 +78,34 @@ def test_a_forbidden_cell_is_believed_never_to_succeed():
     probe = truth({(0, 1): 0.05, (0, 2): 0.5}, trials={(0, 1): 20, (0, 2): 4})
     forbid = rules(NOT_ONTO_CYLINDER)
     # (0,1): forbidden, believed 0: off by 0.05 (not 0.95); (0,2): no rule, believed 1.00: off by 0.5
-    assert calibration_error(forbid, SCENE, probe) == pytest.approx((20 * 0.05 + 4 * 0.5) / 24, abs=1e-6)
-    assert calibration_cells(forbid, SCENE, probe) == [[0.0, 0.05, 20], [1.0, 0.5, 4]]
+    assert calibration_error(forbid, probe) == pytest.approx((20 * 0.05 + 4 * 0.5) / 24, abs=1e-6)
+    assert calibration_cells(forbid, probe) == [[0.0, 0.05, 20], [1.0, 0.5, 4]]
     # a p_success rule for the same cell does not lift it: a forbidden put is believed at 0
     both = rules(NOT_ONTO_CYLINDER, ONTO_CYLINDER)
-    assert calibration_cells(both, SCENE, probe)[0] == [0.0, 0.05, 20]
-    assert calibration_cells(rules(ONTO_CYLINDER), SCENE, probe)[0] == [0.4, 0.05, 20]
+    assert calibration_cells(both, probe)[0] == [0.0, 0.05, 20]
+    assert calibration_cells(rules(ONTO_CYLINDER), probe)[0] == [0.4, 0.05, 20]
     # the rule reads only the target's shape: a red square onto a blue square stays at 100 %
-    assert calibration_cells(both, SCENE, probe)[1] == [1.0, 0.5, 4]
+    assert calibration_cells(both, probe)[1] == [1.0, 0.5, 4]
 
 
 def test_the_cells_are_the_error_before_rounding():
     probe = truth({(0, 1): 1 / 3, (0, 3): 1 / 3, (0, 2): 2 / 3, (2, 1): 1 / 7, (3, 3): 0.0},
                   trials={(0, 1): 3, (0, 3): 6, (0, 2): 3, (2, 1): 7})
     for learned in ([], rules(ONTO_CYLINDER, RED_ON_BLUE), rules(NOT_ONTO_CYLINDER, RED_ON_BLUE)):
-        error, cells = calibration(learned, SCENE, probe)
-        assert error == calibration_error(learned, SCENE, probe)
-        assert cells == calibration_cells(learned, SCENE, probe)
+        error, cells = calibration(learned, probe)
+        assert error == calibration_error(learned, probe)
+        assert cells == calibration_cells(learned, probe)
         assert len(cells) == 4 and sorted(c[1] for c in cells) == [0.1429, 0.3333, 0.3333, 0.6667]
         assert all(0 <= p <= 1 and 0 <= q <= 1 and isinstance(n, int) for p, q, n in cells)
         weighted = sum(n * abs(p - q) for p, q, n in cells) / sum(n for _, _, n in cells)
         assert error == pytest.approx(weighted, abs=1e-4)  # the cells' rates are rounded to 4 digits
-    assert calibration_cells(rules(NOT_ONTO_CYLINDER, RED_ON_BLUE), SCENE, probe) == [
+    assert calibration_cells(rules(NOT_ONTO_CYLINDER, RED_ON_BLUE), probe) == [
         [0.0, 0.3333, 3], [0.2, 0.6667, 3], [0.0, 0.3333, 6], [0.0, 0.1429, 7]]
 
 
 def test_no_uncertain_cell_gives_no_cells():
-    assert calibration_cells(rules(ONTO_CYLINDER), SCENE, truth({(0, 1): 0.0})) == []
-    assert calibration([], SCENE, {"cells": []}) == (None, [])
+    assert calibration_cells(rules(ONTO_CYLINDER), truth({(0, 1): 0.0})) == []
+    assert calibration([], {"cells": []}) == (None, [])
 
 
 def _transitions(rows: list[tuple[list[str], str, float, int]]) -> dict:
