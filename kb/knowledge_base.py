@@ -1,17 +1,20 @@
 """The knowledge base: the one class that owns clingo ``Control`` objects.
 
 ``KnowledgeBase`` holds a scene's blocks and the known or learned rules and
-answers four questions in the types of ``kb.types``: which puts are legal in a
-state, whether one put is forbidden, what a put leaves (``predict``: the intended
-effect, unless a learned causal law of CONTRACT section 2c says otherwise), and
-what a shortest plan to a goal is.
+answers five questions in the types of ``kb.types``: which puts are legal in a
+state (``legal_actions``), whether one put is forbidden (``forbids``; by the rules
+alone: ``rules_forbid``), what a put leaves (``predict``: the intended effect,
+unless a learned causal law of CONTRACT section 2c says otherwise), how often a
+put succeeds (``success_rate``, CONTRACT section 2d), and what a shortest plan to
+a goal is (``plan``).
 No clingo object leaves this module: symbols are copied into ``Action`` values
 inside ``on_model``.
 
-Two kinds of ground program:
+Four kinds of ground program:
 
-* the *step-zero* program (``domain.lp`` part ``state(0)``, the rules,
-  ``legal.lp``) is ground once per rule set, when first needed; a state is
+* the *step-zero* program (``domain.lp`` part ``state(0)``, the executability
+  rules, ``legal.lp``) answers the legal and forbidden puts. It is ground once
+  per rule set, when first needed; a state is
   switched in by assigning the ``init(B,L)`` externals that changed since the
   previous query, so a query is one propagation-only solve (the program is
   stratified: rules derive only ``-occurs``, and their bodies read only domain
@@ -29,19 +32,23 @@ Two kinds of ground program:
   Callers plan once per rule set and goal, so a kept program would rarely be
   asked twice. For ``stack_all`` goals, blocks that nothing tells apart (same
   attributes, alone on the table at the start, named by no rule) are taken in
-  name order (``symmetry.lp``): without it, 15 identical blocks time out.
+  name order (``symmetry.lp``): without it, 15 identical blocks time out;
+* the *outcome* program (``predict.lp`` and the causal laws), ground once per rule
+  set when ``predict`` is first asked, the state and the put switched in by externals;
+* the *rate* program (``reliability.lp`` and the outcome probabilities at step 0),
+  ground once per rule set when ``success_rate`` is first asked, the state switched in
+  by externals.
 
 Bounds (``kb.limits``, docs/limits.md): a rule set whose estimated grounding
 exceeds ``MAX_GROUND_INSTANCES`` for the scene is refused (``InputError``) before
 anything is ground; every ``plan`` call ends within ``time_limit_s``
 (``SolveTimeout``) and looks no further than ``MAX_HORIZON`` steps.
 
-The step-zero program is rebuilt when the rules change.
+The step-zero, outcome and rate programs are rebuilt when the rules change.
 
 Causal laws (CONTRACT section 2c) change what a put does, not whether it may be made, so the
-step-zero program leaves them out. A third program, ground once per rule set when first asked,
-answers ``predict``. The planner takes a law only when it can fire on a put a plan may make: a
-law is *dormant* when an executability rule with the law's put and a subset of its body forbids
+step-zero program leaves them out. The planner takes a law only when it can fire on a put a plan may
+make: a law is *dormant* when an executability rule with the law's put and a subset of its body forbids
 every put it speaks of (``kb.rule_kinds.dormant``; the laws ``learner.causal`` learns are of this kind),
 and planning with dormant laws alone is planning without them (same program, same speed, the
 same completeness proof). Active laws switch the pruning of ``prune.lp`` off (its commuting and
@@ -49,15 +56,14 @@ merging arguments assume the intended effect) and make the default bound no proo
 
 Outcome probabilities (CONTRACT section 2d, ``p_success(put(X,Y),P,I) :- body.``) say how often a
 put succeeds; they never change which puts may be made, so the step-zero program and the existence of
-plans ignore them. ``success_rate`` answers with the lowest rate that applies (100 with none), from a
-fourth program ground once per rule set. ``plan`` with such rules looks, among the plans no longer
+plans ignore them. ``success_rate`` answers with the lowest rate that applies (100 with none).
+``plan`` with such rules looks, among the plans no longer
 than the shortest plus ``reliability_slack`` steps, for the one whose product of success rates is
 highest (``reliability.lp``: weak constraints over ``round(-1000 ln(P/100))`` per planned put), by
 the same multi-shot solving: the shortest horizon is found as always, its solve is an optimisation,
 and the horizons of the slack are ground on top and optimised in turn. Without such rules nothing
 of this is ground: plans and their cost are as before.
 """
-
 from __future__ import annotations
 
 import itertools

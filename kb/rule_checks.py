@@ -4,8 +4,13 @@ A lexical scan before clingo sees the text (no ``#`` directive, ASCII outside co
 of ``kb.limits``), clingo's parser with its messages, the checks of form of one statement against
 the vocabulary (CONTRACT sections 2, 2c and 2d), and safety, by grounding the rules alone: steps
 1-4 of :mod:`kb.rules`. Each check raises what its ``fail`` makes of a message (an ``InputError``
-with the source and the line). :func:`_state_independent` and :func:`_reads_step` read off a
-checked rule what ``kb.rules.RuleShape`` records.
+with the source and the line).
+
+It also holds the analyses the planner needs of a checked rule, which ``kb.rules.RuleShape``
+records: :func:`_state_independent` (the body reads no fluent and the step only in ``step/1``),
+:func:`_reads_step` (the rule may judge a put differently at another step of one state),
+:func:`_reads_start` (the body reads the start state, ``holds(F,0)``) and :func:`_waiting_steps`
+(how many waiting steps a rule may call for; with :func:`_meeting_step` and :func:`_linear`).
 """
 
 from __future__ import annotations

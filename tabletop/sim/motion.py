@@ -21,7 +21,7 @@ CHUNK = 5
 
 @dataclass(frozen=True)
 class MotionConfig:
-    """Speeds (m/s), clearances (m) and dwell times (s) of the scripted gripper.
+    """Speeds (m/s), clearances (m) and the grasp's dwell time (s) of the scripted gripper.
 
     ``free_speed`` moves the empty gripper, ``carry_speed`` a held block,
     ``probe_speed`` is the slow final descent that stops at the first contact.
