@@ -15,15 +15,14 @@ A *transition* is a put ``put(x,y)`` in a state. Two questions, both answered by
   one solve per transition. Several different locations derived for x is no single
   prediction (``None``).
 
-The causal laws are checked here for their form (one plain rule each, head
-``holds(on(_,_),_)``, body literals over atoms and comparisons: no directive reaches clingo),
-then by ``kb.rules.validate_rules`` as any rule is.
+What kind a rule is (executability rule, causal law, outcome probability) is
+``kb.rule_kinds``' answer, which validates the rule first (``kb.rules.validate_rules``: no
+directive reaches clingo).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from functools import cache
 
 import clingo
 
@@ -33,63 +32,26 @@ from kb.types import TABLE, Action, Block, Rule, State
 _Query = tuple[State, Action]
 
 
+def _as_rule(rule: Rule | str) -> Rule:
+    return rule if isinstance(rule, Rule) else Rule(rule)
+
+
 def rule_text(rule: Rule | str) -> str:
-    return rule.text if isinstance(rule, Rule) else Rule(rule).text
+    return _as_rule(rule).text
 
 
-@cache
-def _head_kind(text: str) -> str:
-    """``executability`` (head ``-occurs(...)``), ``causal`` (head ``holds(...)``) or ``other``."""
+def _one_statement(text: str) -> bool:
+    """Whether clingo reads ``text`` as one statement at most (besides the implicit ``#program base.``):
+    a law with a directive after it is no causal law. Text clingo cannot parse is left to the rule
+    checks to report."""
     from clingo import ast
 
     statements: list = []
     try:
-        ast.parse_string(text, statements.append)
+        ast.parse_string(text, statements.append, logger=lambda code, message: None)
     except RuntimeError:
-        return "other"
-    rules = [s for s in statements if s.ast_type == ast.ASTType.Rule]
-    if len(rules) != 1 or len(statements) != 2:  # the implicit '#program base.' and the rule
-        return "other"
-    head = rules[0].head
-    if head.ast_type != ast.ASTType.Literal or head.atom.ast_type != ast.ASTType.SymbolicAtom:
-        return "other"
-    symbol = head.atom.symbol
-    if (symbol.ast_type == ast.ASTType.UnaryOperation and symbol.operator_type == ast.UnaryOperator.Minus
-            and symbol.argument.ast_type == ast.ASTType.Function and symbol.argument.name == "occurs"):
-        return "executability"
-    if (head.sign == ast.Sign.NoSign and symbol.ast_type == ast.ASTType.Function and symbol.name == "holds"
-            and len(symbol.arguments) == 2 and symbol.arguments[0].ast_type == ast.ASTType.Function
-            and symbol.arguments[0].name == "on" and len(symbol.arguments[0].arguments) == 2
-            and all(_plain_literal(lit) for lit in rules[0].body)):
-        return "causal"
-    return "other"
-
-
-def _plain_literal(literal) -> bool:
-    from clingo import ast
-
-    return (literal.ast_type == ast.ASTType.Literal
-            and literal.atom.ast_type in (ast.ASTType.SymbolicAtom, ast.ASTType.Comparison))
-
-
-def is_causal_law(rule: Rule | str) -> bool:
-    """Whether ``rule`` is a causal law of CONTRACT 2c (head ``holds(on(X,L),I+1)``)."""
-    return _head_kind(rule_text(rule)) == "causal"
-
-
-def split_rules(rules: Iterable[Rule | str]) -> tuple[list[Rule], list[str]]:
-    """The executability rules (as ``Rule``) and the causal laws (as text) of ``rules``. Rules with
-    other heads (outcome probabilities, CONTRACT 2d) say nothing about either and are left out."""
-    executability: list[Rule] = []
-    causal: list[str] = []
-    for rule in rules:
-        text = rule_text(rule)
-        kind = _head_kind(text)
-        if kind == "executability":
-            executability.append(rule if isinstance(rule, Rule) else Rule(text))
-        elif kind == "causal":
-            causal.append(text)
-    return executability, causal
+        return True
+    return len(statements) <= 2
 
 
 class TransitionJudge:
@@ -102,8 +64,10 @@ class TransitionJudge:
     """
 
     def __init__(self, blocks: Sequence[Block], rules: Iterable[Rule | str]) -> None:
+        from kb.rule_kinds import split_rules
+
         self._blocks = tuple(blocks)
-        self._rules = split_rules(rules)[0]
+        self._rules = split_rules(_as_rule(r) for r in rules)[0]
         self._kb = None
 
     def forbids(self, state: State, action: Action) -> bool:
@@ -134,9 +98,7 @@ class OutcomePredictor:
         self._names = tuple(b.name for b in self._blocks)
         self._laws = tuple(dict.fromkeys(rule_text(r) for r in causal_laws))
         for text in self._laws:
-            if _head_kind(text) != "causal":
-                raise ValueError(f"not a causal law (head holds(on(X,L),I+1)): {text}")
-            _check_vocabulary(text)
+            _check_law(text)
         self._ctl: clingo.Control | None = None
 
     @property
@@ -219,8 +181,12 @@ def predicted_outcomes(blocks: Sequence[Block], causal_laws: Iterable[Rule | str
     return [predictor.predict(state, action) for state, action in queries]
 
 
-def _check_vocabulary(text: str) -> None:
-    """``kb.rules.validate_rules``'s checks of the law, which raise its ``InputError``."""
-    from kb.rules import validate_rules
+def _check_law(text: str) -> None:
+    """Refuse ``text`` unless it is one causal law: ``ValueError`` for text with another head or more
+    than one statement, else the ``InputError`` of ``kb.rules.validate_rules`` for a law it refuses
+    (``kb.rule_kinds.is_law`` validates the rule before it reads its kind)."""
+    from kb.rule_kinds import is_law
 
-    validate_rules([Rule(text, origin="learned")])
+    rule = Rule(text, origin="learned")
+    if not (rule.is_law and _one_statement(text) and is_law(rule)):
+        raise ValueError(f"not a causal law (head holds(on(X,L),I+1)): {text}")

@@ -358,13 +358,14 @@ class Rule:
     @property
     def is_law(self) -> bool:
         """A causal law (CONTRACT section 2c, head ``holds(on(X,L),I+1)``), not an executability rule;
-        read off the text (``kb.rules`` validates the form)."""
+        read off the text of a rule ``kb.rules`` has validated (``kb.rule_kinds.is_law`` validates first)."""
         return self.text.startswith("holds")
 
     @property
     def is_p_success(self) -> bool:
         """An outcome probability (CONTRACT section 2d, head ``p_success(put(X,Y),P,I)``), neither an
-        executability rule nor a causal law; read off the text (``kb.rules`` validates the form)."""
+        executability rule nor a causal law; read off the text of a rule ``kb.rules`` has validated
+        (``kb.rule_kinds.is_rate`` validates first)."""
         return self.text.startswith("p_success")
 
 

@@ -102,12 +102,11 @@ def _transition_cells(rules: Iterable[Rule], transitions: dict) -> list[tuple[fl
     if not rows:
         return []
     from kb.knowledge_base import KnowledgeBase
-    from kb.rule_kinds import is_rate
-    from kb.transitions import split_rules
+    from kb.rule_kinds import split_rules
     from tabletop.transition_probe import parse_state, truth_block_sets
 
-    rules = list(rules)
-    read = split_rules(rules)[0] + [r for r in rules if is_rate(r)]  # causal laws are not read
+    executability, _laws, rates = split_rules(rules)
+    read = executability + rates  # causal laws are not read
     sets = truth_block_sets(transitions)
     kbs: dict[int, KnowledgeBase] = {}  # one per block set: executability and rates, ground once
     out = []

@@ -61,7 +61,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kb.transitions import OutcomePredictor, TransitionJudge, forbidden_transitions, split_rules
+from kb.transitions import OutcomePredictor, TransitionJudge, forbidden_transitions
 from kb.types import TABLE, Action, Block, Goal, Rule, State
 from tabletop.probe import PROBE_JITTER
 from tabletop.scenario import Scene
@@ -456,8 +456,9 @@ def score_transitions(rules: Sequence[Rule], truth: dict, *, learned: Sequence[R
     transition truth (``probe_transitions``), and ``outcome_accuracy``: the share of its transitions
     where the causal laws of ``rules`` predict the state physics produced (CONTRACT 6c); ``None``
     when ``learned`` (default: ``rules``) holds no causal law."""
-    rules = list(rules)
-    executability, causal = split_rules(rules)
+    from kb.rule_kinds import split_rules
+
+    executability, causal, _rates = split_rules(rules)
     learned_causal = causal if learned is None else split_rules(learned)[1]
     sets = truth_block_sets(truth)
     by_set: dict[int, list[tuple[int, State, Action]]] = {}

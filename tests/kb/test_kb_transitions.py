@@ -12,9 +12,7 @@ from kb.transitions import (
     OutcomePredictor,
     TransitionJudge,
     forbidden_transitions,
-    is_causal_law,
     predicted_outcomes,
-    split_rules,
 )
 from kb.types import TABLE, Action, Block, Rule, State
 
@@ -51,13 +49,7 @@ def test_on_the_table_the_verdicts_are_the_cells():
         assert judge.forbids(flat, Action(x.name, y.name)) is ((i, j) in cells), (x, y)
 
 
-def test_causal_laws_are_told_from_executability_rules():
-    assert is_causal_law(OFF_TRIANGLE) and is_causal_law(WHERE_Y_STANDS)
-    assert not is_causal_law(TRIANGLE) and not is_causal_law("p_success(put(X,Y),40,I) :- block(X), step(I).")
-    assert not is_causal_law(OFF_TRIANGLE + " #show foo/1.")  # one rule, nothing else
-    executability, causal = split_rules([TRIANGLE, Rule(OFF_TRIANGLE, origin="learned")])
-    assert executability == [TRIANGLE] and causal == [OFF_TRIANGLE]
-    # the causal law says nothing about executability
+def test_a_causal_law_says_nothing_about_executability():
     flat = State.all_on_table(["b1", "b2", "b3"])
     assert forbidden_transitions(SEED, [OFF_TRIANGLE], [(flat, Action("b1", "b2"))]) == [False]
 
