@@ -90,7 +90,7 @@ from kb.program import (
     rules_waiting_steps,
     scene_facts,
 )
-from kb.solving import solve_within
+from kb.solving import Externals, external_literals, solve_within
 from kb.types import (
     NAME_RE,
     RESERVED_NAMES,
@@ -522,15 +522,11 @@ class _StepZero:
         self._ctl.add("base", [], text)
         zero = [clingo.Number(0)]
         self._ctl.ground([("base", []), ("state_externals", []), ("state", zero), ("rules", zero), ("legal", zero)])
-        locations = [TABLE, *names]
-        # the init/2 externals by their program literals: assigning by literal skips a symbol lookup
-        atoms = self._ctl.symbolic_atoms
-        self._init = {(b, loc): atoms[clingo.Function("init", [clingo.Function(b), clingo.Function(loc)])].literal
-                      for b in names for loc in locations if b != loc}
-        self._true: set[tuple[str, str]] = set()  # externals currently assigned true (all start false)
+        init = external_literals(self._ctl, "init", _pairs(names))
+        self._state = Externals(self._ctl, init)
         # Every put B != L, sorted, and its rank there: answers carry ranks (ints hash in C, an
         # Action's dataclass hash runs Python code, a tenth of a query with a hundred of them).
-        self.actions = sorted(Action(b, loc) for b, loc in self._init)
+        self.actions = sorted(Action(b, loc) for b, loc in init)
         self.rank = {action: rank for rank, action in enumerate(self.actions)}
         # The shown atoms by the integer behind each clingo Symbol (hashing a Symbol calls into
         # clingo twice per lookup, a third of a query's time): (legal, else ruled out; rank).
@@ -543,14 +539,6 @@ class _StepZero:
         self._legal: list[int] = []
         self._ruled: list[int] = []
 
-    def _switch(self, state: State) -> None:
-        want = set(state.on)
-        for key in self._true - want:
-            self._ctl.assign_external(self._init[key], False)
-        for key in want - self._true:
-            self._ctl.assign_external(self._init[key], True)
-        self._true = want
-
     def _on_model(self, model: clingo.Model) -> None:
         shown, legal, ruled = self._shown, self._legal, self._ruled
         for sym in model.symbols(shown=True):
@@ -559,7 +547,7 @@ class _StepZero:
                 (legal if entry[0] else ruled).append(entry[1])
 
     def _solve(self, state: State) -> bool:
-        self._switch(state)
+        self._state.switch(state.on)
         self._legal, self._ruled = [], []
         # Propagation only (stratified program, one answer set at most): a plain solve is safe.
         result = self._ctl.solve(on_model=self._on_model)
@@ -800,19 +788,11 @@ class _Rates:
         self._ctl.add("base", [], text)
         zero = [clingo.Number(0)]
         self._ctl.ground([("base", []), ("state_externals", []), ("state", zero), ("rates", zero)])
-        atoms = self._ctl.symbolic_atoms
-        self._init = {(b, loc): atoms[clingo.Function("init", [clingo.Function(b), clingo.Function(loc)])].literal
-                      for b in names for loc in [TABLE, *names] if b != loc}
-        self._true: set[tuple[str, str]] = set()
+        self._state = Externals(self._ctl, external_literals(self._ctl, "init", _pairs(names)))
 
     def query(self, state: State) -> dict[tuple[str, str], int]:
         """The rate of every put some outcome probability speaks of in ``state``, by (block, location)."""
-        want = set(state.on)
-        for key in self._true - want:
-            self._ctl.assign_external(self._init[key], False)
-        for key in want - self._true:
-            self._ctl.assign_external(self._init[key], True)
-        self._true = want
+        self._state.switch(state.on)
         found: dict[tuple[str, str], int] = {}
 
         def on_model(model: clingo.Model) -> None:
@@ -835,29 +815,13 @@ class _Predictor:
         self._ctl = clingo.Control(_CLINGO_ARGS)
         self._ctl.add("base", [], text)
         self._ctl.ground([("base", []), ("predict", []), ("laws", [clingo.Number(1)])])
-        atoms = self._ctl.symbolic_atoms
-        pairs = [(b, loc) for b in names for loc in [TABLE, *names] if b != loc]
-        self._init = {pair: atoms[clingo.Function("init", [clingo.Function(p) for p in pair])].literal
-                      for pair in pairs}
-        self._put = {pair: atoms[clingo.Function("kb_put", [clingo.Function(p) for p in pair])].literal
-                     for pair in pairs}
-        self._true: set[tuple[str, str]] = set()
-        self._action: tuple[str, str] | None = None
+        self._state = Externals(self._ctl, external_literals(self._ctl, "init", _pairs(names)))
+        self._put = Externals(self._ctl, external_literals(self._ctl, "kb_put", _pairs(names)))
 
     def landing(self, state: State, action: Action) -> list[str]:
         """Where the laws say ``action`` leaves its block, sorted (empty: no law fires)."""
-        want = set(state.on)
-        for key in self._true - want:
-            self._ctl.assign_external(self._init[key], False)
-        for key in want - self._true:
-            self._ctl.assign_external(self._init[key], True)
-        self._true = want
-        put = (action.block, action.target)
-        if self._action != put:
-            if self._action is not None:
-                self._ctl.assign_external(self._put[self._action], False)
-            self._ctl.assign_external(self._put[put], True)
-            self._action = put
+        self._state.switch(state.on)
+        self._put.switch([(action.block, action.target)])
         found: set[str] = set()
 
         def on_model(model: clingo.Model) -> None:
@@ -868,6 +832,12 @@ class _Predictor:
         # stratified (laws read only step 0, which the externals fix): one answer set, by propagation
         self._ctl.solve(on_model=on_model)
         return sorted(found)
+
+
+def _pairs(names: Sequence[str]) -> list[tuple[str, str]]:
+    """Every ``(block, location)`` of a put or an ``on`` among ``names``: the keys of the externals
+    ``init(B,L)`` and ``kb_put(B,L)``."""
+    return [(b, loc) for b in names for loc in [TABLE, *names] if b != loc]
 
 
 def _free_for(state: State, block: str, location: str) -> bool:

@@ -27,6 +27,7 @@ from collections.abc import Iterable, Sequence
 import clingo
 
 from kb.program import encoding, scene_facts
+from kb.solving import Externals
 from kb.types import TABLE, Action, Block, Rule, State
 
 _Query = tuple[State, Action]
@@ -118,12 +119,8 @@ class OutcomePredictor:
         self._ctl = clingo.Control(["--warn=none"])
         self._ctl.add("base", [], "".join(text))
         self._ctl.ground([("base", [])])
-        self._on: set[tuple[str, str]] = set()
-        self._try: tuple[str, str] | None = None
-
-    def _external(self, name: str, block: str, loc: str, value: bool) -> None:
-        assert self._ctl is not None
-        self._ctl.assign_external(clingo.Function(name, [clingo.Function(block), clingo.Function(loc)]), value)
+        self._state = Externals(self._ctl, _Symbols("kb_init"))
+        self._put = Externals(self._ctl, _Symbols("kb_try"))
 
     def landing(self, state: State, action: Action) -> tuple[str, ...]:
         """The locations the laws derive for the moved block (sorted; empty: no law applies)."""
@@ -131,18 +128,8 @@ class OutcomePredictor:
             return ()
         if self._ctl is None:
             self._ground()
-        want = set(state.on)
-        for b, loc in self._on - want:
-            self._external("kb_init", b, loc, False)
-        for b, loc in want - self._on:
-            self._external("kb_init", b, loc, True)
-        self._on = want
-        key = (action.block, action.target)
-        if self._try != key:
-            if self._try is not None:
-                self._external("kb_try", *self._try, False)
-            self._external("kb_try", *key, True)
-            self._try = key
+        self._state.switch(state.on)
+        self._put.switch([(action.block, action.target)])
         found: list[str] = []
 
         def on_model(model: clingo.Model) -> None:
@@ -172,6 +159,18 @@ class OutcomePredictor:
         if where != TABLE and any(b != action.block and loc == where for b, loc in mapping.items()):
             return None  # onto a block that carries another: no state
         return State.from_mapping(mapping)
+
+
+class _Symbols(dict):
+    """The external ``name(a,b)`` of a key ``(a, b)``, as a symbol: clingo ignores one the program
+    does not hold (``landing`` is asked of any put, a block onto itself too)."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__()
+        self._name = name
+
+    def __missing__(self, key: tuple[str, str]) -> clingo.Symbol:
+        return clingo.Function(self._name, [clingo.Function(part) for part in key])
 
 
 def predicted_outcomes(blocks: Sequence[Block], causal_laws: Iterable[Rule | str],
