@@ -34,11 +34,8 @@ from pathlib import Path
 from kb.files import atomic_write_json, output_folder
 from kb.types import Action, Block, Goal, State
 from tabletop.scenario import Scene
-from tabletop.sim.params import physics_params
+from tabletop.sim.params import PROBE_JITTER, physics_params
 
-# Placement jitter of every probe trial (metres): the gripper's release point
-# lies uniformly within this radius of the intended one.
-PROBE_JITTER = 0.004
 TRUTH_FILE = "truth.json"
 
 

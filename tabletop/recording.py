@@ -38,7 +38,7 @@ def recording_id_for(scene: str, seed: int, condition: str = "") -> str:
 
 
 class Recording:
-    """The telemetry of one command writing into ``out``; ``mode`` is ``tabletop.settings.RERUN_MODES``'."""
+    """The telemetry of one command writing into ``out``; ``mode`` is one of ``tabletop.rerun_modes.RERUN_MODES``."""
 
     def __init__(self, mode: str, out: Path, recording_id: str, *, blame: str = "--rerun") -> None:
         self.mode = mode

@@ -35,11 +35,11 @@ from learner.config import (
     learning_config,
 )
 from learner.config import RANGES as LEARNING_RANGES
+from tabletop.rerun_modes import RERUN_MODES
 
 if TYPE_CHECKING:
     from tabletop.scenario import Scene
 
-RERUN_MODES: tuple[str, ...] = ("off", "save", "spawn", "connect")
 NO_TRAINER = "none"  # the spelling of "no trainer" on the command line, in suites and in [trainer] preset
 DEFAULT = "default"  # the origin of a value nobody set
 

@@ -44,10 +44,10 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from tabletop.settings import RERUN_MODES
+from tabletop.rerun_modes import RERUN_MODES
 from tabletop.sim.geometry import BlockGeometry
 
-MODES = RERUN_MODES  # tabletop.settings names the modes once
+MODES = RERUN_MODES  # tabletop.rerun_modes names the modes once
 # How long closing waits for a viewer (spawn, connect) to take what is left of the recording.
 VIEWER_FLUSH_TIMEOUT_S = 10.0
 # The viewer that spawn mode starts (looked up on PATH, then beside this Python, where rerun-sdk

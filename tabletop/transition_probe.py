@@ -27,7 +27,7 @@ rules' verdicts), so the physics of a put is keyed by the moved block's geometry
 geometries of the tower under and including the target (bottom to top) and the hidden rules'
 verdict in that state (``kb.transitions.TransitionJudge``: one ground program per block set, one
 solve per state). Each key is executed ``trials`` times in MuJoCo, seeded, with the probe's jitter
-(``tabletop.probe.PROBE_JITTER``, or the scenario's when larger) and the scenario's friction and
+(``tabletop.sim.params.PROBE_JITTER``, or the scenario's when larger) and the scenario's friction and
 mass variation: x on the table beside the target tower, every other block of the
 model parked on the floor far from the table (as ``tabletop.probe`` does with cells). The model is
 one with every geometry of the space as often as the scene has blocks when that is at most
@@ -63,9 +63,8 @@ import numpy as np
 
 from kb.transitions import OutcomePredictor, TransitionJudge, forbidden_transitions
 from kb.types import TABLE, Action, Block, Goal, Rule, State
-from tabletop.probe import PROBE_JITTER
 from tabletop.scenario import Scene
-from tabletop.sim.params import physics_params
+from tabletop.sim.params import PROBE_JITTER, physics_params
 from tabletop.truth import precision_recall_f1
 
 FULL_STATES_UP_TO = 5   # every state of up to this many blocks

@@ -30,6 +30,9 @@ MAX_JITTER = 0.05
 MAX_SETTLE_CAP_S = 10.0
 # A relative spread below 1, so that every drawn friction and mass stays positive.
 MAX_VARIATION = 0.9
+# Placement jitter of every probe trial, cell and transition probe alike (metres): the gripper's
+# release point lies uniformly within this radius of the intended one.
+PROBE_JITTER = 0.004
 KEYS = ("jitter", "friction_variation", "mass_variation", "settle_cap_s", "early_settle")
 
 
