@@ -27,7 +27,7 @@ MAX_RULE_VARIABLES = 16  # distinct variables in one rule
 # (kb.rule_checks._check_arithmetic), so no term's value wraps around either.
 MAX_RULE_INTEGER = 1000
 
-# --- grounding (kb.knowledge_base) --------------------------------------------------------------
+# --- grounding (kb.planner) ---------------------------------------------------------------------
 # Estimated ground instances of the rules in one plan call: per time step, summed over the rules
 # (kb.rules.ground_estimate: each variable ranges over the values of the atom that binds it), times
 # the steps of the planner's default horizon, for the scene's blocks. clingo's grounding cannot be

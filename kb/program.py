@@ -1,9 +1,9 @@
 """ASP program text for the knowledge base: scene facts, encodings, and the rules part.
 
 Everything here is plain text (``kb.rules`` and ``clingo.ast``, slow to import, are loaded
-only for scenes with rules: docs/performance.md); the clingo ``Control`` objects that ground it live in
-``kb.knowledge_base`` and ``kb.cells``. Rules are rewritten into a program part
-``rules(kb_t)`` so that clingo's incremental grounding instantiates them once per
+only for scenes with rules: docs/performance.md); the clingo ``Control`` objects that ground it
+live in the knowledge base's programs (``kb.step_zero``, ``kb.planner``, ``kb.effects``) and
+``kb.cells``. Rules are rewritten into a program part ``rules(kb_t)`` so that clingo's incremental grounding instantiates them once per
 time step: the head ``-occurs(put(X,Y),I)`` becomes ``kb_ruled_out(put(X,Y),I)``
 with ``I = kb_t`` added to the body, and ``-occurs`` follows from ``kb_ruled_out``.
 The separate head predicate lets the knowledge base tell what the rules forbid
@@ -53,6 +53,17 @@ def scene_facts(blocks: Iterable[Block]) -> str:
         lines.append(f"block({b.name}). block_color({b.name},{b.color}). "
                      f"block_shape({b.name},{b.shape}). block_size({b.name},{b.size}).")
     return "\n".join(lines) + "\n"
+
+
+def validated(rules: Iterable[Rule]) -> tuple[Rule, ...]:
+    """``kb.rules.validate_rules``, imported only when there are rules: it and clingo.ast are a
+    start-up cost of ``tabletop plan`` (measured: docs/performance.md)."""
+    rules = tuple(rules)
+    if not rules:
+        return ()
+    from kb.rules import validate_rules
+
+    return validate_rules(rules)
 
 
 def rules_part(rules: Iterable[Rule]) -> str:

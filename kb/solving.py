@@ -14,6 +14,9 @@ from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
 import clingo
 
 from kb.errors import SolveTimeout
+from kb.types import TABLE
+
+CLINGO_ARGS = ["--warn=none"]  # every Control of the knowledge base's programs
 
 
 def solve_within(ctl: clingo.Control, deadline: float, what: str,
@@ -29,6 +32,12 @@ def solve_within(ctl: clingo.Control, deadline: float, what: str,
             handle.wait()
             raise SolveTimeout(f"{what}: no answer within the time limit; the search was cancelled")
         return handle.get()
+
+
+def location_pairs(names: Sequence[str]) -> list[tuple[str, str]]:
+    """Every ``(block, location)`` of a put or an ``on`` among ``names``: the keys of the externals
+    ``init(B,L)`` and ``kb_put(B,L)``."""
+    return [(b, loc) for b in names for loc in [TABLE, *names] if b != loc]
 
 
 def external_literals(ctl: clingo.Control, name: str,

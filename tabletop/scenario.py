@@ -308,7 +308,7 @@ def _rules(raw: Any, source: str, fail, blocks: int) -> tuple[tuple[Rule, ...], 
             rules.extend(parsed)
             entries.extend((i, rule) for rule in parsed)
         if rules:  # as every command's knowledge base would refuse them, here, naming the entry
-            from kb.knowledge_base import too_large_to_ground
+            from kb.planner import too_large_to_ground
 
             refused = too_large_to_ground(blocks, rules)
             if refused is not None:

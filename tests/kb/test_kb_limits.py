@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import kb.rules
-from kb import knowledge_base
+from kb import planner
 from kb.errors import InputError
 from kb.knowledge_base import KnowledgeBase
 from kb.limits import MAX_GROUND_INSTANCES, MAX_HORIZON, MAX_RULE_FILE_BYTES, MAX_RULE_INTEGER
@@ -273,7 +273,7 @@ def test_sixteen_identical_blocks_with_rules_and_two_colours_plan_fast():
 
 
 def without_symmetry_breaking(monkeypatch) -> None:
-    monkeypatch.setattr(knowledge_base, "_interchangeable", lambda blocks, rules, state: [])
+    monkeypatch.setattr(planner, "_interchangeable", lambda blocks, rules, state: [])
 
 
 def test_symmetry_breaking_keeps_the_shortest_horizon(monkeypatch):
@@ -292,7 +292,7 @@ def test_symmetry_breaking_keeps_the_shortest_horizon(monkeypatch):
                           for i in range(1, n + 1)]
                 names = [b.name for b in blocks]
                 start = random_state(names, rng) if rng.random() < 0.5 else State.all_on_table(names)
-                active += bool(knowledge_base._interchangeable(tuple(blocks), tuple(rules(*texts)), start))
+                active += bool(planner._interchangeable(tuple(blocks), tuple(rules(*texts)), start))
                 with_sym = KnowledgeBase(blocks, rules(*texts), time_limit_s=60).plan(start, Goal("stack_all"))
                 with monkeypatch.context() as patch:
                     without_symmetry_breaking(patch)
@@ -312,7 +312,7 @@ def test_blocks_told_apart_are_not_interchangeable():
     blocks = tuple(Block(f"b{i}", "red", "square") for i in range(1, 5))
     names = [b.name for b in blocks]
     on_table = State.all_on_table(names)
-    pairs = knowledge_base._interchangeable
+    pairs = planner._interchangeable
     assert pairs(blocks, (), on_table) == [("b1", "b2"), ("b2", "b3"), ("b3", "b4")]
     stacked = State.from_mapping({"b1": TABLE, "b2": "b1", "b3": TABLE, "b4": TABLE})
     assert pairs(blocks, (), stacked) == [("b3", "b4")]  # b1 is covered and b2 is not on the table

@@ -217,7 +217,7 @@ def test_solve_within_cancels_a_hard_search():
 
 def test_a_time_limit_during_the_fewest_puts_proof_keeps_the_shortest_plan_found(monkeypatch):
     """The limit runs out after a model at the shortest horizon: that plan is returned, not an error."""
-    from kb import knowledge_base
+    from kb import planner
 
     def cut_after_a_model(ctl, deadline, what, on_model=None):
         result = solve_within(ctl, deadline, what, on_model=on_model)
@@ -225,7 +225,7 @@ def test_a_time_limit_during_the_fewest_puts_proof_keeps_the_shortest_plan_found
             raise SolveTimeout(f"{what}: no answer within the time limit; the search was cancelled")
         return result
 
-    monkeypatch.setattr(knowledge_base, "solve_within", cut_after_a_model)
+    monkeypatch.setattr(planner, "solve_within", cut_after_a_model)
     kb = KnowledgeBase(cubes("a", "b", "c", "d"), rules(EARLY_TABLE))
     start = State.from_mapping({"a": TABLE, "b": TABLE, "c": "b", "d": TABLE})
     result = kb.plan(start, Goal("on", relations=(("c", TABLE),)))
