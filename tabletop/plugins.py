@@ -47,7 +47,7 @@ class Plugins:
         if self.trainer is not None:
             _check_trainer(self.trainer)
         if self.learner is not None:
-            from learner.loop import check_learn
+            from learner.plugin_checks import check_learn
 
             check_learn(self.learner)  # before the probes, not at the first scene's learning
 
@@ -72,7 +72,7 @@ class Plugins:
 def _check_trainer(trainer: Callable[..., Any]) -> None:
     """``TypeError`` naming a ``trainer=`` that cannot take the loop's call ``trainer(blocks)`` (its
     signature, so a ``TypeError`` inside a right trainer's own code is left as it is)."""
-    from learner.loop import learner_name
+    from learner.plugin_checks import learner_name
     from learner.protocol import call_refused
 
     if (why := call_refused(trainer, ())) is not None:
