@@ -15,82 +15,44 @@ A *transition* is a put ``put(x,y)`` in a state. Two questions, both answered by
   one solve per transition. Several different locations derived for x is no single
   prediction (``None``).
 
-The causal laws are checked here for their form (one plain rule each, head
-``holds(on(_,_),_)``, body literals over atoms and comparisons: no directive reaches clingo);
-the full vocabulary check is ``kb.rules.validate_rules``'s, applied when it accepts the rule.
+What kind a rule is (executability rule, causal law, outcome probability) is
+``kb.rule_kinds``' answer, which validates the rule first (``kb.rules.validate_rules``: no
+directive reaches clingo).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from functools import cache
 
 import clingo
 
-from kb.errors import InputError
 from kb.program import encoding, scene_facts
+from kb.solving import Externals
 from kb.types import TABLE, Action, Block, Rule, State
 
 _Query = tuple[State, Action]
 
 
+def _as_rule(rule: Rule | str) -> Rule:
+    return rule if isinstance(rule, Rule) else Rule(rule)
+
+
 def rule_text(rule: Rule | str) -> str:
-    return rule.text if isinstance(rule, Rule) else Rule(rule).text
+    return _as_rule(rule).text
 
 
-@cache
-def _head_kind(text: str) -> str:
-    """``executability`` (head ``-occurs(...)``), ``causal`` (head ``holds(...)``) or ``other``."""
+def _one_statement(text: str) -> bool:
+    """Whether clingo reads ``text`` as one statement at most (besides the implicit ``#program base.``):
+    a law with a directive after it is no causal law. Text clingo cannot parse is left to the rule
+    checks to report."""
     from clingo import ast
 
     statements: list = []
     try:
-        ast.parse_string(text, statements.append)
+        ast.parse_string(text, statements.append, logger=lambda code, message: None)
     except RuntimeError:
-        return "other"
-    rules = [s for s in statements if s.ast_type == ast.ASTType.Rule]
-    if len(rules) != 1 or len(statements) != 2:  # the implicit '#program base.' and the rule
-        return "other"
-    head = rules[0].head
-    if head.ast_type != ast.ASTType.Literal or head.atom.ast_type != ast.ASTType.SymbolicAtom:
-        return "other"
-    symbol = head.atom.symbol
-    if (symbol.ast_type == ast.ASTType.UnaryOperation and symbol.operator_type == ast.UnaryOperator.Minus
-            and symbol.argument.ast_type == ast.ASTType.Function and symbol.argument.name == "occurs"):
-        return "executability"
-    if (head.sign == ast.Sign.NoSign and symbol.ast_type == ast.ASTType.Function and symbol.name == "holds"
-            and len(symbol.arguments) == 2 and symbol.arguments[0].ast_type == ast.ASTType.Function
-            and symbol.arguments[0].name == "on" and len(symbol.arguments[0].arguments) == 2
-            and all(_plain_literal(lit) for lit in rules[0].body)):
-        return "causal"
-    return "other"
-
-
-def _plain_literal(literal) -> bool:
-    from clingo import ast
-
-    return (literal.ast_type == ast.ASTType.Literal
-            and literal.atom.ast_type in (ast.ASTType.SymbolicAtom, ast.ASTType.Comparison))
-
-
-def is_causal_law(rule: Rule | str) -> bool:
-    """Whether ``rule`` is a causal law of CONTRACT 2c (head ``holds(on(X,L),I+1)``)."""
-    return _head_kind(rule_text(rule)) == "causal"
-
-
-def split_rules(rules: Iterable[Rule | str]) -> tuple[list[Rule], list[str]]:
-    """The executability rules (as ``Rule``) and the causal laws (as text) of ``rules``. Rules with
-    other heads (outcome probabilities, CONTRACT 2d) say nothing about either and are left out."""
-    executability: list[Rule] = []
-    causal: list[str] = []
-    for rule in rules:
-        text = rule_text(rule)
-        kind = _head_kind(text)
-        if kind == "executability":
-            executability.append(rule if isinstance(rule, Rule) else Rule(text))
-        elif kind == "causal":
-            causal.append(text)
-    return executability, causal
+        return True
+    return len(statements) <= 2
 
 
 class TransitionJudge:
@@ -103,8 +65,10 @@ class TransitionJudge:
     """
 
     def __init__(self, blocks: Sequence[Block], rules: Iterable[Rule | str]) -> None:
+        from kb.rule_kinds import split_rules
+
         self._blocks = tuple(blocks)
-        self._rules = split_rules(rules)[0]
+        self._rules = split_rules(_as_rule(r) for r in rules)[0]
         self._kb = None
 
     def forbids(self, state: State, action: Action) -> bool:
@@ -135,9 +99,7 @@ class OutcomePredictor:
         self._names = tuple(b.name for b in self._blocks)
         self._laws = tuple(dict.fromkeys(rule_text(r) for r in causal_laws))
         for text in self._laws:
-            if _head_kind(text) != "causal":
-                raise ValueError(f"not a causal law (head holds(on(X,L),I+1)): {text}")
-            _check_vocabulary(text)
+            _check_law(text)
         self._ctl: clingo.Control | None = None
 
     @property
@@ -157,12 +119,8 @@ class OutcomePredictor:
         self._ctl = clingo.Control(["--warn=none"])
         self._ctl.add("base", [], "".join(text))
         self._ctl.ground([("base", [])])
-        self._on: set[tuple[str, str]] = set()
-        self._try: tuple[str, str] | None = None
-
-    def _external(self, name: str, block: str, loc: str, value: bool) -> None:
-        assert self._ctl is not None
-        self._ctl.assign_external(clingo.Function(name, [clingo.Function(block), clingo.Function(loc)]), value)
+        self._state = Externals(self._ctl, _Symbols("kb_init"))
+        self._put = Externals(self._ctl, _Symbols("kb_try"))
 
     def landing(self, state: State, action: Action) -> tuple[str, ...]:
         """The locations the laws derive for the moved block (sorted; empty: no law applies)."""
@@ -170,18 +128,8 @@ class OutcomePredictor:
             return ()
         if self._ctl is None:
             self._ground()
-        want = set(state.on)
-        for b, loc in self._on - want:
-            self._external("kb_init", b, loc, False)
-        for b, loc in want - self._on:
-            self._external("kb_init", b, loc, True)
-        self._on = want
-        key = (action.block, action.target)
-        if self._try != key:
-            if self._try is not None:
-                self._external("kb_try", *self._try, False)
-            self._external("kb_try", *key, True)
-            self._try = key
+        self._state.switch(state.on)
+        self._put.switch([(action.block, action.target)])
         found: list[str] = []
 
         def on_model(model: clingo.Model) -> None:
@@ -213,6 +161,18 @@ class OutcomePredictor:
         return State.from_mapping(mapping)
 
 
+class _Symbols(dict):
+    """The external ``name(a,b)`` of a key ``(a, b)``, as a symbol: clingo ignores one the program
+    does not hold (``landing`` is asked of any put, a block onto itself too)."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__()
+        self._name = name
+
+    def __missing__(self, key: tuple[str, str]) -> clingo.Symbol:
+        return clingo.Function(self._name, [clingo.Function(part) for part in key])
+
+
 def predicted_outcomes(blocks: Sequence[Block], causal_laws: Iterable[Rule | str],
                        queries: Iterable[_Query]) -> list[State | None]:
     """``OutcomePredictor(blocks, causal_laws).predict`` for every ``(state, put)`` of ``queries``."""
@@ -220,13 +180,12 @@ def predicted_outcomes(blocks: Sequence[Block], causal_laws: Iterable[Rule | str
     return [predictor.predict(state, action) for state, action in queries]
 
 
-def _check_vocabulary(text: str) -> None:
-    """``kb.rules.validate_rules`` where it accepts causal laws; until it does, a refusal of the
-    head alone is not held against the law (its form was checked above)."""
-    from kb.rules import validate_rules
+def _check_law(text: str) -> None:
+    """Refuse ``text`` unless it is one causal law: ``ValueError`` for text with another head or more
+    than one statement, else the ``InputError`` of ``kb.rules.validate_rules`` for a law it refuses
+    (``kb.rule_kinds.is_law`` validates the rule before it reads its kind)."""
+    from kb.rule_kinds import is_law
 
-    try:
-        validate_rules([Rule(text, origin="learned")])
-    except InputError as error:
-        if "may only derive -occurs" not in str(error):  # kb.rule_checks' refusal of the head, nothing else
-            raise
+    rule = Rule(text, origin="learned")
+    if not (rule.is_law and _one_statement(text) and is_law(rule)):
+        raise ValueError(f"not a causal law (head holds(on(X,L),I+1)): {text}")

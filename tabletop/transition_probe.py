@@ -27,7 +27,7 @@ rules' verdicts), so the physics of a put is keyed by the moved block's geometry
 geometries of the tower under and including the target (bottom to top) and the hidden rules'
 verdict in that state (``kb.transitions.TransitionJudge``: one ground program per block set, one
 solve per state). Each key is executed ``trials`` times in MuJoCo, seeded, with the probe's jitter
-(``tabletop.probe.PROBE_JITTER``, or the scenario's when larger) and the scenario's friction and
+(``tabletop.sim.params.PROBE_JITTER``, or the scenario's when larger) and the scenario's friction and
 mass variation: x on the table beside the target tower, every other block of the
 model parked on the floor far from the table (as ``tabletop.probe`` does with cells). The model is
 one with every geometry of the space as often as the scene has blocks when that is at most
@@ -61,11 +61,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kb.transitions import OutcomePredictor, TransitionJudge, forbidden_transitions, split_rules
+from kb.transitions import OutcomePredictor, TransitionJudge, forbidden_transitions
 from kb.types import TABLE, Action, Block, Goal, Rule, State
-from tabletop.probe import PROBE_JITTER
 from tabletop.scenario import Scene
-from tabletop.sim.params import physics_params
+from tabletop.sim.params import PROBE_JITTER, physics_params
 from tabletop.truth import precision_recall_f1
 
 FULL_STATES_UP_TO = 5   # every state of up to this many blocks
@@ -456,8 +455,9 @@ def score_transitions(rules: Sequence[Rule], truth: dict, *, learned: Sequence[R
     transition truth (``probe_transitions``), and ``outcome_accuracy``: the share of its transitions
     where the causal laws of ``rules`` predict the state physics produced (CONTRACT 6c); ``None``
     when ``learned`` (default: ``rules``) holds no causal law."""
-    rules = list(rules)
-    executability, causal = split_rules(rules)
+    from kb.rule_kinds import split_rules
+
+    executability, causal, _rates = split_rules(rules)
     learned_causal = causal if learned is None else split_rules(learned)[1]
     sets = truth_block_sets(truth)
     by_set: dict[int, list[tuple[int, State, Action]]] = {}

@@ -12,9 +12,7 @@ from kb.transitions import (
     OutcomePredictor,
     TransitionJudge,
     forbidden_transitions,
-    is_causal_law,
     predicted_outcomes,
-    split_rules,
 )
 from kb.types import TABLE, Action, Block, Rule, State
 
@@ -51,13 +49,7 @@ def test_on_the_table_the_verdicts_are_the_cells():
         assert judge.forbids(flat, Action(x.name, y.name)) is ((i, j) in cells), (x, y)
 
 
-def test_causal_laws_are_told_from_executability_rules():
-    assert is_causal_law(OFF_TRIANGLE) and is_causal_law(WHERE_Y_STANDS)
-    assert not is_causal_law(TRIANGLE) and not is_causal_law("p_success(put(X,Y),40,I) :- block(X), step(I).")
-    assert not is_causal_law(OFF_TRIANGLE + " #show foo/1.")  # one rule, nothing else
-    executability, causal = split_rules([TRIANGLE, Rule(OFF_TRIANGLE, origin="learned")])
-    assert executability == [TRIANGLE] and causal == [OFF_TRIANGLE]
-    # the causal law says nothing about executability
+def test_a_causal_law_says_nothing_about_executability():
     flat = State.all_on_table(["b1", "b2", "b3"])
     assert forbidden_transitions(SEED, [OFF_TRIANGLE], [(flat, Action("b1", "b2"))]) == [False]
 
@@ -97,3 +89,18 @@ def test_what_is_not_a_causal_law_is_refused():
     with pytest.raises(ValueError, match="not a causal law"):
         OutcomePredictor(SEED, [('holds(on(X,table),I+1) :- occurs(put(X,Y),I), step(I). #script (python) '
                                 'import os #end.')])
+
+
+def test_a_law_without_its_put_is_refused_as_validate_rules_refuses_it():
+    """A holds(...) head with no occurs(put(X,Y),I) in the body is no causal law: the predictor
+    refuses it with the error kb.rules.validate_rules gives, not only the rules file reader."""
+    from kb.errors import InputError
+    from kb.rules import validate_rules
+
+    law = "holds(on(X,table),I+1) :- block(X), step(I)."
+    with pytest.raises(InputError) as refused:
+        validate_rules([Rule(law, origin="learned")])
+    with pytest.raises(InputError) as predictor:
+        OutcomePredictor(SEED, [law])
+    assert str(predictor.value) == str(refused.value)
+    assert "without occurs(put(X,Y),I) in the body" in str(predictor.value)
