@@ -45,7 +45,7 @@ def report(results: dict[tuple[str, str], dict[int, dict]], scenarios: list[str]
     for scenario in scenarios:
         for mode in MODES:
             records = results[(scenario, mode)]
-            cells = [interval_cell([r[m] for r in records.values()], 2 if m == "rule_f1" else 1) for m in METRICS]
+            cells = [interval_cell([r[m] for r in records.values()], 2 if m == "rule_f1" else 1, m) for m in METRICS]
             ok = sum(bool(r["final_plan_succeeded"]) for r in records.values())
             print(f"| {scenario} | {mode} | {' | '.join(cells)} | {ok}/{len(records)} |")
     print("\nFocused against epsilon, paired by seed (mean change [95% interval]; negative: focused spends fewer)\n")

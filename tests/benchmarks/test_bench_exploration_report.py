@@ -20,7 +20,7 @@ def test_the_report_pairs_focused_with_epsilon_per_scene_and_pooled(capsys) -> N
     }
     bench.report(results, ["a", "b"])
     out = capsys.readouterr().out
-    assert "| a | focused | 25.0 [" in out and "(1 none)" in out  # a run that never reached its rules
-    assert "| a | -44% [" in out  # seeds 0-1 pair up: (-20 - 20) / 2 over epsilon's mean 45
-    assert "| b | +0% [+0, +0] |" in out
-    assert "| all 2 together | -32% [" in out  # five pairs: mean difference -8 over epsilon's mean 25.2
+    assert "| a | focused | 25.0 [" in out and "(2 of 3)" in out  # a run that never reached its rules
+    assert "| a | -44% [" in out  # seeds 0-1 pair up: 50 over 90, less one
+    assert "| b | +0% (all 3 alike) |" in out  # the same on every seed
+    assert "| all 2 together | -32% [" in out  # five pairs: 86 over 126, less one

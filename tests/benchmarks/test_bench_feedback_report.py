@@ -123,7 +123,7 @@ def test_a_scene_whose_only_hit_spends_too_many_signals_is_named_as_missed(capsy
                ("s", loud): runs(*[record(20, 10, 150), record(22, 12, 150)] * 2, record(21, 11, 150))}
     assert bench.report(results, {"s": [base, loud]}, 5, "non-expert") == []
     out = capsys.readouterr().out
-    assert "Target not met on: s (closest: a / non-expert, physics failures -50% [" in out and "150 signals)" in out
+    assert "Target not met on: s (closest: a / non-expert, physics failures -50% (all 5 alike), 150 signals)" in out
 
 
 def test_report_only_reads_the_records_back_and_names_a_missing_run(tmp_path, capsys) -> None:
