@@ -47,6 +47,7 @@ import sys
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from typing import NoReturn
 
 from feedback import COMBINERS, PRESETS, make_trainer_params
 from kb.errors import InputError
@@ -186,25 +187,34 @@ def line(result: tuple[str, Row, int, dict]) -> dict:
 
 def recorded(path: Path, tasks: list[tuple[str, Row, int]]) -> list[tuple[str, Row, int, dict]]:
     """The records of ``tasks`` in the JSON lines at ``path`` (the last line of each, if a run was
-    repeated); exits 2 naming the first task the file has no record of."""
+    repeated); exits 2 with one ``error:`` line naming the file and the first task it has no record of."""
     try:
         lines = [json.loads(text) for text in path.read_text(encoding="utf-8").splitlines() if text.strip()]
     except (OSError, ValueError) as exc:
-        raise SystemExit(f"error: --records {path}: cannot read its JSON lines ({exc})") from None
+        bad_input(f"--records {path}: cannot read its JSON lines ({exc})")
     found = {}
-    for item in lines:
-        row = Row(item["label"], item["combiner"], item["trainer"], item.get("rule_source"),
-                  tuple(tuple(p) for p in item.get("trainer_params") or ()),
-                  tuple(tuple(p) for p in item.get("learning_params") or ()))
-        found[(item["scenario"], row, item["seed"])] = {m: item.get(m) for m in (*METRICS, "final_plan_succeeded")}
+    for number, item in enumerate(lines, start=1):
+        try:
+            row = Row(item["label"], item["combiner"], item["trainer"], item.get("rule_source"),
+                      tuple(tuple(p) for p in item.get("trainer_params") or ()),
+                      tuple(tuple(p) for p in item.get("learning_params") or ()))
+            found[(item["scenario"], row, item["seed"])] = {m: item.get(m) for m in (*METRICS, "final_plan_succeeded")}
+        except (KeyError, TypeError, AttributeError) as exc:
+            bad_input(f"--records {path}: line {number} is no record of this benchmark ({type(exc).__name__}: {exc})")
     out = []
     for task in tasks:
         if task not in found:
             scenario, row, seed = task
-            raise SystemExit(f"error: --records {path}: no run of {scenario}, row {row.label!r}, seed {seed} "
-                             "(--report-only takes the options of the run that wrote it)")
+            bad_input(f"--records {path}: no run of {scenario}, row {row.label!r}, seed {seed} "
+                      "(--report-only takes the options of the run that wrote it)")
         out.append((*task, found[task]))
     return out
+
+
+def bad_input(message: str) -> NoReturn:
+    """One ``error:`` line on stderr and exit 2, as the command line's bad input does."""
+    print(f"error: {message}", file=sys.stderr)
+    raise SystemExit(2)
 
 
 def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, list[Row]], seeds: int,

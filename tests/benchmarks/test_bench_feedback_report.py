@@ -134,9 +134,12 @@ def test_report_only_reads_the_records_back_and_names_a_missing_run(tmp_path, ca
     path = tmp_path / "r.jsonl"
     path.write_text("".join(bench.json.dumps(bench.line((*t, record(20, 20 - t[2])))) + "\n" for t in tasks))
     assert [r[3]["physics_failures"] for r in bench.recorded(path, tasks)] == [19, 18, 19, 18]
-    try:
-        bench.recorded(path, [*tasks, ("s", base, 3)])
-    except SystemExit as exc:
-        assert str(exc).startswith(f"error: --records {path}: no run of s, row 'env-only', seed 3")
-    else:
-        raise AssertionError("a missing run was not named")
+    for records, named in ((path, "no run of s, row 'env-only', seed 3"), (tmp_path / "none.jsonl", "cannot read")):
+        try:
+            bench.recorded(records, [*tasks, ("s", base, 3)])
+        except SystemExit as exc:
+            assert exc.code == 2
+        else:
+            raise AssertionError("a missing run was not named")
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith(f"error: --records {records}: {named}")
