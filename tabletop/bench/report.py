@@ -357,18 +357,40 @@ def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     folder.mkdir(parents=True, exist_ok=True)
-    written: list[Path] = []
     grouped = groups(records)
     scenarios = list(dict.fromkeys(s for s, _ in grouped))
     conditions = list(dict.fromkeys(c for _, c in grouped))
     colors = {c: plt.get_cmap("tab10" if len(conditions) <= 10 else "tab20")(i % 20)
               for i, c in enumerate(conditions)}
+    sheet = _Sheet(plt, grouped, scenarios, conditions, colors)
+    written = [path for scenario in scenarios
+               if (path := sheet.curves(scenario, folder / f"learning_curve_{_slug(scenario)}.png")) is not None]
+    written += [sheet.bars(field, title, kind, folder / f"{field}.png") for field, title, kind in BAR_PLOTS]
+    bins = {condition: reliability_bins([r for s in scenarios for r in grouped.get((s, condition), [])])
+            for condition in conditions}
+    if any(bins.values()):
+        written.append(_reliability_plot(plt, bins, colors, folder / "reliability.png"))
+    return written
 
-    for scenario in scenarios:
-        fig, ax = plt.subplots(figsize=(7, 4), dpi=100)
+
+@dataclass(frozen=True)
+class _Sheet:
+    """What every figure of a sweep shares: the runs by (scenario, condition), their order, and a colour
+    per condition."""
+
+    plt: Any
+    grouped: dict[tuple[str, str], list[dict[str, Any]]]
+    scenarios: list[str]
+    conditions: list[str]
+    colors: dict[str, Any]
+
+    def curves(self, scenario: str, path: Path) -> Path | None:
+        """The scenario's learning curve per condition: the mean over seeds with its 95% band; None when no
+        run has a curve."""
+        fig, ax = self.plt.subplots(figsize=(7, 4), dpi=100)
         drawn: dict[str, np.ndarray] = {}  # condition -> its mean curve, so identical curves are named so
-        for condition in conditions:
-            runs = [r for r in grouped.get((scenario, condition), []) if r["status"] == "ok"]
+        for condition in self.conditions:
+            runs = [r for r in self.grouped.get((scenario, condition), []) if r["status"] == "ok"]
             curves = [np.asarray(r["learning_curve"], dtype=float) for r in runs if r.get("learning_curve")]
             if not curves:
                 continue
@@ -379,31 +401,32 @@ def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
             mean = resampled.mean(axis=0)
             same = next((c for c, other in drawn.items() if np.array_equal(other, mean)), None)
             label = f"{condition} (n={len(curves)})" + (f", the same as {same}" if same else "")
-            ax.plot(x, mean, color=colors[condition], lw=1.6, label=label, ls="--" if same else "-")
+            ax.plot(x, mean, color=self.colors[condition], lw=1.6, label=label, ls="--" if same else "-")
             if len(curves) > 1:
                 half = t95(len(curves) - 1) * resampled.std(axis=0, ddof=1) / math.sqrt(len(curves))
-                ax.fill_between(x, mean - half, mean + half, color=colors[condition], alpha=0.2, lw=0)
+                ax.fill_between(x, mean - half, mean + half, color=self.colors[condition], alpha=0.2, lw=0)
             drawn[condition] = mean
         if not drawn:
-            plt.close(fig)
-            continue
+            self.plt.close(fig)
+            return None
         ax.set_xlabel("episode (the scenario's own scene, first learning phase)")
         ax.set_ylabel("reward per episode (means of at most 50 chunks a run)")
         ax.set_title(f"learning curves: {scenario} (mean and 95% band over seeds)")
         ax.legend(fontsize=7, loc="lower right")
-        fig.tight_layout()
-        written.append(_save(fig, folder / f"learning_curve_{_slug(scenario)}.png"))
-        plt.close(fig)
+        return self._done(fig, path)
 
-    for field, title, kind in BAR_PLOTS:
-        fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(scenarios) * max(1, len(conditions)) / 3) + 1.6, 4),
-                               dpi=100)
+    def bars(self, field: str, title: str, kind: str, path: Path) -> Path:
+        """Bars per scenario and condition with 95% intervals; a bar that is missing or over fewer runs
+        than its group's says so at its foot."""
+        scenarios, conditions = self.scenarios, self.conditions
+        fig, ax = self.plt.subplots(figsize=(max(6.0, 1.2 * len(scenarios) * max(1, len(conditions)) / 3) + 1.6, 4),
+                                    dpi=100)
         width = 0.8 / max(1, len(conditions))
         notes: list[tuple[float, str]] = []  # (x, text) under bars that are missing or over fewer runs
         for j, condition in enumerate(conditions):
             xs, heights, errors = [], [], [[], []]
             for i, scenario in enumerate(scenarios):
-                records_here = grouped.get((scenario, condition), [])
+                records_here = self.grouped.get((scenario, condition), [])
                 x = i - 0.4 + width * (j + 0.5)
                 counted = len(_counted(records_here, field))
                 est = estimate(records_here, field, kind)
@@ -416,7 +439,7 @@ def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
                 errors[0].append(max(0.0, est.value - est.low) if est.low is not None else 0.0)
                 errors[1].append(max(0.0, est.high - est.value) if est.high is not None else 0.0)
             if xs:
-                ax.bar(xs, heights, width=width, yerr=errors, capsize=2, color=colors[condition], label=condition)
+                ax.bar(xs, heights, width=width, yerr=errors, capsize=2, color=self.colors[condition], label=condition)
         for x, text in notes:  # a missing bar is no zero: say why it is missing, or how few runs a bar is over
             ax.annotate(text, (x, 0), xytext=(0, 3), textcoords="offset points", rotation=90, ha="center",
                         va="bottom", fontsize=6, color="dimgrey")
@@ -427,15 +450,13 @@ def write_plots(records: Sequence[dict[str, Any]], folder: Path) -> list[Path]:
                      fontsize=10)
         if ax.get_legend_handles_labels()[0]:  # no bar at all (every run failed): no legend, and no warning
             ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-        fig.tight_layout()
-        written.append(_save(fig, folder / f"{field}.png"))
-        plt.close(fig)
+        return self._done(fig, path)
 
-    bins = {condition: reliability_bins([r for s in scenarios for r in grouped.get((s, condition), [])])
-            for condition in conditions}
-    if any(bins.values()):
-        written.append(_reliability_plot(plt, bins, colors, folder / "reliability.png"))
-    return written
+    def _done(self, fig: Any, path: Path) -> Path:
+        fig.tight_layout()
+        _save(fig, path)
+        self.plt.close(fig)
+        return path
 
 
 RELIABILITY_BINS = 10
