@@ -64,21 +64,16 @@ from clingo import ast
 from kb.errors import InputError, toml_value
 from kb.files import atomic_write_text
 from kb.limits import MAX_RULE_FILE_BYTES, MAX_RULES, MAX_TEXT_LITERALS, TIME_LIMIT_S
+from kb.rule_analysis import reads_start, reads_step, state_independent, variable_names, waiting_steps, walk
 from kb.rule_checks import (
     _FORMS,
     _check_rule,
     _check_safety,
     _check_size,
     _is_occurs,
-    _nodes,
     _parse,
-    _reads_start,
-    _reads_step,
     _reread,
     _scan,
-    _state_independent,
-    _variables,
-    _waiting_steps,
 )
 from kb.types import Rule
 
@@ -133,7 +128,7 @@ class RuleShape:
     reads_step: bool
     law: bool = False
     rate: bool = False
-    waits: int = 0  # the waiting steps it may call for in a plan (``kb.rule_checks._waiting_steps``)
+    waits: int = 0  # the waiting steps it may call for in a plan (``kb.rule_analysis.waiting_steps``)
     reads_start: bool = False  # the body reads the plan's start state, holds(F,0)
 
 
@@ -200,9 +195,9 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
         if _reread(rule.text) != str(node):  # the one-line text is what clingo gets later: it must mean the same
             raise fail(line, "this rule reads differently on one line (a comment inside it?); "
                              "write it without comments inside")
-        shape = RuleShape(rule.text, step_term, not law and _state_independent(node, step_term),
-                          _reads_step(node, step_term), law, kind == "rate", _waiting_steps(node, step_term),
-                          _reads_start(node))
+        shape = RuleShape(rule.text, step_term, not law and state_independent(node, step_term),
+                          reads_step(node, step_term), law, kind == "rate", waiting_steps(node, step_term),
+                          reads_start(node))
         rules.append(rule)
         shapes.append(shape)
     if out_of_range is not None:
@@ -454,7 +449,7 @@ def _bindings(text: str) -> tuple[tuple[tuple[str, tuple[str | None, ...]], ...]
             left, right = atom.term, atom.guards[0].term
             for one, other in ((left, right), (right, left)):
                 if one.ast_type == ast.ASTType.Variable:
-                    equations.append((one.name, frozenset(_variables(other))))
+                    equations.append((one.name, frozenset(variable_names(other))))
     return tuple(atoms), tuple(equations), head_step
 
 
@@ -483,7 +478,7 @@ def _name_use(text: str) -> tuple[frozenset[str], bool]:
         if not any(g.comparison in _ORDER_OPERATORS for g in atom.guards):
             continue
         for side in sides:
-            if not (_variables(side) <= steps and not _has_symbolic_constant(side)):
+            if not (variable_names(side) <= steps and not _has_symbolic_constant(side)):
                 orders = True
     return constants, orders
 
@@ -506,7 +501,7 @@ def _law_put(node: ast.AST) -> ast.AST:
 
 def _has_symbolic_constant(node: ast.AST) -> bool:
     return any((n.ast_type == ast.ASTType.SymbolicTerm and n.symbol.type != clingo.SymbolType.Number)
-               or n.ast_type == ast.ASTType.Function for n in _nodes(node))
+               or n.ast_type == ast.ASTType.Function for n in walk(node))
 
 
 def _rule_nodes(text: str) -> list[ast.AST]:
