@@ -48,7 +48,7 @@ def report(results: dict[tuple[str, str], dict[int, dict]], scenarios: list[str]
             cells = [interval_cell([r[m] for r in records.values()], 2 if m == "rule_f1" else 1, m) for m in METRICS]
             ok = sum(bool(r["final_plan_succeeded"]) for r in records.values())
             print(f"| {scenario} | {mode} | {' | '.join(cells)} | {ok}/{len(records)} |")
-    print("\nFocused against epsilon, paired by seed (mean change [95% interval]; negative: focused spends fewer)\n")
+    print("\nFocused against epsilon, paired by seed (the ratio of the means less one, Fieller 95% interval; negative: focused spends fewer)\n")
     print("| scenario | trials to rules | physics trials | physics failures |")
     print("| --- | --- | --- | --- |")
     pooled: dict[str, dict[tuple[str, int], dict]] = {mode: {} for mode in MODES}  # paired by (scene, seed)

@@ -16,7 +16,7 @@ runs:
 It prints, per row, the means over seeds with Student-t 95% intervals of physics trials until the
 learned rules first reach their final F1 (``trials_to_rules``), physics failures during the run,
 physics trials, feedback signals (button presses and vetoes: the human's effort), episodes until
-the goal is reached reliably in training (over the runs that got there; "none" counts the others),
+the goal is reached reliably in training (over the runs that got there: "(k of n)", or "never (0 of n)"),
 rule precision and F1, and final-plan successes; then, per row, the paired change against env-only (same seeds)
 of trials-to-rules and physics failures (the ratio of the means less one, with Fieller's 95% interval),
 and whether the issue's target is met: at least 30% fewer by the mean change, at most 100 feedback
@@ -53,9 +53,8 @@ from feedback import COMBINERS, PRESETS, make_trainer_params
 from kb.errors import InputError
 from learner.config import learning_config, parse_assignments
 from learner.loop import DENSE_TRIALS
-from tabletop.bench.report import change_estimate
+from tabletop.bench.report import change_estimate, change_text
 from tabletop.bench.report import interval_cell as cell
-from tabletop.bench.report import paired_change as change
 from tabletop.bench.results import logged_map
 from tabletop.closed_loop import RunOptions, run_scene
 from tabletop.scenario import load_scene, resolve_scene_path
@@ -69,6 +68,8 @@ METRICS = ("trials_to_rules", "physics_failures", "physics_trials", "feedback_si
 TARGET = 0.30          # the issue's target: at least 30% fewer trials to the rules or physics failures
 MAX_SIGNALS = 100      # ... using at most 100 feedback signals per run
 MIN_SEEDS = 5          # ... means over at least 5 seeds
+CHANGES = {"trials_to_rules": "trials to rules", "physics_failures": "physics failures"}  # the target's metrics
+REQUIRED = ("physics_failures", "physics_trials", "feedback_signals", "rule_precision", "rule_f1")  # never None
 
 
 @dataclass(frozen=True)
@@ -201,6 +202,9 @@ def recorded(path: Path, tasks: list[tuple[str, Row, int]]) -> list[tuple[str, R
             found[(item["scenario"], row, item["seed"])] = {m: item.get(m) for m in (*METRICS, "final_plan_succeeded")}
         except (KeyError, TypeError, AttributeError) as exc:
             bad_input(f"--records {path}: line {number} is no record of this benchmark ({type(exc).__name__}: {exc})")
+        unset = [m for m in REQUIRED if not isinstance(item.get(m), (int, float)) or isinstance(item.get(m), bool)]
+        if unset:
+            bad_input(f"--records {path}: line {number}: {unset[0]} must be a number, got {item.get(unset[0])!r}")
     out = []
     for task in tasks:
         if task not in found:
@@ -221,7 +225,7 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
            trainer: str) -> list[str]:
     """Print the tables; return the rows that met the target."""
     met: list[str] = []
-    missed: list[str] = []  # scenarios where no row of the trainer meets the target
+    missed: list[tuple[str, str]] = []  # (scenario, its row nearest the target) where no row of the trainer meets it
     for scenario, plan in plans.items():
         print(f"\n## {scenario}: means over seeds 1-{seeds} [95% interval]\n")
         header = f"| row | {' | '.join(METRICS)} | final ok |"
@@ -229,7 +233,7 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
         print("|" + " --- |" * (len(METRICS) + 2))
         for row in plan:
             records = results[(scenario, row)]
-            cells = [cell([r[m] for r in records.values()], 2 if m.startswith("rule") else 1, m) for m in METRICS]
+            cells = [cell([r[m] for r in records.values()], 3 if m.startswith("rule") else 1, m) for m in METRICS]
             ok = sum(bool(r["final_plan_succeeded"]) for r in records.values())
             print(f"| {row.label} | {' | '.join(cells)} | {ok}/{len(records)} |")
         if len(plan) == 1:
@@ -246,30 +250,35 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
         print("| --- | --- | --- | --- | --- |")
         for row in plan[1:]:
             records = results[(scenario, row)]
-            to_rules, rel_rules = change(records, base, "trials_to_rules")
-            failures, rel_fail = change(records, base, "physics_failures")
+            changes = {m: change_estimate(records, base, m) for m in CHANGES}
             signals = max(r["feedback_signals"] or 0 for r in records.values())
-            worse_rules = mean_of(records, "rule_f1") < base_f1
-            hit = (signals <= MAX_SIGNALS and row.trainer == trainer and not worse_rules and seeds >= MIN_SEEDS
-                   and any(r is not None and r <= -TARGET for r in (rel_rules, rel_fail)))
-            sure = hit and any(est is not None and est.high is not None and est.high <= -TARGET
-                               for est in (change_estimate(records, base, m) for m in ("trials_to_rules",
-                                                                                          "physics_failures")))
-            tried |= row.trainer == trainer
+            ours = row.trainer == trainer
+            worse_rules = mean_of(records, "rule_f1") < base_f1 - 1e-9
+            # a change counts over at least MIN_SEEDS paired seeds (a run that never reached its rules pairs with none)
+            hits = [m for m, est in changes.items() if est is not None and est.n >= MIN_SEEDS and est.value <= -TARGET]
+            hit = ours and signals <= MAX_SIGNALS and not worse_rules and bool(hits)
+            sure = hit and any(changes[m].high is not None and changes[m].high <= -TARGET for m in hits)
+            worse = [CHANGES[m] for m, est in changes.items()
+                     if m not in hits and est is not None and est.low is not None and est.low > 0]
+            tried |= ours
             met_here |= hit
             if hit:
                 met.append(f"{scenario}: {row.label}" + (" (sure)" if sure else ""))
-            elif row.trainer == trainer:
+            elif ours:
                 over = f", {signals} signals" if signals > MAX_SIGNALS else ""
                 over += ", rule F1 below env-only's" if worse_rules else ""
-                for rel, what, text in ((rel_rules, "trials to rules", to_rules), (rel_fail, "physics failures", failures)):
-                    if rel is not None and (closest is None or rel < closest[0]):
-                        closest = (rel, f"{row.label}, {what} {text}{over}")
-            verdict = (("met, sure" if sure else "met") if hit else
-                       "- (rule F1 below env-only's)" if worse_rules and row.trainer == trainer else "-")
-            print(f"| {row.label} | {to_rules} | {failures} | {signals} | {verdict} |")
+                for m, est in changes.items():
+                    if est is not None and (closest is None or est.value < closest[0]):
+                        closest = (est.value, f"{row.label}, {CHANGES[m]} {change_text(est, len(records))}{over}")
+            verdict = "-"
+            if hit:
+                verdict = ("met, sure" if sure else "met") + "".join(f"; {w} worse" for w in worse)
+            elif ours and worse_rules:
+                verdict = "- (rule F1 below env-only's)"
+            cells = " | ".join(change_text(est, len(records)) for est in changes.values())
+            print(f"| {row.label} | {cells} | {signals} | {verdict} |")
         if tried and not met_here:
-            missed.append(f"{scenario} (closest: {closest[1] if closest else 'no row with a change to compare'})")
+            missed.append((scenario, closest[1] if closest else "no row with a change to compare"))
         adversarial = [r for r in plan if r.trainer == "adversarial"]
         if adversarial:
             worst = min(min(rec["rule_precision"] for rec in results[(scenario, r)].values()) for r in adversarial)
@@ -280,23 +289,25 @@ def report(results: dict[tuple[str, Row], dict[int, dict]], plans: dict[str, lis
             print(f"\nUnder the adversarial trainer: lowest rule precision {worst:.2f}; target (1.0 on every run): "
                   f"{'met' if not below else 'not met, ' + ', '.join(below)}; runs whose precision is below "
                   f"env-only's on the same seed: {', '.join(lowered) if lowered else 'none'}")
-    if any(len(plan) > 1 for plan in plans.values()):
-        if seeds < MIN_SEEDS:
-            print(f"\nTarget: no verdict with {seeds} seeds (the issue asks for means over at least {MIN_SEEDS})")
+    if any(len(plan) > 1 for plan in plans.values()) and seeds < MIN_SEEDS:
+        print(f"\nTarget: no verdict with {seeds} seeds (the issue asks for means over at least {MIN_SEEDS})")
+        if missed:
+            print(f"Nearest the target: {'; '.join(f'{scene}: {row}' for scene, row in missed)}")
+    elif any(len(plan) > 1 for plan in plans.values()):
         compared = max(sum(r.trainer == trainer for r in plan) for plan in plans.values())
         print(f"\nTarget met by: {', '.join(met) if met else 'no combiner'} (the best of {compared} combiners x 2 "
               f"metrics per scene, by the mean change: a choice after the fact, so read the intervals)")
         if missed:
-            print(f"Target not met on: {'; '.join(missed)}")
+            print(f"Target not met on: {'; '.join(f'{scene} (closest: {row})' for scene, row in missed)}")
     else:
         print("\nTarget: no combiner ran (env-only rows only)")
     return met
 
 
 def mean_of(records: dict[int, dict], metric: str) -> float:
-    """The mean of a metric over the runs that have it, rounded as the table prints it (2 digits)."""
-    values = [r[metric] for r in records.values() if r.get(metric) is not None]
-    return round(sum(values) / len(values), 2) if values else 0.0
+    """The mean of a metric over the runs (``recorded`` and the runs themselves give every run one)."""
+    values = [r[metric] for r in records.values()]
+    return sum(values) / len(values)
 
 
 if __name__ == "__main__":

@@ -165,11 +165,12 @@ def trials_to_rules(history: list[tuple[int, tuple[str, ...]]], final_f1: float,
     the rules adopted at the end of each learning phase, after the trials that tried them), with
     the ``known`` rules (default: the scenario's; a run passes the known rules of its final KB), first
     scored the run's final rule F1; None when learning never got there (or never ran), and when the
-    final F1 is below 1.0 and no higher than the known rules' alone: learning that raised nothing
-    (learned nothing, say) reaches it at trial 0, which would read as the best score there is."""
-    known = list(scene.known_rules) if known is None else list(known)
-    if final_f1 < 1.0 and final_f1 <= score_rules(known, scene, truth)[2]:
+    final F1 is below 1.0 and no higher than the scenario's known rules score alone: learning that
+    raised nothing (learned nothing, say) reaches it at trial 0, which would read as the best score
+    there is. (A run that only dropped a wrong known rule raised it.)"""
+    if final_f1 < 1.0 and final_f1 <= score_rules(list(scene.known_rules), scene, truth)[2]:
         return None
+    known = list(scene.known_rules) if known is None else list(known)
     scores: dict[tuple[str, ...], float] = {}
     for trials, texts in history:
         if texts not in scores:

@@ -83,22 +83,33 @@ def mean_interval(values: Sequence[float]) -> Estimate:
     mean = float(data.mean())
     if n == 1:
         return Estimate(mean, None, None, 1)
+    if np.ptp(data) == 0:  # every value alike: no spread (the float sum of equal values may still differ)
+        return Estimate(mean, mean, mean, n)
     half = t95(n - 1) * float(data.std(ddof=1)) / math.sqrt(n)
     return Estimate(mean, mean - half, mean + half, n)
 
 
 def paired_change(results: Mapping[Any, Mapping[str, Any]], base: Mapping[Any, Mapping[str, Any]],
                   metric: str) -> tuple[str, float | None]:
-    """``change_estimate`` as text ("-12% [-30, +6]"; "(4 paired)" added when fewer seeds pair up than
-    ``results`` has) and the relative change (None where there is no estimate)."""
+    """``change_estimate`` as text (``change_text``) and the relative change (None where there is no
+    estimate)."""
     est = change_estimate(results, base, metric)
+    return change_text(est, len(results)), None if est is None else est.value
+
+
+def change_text(est: Estimate | None, runs: int) -> str:
+    """A change as a report prints it: "-12% [-30, +6]", "+40% [+10, unbounded]", "-16% (all 5 alike)";
+    "(4 paired)" added when fewer seeds paired up than the ``runs`` compared; "-" for no estimate
+    (fewer than two seeds pair up, or the baseline's mean is 0)."""
     if est is None:
-        return "-", None
-    paired = f" ({est.n} paired)" if est.n < len(results) else ""
+        return "-"
+    paired = f" ({est.n} paired)" if est.n < runs else ""
     if est.low is not None and est.low == est.high:
-        return f"{100 * est.value:+.0f}% (all {est.n} alike){paired}", est.value
-    bounds = "unbounded" if est.low is None or est.high is None else f"{100 * est.low:+.0f}, {100 * est.high:+.0f}"
-    return f"{100 * est.value:+.0f}% [{bounds}]{paired}", est.value
+        return f"{100 * est.value:+.0f}% (all {est.n} alike){paired}"
+    low = "unbounded" if est.low is None else f"{100 * est.low:+.0f}"
+    high = "unbounded" if est.high is None else f"{100 * est.high:+.0f}"
+    bounds = "unbounded" if est.low is None and est.high is None else f"{low}, {high}"
+    return f"{100 * est.value:+.0f}% [{bounds}]{paired}"
 
 
 def change_estimate(results: Mapping[Any, Mapping[str, Any]], base: Mapping[Any, Mapping[str, Any]],
@@ -116,33 +127,41 @@ def change_estimate(results: Mapping[Any, Mapping[str, Any]], base: Mapping[Any,
     if float(np.mean(old)) == 0:
         return None
     ratio, low, high = fieller_ratio(new, old)
-    if low is None or high is None:
-        return Estimate(ratio - 1.0, None, None, len(seeds))
-    return Estimate(ratio - 1.0, max(0.0, low) - 1.0, high - 1.0, len(seeds))
+    return Estimate(ratio - 1.0, None if low is None else max(0.0, low) - 1.0, None if high is None else high - 1.0,
+                    len(seeds))
 
 
 def fieller_ratio(new: Sequence[float], old: Sequence[float]) -> tuple[float, float | None, float | None]:
     """``mean(new) / mean(old)`` over paired values, with Fieller's 95% interval (Student-t, n - 1 degrees
     of freedom), which carries the uncertainty of both means and their covariance (dividing the interval
     of the mean difference by ``mean(old)`` treats that mean as known: before 2026-12-25 the reports did,
-    and scale-6's -32% [-42, -23] reads [-47, -21] this way). The bounds
-    are None where the interval is unbounded (``mean(old)`` not clearly away from 0)."""
+    and scale-6's -32% [-42, -23] reads [-47, -21] this way).
+
+    The interval is the ratios r at which the paired t statistic of ``new - r * old`` stays within the
+    t quantile: a r^2 - 2 b r + c <= 0. Where ``mean(old)`` is not clearly away from 0 (a <= 0) it is
+    unbounded: above, when the ratio lies beyond the larger root and the smaller is below 0 (the upper
+    bound None), else on both sides (both None)."""
     x, y = np.asarray(new, dtype=float), np.asarray(old, dtype=float)
     n = len(x)
     mx, my = float(x.mean()), float(y.mean())
     ratio = mx / my
+    scale = max(float(np.abs(x).max()), float(np.abs(y).max()), 1.0)
+    if np.all(np.abs(x - ratio * y) <= 1e-12 * scale):
+        return ratio, ratio, ratio  # new is ratio x old on every seed: no spread at all
     t2 = t95(n - 1) ** 2
     cov = np.cov(x, y, ddof=1) / n  # variances and covariance of the two means
     a = my * my - t2 * cov[1, 1]
     b = mx * my - t2 * cov[0, 1]
     c = mx * mx - t2 * cov[0, 0]
     disc = b * b - a * c
-    if -1e-9 * b * b < disc < 0:
-        disc = 0.0  # rounding, where the ratio has no spread at all
-    if a <= 0 or disc < 0:
-        return ratio, None, None
-    root = math.sqrt(disc)
-    return ratio, min(ratio, (b - root) / a), max(ratio, (b + root) / a)  # ratio inside, despite rounding
+    if a > 0:  # a bounded interval; the discriminant is >= 0 there but for rounding
+        root = math.sqrt(max(disc, 0.0))
+        return ratio, min(ratio, (b - root) / a), max(ratio, (b + root) / a)  # ratio inside, despite rounding
+    if a < 0 and disc > 0:
+        small, large = sorted(((b - math.sqrt(disc)) / a, (b + math.sqrt(disc)) / a))
+        if small < 0 <= large <= ratio:
+            return ratio, large, None
+    return ratio, None, None
 
 
 GOT_THERE = ("trials_to_rules", "episodes_to_goal")
@@ -300,7 +319,7 @@ def paired_section(records: Sequence[dict[str, Any]]) -> list[str]:
             (f"Per scenario, the change of each condition's mean against `{first}`'s (the suite's first condition) "
              "over the seeds both ran: the ratio of the means less one, with Fieller's 95% interval for a ratio of "
              "paired means; \"unbounded\" where the baseline's mean is not clear of 0, \"-\" with fewer than "
-             "two seeds to pair."), "",
+             "two seeds to pair or a baseline mean of 0."), "",
             *_table(["scenario", "condition", *(title for _, title in PAIRED)], rows)]
 
 

@@ -143,3 +143,41 @@ def test_report_only_reads_the_records_back_and_names_a_missing_run(tmp_path, ca
             raise AssertionError("a missing run was not named")
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith(f"error: --records {records}: {named}")
+
+
+def test_a_change_over_fewer_than_five_paired_seeds_or_a_slightly_worse_f1_meets_nothing(capsys) -> None:
+    bench = load()
+    base, row = bench.Row("env-only", "env-only", None), bench.Row("a / non-expert", "a", "non-expert")
+    # trials to rules -75% but only two seeds reached the rules; failures unchanged
+    few = runs(record(10, 20, 10), record(10, 20, 10), *[record(None, 20, 10)] * 3)
+    results = {("s", base): runs(*[record(40, 20)] * 5), ("s", row): few}
+    assert bench.report(results, {"s": [base, row]}, 5, "non-expert") == []
+    assert "(2 paired)" in capsys.readouterr().out
+    # 40% fewer failures, but rule F1 0.996 against 1.0: below env-only's, though both print as 1.00
+    slightly = [dict(record(20, 12, 10), rule_f1=0.996) for _ in range(5)]
+    results = {("s", base): runs(*[record(20, 20)] * 5), ("s", row): runs(*slightly)}
+    assert bench.report(results, {"s": [base, row]}, 5, "non-expert") == []
+    assert "| 0.996 (all 5 alike) |" in capsys.readouterr().out
+
+
+def test_a_met_row_says_when_its_other_metric_is_clearly_worse(capsys) -> None:
+    bench = load()
+    base, row = bench.Row("env-only", "env-only", None), bench.Row("a / non-expert", "a", "non-expert")
+    results = {("s", base): runs(*[record(20 + i, 20 + i) for i in range(5)]),
+               ("s", row): runs(*[record(40 + i, 12 + i, 10) for i in range(5)])}
+    assert bench.report(results, {"s": [base, row]}, 5, "non-expert") == ["s: a / non-expert (sure)"]
+    assert "| met, sure; trials to rules worse |" in capsys.readouterr().out
+
+
+def test_a_record_without_a_number_where_every_run_has_one_exits_2(tmp_path, capsys) -> None:
+    bench = load()
+    base = bench.Row("env-only", "env-only", None)
+    path = tmp_path / "r.jsonl"
+    path.write_text(bench.json.dumps(bench.line(("s", base, 1, dict(record(20, 20), rule_precision=None)))) + "\n")
+    try:
+        bench.recorded(path, [("s", base, 1)])
+    except SystemExit as exc:
+        assert exc.code == 2
+    else:
+        raise AssertionError("a record without rule_precision was taken")
+    assert capsys.readouterr().err.strip() == f"error: --records {path}: line 1: rule_precision must be a number, got None"

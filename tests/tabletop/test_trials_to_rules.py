@@ -43,3 +43,17 @@ def test_learning_nothing_is_never_the_best_score():
 def test_known_rules_that_already_score_one_reach_it_at_trial_zero():
     known = list(parse_rules(ONTO_TRIANGLE, source="t"))
     assert trials_to_rules([(0, ()), (10, ())], 1.0, SCENE, truth(), known=known) == 0
+
+
+def test_a_run_that_only_dropped_a_wrong_known_rule_raised_the_f1():
+    wrong = scene_from_dict({
+        "name": "to-rules-wrong", "goal": {"stack_all": True},
+        "block": [{"name": "b1", "color": "red", "shape": "square"}, {"name": "b2", "color": "blue", "shape": "triangle"}],
+        "space": {"colors": ["red", "blue"], "shapes": ["square", "triangle"], "sizes": ["medium"]},
+        "rules": {"known": [ONTO_TRIANGLE, ONTO_RED]},
+    })
+    kept = list(parse_rules(ONTO_TRIANGLE, source="t"))  # the final KB: the wrong rule revised away
+    assert trials_to_rules([(0, ()), (10, ())], 1.0, wrong, truth(), known=kept) == 0
+    # with both kept the F1 never rose above the start's: no trial reaches anything
+    both = list(parse_rules(ONTO_TRIANGLE + "\n" + ONTO_RED, source="t"))
+    assert trials_to_rules([(0, ()), (10, ())], 0.8, wrong, truth(), known=both) is None

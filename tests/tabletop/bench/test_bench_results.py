@@ -13,6 +13,7 @@ import pytest
 
 from tabletop.bench.report import (
     change_estimate,
+    change_text,
     fieller_ratio,
     interval_cell,
     mean_interval,
@@ -229,6 +230,17 @@ def test_fieller_bounds_are_where_the_paired_t_statistic_reaches_its_quantile():
     assert fieller_ratio([1.0, 2.0, 3.0], [4.0, 4.0, 4.0])[1:] != (None, None)
     assert fieller_ratio([1.0, 2.0, 3.0], [-5.0, 0.5, 5.0])[1:] == (None, None)  # old's mean not clear of 0
     assert fieller_ratio([10.0, 11.0, 12.0], [20.0, 22.0, 24.0]) == (0.5, 0.5, 0.5)  # no spread in the ratio
+    # old's mean not clear of 0 but new's is: for counts the interval is bounded below, above the larger root
+    ratio, low, high = fieller_ratio([5.0, 6.0, 7.0], [0.0, 1.0, 0.0])
+    assert ratio == 18.0 and high is None and math.isclose(t_at_of([5.0, 6.0, 7.0], [0.0, 1.0, 0.0], low), t95(2))
+    assert change_text(change_estimate({s: {"m": v} for s, v in enumerate([5, 6, 7])},
+                                       {s: {"m": v} for s, v in enumerate([0, 1, 0])}, "m"), 3) == "+1700% [+202, unbounded]"
+    assert mean_interval([0.1] * 3).text(2) == "0.10 (all 3 alike)"  # equal values whose float mean is not 0.1
+
+
+def t_at_of(new: list[float], old: list[float], r: float) -> float:
+    d = np.asarray(new) - r * np.asarray(old)
+    return abs(d.mean()) / (d.std(ddof=1) / math.sqrt(len(d)))
     assert "unbounded" in paired_change({0: {"m": 1.0}, 1: {"m": 3.0}}, {0: {"m": 1.0}, 1: {"m": 9.0}}, "m")[0]
 
 
