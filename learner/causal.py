@@ -48,7 +48,7 @@ from kb.rule_kinds import executability_parts, variables_of
 from kb.rules import parse_rules
 from kb.types import TABLE, Action, Block, Cell, Rule, State
 from learner.induction import Literal, candidate_literals
-from learner.memory import TransitionMemory
+from learner.memory import TransitionMemory, blocks_of
 from learner.outcomes import OutcomeModel, failure_role
 
 ROLES = ("table", "support", "origin")
@@ -93,7 +93,7 @@ def failures_from_memory(memory: TransitionMemory) -> list[Failure]:
     for (sig, state, action), record in memory.items():
         if action.target == TABLE or record.failures == 0 or record.last_failure is None:
             continue
-        blocks = tuple(Block(name, color, shape, size) for name, color, shape, size in sig)
+        blocks = blocks_of(sig)
         role = failure_role(state, action, record.last_failure.next_state)
         found.append(Failure(blocks, state, action, role, record.failures))
     return found

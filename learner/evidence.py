@@ -18,10 +18,10 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 
 from kb.cells import forbidden_cells, forbidden_pairs
-from kb.types import TABLE, Attributes, Block, Cell, Rule
+from kb.types import TABLE, Attributes, Cell, Rule
 from learner.config import RULE_SOURCES
 from learner.induction import candidate_literals
-from learner.memory import TransitionMemory
+from learner.memory import TransitionMemory, blocks_of
 from learner.posterior import differ
 
 Counts = dict[Cell, int]
@@ -41,7 +41,7 @@ def memory_cells(memory: TransitionMemory, context: bool = True, cells: dict | N
             continue
         cell = cells.get((key, context))
         if cell is None:
-            blocks = {name: Block(name, c, s, z) for name, c, s, z in sig}
+            blocks = {b.name: b for b in blocks_of(sig)}
             cell = cells[(key, context)] = Cell.of(action, blocks, state if context else None)
         successes[cell] = successes.get(cell, 0) + record.successes
         failures[cell] = failures.get(cell, 0) + record.failures

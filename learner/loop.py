@@ -48,7 +48,7 @@ from learner.evidence import (
 )
 from learner.exploration import Explorer
 from learner.induction import LAW_SOURCE, RATE_SOURCE, induce, provenance
-from learner.memory import Observed, Signature, TransitionMemory, signature
+from learner.memory import Observed, Signature, TransitionMemory, blocks_of, signature
 from learner.monitoring import replan_after_failure
 from learner.outcomes import OutcomeModel
 from learner.plugin_checks import check_learn, check_make_env, check_policy
@@ -484,14 +484,17 @@ class ClosedLoop(RuleTrials):
         """The physics trials per cell that success rates are learned from (either learner's)."""
         return trials_from_model(self.model) if self.relational else trials_from_memory(self.memory)
 
-    def _try(self, env: Environment, blocks: tuple[Block, ...], state: State, action: Action) -> Observed | None:
-        """One learning trial of ``action`` from ``state`` (filed as every other); None when that
-        layout does not hold in physics (no trial there)."""
-        if env.reset(state) != state:
+    def _try(self, env: Environment, blocks: tuple[Block, ...], state: State, action: Action, *,
+             store: Callable[[tuple[Block, ...], State, Action, Observed], None] | None = None,
+             possible: bool = True) -> Observed | None:
+        """One learning trial of ``action`` from ``state``, filed by ``store`` (``_store`` unless given,
+        as every other); None, and no trial, when that layout does not hold in physics, or when
+        ``possible`` is false (a put ``kb.types.put_error`` refuses: the layout is still made)."""
+        if env.reset(state) != state or not possible:
             return None
         observed = Observed.from_outcome(env.execute(action))
         self.budget.spent += 1
-        self._store(blocks, state, action, observed)
+        (store or self._store)(blocks, state, action, observed)
         return observed
 
     def _supported(self, induced: list) -> list:
@@ -565,16 +568,14 @@ class ClosedLoop(RuleTrials):
         for (sig, state, action), count in repeat:
             if action.target == TABLE or count == 0 or count >= trials:
                 continue  # count 0: never physically attempted, nothing to repeat
-            blocks = tuple(Block(name, c, s, z) for name, c, s, z in sig)
+            blocks = blocks_of(sig)
             if Cell.of(action, {b.name: b for b in blocks}, state if self.state else None) not in suspects:
                 continue
             env = self._env(blocks)
             for _ in range(trials - count):
-                if self.budget.reached or env.reset(state) != state or put_error(state, action) is not None:
+                if self.budget.reached or self._try(env, blocks, state, action,
+                                                    possible=put_error(state, action) is None) is None:
                     break
-                outcome = env.execute(action)
-                self.budget.spent += 1
-                self._store(blocks, state, action, Observed.from_outcome(outcome))
 
     # -- physics -----------------------------------------------------------------------------
     def _execute(self, plan: list[Action], kb: KnowledgeBase, result: LoopResult) -> bool:

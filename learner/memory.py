@@ -21,6 +21,11 @@ def signature(blocks: tuple[Block, ...]) -> Signature:
     return tuple(sorted((b.name, b.color, b.shape, b.size) for b in blocks))
 
 
+def blocks_of(sig: Signature) -> tuple[Block, ...]:
+    """The blocks a ``signature`` describes, in its order (by name)."""
+    return tuple(Block(name, color, shape, size) for name, color, shape, size in sig)
+
+
 @dataclass(frozen=True)
 class Observed:
     """One executed put, as physics answered it."""

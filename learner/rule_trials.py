@@ -21,9 +21,9 @@ import numpy as np
 from kb.errors import InputError
 from kb.features import put_features
 from kb.knowledge_base import KnowledgeBase
-from kb.types import TABLE, Block, Rule, State
+from kb.types import TABLE, Action, Block, Rule, State
 from learner import refutation, revision
-from learner.memory import Observed, Signature, signature
+from learner.memory import Observed, Signature, blocks_of, signature
 from learner.revision import Revision, Tally
 from learner.utility import Cell
 
@@ -163,21 +163,19 @@ class RuleTrials:
         blocks, state, action = example
         tally = tally if tally is not None else Tally()
         env = self._env(blocks)
+
+        def unfile(blocks: tuple[Block, ...], state: State, action: Action, observed: Observed) -> None:
+            self.memory.store(signature(blocks), state, action, observed)
+            self._unfiled.setdefault(unfiled, []).append((example, observed))
+
         while not revision.settled(tally, verify) and not self.budget.reached:
-            if env.reset(state) != state:
+            observed = self._try(env, blocks, state, action, store=None if unfiled is None else unfile)
+            if observed is None:
                 break  # the layout does not hold in physics: no test there
-            outcome = env.execute(action)
-            self.budget.spent += 1
             if counts == "refutation":
                 self._refutation_trials += 1
             else:
                 self._revision_trials += 1
-            observed = Observed.from_outcome(outcome)
-            if unfiled is None:
-                self._store(blocks, state, action, observed)
-            else:
-                self.memory.store(signature(blocks), state, action, observed)
-                self._unfiled.setdefault(unfiled, []).append((example, observed))
             if not observed.physical:
                 break  # a MuJoCo fault is no evidence
             tally.add(not observed.succeeded if predicted is None else observed.next_state == predicted)
@@ -216,7 +214,7 @@ class RuleTrials:
             if action.target == TABLE or record.count == 0:
                 continue
             if sig not in judges:
-                blocks = tuple(Block(name, c, s, z) for name, c, s, z in sig)
+                blocks = blocks_of(sig)
                 try:
                     judges[sig] = KnowledgeBase(blocks, [law])
                 except (InputError, ValueError):
