@@ -35,6 +35,7 @@ from kb.types import Action, Attributes, Block, Cell, State
 from learner.survey import survey
 from learner.tabletops import DEFAULT_SIZE, Tabletops, size_for
 from tabletop.scenario import load_scene, resolve_scene_path
+from tabletop.seeding import next_seed
 from tabletop.sim.params import physics_params
 from tabletop.sim.simulator import Simulator
 
@@ -66,8 +67,7 @@ def run_arm(scenario: str, trials: int, seed: int, recolour: bool) -> dict:
     def make_env(blocks):
         nonlocal built
         built += 1
-        sim = Simulator(scene.with_blocks(blocks), seed=int(seeds.spawn(1)[0].generate_state(1)[0]),
-                        **physics)
+        sim = Simulator(scene.with_blocks(blocks), seed=next_seed(seeds), **physics)
         return sim if recolour else PerColouring(sim)
 
     tabletops = Tabletops(make_env, size_for(len(scene.blocks)) if recolour else DEFAULT_SIZE)

@@ -31,6 +31,7 @@ from tabletop.plugins import NO_PLUGINS, OWN_COMBINER, OWN_TRAINER, Plugins, com
 from tabletop.plugins import check as check_plugins
 from tabletop.recording import Recording
 from tabletop.scenario import Scene
+from tabletop.seeding import next_seed
 from tabletop.settings import RunOptions, RunSettings, blame, resolve
 from tabletop.summary import RunSummary
 from tabletop.trainer_world import TrainerWorld
@@ -97,7 +98,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None,
         # Only the scenario's own blocks are drawn in 3-D: the variations of Algorithm 1
         # have other attributes under the same names, so their poses would mislead.
         own = recording and blocks == scene.blocks
-        seed = int(sim_seeds.spawn(1)[0].generate_state(1)[0])  # one stream per scene, in creation order
+        seed = next_seed(sim_seeds)  # one stream per scene, in creation order
         sim = Simulator(scene.with_blocks(blocks), seed=seed,
                         frame_callback=observer.frame if own else None, **physics)
         return _RecordedEnv(sim, observer) if own else sim

@@ -64,6 +64,7 @@ import numpy as np
 from kb.transitions import OutcomePredictor, TransitionJudge, forbidden_transitions
 from kb.types import TABLE, Action, Block, Goal, Rule, State
 from tabletop.scenario import Scene
+from tabletop.seeding import next_seed
 from tabletop.sim.params import PROBE_JITTER, physics_params
 from tabletop.truth import precision_recall_f1
 
@@ -352,7 +353,7 @@ class _Bench:
                       initial=State.all_on_table(b.name for b in blocks), goal=Goal("stack_all"),
                       space=scene.space, source=scene.source)  # no hidden rules: the key gives the verdict
         sim = Simulator(bench,
-                        seed=int(self._seeds.spawn(1)[0].generate_state(1)[0]), jitter=self.jitter,
+                        seed=next_seed(self._seeds), jitter=self.jitter,
                         settle_cap_s=self._settings.settle_cap_s, early_settle=self._settings.early_settle,
                         friction_variation=self._settings.friction_variation,
                         mass_variation=self._settings.mass_variation)  # the scenario's, as the cell probe
