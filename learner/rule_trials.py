@@ -1,7 +1,8 @@
 """The closed loop's physics trials of rules: known rules held to physics, induced rules tried.
 
 ``ClosedLoop`` (``learner.loop``) takes these methods from ``RuleTrials``; they read the loop's
-state (its config, rules, memory, outcome model, physics budget and tabletops) and keep their own:
+state (its config, rules, memory, outcome model, physics budget and tabletops: the annotations at the
+top of ``RuleTrials`` list what) and keep their own:
 
 * *Revising known rules* (``learner.revision``; docs/learner.md, "Revising known rules"): the puts a
   known executability rule forbids are tried in physics, cell by cell, until their trials settle; a
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from itertools import islice
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -27,9 +29,37 @@ from learner.memory import Observed, Signature, blocks_of, signature
 from learner.revision import Revision, Tally
 from learner.utility import Cell
 
+if TYPE_CHECKING:
+    from kb.types import Attributes
+    from learner.config import LearningConfig
+    from learner.memory import TransitionMemory
+    from learner.outcomes import OutcomeModel
+    from learner.protocol import Environment, SceneLike
+    from learner.transitions import PhysicsBudget
+
 
 class RuleTrials:
     """The rule trials of ``learner.loop.ClosedLoop`` (see the module docstring)."""
+
+    # What these methods read of ``ClosedLoop`` (set in its ``__init__`` or defined there), declared so a
+    # reader of this class sees it; the class itself only sets what ``_init_rule_trials`` does.
+    config: LearningConfig  # the run's learning settings (verify_trials, revise_known, rule_source)
+    budget: PhysicsBudget  # the physics trials spent and allowed; every trial here counts
+    memory: TransitionMemory  # every physics outcome, by signature, state and put
+    model: OutcomeModel  # the relational learner's outcome model (likeness to failures)
+    relational: bool  # the relational learner runs (only it tries induced rules before adoption)
+    scene: SceneLike  # the scenario: its blocks, initial state and goal
+    known: tuple[Rule, ...]  # the known rules given to the run
+    learned: list[Rule]  # the rules learned so far
+    state: bool  # whether rules may read where the target stands now (``ClosedLoop.state``)
+    _combos: list[Attributes]  # the space's attribute combinations
+    _scenes: list[tuple[Block, ...]]  # the last learning phase's scenes
+    _rule_literals: dict[str, frozenset]  # an induced rule's text -> its body's literals
+    _plan_failures: list[revision.Example]  # the puts at which an executed plan failed
+    _env: Callable[[tuple[Block, ...]], Environment]  # the kept tabletop of these blocks
+    _evidence: Callable[[], tuple[dict[Cell, int], dict[Cell, int]]]  # successes and failures per cell
+    _file: Callable[[tuple[Block, ...], State, Action, Observed], None]  # an outcome to the outcome model
+    _try: Callable[..., Observed | None]  # one physics trial of a put, filed (``ClosedLoop._try``)
 
     def _init_rule_trials(self, revision_rng: np.random.Generator, refutation_rng: np.random.Generator) -> None:
         """The trials' own state; each kind draws from its own stream, so testing leaves learning's
