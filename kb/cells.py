@@ -17,6 +17,7 @@ unambiguous.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Iterable, Mapping, Sequence
 
 import clingo
@@ -27,6 +28,11 @@ from kb.types import NAME_RE, Cell, Rule
 
 ATTRIBUTES = ("color", "shape", "size")
 _X, _Y, _Z = "kb_x", "kb_y", "kb_z"
+# ``forbidden_pairs`` answers kept, by the rules' texts and the combinations' attributes (least recently
+# used dropped first): the learner's rule merging (learner.evidence.merge_rules) asks the same rules about
+# the same combinations at every checkpoint
+PAIRS_CACHE_SIZE = 512
+_PAIRS: OrderedDict[tuple[tuple[str, ...], tuple[tuple[str, str, str], ...]], tuple[tuple[int, int], ...]] = OrderedDict()
 
 
 def checked_combos(combos: Iterable[Mapping[str, str]]) -> list[Mapping[str, str]]:
@@ -50,10 +56,25 @@ def forbidden_pairs(rules: Iterable[Rule], combos: Sequence[Mapping[str, str]]) 
     combos = checked_combos(combos)
     if not rules or not combos:
         return set()
+    # the answer depends on the rules' texts and the combinations' attributes alone (the program is
+    # made of nothing else): the same question is answered once (a learner asks it at every checkpoint)
+    key = (tuple(r.text for r in rules), tuple((c["color"], c["shape"], c["size"]) for c in combos))
+    found = _PAIRS.get(key)
+    if found is None:
+        found = _PAIRS[key] = _solve_pairs(rules, combos)
+        if len(_PAIRS) > PAIRS_CACHE_SIZE:
+            _PAIRS.popitem(last=False)
+    else:
+        _PAIRS.move_to_end(key)
+    return set(found)  # a new set, its pairs added in the order clingo found them (as it always was)
+
+
+def _solve_pairs(rules: tuple[Rule, ...], combos: list[Mapping[str, str]]) -> tuple[tuple[int, int], ...]:
+    """The forbidden pairs in the order clingo's models give them (each cell is one model)."""
     ctl = clingo.Control(["--warn=none", "--models=0"])
     ctl.add("base", [], _program(rules, combos))
     ctl.ground([("base", [])])
-    found: set[tuple[int, int]] = set()
+    found: list[tuple[int, int]] = []
 
     def on_model(model: clingo.Model) -> None:
         x = y = -1
@@ -62,10 +83,10 @@ def forbidden_pairs(rules: Iterable[Rule], combos: Sequence[Mapping[str, str]]) 
                 x = sym.arguments[0].number
             elif sym.name == "kb_pick_y":
                 y = sym.arguments[0].number
-        found.add((x, y))
+        found.append((x, y))
 
     ctl.solve(on_model=on_model)
-    return found
+    return tuple(found)
 
 
 def _program(rules: tuple[Rule, ...], combos: list[Mapping[str, str]]) -> str:
