@@ -148,22 +148,41 @@ class RelationalValues:
         self.q: dict[tuple, float] = {}
         self.visits: dict[tuple, int] = {}
         self.visited: dict[State, None] = {}  # the states a put was chosen in, for Algorithm 1
-        # per state: (its puts' Q keys, features, each put's key), and the list of puts they describe
-        self._described: dict[State, tuple[tuple[list[tuple], list[PutFeatures], dict[Action, tuple]],
+        # per state: (its puts' Q keys, features, each put's key, the keys' numbers), and the list of puts
+        # they describe
+        self._described: dict[State, tuple[tuple[list[tuple], list[PutFeatures], dict[Action, tuple], np.ndarray],
                                            list[Action]]] = {}
         self._keep = described_states(len(source.blocks))
+        # Every Q key described gets a number, and ``_values`` mirrors ``q`` by number (0.0 where ``q`` has
+        # none; ``_updated``: where it has one), so a state's row is one numpy take, not a dict lookup (a
+        # tuple hash) per put; ``table`` keeps each visited state's readout as numbers (the puts' keys
+        # never change), so Algorithm 1's readouts describe no state again
+        self._numbers: dict[tuple, int] = {}
+        self._values = np.zeros(1024)
+        self._updated = np.zeros(1024, dtype=bool)
+        self._readouts: dict[State, tuple[list[Action], np.ndarray]] = {}
 
-    def describe(self, state: State, actions: list[Action]) -> tuple[list[tuple], list[PutFeatures], dict]:
-        """The Q keys and features of a state's legal puts, and each put's key. ``legal`` gives the
-        same list per state until rules held at a checkpoint change it (``adopt_rules``): a new list
-        describes the state again."""
+    def describe(self, state: State, actions: list[Action]) -> tuple[list[tuple], list[PutFeatures], dict, np.ndarray]:
+        """The Q keys and features of a state's legal puts, each put's key, and the keys' numbers
+        (``_numbers``). ``legal`` gives the same list per state until rules held at a checkpoint change
+        it (``adopt_rules``): a new list describes the state again."""
         entry = self._described.get(state)
         if entry is None or entry[1] is not actions:
             if len(self._described) >= self._keep:
                 self._described.clear()  # a bound on memory: states are described again when met again
             keys, features = self._keys(state, actions)
-            entry = self._described[state] = (keys, features, dict(zip(actions, keys))), actions
+            entry = self._described[state] = (keys, features, dict(zip(actions, keys)), self._number(keys)), actions
         return entry[0]
+
+    def _number(self, keys: list[tuple]) -> np.ndarray:
+        """The numbers of ``keys``, new keys numbered in turn (``_values`` and ``_updated`` grown to match)."""
+        numbers = self._numbers
+        out = np.array([numbers.setdefault(k, len(numbers)) for k in keys], dtype=np.intp)
+        if len(numbers) > len(self._values):
+            size = max(2 * len(self._values), len(numbers))
+            self._values = np.concatenate([self._values, np.zeros(size - len(self._values))])
+            self._updated = np.concatenate([self._updated, np.zeros(size - len(self._updated), dtype=bool)])
+        return out
 
     def _keys(self, state: State, actions: list[Action]) -> tuple[list[tuple], list[PutFeatures]]:
         view = StateView(self.source.attributes, state, self.goal)
@@ -181,8 +200,8 @@ class RelationalValues:
         return key if key is not None else self._keys(state, [action])[0][0]
 
     def row(self, state: State, actions: list[Action]) -> np.ndarray:
-        keys = self.describe(state, actions)[0]
-        return np.array([self.q.get(k, 0.0) for k in keys])
+        numbers = self.describe(state, actions)[3]  # first: describing may grow ``_values``
+        return self._values[numbers]  # q.get(k, 0.0) of each put's key, a new array
 
     def choose(self, state, actions, q, h, delta, epsilon, combiner, rng) -> int:
         self.visited[state] = None
@@ -214,15 +233,35 @@ class RelationalValues:
         key = self._key(state, action)
         old = self.q.get(key, 0.0)
         n = self.visits[key] = self.visits.get(key, 0) + 1
-        self.q[key] = old + max(self.alpha, 1.0 / n) * (target - old)
+        new = self.q[key] = old + max(self.alpha, 1.0 / n) * (target - old)
+        number = self._number([key])[0]
+        self._values[number] = new
+        self._updated[number] = True
 
     def table(self) -> dict[State, dict[Action, float]]:
         """Algorithm 1 reads a policy per concrete state: the learned values of each visited state's puts."""
         rows: dict[State, dict[Action, float]] = {}
         for state in self.visited:
             actions = self.readout(state)
-            keys = [self._key(state, a) for a in actions]
-            row = {a: self.q[k] for a, k in zip(actions, keys) if k in self.q}
-            if row:
-                rows[state] = row
+            numbers = self._readout_numbers(state, actions)
+            updated = self._updated[numbers].tolist()
+            if not any(updated):
+                continue
+            # the values of the puts whose keys ``q`` has, in the order of ``actions`` (floats, as in ``q``)
+            row = {a: v for a, v, u in zip(actions, self._values[numbers].tolist(), updated) if u}
+            rows[state] = row
         return rows
+
+    def _readout_numbers(self, state: State, actions: list[Action]) -> np.ndarray:
+        """The key numbers of the readout's puts in ``state``, kept per state while its list is the same (a
+        put's key depends on the state and the put alone: the same keys as ``_key`` gives each)."""
+        kept = self._readouts.get(state)
+        if kept is not None and kept[0] is actions:
+            return kept[1]
+        described = self._described.get(state)
+        if described is not None and described[1] is actions:
+            numbers = described[0][3]
+        else:
+            numbers = self._number(self._keys(state, actions)[0])
+        self._readouts[state] = (actions, numbers)
+        return numbers
