@@ -66,6 +66,9 @@ class HumanModel:
         self._fitted: tuple[float, dict[Hashable, float]] | None = None  # (intercept, weights); None: refit
         self._h: dict[Hashable, float] = {}          # H of keys since the last fit
         self._rows: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # ``arrays`` by keys, since the last update
+        # the same rows by the identity of a keys tuple ``keys`` hands again (the relational learner keeps one
+        # per described state): found without hashing every key of it; it holds the tuples ``_rows`` holds
+        self._same: dict[int, tuple[tuple, np.ndarray, np.ndarray]] = {}
 
     def update(self, events: Iterable[FeedbackEvent]) -> None:
         """Fold feedback events in (events with value 0 are ignored)."""
@@ -78,6 +81,7 @@ class HumanModel:
                 self._phi[key] = frozenset(self.features(event.state, event.action))
             self._fitted = None
             self._rows.clear()
+            self._same.clear()
             stats.value_sum += event.value
             stats.weight_sum += abs(event.value)
             if event.value > 0:
@@ -146,14 +150,19 @@ class HumanModel:
 
     def arrays(self, state: State, actions: Sequence[Action]) -> tuple[np.ndarray, np.ndarray]:
         """``(h, delta)`` aligned with ``actions``, ready for a combiner (delta credit-weighted)."""
-        h, delta = np.zeros(len(actions)), np.zeros(len(actions))
         if not self._stats:
-            return h, delta
+            return np.zeros(len(actions)), np.zeros(len(actions))
         keys = self.keys(state, actions) if self.keys is not None else [self.key(state, a) for a in actions]
+        same = self._same.get(id(keys))
+        if same is not None and same[0] is keys:
+            return same[1].copy(), same[2].copy()
         row = tuple(keys)
         known = self._rows.get(row)  # the same keys give the same row until the next feedback
         if known is not None:
+            if row is keys:
+                self._remember(keys, known)
             return known[0].copy(), known[1].copy()
+        h, delta = np.zeros(len(actions)), np.zeros(len(actions))
         for i, (action, key) in enumerate(zip(actions, keys)):
             stats = self._stats.get(key)
             if self.features is not None:
@@ -164,8 +173,17 @@ class HumanModel:
                 delta[i] = stats.value_sum
         if len(self._rows) >= MAX_ROWS:
             self._rows.clear()
-        self._rows[row] = (h.copy(), delta.copy())
+            self._same.clear()
+        self._rows[row] = known = (h.copy(), delta.copy())
+        if row is keys:
+            self._remember(keys, known)
         return h, delta
+
+    def _remember(self, keys: tuple, row: tuple[np.ndarray, np.ndarray]) -> None:
+        """Keep ``row`` by the identity of ``keys`` too (at most ``MAX_ROWS`` of them, as ``_rows``)."""
+        if len(self._same) >= MAX_ROWS:
+            self._same.clear()
+        self._same[id(keys)] = (keys, *row)
 
     def __len__(self) -> int:
         """Number of keys (by default (state, action) pairs) with feedback."""

@@ -148,10 +148,10 @@ class RelationalValues:
         self.q: dict[tuple, float] = {}
         self.visits: dict[tuple, int] = {}
         self.visited: dict[State, None] = {}  # the states a put was chosen in, for Algorithm 1
-        # per state: (its puts' Q keys, features, each put's key, the keys' numbers), and the list of puts
-        # they describe
-        self._described: dict[State, tuple[tuple[list[tuple], list[PutFeatures], dict[Action, tuple], np.ndarray],
-                                           list[Action]]] = {}
+        # per state: (its puts' Q keys, features, each put's key, the keys' numbers, their feedback keys once
+        # asked for), and the list of puts they describe
+        self._described: dict[State, tuple[tuple[list[tuple], list[PutFeatures], dict[Action, tuple], np.ndarray,
+                                                 list[tuple | None]], list[Action]]] = {}
         self._keep = described_states(len(source.blocks))
         # Every Q key described gets a number, and ``_values`` mirrors ``q`` by number (0.0 where ``q`` has
         # none; ``_updated``: where it has one), so a state's row is one numpy take, not a dict lookup (a
@@ -162,16 +162,17 @@ class RelationalValues:
         self._updated = np.zeros(1024, dtype=bool)
         self._readouts: dict[State, tuple[list[Action], np.ndarray]] = {}
 
-    def describe(self, state: State, actions: list[Action]) -> tuple[list[tuple], list[PutFeatures], dict, np.ndarray]:
-        """The Q keys and features of a state's legal puts, each put's key, and the keys' numbers
-        (``_numbers``). ``legal`` gives the same list per state until rules held at a checkpoint change
-        it (``adopt_rules``): a new list describes the state again."""
+    def describe(self, state: State, actions: list[Action]
+                 ) -> tuple[list[tuple], list[PutFeatures], dict, np.ndarray, list[tuple | None]]:
+        """The Q keys and features of a state's legal puts, each put's key, the keys' numbers
+        (``_numbers``), and a place for their ``feedback_keys``. ``legal`` gives the same list per state
+        until rules held at a checkpoint change it (``adopt_rules``): a new list describes the state again."""
         entry = self._described.get(state)
         if entry is None or entry[1] is not actions:
             if len(self._described) >= self._keep:
                 self._described.clear()  # a bound on memory: states are described again when met again
             keys, features = self._keys(state, actions)
-            entry = self._described[state] = (keys, features, dict(zip(actions, keys)), self._number(keys)), actions
+            entry = self._described[state] = (keys, features, dict(zip(actions, keys)), self._number(keys), [None]), actions
         return entry[0]
 
     def _number(self, keys: list[tuple]) -> np.ndarray:
@@ -220,9 +221,14 @@ class RelationalValues:
         attributes, the target's support and level, whether it builds the goal), not the state."""
         return self._key(state, action)[1:6]
 
-    def feedback_keys(self, state: State, actions: list[Action]) -> list[tuple]:
-        """``feedback_key`` of each of a state's legal puts, from one description of the state."""
-        return [k[1:6] for k in self.describe(state, actions)[0]]
+    def feedback_keys(self, state: State, actions: list[Action]) -> tuple[tuple, ...]:
+        """``feedback_key`` of each of a state's legal puts, from one description of the state: one tuple
+        per description, handed again while it is kept (the human model finds its row by it)."""
+        described = self.describe(state, actions)
+        kept = described[4]
+        if kept[0] is None:
+            kept[0] = tuple(k[1:6] for k in described[0])
+        return kept[0]
 
     def feedback_features(self, state: State, action: Action) -> frozenset:
         """What H-hat generalises over: the rule language's literals of the put, and whether it builds the goal."""
