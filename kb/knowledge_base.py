@@ -68,7 +68,7 @@ from typing import TYPE_CHECKING
 from kb.effects import OutcomeProgram, RateProgram, free_for
 from kb.errors import InputError
 from kb.limits import MAX_HORIZON, SEARCH_BLOCKS, TIME_LIMIT_S
-from kb.planner import Planner, _default_bound, check_grounding, rate_weight, too_large_to_ground
+from kb.planner import Planner, check_grounding, default_bound, rate_weight, too_large_to_ground
 from kb.program import rules_read_start, rules_read_step, rules_state_independent, validated
 from kb.step_zero import Answer, StepZero, legal_actions_one_shot
 from kb.types import (
@@ -320,7 +320,7 @@ class KnowledgeBase:
         bottom-up with puts the rules allow everywhere). Without a plan within it the
         goal is unreachable under this KB (``reachable=False``, ``complete=True``,
         ``horizon`` = the bound). Rules that read the step get the waiting steps they may
-        call for added to the bound (``_default_bound``), but neither they, nor rules that
+        call for added to the bound (``default_bound``), but neither they, nor rules that
         read the state, nor rules that forbid a put onto the table make the bound a
         proof (``complete=False``). No bound exceeds ``kb.limits.MAX_HORIZON``. Where rules read
         the state but not the step and the scene has at most ``kb.limits.SEARCH_BLOCKS`` blocks, a
@@ -341,7 +341,7 @@ class KnowledgeBase:
         relations, one_tower = self._goal_atoms(goal)
         planning = self._exec_rules + self._active_laws
         independent = rules_state_independent(planning)
-        bound = _default_bound(len(self._names), planning) if max_horizon is None else int(max_horizon)
+        bound = default_bound(len(self._names), planning) if max_horizon is None else int(max_horizon)
         if not 0 <= bound <= MAX_HORIZON:
             raise ValueError(f"max_horizon must be in 0..{MAX_HORIZON}")
         slack = self.reliability_slack if reliability_slack is None else _slack(reliability_slack)

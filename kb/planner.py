@@ -3,7 +3,7 @@
 ``Planner`` grows the program by clingo's incremental grounding (``step(t)``/``check(t)`` with
 ``#external query(t)``) from the start state and the goal given as facts, and looks for the
 shortest plan horizon by horizon; with outcome probabilities, for the most reliable one within the
-slack (``reliability.lp``, weighted by ``rate_weight``). ``_default_bound`` is the horizon a plan
+slack (``reliability.lp``, weighted by ``rate_weight``). ``default_bound`` is the horizon a plan
 call looks to by default, ``_interchangeable`` the blocks ``symmetry.lp`` takes in name order, and
 ``too_large_to_ground`` / ``check_grounding`` refuse rules whose grounding over that horizon would
 exceed ``kb.limits.MAX_GROUND_INSTANCES``. ``kb.knowledge_base.KnowledgeBase.plan`` says what a
@@ -264,7 +264,7 @@ def rate_weight(rate: int) -> int:
     return round(-RATE_SCALE * math.log(rate / 100))
 
 
-def _default_bound(blocks: int, rules: tuple[Rule, ...]) -> int:
+def default_bound(blocks: int, rules: tuple[Rule, ...]) -> int:
     """The planner's default horizon: twice the blocks, plus, when a rule reads the state or the step,
     the most waiting steps a rule may call for (``RuleShape.waits``: the step after the one where a
     comparison of the step with integers meets, ``I < 8``, ``I <= 8`` and ``-I > -8`` 9, ``I > -1000``
@@ -292,7 +292,7 @@ def too_large_to_ground(blocks: int, rules: Sequence[Rule]) -> tuple[Rule, str] 
     from kb.rules import ground_estimate
 
     rules = tuple(rules)
-    steps = _default_bound(blocks, tuple(r for r in rules if not r.is_p_success)) + 1  # rates: no waiting
+    steps = default_bound(blocks, tuple(r for r in rules if not r.is_p_success)) + 1  # rates: no waiting
     estimates = [(ground_estimate(rule, blocks, steps) * steps, rule) for rule in rules]
     total = sum(e for e, _ in estimates)
     if total <= MAX_GROUND_INSTANCES:

@@ -31,7 +31,7 @@ _VOCABULARY_TEXT = ("block/1, loc/1, step/1, block_color/2, block_shape/2, block
 _RULE_FORM = "-occurs(put(X,Y),I) :- <body>."
 _LAW_FORM = "holds(on(X,L),I+1) :- occurs(put(X,Y),I), <body>."
 _RATE_FORM = "p_success(put(X,Y),P,I) :- <body>."
-_FORMS = f"executability rules {_RULE_FORM}, causal laws {_LAW_FORM} or outcome probabilities {_RATE_FORM}"
+FORMS = f"executability rules {_RULE_FORM}, causal laws {_LAW_FORM} or outcome probabilities {_RATE_FORM}"
 MAX_RATE = 100  # a success rate is written in whole percent: 0..100
 # The values an attribute may take, by body predicate (its value arguments: the second, or both of smaller/2).
 _ATTRIBUTE_VALUES: dict[str, tuple[str, tuple[str, ...]]] = {
@@ -81,7 +81,7 @@ _STRING_BAD_RE = re.compile(r"[^\t\n\r\x20-\x7e]")
 _SIGNIFICANT_RE = re.compile(r"\S")
 
 
-def _scan(text: str, fail) -> tuple[int, str] | None:
+def scan_text(text: str, fail) -> tuple[int, str] | None:
     """Lexical checks before clingo sees the text (``kb.limits``): no ``#`` outside strings and
     comments (clingo's parser would already open an ``#include``-d file); ASCII outside comments
     (clingo's logger cannot report a non-ASCII character: a crash in C); no integer beyond
@@ -136,7 +136,7 @@ def _scan(text: str, fail) -> tuple[int, str] | None:
         elif token == "#":
             word = re.match(r"#([A-Za-z_]*)", text[i:i + 64])
             name = "#" + (word.group(1) if word else "")
-            raise fail(line_at(i), f"{name} is not allowed in rule files: only {_FORMS} "
+            raise fail(line_at(i), f"{name} is not allowed in rule files: only {FORMS} "
                                    "(no directives, aggregates or scripts)")
         elif token == ".":
             if text.startswith("..", i):  # an interval a..b: refused later, with its name
@@ -167,7 +167,7 @@ def _character_message(char: str) -> str:
             "(constants and names are ASCII)")
 
 
-def _reread(text: str) -> str | None:
+def reread_rule(text: str) -> str | None:
     """The one rule in ``text`` as clingo prints it, or None when ``text`` is not exactly one rule."""
     statements: list[ast.AST] = []
     try:
@@ -178,7 +178,7 @@ def _reread(text: str) -> str | None:
     return str(found[0]) if len(found) == 1 else None
 
 
-def _parse(text: str, fail) -> list[ast.AST]:
+def parse_statements(text: str, fail) -> list[ast.AST]:
     statements: list[ast.AST] = []
     messages: list[str] = []
 
@@ -205,21 +205,21 @@ def _first_error(messages: list[str], fallback: str) -> tuple[int | None, str]:
 
 
 # A variable as clingo reads one (outside strings): a word that starts with a capital letter.
-_VARIABLE_RE = re.compile(r"(?<![A-Za-z0-9_'])_*[A-Z][A-Za-z0-9_']*")
-_STRINGS_RE = re.compile(r'"(?:[^"\\]|\\.)*"')
+VARIABLE_RE = re.compile(r"(?<![A-Za-z0-9_'])_*[A-Z][A-Za-z0-9_']*")
+STRINGS_RE = re.compile(r'"(?:[^"\\]|\\.)*"')
 
 
-def _check_size(node: ast.AST, text: str, fail) -> None:
+def check_size(node: ast.AST, text: str, fail) -> None:
     """At most ``MAX_BODY_LITERALS`` body literals and ``MAX_RULE_VARIABLES`` variables (kb.limits).
     The variables are counted in the rule's text (a walk over clingo's AST costs far more)."""
     if len(node.body) > MAX_BODY_LITERALS:
         raise fail(f"a rule body of {len(node.body)} literals is not allowed: at most {MAX_BODY_LITERALS}")
-    count = len(set(_VARIABLE_RE.findall(_STRINGS_RE.sub('""', text))))
+    count = len(set(VARIABLE_RE.findall(STRINGS_RE.sub('""', text))))
     if count > MAX_RULE_VARIABLES:
         raise fail(f"a rule with {count} variables is not allowed: at most {MAX_RULE_VARIABLES}")
 
 
-def _check_rule(node: ast.AST, fail, out_of_range=None) -> tuple[str, str]:
+def check_rule(node: ast.AST, fail, out_of_range=None) -> tuple[str, str]:
     """Check head and body of one rule; return the head's step term (a law's: its put's step) and
     its kind: ``rule`` (executability), ``law`` (causal law) or ``rate`` (outcome probability).
     ``out_of_range`` makes the error of an integer beyond the bounds, reported first when the
@@ -227,14 +227,14 @@ def _check_rule(node: ast.AST, fail, out_of_range=None) -> tuple[str, str]:
     head = node.head
     if head.ast_type != ast.ASTType.Literal:
         what = _REFUSED_NODES.get(head.ast_type, "this head")
-        raise fail(f"{what} are not allowed: only {_FORMS}")
+        raise fail(f"{what} are not allowed: only {FORMS}")
     if head.sign != ast.Sign.NoSign:
-        raise fail(f"a head cannot be negated with 'not': only {_FORMS}")
+        raise fail(f"a head cannot be negated with 'not': only {FORMS}")
     atom = head.atom
     if atom.ast_type == ast.ASTType.BooleanConstant:
         raise fail(f"integrity constraints are not allowed: write the rule as {_RULE_FORM}")
     if atom.ast_type != ast.ASTType.SymbolicAtom:
-        raise fail(f"only {_FORMS} are allowed")
+        raise fail(f"only {FORMS} are allowed")
     symbol = atom.symbol
     if symbol.ast_type == ast.ASTType.Function and symbol.name == "holds" and not symbol.external:
         step = _check_law_head(node, fail)
@@ -269,7 +269,7 @@ def _check_rule(node: ast.AST, fail, out_of_range=None) -> tuple[str, str]:
         if body_atom.ast_type != ast.ASTType.SymbolicAtom:
             what = _REFUSED_NODES.get(body_atom.ast_type, str(body_atom.ast_type))
             raise fail(f"{what} are not allowed in rule bodies")
-        if law and _is_occurs(body_atom.symbol):
+        if law and is_occurs(body_atom.symbol):
             continue  # the law's put, checked by _check_law_head
         _check_body_atom(body_atom.symbol, fail)
         if law and body_atom.symbol.name == "holds":
@@ -280,7 +280,7 @@ def _check_rule(node: ast.AST, fail, out_of_range=None) -> tuple[str, str]:
     return str(step), kind
 
 
-def _is_occurs(symbol: ast.AST) -> bool:
+def is_occurs(symbol: ast.AST) -> bool:
     return symbol.ast_type == ast.ASTType.Function and symbol.name == "occurs"
 
 
@@ -310,7 +310,7 @@ def _check_law_head(node: ast.AST, fail) -> ast.AST:
     (CONTRACT section 2c); return the put's step variable ``I``."""
     symbol = node.head.atom.symbol
     puts = [lit for lit in node.body if lit.ast_type == ast.ASTType.Literal
-            and lit.atom.ast_type == ast.ASTType.SymbolicAtom and _is_occurs(lit.atom.symbol)]
+            and lit.atom.ast_type == ast.ASTType.SymbolicAtom and is_occurs(lit.atom.symbol)]
     if not puts:
         raise fail(f"a rule may only derive -occurs(put(X,Y),I), or as a causal law {_LAW_FORM}; "
                    f"found head {symbol} without occurs(put(X,Y),I) in the body")
@@ -480,7 +480,7 @@ def _check_arithmetic_term(term: ast.AST, fail, outer: list[ast.AST], out_of_ran
                    "(steps; no plan is longer)")
 
 
-def _check_safety(text: str, fail) -> None:
+def check_safety(text: str, fail) -> None:
     """Ground the rules alone: clingo reports unsafe variables through the logger."""
     messages: list[str] = []
 

@@ -13,8 +13,8 @@ from functools import cache
 
 from clingo import ast
 
-from kb.rule_checks import _STRINGS_RE, _VARIABLE_RE, _is_occurs
-from kb.rules import _law_put, _rule_nodes, rule_shape
+from kb.rule_checks import STRINGS_RE, VARIABLE_RE, is_occurs
+from kb.rules import law_put, rule_nodes, rule_shape
 from kb.types import Rule
 
 
@@ -63,7 +63,7 @@ def rate_parts(rule: Rule) -> tuple[str, str, str, int, tuple[str, ...]] | None:
 
 @cache
 def _rate_parts(text: str) -> tuple[str, str, str, int, tuple[str, ...]]:
-    (node,) = _rule_nodes(text)
+    (node,) = rule_nodes(text)
     action, rate, step = node.head.atom.symbol.arguments
     x, y = (str(t) for t in action.arguments)
     return x, y, str(step), rate.symbol.number, tuple(str(lit) for lit in node.body)
@@ -83,12 +83,12 @@ def dormant(law: Rule, rules: Iterable[Rule]) -> bool:
 
 @cache
 def _covers(rule_text: str, law_text: str) -> bool:
-    (law,) = _rule_nodes(law_text)
-    put = _law_put(law)
+    (law,) = rule_nodes(law_text)
+    put = law_put(law)
     names = tuple(str(t) for t in (*put.arguments[0].arguments, put.arguments[1]))
     body = {str(lit) for lit in law.body if not (lit.atom.ast_type == ast.ASTType.SymbolicAtom
-                                                 and _is_occurs(lit.atom.symbol))}
-    (rule,) = _rule_nodes(rule_text)
+                                                 and is_occurs(lit.atom.symbol))}
+    (rule,) = rule_nodes(rule_text)
     occurs = rule.head.atom.symbol.argument
     head = tuple(str(t) for t in (*occurs.arguments[0].arguments, occurs.arguments[1]))
     return head == names and {str(lit) for lit in rule.body} <= body
@@ -106,7 +106,7 @@ def executability_parts(rule: Rule) -> tuple[str, str, str, tuple[str, ...]] | N
 
 @cache
 def _executability_parts(text: str) -> tuple[str, str, str, tuple[str, ...]] | None:
-    (node,) = _rule_nodes(text)
+    (node,) = rule_nodes(text)
     occurs = node.head.atom.symbol.argument
     terms = (*occurs.arguments[0].arguments, occurs.arguments[1])
     if not all(t.ast_type == ast.ASTType.Variable for t in terms) or len({str(t) for t in terms}) < 3:
@@ -117,4 +117,4 @@ def _executability_parts(text: str) -> tuple[str, str, str, tuple[str, ...]] | N
 
 def variables_of(rule: Rule) -> frozenset[str]:
     """The variable names of a rule (its text outside strings)."""
-    return frozenset(_VARIABLE_RE.findall(_STRINGS_RE.sub('""', rule_shape(rule).text)))
+    return frozenset(VARIABLE_RE.findall(STRINGS_RE.sub('""', rule_shape(rule).text)))

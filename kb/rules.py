@@ -66,14 +66,14 @@ from kb.files import atomic_write_text
 from kb.limits import MAX_RULE_FILE_BYTES, MAX_RULES, MAX_TEXT_LITERALS, TIME_LIMIT_S
 from kb.rule_analysis import reads_start, reads_step, state_independent, variable_names, waiting_steps, walk
 from kb.rule_checks import (
-    _FORMS,
-    _check_rule,
-    _check_safety,
-    _check_size,
-    _is_occurs,
-    _parse,
-    _reread,
-    _scan,
+    FORMS,
+    check_rule,
+    check_safety,
+    check_size,
+    is_occurs,
+    parse_statements,
+    reread_rule,
+    scan_text,
 )
 from kb.types import Rule
 
@@ -153,8 +153,8 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
     # An integer out of range is reported after the checks of form (clingo's parser wraps it around
     # without a word, and nothing here grounds before the report), so a rule that is wrong in form
     # as well hears about its form first.
-    out_of_range = _scan(text, fail)
-    statements = _parse(text, fail)
+    out_of_range = scan_text(text, fail)
+    statements = parse_statements(text, fail)
     literals = 0
     for node in statements:
         if node.ast_type == ast.ASTType.Rule:
@@ -179,12 +179,12 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
             raise fail(line, "#program is not allowed in rule files")
         if kind != ast.ASTType.Rule:
             what = _STATEMENTS.get(kind, str(kind))
-            raise fail(line, f"{what} is not allowed in rule files: only {_FORMS}")
+            raise fail(line, f"{what} is not allowed in rule files: only {FORMS}")
         if time.perf_counter() > deadline:
             raise fail(line, f"checking the rules took longer than the time limit ({TIME_LIMIT_S:g} s)")
         rule_text = _slice(raw, starts, node.location)
-        _check_size(node, rule_text, lambda message, n=node: fail(n.location.begin.line, message))
-        step_term, kind = _check_rule(node, lambda message, n=node: fail(n.location.begin.line, message),
+        check_size(node, rule_text, lambda message, n=node: fail(n.location.begin.line, message))
+        step_term, kind = check_rule(node, lambda message, n=node: fail(n.location.begin.line, message),
                                       out_of_range=None if out_of_range is None else lambda: fail(*out_of_range))
         law = kind == "law"
         comments: tuple[str, ...] = ()
@@ -192,7 +192,7 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
             comment_owner.add(line)
             comments = _comments_above(lines, line)
         rule = Rule(rule_text, origin=origin, comments=comments)
-        if _reread(rule.text) != str(node):  # the one-line text is what clingo gets later: it must mean the same
+        if reread_rule(rule.text) != str(node):  # the one-line text is what clingo gets later: it must mean the same
             raise fail(line, "this rule reads differently on one line (a comment inside it?); "
                              "write it without comments inside")
         shape = RuleShape(rule.text, step_term, not law and state_independent(node, step_term),
@@ -203,7 +203,7 @@ def parse_rules(text: str, *, source: str, where: str = "", origin: str = "known
     if out_of_range is not None:
         raise fail(*out_of_range)
     if rules:
-        _check_safety(text, fail)
+        check_safety(text, fail)
         if time.perf_counter() > deadline:
             raise fail(None, f"checking the rules took longer than the time limit ({TIME_LIMIT_S:g} s)")
     for rule, shape in zip(rules, shapes):
@@ -434,7 +434,7 @@ def _bindings(text: str) -> tuple[tuple[tuple[str, tuple[str | None, ...]], ...]
                                   tuple[tuple[str, frozenset[str]], ...], str]:
     """(positive body atoms with their argument variables, equations ``V = term`` as (V, variables
     of term), the head's step variable) of a validated rule."""
-    (node,) = _rule_nodes(text)
+    (node,) = rule_nodes(text)
     head_step = _head_step(node)
     atoms: list[tuple[str, tuple[str | None, ...]]] = []
     equations: list[tuple[str, frozenset[str]]] = []
@@ -460,7 +460,7 @@ _ORDER_OPERATORS = frozenset({ast.ComparisonOperator.LessThan, ast.ComparisonOpe
 @cache
 def _name_use(text: str) -> tuple[frozenset[str], bool]:
     """(the symbolic constants of a validated rule, whether it orders a term that may be a block)."""
-    (node,) = _rule_nodes(text)
+    (node,) = rule_nodes(text)
     constants = frozenset(re.findall(r"(?<![A-Za-z0-9_'\"])[a-z][A-Za-z0-9_']*", text))
     steps = {_head_step(node)}  # the variables that only ever hold steps
     for literal in node.body:
@@ -490,13 +490,13 @@ def _head_step(node: ast.AST) -> str:
         return str(symbol.argument.arguments[1])
     if symbol.name == "p_success":  # p_success(put(X,Y),P,I)
         return str(symbol.arguments[2])
-    return str(_law_put(node).arguments[1])
+    return str(law_put(node).arguments[1])
 
 
-def _law_put(node: ast.AST) -> ast.AST:
+def law_put(node: ast.AST) -> ast.AST:
     """The ``occurs(put(X,Y),I)`` atom of a validated causal law."""
     return next(lit.atom.symbol for lit in node.body
-                if lit.atom.ast_type == ast.ASTType.SymbolicAtom and _is_occurs(lit.atom.symbol))
+                if lit.atom.ast_type == ast.ASTType.SymbolicAtom and is_occurs(lit.atom.symbol))
 
 
 def _has_symbolic_constant(node: ast.AST) -> bool:
@@ -504,7 +504,7 @@ def _has_symbolic_constant(node: ast.AST) -> bool:
                or n.ast_type == ast.ASTType.Function for n in walk(node))
 
 
-def _rule_nodes(text: str) -> list[ast.AST]:
+def rule_nodes(text: str) -> list[ast.AST]:
     statements: list[ast.AST] = []
     ast.parse_string(text, statements.append, logger=lambda code, message: None)
     return [s for s in statements if s.ast_type == ast.ASTType.Rule]

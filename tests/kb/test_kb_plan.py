@@ -306,7 +306,7 @@ def test_the_search_plans_a_goal_further_than_the_default_bound(monkeypatch):
     start, goal = State.all_on_table(["a", "b", "c"]), Goal("tower", blocks=("a", "b", "c"))
     full = kb.plan(start, goal)
     assert full.reachable and full.horizon == 2
-    monkeypatch.setattr(knowledge_base, "_default_bound", lambda blocks, rules: 1)
+    monkeypatch.setattr(knowledge_base, "default_bound", lambda blocks, rules: 1)
     cut = kb.plan(start, goal)
     assert cut.reachable and cut.actions == full.actions and cut.horizon == 2
     assert not kb.plan(start, goal, max_horizon=1).reachable  # a horizon asked for is kept
