@@ -189,94 +189,119 @@ def probe_transitions(scene: Scene, *, trials: int = 2, seed: int = 0, variation
     plan_seq, sim_seq = np.random.SeedSequence([seed, 6]).spawn(2)
     rng = np.random.default_rng(plan_seq)
     sets = block_sets(scene, variations, rng)
-    geometry = [{b.name: (b.shape, b.size) for b in blocks} for blocks in sets]
     sampled = len(scene.blocks) > FULL_STATES_UP_TO  # else every state of every set, uncapped
     if max_transitions is None:
         max_transitions = MAX_TRANSITIONS if sampled else sys.maxsize
     if max_keys is None:
         max_keys = MAX_KEYS if sampled else sys.maxsize
     bench = _Bench(scene, sets, sim_seq, trials, max_models=MAX_MODELS if sampled else sys.maxsize)
-
-    # every candidate state, in a seeded order: the own block set's, then the variations' in turn
-    per_set = []
-    for index, blocks in enumerate(sets):
-        names = [b.name for b in blocks]
-        states = (list(all_states(names)) if len(names) <= FULL_STATES_UP_TO
-                  else sample_states(names, sampled_states, rng))
-        states = [s for s in states if len(s.towers()) > 1]
-        where = geometry[index]
-        found = []
-        for i in rng.permutation(len(states)):
-            state = states[int(i)]
-            puts = _puts(state)
-            found.append(_Candidate(index, state, puts, frozenset(
-                (where[a.block], tuple(where[b] for b in tower)) for a, tower in puts)))
-        per_set.append(found)
-    judges = [TransitionJudge(blocks, scene.hidden_rules) for blocks in sets]
-
-    seen: set[tuple[Geometry, tuple[Geometry, ...]]] = set()  # the keys' geometries, either verdict
-    chosen: list[_Transition] = []
-    keys: dict[PutKey, _Transition] = {}
-    dropped = 0
-
-    def take(c: _Candidate, key_cap: int) -> bool | None:
-        """Take the state if it fits the caps and stands: True taken, False dropped, None skipped."""
-        nonlocal dropped
-        if len(chosen) + len(c.puts) > max_transitions or len(keys) + len(c.shapes - seen) > key_cap:
-            return None  # by its geometries alone, before the hidden rules' verdicts are asked
-        where = geometry[c.index]
-        group = [_Transition(c.index, c.state, action, tower, PutKey(
-            where[action.block], tuple(where[b] for b in tower), judges[c.index].forbids(c.state, action)))
-            for action, tower in c.puts]
-        new = {t.key for t in group} - keys.keys()
-        if len(keys) + len(new) > key_cap:
-            return None
-        if not bench.hostable(c.index, [[k.moved, *k.tower] for k in new]
-                              + [[where[b] for b in tower] for tower in c.state.towers()]):
-            return None  # its physics would need one more model than the cap
-        if not all(bench.stands(c.index, tuple(where[b] for b in tower)) for tower in c.state.towers()):
-            dropped += 1
-            return False
-        chosen.extend(group)
-        for t in group:
-            keys.setdefault(t.key, t)
-            seen.add((t.key.moved, t.key.tower))
-        return True
-
-    # first in the seeded order, up to a share of the keys; then the states that need the fewest
-    # new keys per transition first (ties in the seeded order), until nothing more fits
-    remaining = [c for c in itertools.chain(per_set[0], _interleave([iter(x) for x in per_set[1:]]))
-                 if take(c, int(max_keys * SEEDED_SHARE)) is None]
-    progress = True
-    while progress and remaining:
-        remaining.sort(key=lambda c: len(c.shapes - seen) / len(c.puts))
-        progress, left = False, []
-        for c in remaining:
-            taken = take(c, max_keys)
-            if taken is None:
-                left.append(c)
-            progress = progress or bool(taken)
-        remaining = left
-    kept, skipped = len({(t.blocks, t.state) for t in chosen}), len(remaining)
-
-    results = {key: bench.put(t.blocks, key) for key, t in keys.items()}
-    for key, t in keys.items():  # then the uncertain ones again, in the same order
-        if refine > trials and 0 < results[key].successes < trials:
-            results[key] = results[key].plus(bench.put(t.blocks, key, refine - trials))
-    for key, t in keys.items():  # last, a tie gets the trial that decides it
-        if 2 * results[key].successes == results[key].trials:
-            results[key] = results[key].plus(bench.put(t.blocks, key, 1))
+    selection = _Selection(scene, sets, bench, max_transitions)
+    selection.choose(selection.candidates(sampled_states, rng), max_keys)
+    results = _tally(bench, selection.keys, trials, refine)
     rows = []
-    for t in chosen:
+    for t in selection.chosen:
         tally = results[t.key]
         rate = tally.successes / tally.trials
         rows.append({"blocks": t.blocks, "state": t.state.atoms(), "action": str(t.action),
                      "forbidden": rate < 0.5, "success_rate": rate, "trials": tally.trials,
                      "outcome": _apply_relative(t, tally.outcome()).atoms()})
     return {"block_sets": [[b.attributes() | {"name": b.name} for b in blocks] for blocks in sets],
-            "rows": rows, "seed": seed, "jitter": bench.jitter, "states": kept, "states_dropped": dropped,
-            "states_skipped": skipped, "keys": len(keys), "physics_trials": sum(r.trials for r in results.values()),
+            "rows": rows, "seed": seed, "jitter": bench.jitter, "states": selection.states,
+            "states_dropped": selection.dropped, "states_skipped": selection.skipped, "keys": len(selection.keys),
+            "physics_trials": sum(r.trials for r in results.values()),
             "layouts": bench.layouts, "models": len(bench.sims), "wall_time_s": round(time.perf_counter() - started, 3)}
+
+
+class _Selection:
+    """The states a probe takes, within its caps (the module's docstring): each state whole, with
+    every put in it, and the physics keys those puts need."""
+
+    def __init__(self, scene: Scene, sets: Sequence[tuple[Block, ...]], bench: _Bench, max_transitions: int) -> None:
+        self.sets, self.bench, self.max_transitions = sets, bench, max_transitions
+        self.geometry = [{b.name: (b.shape, b.size) for b in blocks} for blocks in sets]
+        self.judges = [TransitionJudge(blocks, scene.hidden_rules) for blocks in sets]
+        self.seen: set[tuple[Geometry, tuple[Geometry, ...]]] = set()  # the keys' geometries, either verdict
+        self.chosen: list[_Transition] = []
+        self.keys: dict[PutKey, _Transition] = {}
+        self.dropped = 0  # states whose towers physics did not hold
+        self.skipped = 0  # states left out by the caps
+
+    @property
+    def states(self) -> int:
+        return len({(t.blocks, t.state) for t in self.chosen})
+
+    def candidates(self, sampled_states: int, rng: np.random.Generator) -> list[list[_Candidate]]:
+        """Every candidate state of each block set, in a seeded order: all of them up to
+        ``FULL_STATES_UP_TO`` blocks, else ``sampled_states`` drawn; only those with two towers or more."""
+        per_set = []
+        for index, blocks in enumerate(self.sets):
+            names = [b.name for b in blocks]
+            states = (list(all_states(names)) if len(names) <= FULL_STATES_UP_TO
+                      else sample_states(names, sampled_states, rng))
+            states = [s for s in states if len(s.towers()) > 1]
+            where = self.geometry[index]
+            found = []
+            for i in rng.permutation(len(states)):
+                state = states[int(i)]
+                puts = _puts(state)
+                found.append(_Candidate(index, state, puts, frozenset(
+                    (where[a.block], tuple(where[b] for b in tower)) for a, tower in puts)))
+            per_set.append(found)
+        return per_set
+
+    def choose(self, per_set: list[list[_Candidate]], max_keys: int) -> None:
+        """First in the seeded order (the own block set's, then the variations' in turn), up to a
+        share of the keys; then the states that need the fewest new keys per transition first (ties
+        in the seeded order), until nothing more fits."""
+        remaining = [c for c in itertools.chain(per_set[0], _interleave([iter(x) for x in per_set[1:]]))
+                     if self.take(c, int(max_keys * SEEDED_SHARE)) is None]
+        progress = True
+        while progress and remaining:
+            remaining.sort(key=lambda c: len(c.shapes - self.seen) / len(c.puts))
+            progress, left = False, []
+            for c in remaining:
+                taken = self.take(c, max_keys)
+                if taken is None:
+                    left.append(c)
+                progress = progress or bool(taken)
+            remaining = left
+        self.skipped = len(remaining)
+
+    def take(self, c: _Candidate, key_cap: int) -> bool | None:
+        """Take the state if it fits the caps and stands: True taken, False dropped, None skipped."""
+        if len(self.chosen) + len(c.puts) > self.max_transitions or len(self.keys) + len(c.shapes - self.seen) > key_cap:
+            return None  # by its geometries alone, before the hidden rules' verdicts are asked
+        where = self.geometry[c.index]
+        group = [_Transition(c.index, c.state, action, tower, PutKey(
+            where[action.block], tuple(where[b] for b in tower), self.judges[c.index].forbids(c.state, action)))
+            for action, tower in c.puts]
+        new = {t.key for t in group} - self.keys.keys()
+        if len(self.keys) + len(new) > key_cap:
+            return None
+        if not self.bench.hostable(c.index, [[k.moved, *k.tower] for k in new]
+                                   + [[where[b] for b in tower] for tower in c.state.towers()]):
+            return None  # its physics would need one more model than the cap
+        if not all(self.bench.stands(c.index, tuple(where[b] for b in tower)) for tower in c.state.towers()):
+            self.dropped += 1
+            return False
+        self.chosen.extend(group)
+        for t in group:
+            self.keys.setdefault(t.key, t)
+            self.seen.add((t.key.moved, t.key.tower))
+        return True
+
+
+def _tally(bench: _Bench, keys: dict[PutKey, _Transition], trials: int, refine: int) -> dict[PutKey, _Tally]:
+    """Each key's trials: ``trials`` each, then the uncertain ones again up to ``refine`` (in the same
+    order), last one trial more for a tie."""
+    results = {key: bench.put(t.blocks, key) for key, t in keys.items()}
+    for key, t in keys.items():
+        if refine > trials and 0 < results[key].successes < trials:
+            results[key] = results[key].plus(bench.put(t.blocks, key, refine - trials))
+    for key, t in keys.items():
+        if 2 * results[key].successes == results[key].trials:
+            results[key] = results[key].plus(bench.put(t.blocks, key, 1))
+    return results
 
 
 def _interleave(iterators: Sequence[Iterator]) -> Iterator:
