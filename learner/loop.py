@@ -262,56 +262,7 @@ class ClosedLoop(RuleTrials):
         self._test_known(scenes)  # before Q-learning: a contradicted rule no longer limits it
         table = UtilityTable()
         for blocks in scenes:
-            current = {"kb": self._kb(blocks)}
-            legal, legal_cache = self._cached_legal(lambda current=current: current["kb"])
-            readout = None  # Algorithm 1 reads the puts allowed without held rules (``adopt_rules``)
-            if self._adopt_at_checkpoints:
-                base = self._kb(blocks, held=False)
-                readout = self._cached_legal(lambda base=base: base)[0]
-
-            hooks = self._hooks(blocks)
-            human = hooks.human if hooks else None
-
-            def progress(values_now, blocks=blocks, done=table, current=current, cache=legal_cache) -> None:
-                """Note the rules induction would give now, when ``next_checkpoint`` says so."""
-                trials = self._physics_trials()
-                if trials < self._next_checkpoint:
-                    return
-                partial = UtilityTable()
-                partial.merge(done)
-                partial.add_policy(values_now(), blocks, per_state=self.relational)
-                induced = self._induced_now(partial)
-                self._history.append((trials, _texts(induced)))
-                self._next_checkpoint = next_checkpoint(trials)
-                if self._adopt_at_checkpoints and self._hold_provisional(induced):
-                    current["kb"] = self._kb(blocks)
-                    cache.clear()
-
-            started = self._episode
-            if self.relational:
-                source = RelationalSource(self._env(blocks), blocks, self.scene.goal, self.memory, self.model,
-                                          self.budget, feedback=hooks, observer=self.observer,
-                                          heed_advice=config.heed_advice)
-                policy = learn_relational(self.scene.initial, self.scene.goal, legal, source, config, self.rng,
-                                          n_blocks=len(blocks), explorer=self.explorer, combiner=self.combiner,
-                                          human=human, on_episode=self._on_episode, on_progress=progress,
-                                          readout=readout)
-            else:
-                source = TransitionSource(self._env(blocks), blocks, self.scene.goal, self.memory, mode=config.physics,
-                                    feedback=hooks, observer=self.observer, budget=self.budget)
-                extra = {"on_progress": progress} if self.learn is learn_policy else {}  # plug-ins need not take it
-                counted = self._episode
-                policy = self.learn(self.scene.initial, self.scene.goal, legal, source, config, self.rng,
-                                    n_blocks=len(blocks), combiner=self.combiner, human=human,
-                                    on_episode=self._on_episode, **extra)
-                check_policy(policy, self.learn, blocks, calls=self._episode - counted)
-                if self._episode == counted:  # on_episode never called: the returned rewards are the curve
-                    for i, reward in enumerate(policy.episode_rewards):
-                        self._on_episode(i, reward)
-            self._sources.append(source)
-            self._scene_episodes.append(self._episode - started)
-            goals = getattr(policy, "episode_goals", None)
-            self._goals.extend([bool(g) for g in goals] if goals else [None] * policy.episodes)
+            policy = self._learn_scene(blocks, table)
             table.add_policy(policy.q, blocks, per_state=self.relational)
             first = self._episode - policy.episodes
             self.observer.log_series("learning/curves/reward", range(first, self._episode),
@@ -332,6 +283,62 @@ class ClosedLoop(RuleTrials):
             self._induce(round_)
         # the rules as adopted, after the trials that tried them (``_induced_now`` reads no such trial)
         self._history.append((self._physics_trials(), _texts(self.learned)))
+
+    def _learn_scene(self, blocks: tuple[Block, ...], done: UtilityTable):
+        """Algorithm 1's Q-learning on one scene of the phase (``done``: the utility table of the
+        scenes before it, which the rules noted at a progress checkpoint read too); its policy."""
+        config = self.config
+        current = {"kb": self._kb(blocks)}
+        legal, legal_cache = self._cached_legal(lambda current=current: current["kb"])
+        readout = None  # Algorithm 1 reads the puts allowed without held rules (``adopt_rules``)
+        if self._adopt_at_checkpoints:
+            base = self._kb(blocks, held=False)
+            readout = self._cached_legal(lambda base=base: base)[0]
+
+        hooks = self._hooks(blocks)
+        human = hooks.human if hooks else None
+
+        def progress(values_now, blocks=blocks, done=done, current=current, cache=legal_cache) -> None:
+            """Note the rules induction would give now, when ``next_checkpoint`` says so."""
+            trials = self._physics_trials()
+            if trials < self._next_checkpoint:
+                return
+            partial = UtilityTable()
+            partial.merge(done)
+            partial.add_policy(values_now(), blocks, per_state=self.relational)
+            induced = self._induced_now(partial)
+            self._history.append((trials, _texts(induced)))
+            self._next_checkpoint = next_checkpoint(trials)
+            if self._adopt_at_checkpoints and self._hold_provisional(induced):
+                current["kb"] = self._kb(blocks)
+                cache.clear()
+
+        started = self._episode
+        if self.relational:
+            source = RelationalSource(self._env(blocks), blocks, self.scene.goal, self.memory, self.model,
+                                      self.budget, feedback=hooks, observer=self.observer,
+                                      heed_advice=config.heed_advice)
+            policy = learn_relational(self.scene.initial, self.scene.goal, legal, source, config, self.rng,
+                                      n_blocks=len(blocks), explorer=self.explorer, combiner=self.combiner,
+                                      human=human, on_episode=self._on_episode, on_progress=progress,
+                                      readout=readout)
+        else:
+            source = TransitionSource(self._env(blocks), blocks, self.scene.goal, self.memory, mode=config.physics,
+                                      feedback=hooks, observer=self.observer, budget=self.budget)
+            extra = {"on_progress": progress} if self.learn is learn_policy else {}  # plug-ins need not take it
+            counted = self._episode
+            policy = self.learn(self.scene.initial, self.scene.goal, legal, source, config, self.rng,
+                                n_blocks=len(blocks), combiner=self.combiner, human=human,
+                                on_episode=self._on_episode, **extra)
+            check_policy(policy, self.learn, blocks, calls=self._episode - counted)
+            if self._episode == counted:  # on_episode never called: the returned rewards are the curve
+                for i, reward in enumerate(policy.episode_rewards):
+                    self._on_episode(i, reward)
+        self._sources.append(source)
+        self._scene_episodes.append(self._episode - started)
+        goals = getattr(policy, "episode_goals", None)
+        self._goals.extend([bool(g) for g in goals] if goals else [None] * policy.episodes)
+        return policy
 
     @property
     def _adopt_at_checkpoints(self) -> bool:
