@@ -60,12 +60,13 @@ def atomic_path(path: str | Path, *, claim_unnamed: bool = True,
 
 
 @contextmanager
-def atomic_paths(*paths: str | Path, claim_unnamed: bool = False,
-                 first: Callable[[], object] | None = None) -> Iterator[list[Path]]:
+def atomic_paths(*paths: str | Path, claim_unnamed: bool = False, first: Callable[[], object] | None = None,
+                 then: Callable[[], object] | None = None) -> Iterator[list[Path]]:
     """Temporary paths for several files that belong together: renamed onto ``paths`` in the order
     given when the block ends without error; on an error none of them is written (the files there
     before stay as they were). ``first``, another writer's commit (a recording's rename), runs just
-    before the renames. The renames, with ``first``, are one step that an interrupt cannot split
+    before the renames, ``then`` just after (a command noting that its outputs are in place). The
+    renames, with ``first`` and ``then``, are one step that an interrupt cannot split
     (:func:`signals_deferred`): after a Ctrl-C every file is new, or every file is as it was.
 
     An ``OSError`` that names a temporary file is made to name its target; one that names no file
@@ -90,6 +91,8 @@ def atomic_paths(*paths: str | Path, claim_unnamed: bool = False,
                 first()
             for tmp, path in zip(tmps, targets, strict=True):
                 os.replace(tmp, path)
+            if then is not None:
+                then()
     except BaseException as exc:
         for tmp in tmps:
             tmp.unlink(missing_ok=True)

@@ -182,15 +182,18 @@ def trials_to_rules(history: list[tuple[int, tuple[str, ...]]], final_f1: float,
     return None
 
 
-def run_to_dir(scene: Scene, out: Path, run: RunOptions | RunSettings) -> dict[str, Any]:
-    """``run_scene`` plus the output files of CONTRACT section 4; returns the summary."""
-    return write_run(scene, out, run).summary
+def run_to_dir(scene: Scene, out: Path, run: RunOptions | RunSettings, *,
+               then: Callable[[], object] | None = None) -> dict[str, Any]:
+    """``run_scene`` plus the output files of CONTRACT section 4; returns the summary. ``then``: as
+    ``write_run``'s."""
+    return write_run(scene, out, run, then=then).summary
 
 
 RUN_FILES = ("learned.lp", "learning_curve.png", "summary.json")  # and the recording
 
 
-def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings, *, plugins: Plugins = NO_PLUGINS) -> RunResult:
+def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings, *, plugins: Plugins = NO_PLUGINS,
+              then: Callable[[], object] | None = None) -> RunResult:
     """``run_to_dir`` with the whole result.
 
     The folder is locked for the run (``kb.files.output_folder``: a second writer is refused) and
@@ -198,7 +201,8 @@ def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings, *, plugins
     written as temporary files, then renamed, ``summary.json`` last; a failed write (a full disk)
     or an interrupt (Ctrl-C, SIGTERM) before the renames leaves none of them, no temporary file, and
     the folder as it was (removed again when this run made it); one during the renames waits until
-    they are done (``kb.files.atomic_paths``), so it leaves all of them."""
+    they are done (``kb.files.atomic_paths``), so it leaves all of them, and ``then`` (the command's
+    note that its outputs are in place) runs before it arrives."""
     out = Path(out)
     settings = _settings(scene, run, plugins)  # bad input fails here, before the folder exists
     # a viewer that cannot start is bad input too: found before the folder is made
@@ -207,7 +211,7 @@ def write_run(scene: Scene, out: Path, run: RunOptions | RunSettings, *, plugins
         result = run_scene(scene, settings, telemetry=rec.open(), plugins=plugins)
         rec.close()
         with atomic_paths(out / "learned.lp", out / "learning_curve.png", out / "summary.json",
-                          first=rec.commit) as (rules_tmp, curve_tmp, summary_tmp):
+                          first=rec.commit, then=then) as (rules_tmp, curve_tmp, summary_tmp):
             write_synced(rules_tmp, format_rules(result.learned_rules, revised_header(result.loop.revised_rules)))
             _plot_curve(result.loop.episode_rewards, scene.name, curve_tmp, scenes=result.loop.scene_episodes,
                         per_scene=settings.config.episodes)

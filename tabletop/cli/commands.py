@@ -125,8 +125,7 @@ def run(
     if settings.unheard is not None:  # a trainer named (--trainer, or the scenario's [trainer] preset) unheard
         typer.echo(f"warning: {settings.unheard} takes no part: --combiner {combiner} ignores feedback "
                    f"(choose one that uses it, e.g. --combiner policy-shaping)", err=True)
-    summary = run_to_dir(scene, folder, settings)
-    written(folder)
+    summary = run_to_dir(scene, folder, settings, then=lambda: written(folder))  # a Ctrl-C in the renames says so
     _print_summary(summary, folder)
 
 
@@ -140,8 +139,8 @@ def demo(
     from tabletop.closed_loop import RunOptions, run_to_dir
 
     folder = _out(out)
-    summary = run_to_dir(_scene("seed-triangle"), folder, RunOptions(seed=seed, rerun=rerun))
-    written(folder)
+    summary = run_to_dir(_scene("seed-triangle"), folder, RunOptions(seed=seed, rerun=rerun),
+                         then=lambda: written(folder))
     _print_summary(summary, folder)
 
 

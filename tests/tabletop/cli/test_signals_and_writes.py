@@ -294,12 +294,14 @@ def test_an_interrupt_during_the_renames_leaves_every_file_new_or_every_file_old
             signal.raise_signal(signal.SIGINT)  # Python's handler would raise KeyboardInterrupt right here
 
     monkeypatch.setattr(files.os, "replace", replace_then_ctrl_c)
-    committed = []
-    with pytest.raises(KeyboardInterrupt), files.atomic_paths(tmp_path / "a.txt", tmp_path / "b.txt",
-                                                              first=lambda: committed.append(True)) as (a, b):
+    committed, told = [], []
+    with pytest.raises(KeyboardInterrupt), files.atomic_paths(
+            tmp_path / "a.txt", tmp_path / "b.txt", first=lambda: committed.append(True),
+            then=lambda: told.append(len(renames))) as (a, b):
         files.write_synced(a, "new")
         files.write_synced(b, "new")
     assert committed and len(renames) == 2  # the interrupt came after both renames, not between them
+    assert told == [2]  # ``then`` ran after both, before the interrupt arrived
     assert (tmp_path / "a.txt").read_text() == (tmp_path / "b.txt").read_text() == "new"
     assert leftovers(tmp_path) == []
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is back
@@ -310,6 +312,31 @@ def test_an_interrupt_after_the_outputs_are_written_says_so():
     code = "from tabletop.cli import exits; exits.written('runs/x'); exits.interrupted()"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 130 and done.stderr.strip() == "aborted after writing runs/x"
+
+
+# a Ctrl-C in the command's own process just after the first of a run's final renames (learned.lp)
+INTERRUPT_IN_RENAMES = ("import os, signal, sys\n"
+                        "real_replace = os.replace\n"
+                        "def replace(src, dst):\n"
+                        "    real_replace(src, dst)\n"
+                        "    if str(dst).endswith('learned.lp'):\n"
+                        "        signal.raise_signal(signal.SIGINT)\n"
+                        "os.replace = replace\n"
+                        "sys.argv = ['tabletop', *sys.argv[1:]]\n"
+                        "from tabletop.__main__ import main\n"
+                        "main()\n")
+
+
+def test_a_ctrl_c_during_a_runs_final_renames_says_that_its_outputs_are_written(tmp_path):
+    """The interrupt waits for the renames, and then says what they left: every output, written."""
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-c", INTERRUPT_IN_RENAMES, "run", str(scenario(tmp_path, FAST)),
+                           "--out", str(out), "--rerun", "off"],
+                          capture_output=True, text=True, timeout=TIMEOUT_S, check=False)
+    assert proc.returncode == 130, proc.stderr[-3000:]
+    assert proc.stderr.strip() == f"aborted after writing {out}", proc.stderr[-3000:]
+    assert sorted(p.name for p in out.iterdir()) == ["learned.lp", "learning_curve.png", "summary.json"]
+    assert json.loads((out / "summary.json").read_text())["scenario"] == "seed-triangle"
 
 
 def test_a_holding_handler_left_behind_hands_signals_on(monkeypatch):
