@@ -32,7 +32,10 @@ def to_float(value: object) -> float:
     if isinstance(value, bool):
         raise ValueError(f"expected a number, got {toml_value(value)}")
     if isinstance(value, (int, float)):
-        number = float(value)
+        try:
+            number = float(value)
+        except OverflowError:  # an integer beyond any float (TOML takes 400 digits)
+            raise ValueError("expected a finite number, got an integer too large for a float") from None
     elif isinstance(value, str):
         try:
             number = float(value.strip())

@@ -53,6 +53,12 @@ from feedback.policies import boltzmann, epsilon_greedy, feedback_optimality, gr
 from kb.errors import InputError
 
 Array = NDArray[np.float64]
+
+MAX_BETA = 10_000
+"""Largest ``beta``: relative, a "no" weighed as 10,000 failures, far beyond any decision it can move;
+``beta * 100 * H`` stays finite (``beta = 1e308`` overflowed to nan in the first update)."""
+MAX_PRIOR = 10**6
+"""Largest ``adaptive`` ``prior`` (pseudo-counts of agreement): a million would outweigh any run's comparisons."""
 """Values aligned with the legal actions of one state."""
 
 COMBINERS: tuple[str, ...] = ("env-only", "human-only", "reward-shaping", "q-augmentation", "action-biasing",
@@ -165,8 +171,8 @@ class _Annealed(Combiner):
     (Knox & Stone anneal the combination weight); 1 keeps beta constant."""
 
     def __post_init__(self) -> None:
-        if self.beta < 0:
-            raise ParamError("beta", f"must be >= 0, got {self.beta}")
+        if not 0.0 <= self.beta <= MAX_BETA:
+            raise ParamError("beta", f"must lie in [0, {MAX_BETA:,}], got {self.beta}")
         if not 0.0 < self.beta_decay <= 1.0:
             raise ParamError("beta_decay", f"must lie in (0, 1], got {self.beta_decay}")
 
@@ -352,8 +358,8 @@ class Adaptive(_Weighted):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if self.prior <= 0:
-            raise ParamError("prior", f"must be > 0, got {self.prior}")
+        if not 0.0 < self.prior <= MAX_PRIOR:
+            raise ParamError("prior", f"must lie in (0, {MAX_PRIOR:,}], got {self.prior}")
 
     @property
     def agreement(self) -> float:

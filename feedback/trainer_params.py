@@ -306,6 +306,8 @@ def make_trainer_params(preset: str | None, overrides: Mapping[str, str | float 
     the scenario file as ``source`` for values read from it).
     """
     name = DEFAULT_PRESET if preset is None else preset
+    if not isinstance(name, str):  # a TOML list or table: not a name, and unhashable
+        raise InputError(preset_source, "", f"expected a preset name, got {toml_value(name)}")
     if name not in PRESETS:
         raise InputError(preset_source, name, f"unknown trainer preset; choose one of {', '.join(PRESETS)}")
     fields: dict[str, object] = {}

@@ -236,6 +236,10 @@ def output_folder(folder: str | Path, outputs: Iterable[str], fixed_temps: Itera
                 if os.path.lexists(folder / name) and not (folder / name).is_file():
                     raise InputError("--out", str(folder / name), "is in the way: not a file (a folder?), and "
                                      "the command writes a file there")
+            for name in fixed_temps:  # written in place (an output is renamed over, which replaces a link)
+                if (folder / name).is_symlink():
+                    raise InputError("--out", str(folder / name), "is in the way: a symbolic link, where the "
+                                     "command writes a temporary file (the writes would go where it points)")
             yield folder
         finally:
             os.close(fd)

@@ -46,6 +46,9 @@ def check_out(text: str, source: str = "--out", here: str = "--out .") -> Path:
         try:
             mode = os.stat(step).st_mode
         except FileNotFoundError:
+            if os.path.islink(step):  # a dangling link: mkdir would find the name taken
+                raise InputError(source, str(path), f"cannot be created: {step} is a symbolic link to "
+                                                    f"{os.readlink(step)}, which does not exist") from None
             for name in parts[i + 1:]:  # made by the command: each must fit too
                 _check_name(path, name, limit, source)
             break

@@ -300,7 +300,12 @@ def _learning(scene: Scene, options: RunOptions, origins: dict[str, str]) -> Lea
                                                "physics_budget", "success_rates")
               if getattr(options, k) is not None}
     given = plain_params(options.learning_params)
-    config = learning_config({**given, **chosen}, source=blame(options, "learning_params"), base=config)
+    try:
+        config = learning_config({**given, **chosen}, source=blame(options, "learning_params"), base=config)
+    except InputError as exc:
+        if exc.where not in chosen or exc.where in given:
+            raise
+        raise InputError(blame(options, exc.where), "", exc.message) from None  # "--physics: ...", the flag given
     origins.update({f"learning.{k}": blame(options, "learning_params") for k in given})
     origins.update({f"learning.{k}": blame(options, k) for k in chosen})
     return config

@@ -151,8 +151,10 @@ def locate(name_or_path: str, folder: str, *, what: str, option: str | None = No
     shipped = _bundled_files(folder)
     if name_or_path in shipped:
         return shipped[name_or_path]
-    parts = (option, name_or_path) if option else (name_or_path, "")
-    raise InputError(*parts, f"no such file or bundled {what} (bundled: {', '.join(sorted(shipped))})")
+    shown = name_or_path or "''"  # an empty argument is named too, as check_out names an empty --out
+    parts = (option, shown) if option else (shown, "")
+    problem = "is empty: name a file or a" if not name_or_path else "no such file or"
+    raise InputError(*parts, f"{problem} bundled {what} (bundled: {', '.join(sorted(shipped))})")
 
 
 def resolve(name_or_path: str, folder: str, *, what: str, option: str | None = None) -> Path:

@@ -21,6 +21,7 @@ resume and re-raises ``KeyboardInterrupt`` (the CLI exits 130, 143 or 129).
 from __future__ import annotations
 
 import contextlib
+import errno
 import fcntl
 import json
 import os
@@ -99,9 +100,7 @@ def bench(options: BenchOptions) -> BenchOutcome:
 
     out = Path(options.out)
     log = ResultsLog(out / "results.jsonl")
-    if os.path.lexists(log.path) and not log.path.is_file():
-        raise InputError("--out", str(log.path), "is in the way: not a file (a folder?), and the sweep writes "
-                                                 "its results there")
+    check_in_the_way(out)
     if log.path.exists() and not options.resume and log.read():
         raise InputError("--out", str(out), "results.jsonl already holds runs; pass --resume to finish or extend "
                                             "that sweep, or choose another folder")
@@ -203,6 +202,25 @@ def _run_timeout(suite: Suite, options: BenchOptions) -> float | None:
 
 
 LOCK_FILE = ".bench.lock"
+SWEEP_FILES = ("results.jsonl", "results.parquet", "summary.md", "bench.json", LOCK_FILE)
+"""What a sweep writes in DIR, besides the folders ``SWEEP_FOLDERS``."""
+SWEEP_FOLDERS = ("plots", "runs")
+
+
+def check_in_the_way(out: Path) -> None:
+    """Refuse DIR before any run when a name the sweep writes holds something else: a folder or a
+    symbolic link where it writes a file (``results.jsonl`` and the lock are written in place, and a
+    link would send the writes to whatever it names), a file where it makes a folder. Found at the
+    end, they failed the sweep after all its runs, and a file ``runs`` failed every run."""
+    for name in SWEEP_FILES:
+        path = out / name
+        if path.is_symlink() or (os.path.lexists(path) and not path.is_file()):
+            what = "a symbolic link" if path.is_symlink() else "not a file (a folder?)"
+            raise InputError("--out", str(path), f"is in the way: {what}, and the sweep writes a file there")
+    for name in SWEEP_FOLDERS:
+        path = out / name
+        if os.path.lexists(path) and not path.is_dir():
+            raise InputError("--out", str(path), "is in the way: not a folder, and the sweep makes one there")
 
 
 @contextmanager
@@ -219,7 +237,14 @@ def _folder_lock(out: Path) -> Iterator[None]:
     """
     path = out / LOCK_FILE
     while True:
-        handle = path.open("a+", encoding="utf-8")  # "a+": opening never truncates a holder's file
+        try:  # "a+": opening never truncates a holder's file; never through a link planted there
+            handle = os.fdopen(os.open(path, os.O_RDWR | os.O_CREAT | os.O_APPEND | os.O_NOFOLLOW, 0o644),
+                               "a+", encoding="utf-8")
+        except OSError as exc:
+            if exc.errno != errno.ELOOP:
+                raise
+            raise InputError("--out", str(path), "is in the way: a symbolic link, and the sweep writes its lock "
+                                                 "file there") from None
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:

@@ -228,3 +228,49 @@ def test_ten_thousand_known_rule_entries_are_refused_before_they_are_parsed(tmp_
                     text=SEED.split("[rules]")[0])
     line = refused(["plan", str(path)])
     assert "rules.known" in line and str(MAX_RULES) in line
+
+
+# --- an audit of hostile input, 2026-12-25 ---------------------------------------------------------
+def test_a_trainer_value_too_large_for_a_float_and_a_preset_that_is_a_list_are_refused(tmp_path):
+    huge = scenario(tmp_path, "[trainer]\nconsistency = " + "9" * 400 + "\n")  # OverflowError, once a traceback
+    out = tmp_path / "out"
+    assert refused(["execute", str(huge), "--actions", "put(b1,b2)", "--out", str(out), "--rerun", "off"], out) == \
+        f"error: {huge}: trainer.consistency: expected a finite number, got an integer too large for a float"
+    listed = scenario(tmp_path, "[trainer]\npreset = []\n", name="listed.toml")  # unhashable, once a traceback
+    assert refused(["probe", str(listed), "--out", str(out), "--trials", "1"], out) == \
+        f"error: {listed}: trainer.preset: expected a preset name, got []"
+
+
+def test_a_beta_that_would_overflow_is_refused_before_the_run(tmp_path):
+    out = tmp_path / "out"  # beta = 1e308 was taken, and the first update's beta * 100 * H made nan
+    assert refused(["run", "seed-triangle", "--out", str(out), "--rerun", "off", "--combiner", "adaptive",
+                    "--combiner-param", "beta=1e308"], out) == \
+        "error: --combiner-param: beta: must lie in [0, 10,000], got 1e+308"
+
+
+def test_a_dangling_link_as_out_is_bad_input_naming_out(tmp_path):
+    dangling = tmp_path / "dangling"
+    dangling.symlink_to(tmp_path / "nowhere" / "x")
+    for out in (dangling, dangling / "sub"):  # once "error: dangling: File exists", exit 1
+        assert refused(["execute", "seed-triangle", "--actions", "put(b1,b3)", "--out", str(out), "--rerun", "off"]) \
+            == (f"error: --out: {out}: cannot be created: {dangling} is a symbolic link to "
+                f"{tmp_path / 'nowhere' / 'x'}, which does not exist")
+
+
+def test_a_link_where_the_recording_is_written_is_refused_and_what_it_names_kept(tmp_path):
+    out, precious = tmp_path / "run", tmp_path / "precious.txt"
+    out.mkdir()
+    precious.write_text("keep me\n")
+    (out / ".run.rrd.partial").symlink_to(precious)  # the recording was written through it
+    line = refused(["run", "seed-triangle", "--out", str(out), "--rerun", "save"])
+    assert line == (f"error: --out: {out / '.run.rrd.partial'}: is in the way: a symbolic link, where the command "
+                    "writes a temporary file (the writes would go where it points)")
+    assert precious.read_text() == "keep me\n" and [p.name for p in out.iterdir()] == [".run.rrd.partial"]
+
+
+def test_flags_the_relational_learner_cannot_take_are_named_as_flags(tmp_path):
+    out = tmp_path / "out"  # once "error: learning options: physics: ..."
+    line = refused(["run", "seed-triangle", "--out", str(out), "--rerun", "off", "--learner", "relational",
+                    "--physics", "every-step"], out)
+    assert line.startswith("error: --physics: every-step physics is the tabular learner's mode")
+    assert refused(["plan", ""]).startswith("error: '': is empty: name a file or a bundled scenario (bundled: ")

@@ -151,14 +151,27 @@ def test_a_folder_with_results_needs_resume_and_resume_of_a_finished_sweep_runs_
     assert f"warning: {out / 'results.jsonl'}: 2 line(s) hold no run record and are skipped" in garbled.stderr
 
 
-def test_a_folder_where_the_results_go_is_refused_before_the_sweep(baseline: Baseline, tmp_path: Path):
-    out = tmp_path / "blocked"
-    (out / "results.jsonl").mkdir(parents=True)
+@pytest.mark.parametrize(("name", "plant", "problem"), [
+    ("results.jsonl", "folder", "not a file (a folder?), and the sweep writes a file there"),
+    ("summary.md", "folder", "not a file (a folder?), and the sweep writes a file there"),  # found at the end, once
+    ("runs", "file", "not a folder, and the sweep makes one there"),  # failed every run, once
+    (".bench.lock", "link", "a symbolic link, and the sweep writes a file there"),  # truncated what it named
+])
+def test_what_is_in_the_way_of_the_sweep_is_refused_before_it(baseline: Baseline, tmp_path: Path, name: str,
+                                                              plant: str, problem: str):
+    out, precious = tmp_path / "blocked", tmp_path / "precious.txt"
+    out.mkdir()
+    precious.write_text("keep me\n")
+    if plant == "folder":
+        (out / name).mkdir()
+    elif plant == "file":
+        (out / name).write_text("")
+    else:
+        (out / name).symlink_to(precious)
     refused = bench("--suite", str(baseline.suite), "--out", str(out), "--rerun", "off")
     assert refused.returncode == 2 and refused.stderr.strip().splitlines() == [
-        (f"error: --out: {out / 'results.jsonl'}: is in the way: not a file (a folder?), and the sweep writes its "
-         "results there")]
-    assert [p.name for p in out.iterdir()] == ["results.jsonl"]
+        f"error: --out: {out / name}: is in the way: {problem}"]
+    assert [p.name for p in out.iterdir()] == [name] and precious.read_text() == "keep me\n"
 
 
 def test_a_bad_suite_exits_2_and_writes_nothing(tmp_path: Path):
