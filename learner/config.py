@@ -115,6 +115,13 @@ class LearningConfig:
     """With success rates on: replans from the observed state after a put the KB expected could fail
     (its success rate under 100 %) failed, per plan execution (execution monitoring)."""
 
+    def __post_init__(self) -> None:
+        """Every value checked as a ``[learning]`` table's is (``learning_config``): a config built by hand
+        (``LearningConfig(learner="tabluar")``) is refused at once, not run as something else."""
+        problem = _problem(self)
+        if problem is not None:
+            raise InputError("LearningConfig", *problem)
+
     @property
     def rate_tree(self) -> bool:
         """Whether success rates are learned by the tree (``rate_model``, ``auto`` resolved)."""
@@ -172,6 +179,25 @@ RANGES: dict[str, tuple[float, float]] = {
     "replans": (0, 100),
 }
 _OPEN_LOW = {"alpha"}  # a learning rate of 0 learns nothing
+
+
+def _problem(config: LearningConfig) -> tuple[str, str] | None:
+    """The first field of ``config`` whose value is of the wrong kind, not a choice or out of range, as
+    (field, message); None for a sound config."""
+    for f in fields(config):
+        value, default = getattr(config, f.name), f.default
+        kind = type(default)
+        if isinstance(value, bool) != isinstance(default, bool) or not (
+                isinstance(value, kind) or (kind is float and isinstance(value, int))):
+            return f.name, f"{_spell(value)} is not a valid {kind.__name__}"
+        if f.name in _CHOICES and value not in _CHOICES[f.name] and not (f.name == "learner" and value == ""):
+            return f.name, f"{_spell(value)} is not one of {', '.join(_CHOICES[f.name])}"
+        if f.name in RANGES and not in_range(f.name, value):  # nan is in no range
+            return f.name, f"{_spell(value)} is outside {range_text(f.name)}"
+    if config.learner == "relational" and config.physics == "every-step":
+        return "physics", ("every-step physics is the tabular learner's mode (the relational learner keeps "
+                           "outcomes by features): use learner = tabular")
+    return None
 
 
 def range_text(key: str) -> str:
@@ -234,8 +260,7 @@ def learning_config(params: Mapping[str, Any], *, source: str = "[learning]", ba
         if key in RANGES and not in_range(key, value):  # nan is in no range
             raise InputError(source, key, f"{_spell(raw)} is outside {range_text(key)}")
         changes[key] = value
-    config = replace(base, **changes)
-    if config.learner == "relational" and config.physics == "every-step":
-        raise InputError(source, "physics", "every-step physics is the tabular learner's mode (the relational "
-                                            "learner keeps outcomes by features): use learner = tabular")
-    return config
+    try:
+        return replace(base, **changes)  # the checks across fields (``_problem``)
+    except InputError as exc:
+        raise InputError(source, exc.where, exc.message) from None

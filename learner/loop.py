@@ -157,6 +157,9 @@ class ClosedLoop(RuleTrials):
         check_make_env(make_env)
         self.make_env = make_env
         self.known = tuple(known_rules)
+        if not all(isinstance(rule, Rule) for rule in self.known):  # rule text reached rule.text deep inside
+            raise TypeError("known_rules: expected kb.types.Rule objects; parse rule text with "
+                            "kb.rules.parse_rules(text, source=...) first")
         self.config = config or LearningConfig()
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.make_feedback = make_feedback

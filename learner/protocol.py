@@ -66,7 +66,7 @@ def count_of(owner: Any, name: str, what: str) -> int:
 
 
 class Outcome(Protocol):
-    """What one executed put produced (``tabletop.sim.PutOutcome`` has these fields)."""
+    """What one executed put produced (``tabletop.sim.outcome.PutOutcome`` has these fields)."""
 
     action: Action
     expected: State
@@ -81,7 +81,7 @@ class Environment(Protocol):
     """A physical tabletop for one assignment of block attributes.
 
     It may also offer ``recolour(blocks)``: the same blocks in other colours, their names, shapes
-    and sizes unchanged (``tabletop.sim.Simulator`` does). The survey then keeps one tabletop per
+    and sizes unchanged (``tabletop.sim.simulator.Simulator`` does). The survey then keeps one tabletop per
     shapes and sizes instead of one per colouring (``learner.tabletops``).
     """
 

@@ -30,7 +30,13 @@ UNATTEMPTED_RETRIES = 1  # cached mode: re-executions of a put whose outcome was
 
 
 class BudgetSpent(Exception):
-    """Learning wanted a MuJoCo put after the physics budget was spent."""
+    """Learning wanted a MuJoCo put after the physics budget was spent. A learner catches it and returns
+    what it has learned (``learner.qlearning.learn_policy`` does); uncaught, it ends the run."""
+
+    def __init__(self, message: str = "the physics budget is spent: a learner catches "
+                                      "learner.transitions.BudgetSpent and returns what it has learned so far "
+                                      "(learner.qlearning.learn_policy does)") -> None:
+        super().__init__(message)
 
 
 @dataclass
@@ -177,8 +183,9 @@ class TransitionSource:
             return
         items = list(events) if isinstance(events, (list, tuple)) else None
         if items is None or not all(_good_event(e) for e in items):
-            bad = events if items is None else next(e for e in items if not _good_event(e))
-            raise TypeError(f"trainer {type(self.feedback.trainer).__name__}.{method} returned {bad!r}: "
+            what = repr(events) if items is None else \
+                f"a list holding {next(e for e in items if not _good_event(e))!r}"  # which of its items
+            raise TypeError(f"trainer {type(self.feedback.trainer).__name__}.{method} returned {what}: "
                             f"expected a list of feedback.FeedbackEvent ({_EVENT}), or nothing")
         self.feedback.human.update(items)
         for event in items:

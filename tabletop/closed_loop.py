@@ -1,8 +1,9 @@
 """One benchmark run: wire scenario, simulator, KB, trainer and learner; score and write the outputs.
 
 ``run_scene(scene, options)`` is the Python API (``options`` a ``RunOptions``, or the
-``RunSettings`` that ``tabletop.settings.resolve`` made of them): it returns the summary dict of
-CONTRACT section 4 (plus a few extra fields) and the learned rules.
+``RunSettings`` that ``tabletop.settings.resolve`` made of them): it returns a ``RunResult``, whose
+``summary`` is the dict of CONTRACT section 4 (plus a few extra fields), beside ``learned_rules`` and
+the ``loop``'s own result.
 ``run_to_dir`` also writes ``summary.json``, ``learned.lp``, ``run.rrd`` and
 ``learning_curve.png``, each atomically, so a crash never leaves a half file.
 The CLI and the bench runner call only these.

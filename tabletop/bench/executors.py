@@ -72,6 +72,9 @@ HANG_NATIVE_ENV = "TABLETOP_BENCH_HANG_NATIVE"
 TEST_HOOKS = (CRASH_ENV, HANG_ENV, HANG_NATIVE_ENV)
 EXECUTORS: tuple[str, ...] = ("local", "ray")
 WORKER_DIED = "worker process died during the run (killed, crashed in native code, or exited)"
+WORKER_DIED_AT_START = ("worker process died before the run began (killed, or it failed as it started: a Python "
+                        "script that calls tabletop.bench.runner.bench needs `if __name__ == \"__main__\":`, "
+                        "since each worker imports it; docs/bench.md)")
 HUNG = "the run hung past its time limit and did not return to Python; its worker was ended (stacks in hang.txt)"
 HANG_GRACE_S = 10.0
 REARM_S = 1.0  # after the limit, the alarm fires again this often until the run is stopped: long enough
@@ -109,13 +112,15 @@ class RunTask:
         folder = Path(self.out) / self.run_dir
         dump = folder / HANG_FILE
         hung = dump.exists() and dump.stat().st_size > 0
-        reason = HUNG if hung else WORKER_DIED
+        began = folder.is_dir()  # the worker makes it first thing
+        reason = HUNG if hung else WORKER_DIED if began else WORKER_DIED_AT_START
         with contextlib.suppress(OSError):  # the record counts; the folder's tidying is a courtesy
-            if folder.is_dir():
+            if began:
                 remove_stale_temps(folder)
                 if not hung:
                     dump.unlink(missing_ok=True)  # armed, never written: the worker died before its limit
-                (folder / "error.txt").write_text(reason + "\n", encoding="utf-8")
+            folder.mkdir(parents=True, exist_ok=True)  # the report points at its error.txt
+            (folder / "error.txt").write_text(reason + "\n", encoding="utf-8")
         return failed_record(self.spec, reason, self.run_dir, what_ran=self.settings.what_ran())
 
     def forget(self) -> None:

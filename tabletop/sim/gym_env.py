@@ -13,7 +13,7 @@ builds this class with ``scene="seed-triangle"``, ``max_puts=None`` and Gymnasiu
 * ``info["kb_action_mask"]`` (int8, the same order) marks the puts the knowledge base
   allows in the current state: the domain's executability conditions plus the scene's
   known rules and the rules given as ``kb=`` (a rule file, rule text, or a list of them;
-  ``tabletop.kb_mask``), decided by clingo through ``kb.KnowledgeBase.legal_actions``.
+  ``tabletop.kb_mask``), decided by clingo through ``kb.knowledge_base.KnowledgeBase.legal_actions``.
   The KB also refuses a put onto where the block already is, so this mask is always
   within ``action_mask``; it is advice, not enforced: a put outside it is attempted
   in physics like any other (hidden rules and physics decide). Bad rules raise

@@ -104,6 +104,14 @@ class Garbled(Echo):
         return ["x"]
 
 
+class Shouting(Echo):
+    """A trainer whose events are out of range: a list, but of events H cannot learn from."""
+
+    def observe(self, transition):
+        return [FeedbackEvent(delivered_step=transition.step, step=transition.step, state=transition.state,
+                              action=transition.action, value=5.0)]
+
+
 class Miscounting(Echo):
     def end_episode(self):
         self.signals_given = -1
@@ -137,7 +145,10 @@ class OneProbability(Combiner):
 @pytest.mark.physics
 @pytest.mark.parametrize(("options", "error", "match"), [
     ({"trainer": Silent, "combiner": "adaptive"}, TypeError, r"^trainer Silent: has no signals_given"),
-    ({"trainer": Garbled, "combiner": "adaptive"}, TypeError, r"^trainer Garbled\.observe returned 'x': expected"),
+    ({"trainer": Garbled, "combiner": "adaptive"}, TypeError,
+     r"^trainer Garbled\.observe returned a list holding 'x': expected"),
+    ({"trainer": Shouting, "combiner": "adaptive"}, TypeError,
+     r"^trainer Shouting\.observe returned a list holding FeedbackEvent\(.*value=5\.0\): expected .* in \[-1, 1\]"),
     ({"combiner": OneProbability(), "trainer": Echo}, ValueError,
      r"^combiner OneProbability\.action_probabilities: 1 probabilities for \d+ actions"),
     ({"learner": lambda *a, **k: None}, TypeError, r"^learner <lambda> returned NoneType: expected an object with q"),
@@ -310,3 +321,15 @@ def test_the_loop_page_names_the_transition_sources_calls_as_the_code_has_them()
     fields = re.search(r"returns a `learner\.memory\.Observed` \(([^)]*)\)", page).group(1)
     assert set(re.findall(r"`(\w+)`", fields)) == set(Observed.__dataclass_fields__)
     assert "any `FeedbackEvent` it returns vetoes the put, whatever its value, a +1 too" in page
+
+
+def test_a_closed_loop_given_rule_text_says_to_parse_it_and_a_spent_budget_says_who_catches_it():
+    from learner.loop import ClosedLoop
+    from learner.transitions import BudgetSpent
+
+    scene = tabletop.load("seed-triangle")
+    with pytest.raises(TypeError, match=r"^known_rules: expected kb\.types\.Rule objects; parse rule text with "
+                                        r"kb\.rules\.parse_rules"):  # was an AttributeError about .text
+        ClosedLoop(scene, make_env=lambda blocks: None,
+                   known_rules=["-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I)."])
+    assert "a learner catches learner.transitions.BudgetSpent and returns what it has learned" in str(BudgetSpent())

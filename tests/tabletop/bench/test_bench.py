@@ -22,7 +22,15 @@ from typing import Any
 import pyarrow.parquet as pq
 import pytest
 
-from tabletop.bench.executors import CRASH_ENV, HANG_ENV, HANG_FILE, HANG_NATIVE_ENV, HUNG, WORKER_DIED
+from tabletop.bench.executors import (
+    CRASH_ENV,
+    HANG_ENV,
+    HANG_FILE,
+    HANG_NATIVE_ENV,
+    HUNG,
+    WORKER_DIED,
+    WORKER_DIED_AT_START,
+)
 from tabletop.bench.results import parquet_schema
 from tabletop.bench.suite import load_suite
 
@@ -328,6 +336,10 @@ def test_a_dead_workers_run_folder_says_why_and_keeps_no_partial_file(tmp_path: 
     record = task.died_record()
     assert record["status"] == "failed" and record["error"] == WORKER_DIED
     assert sorted(p.name for p in folder.iterdir()) == ["error.txt"]
+    shutil.rmtree(folder)  # a worker that died as it started (a script without a __main__ guard): no folder
+    record = task.died_record()
+    assert record["error"] == WORKER_DIED_AT_START and "__main__" in WORKER_DIED_AT_START
+    assert (folder / "error.txt").read_text(encoding="utf-8") == WORKER_DIED_AT_START + "\n"  # what the report names
 
 
 def group_ends(pgid: int, within_s: float) -> bool:
