@@ -183,11 +183,11 @@ def trials_to_rules(history: list[tuple[int, tuple[str, ...]]], final_f1: float,
     return None
 
 
-def run_to_dir(scene: Scene, out: Path, run: RunOptions | RunSettings, *,
+def run_to_dir(scene: Scene, out: Path, run: RunOptions | RunSettings, *, plugins: Plugins = NO_PLUGINS,
                then: Callable[[], object] | None = None) -> dict[str, Any]:
-    """``run_scene`` plus the output files of CONTRACT section 4; returns the summary. ``then``: as
-    ``write_run``'s."""
-    return write_run(scene, out, run, then=then).summary
+    """``run_scene`` plus the output files of CONTRACT section 4; returns the summary. ``plugins`` and
+    ``then``: as ``write_run``'s."""
+    return write_run(scene, out, run, plugins=plugins, then=then).summary
 
 
 RUN_FILES = ("learned.lp", "learning_curve.png", "summary.json")  # and the recording

@@ -18,7 +18,7 @@ the same simulator, scoring probes and ``summary.json``, so a plug-in is scored 
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -82,6 +82,45 @@ def _check_trainer(trainer: Callable[..., Any]) -> None:
 
 
 NO_PLUGINS = Plugins()
+PLUGIN_KEYS = ("trainer", "combiner", "learner")
+"""What a suite condition's ``plugins`` table may name, each as ``"module:attribute"``."""
+
+
+def import_named(spec: str) -> Any:
+    """The object a ``"package.module:attribute"`` text names (``attribute`` may be dotted:
+    ``"mymod:Outer.Inner"``), imported as ``pickle`` would; ``ValueError`` saying what is wrong."""
+    import importlib
+
+    module_name, sep, attribute = spec.partition(":")
+    if not sep or not module_name or not attribute:
+        raise ValueError(f"{spec!r}: expected \"package.module:attribute\"")
+    try:
+        found: Any = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ValueError(f"{spec!r}: cannot import {module_name}: {exc}") from None
+    for part in attribute.split("."):
+        if not hasattr(found, part):
+            raise ValueError(f"{spec!r}: {module_name} has no {attribute}")
+        found = getattr(found, part)
+    return found
+
+
+def load_plugins(specs: Iterable[tuple[str, str]]) -> Plugins:
+    """``Plugins`` from ``(key, "module:attribute")`` pairs (a suite condition's ``plugins`` table): the
+    trainer and the learner as the functions named, the combiner as the ``feedback.Combiner`` named, or
+    an instance of the ``Combiner`` subclass named (made with no arguments). ``ValueError`` or
+    ``TypeError`` naming what is wrong; the bench runner imports them in the sweep and in each worker."""
+    from feedback import Combiner
+
+    found: dict[str, Any] = {}
+    for key, spec in specs:
+        if key not in PLUGIN_KEYS:
+            raise ValueError(f"{key}: not a plug-in (known: {', '.join(PLUGIN_KEYS)})")
+        value = import_named(spec)
+        if key == "combiner" and isinstance(value, type) and issubclass(value, Combiner):
+            value = value()
+        found[key] = value
+    return Plugins(**found)
 OWN_COMBINER = "combiner object"
 """What ``RunSettings.origins["combiner"]`` says of a combiner of one's own."""
 OWN_TRAINER = "trainer function"

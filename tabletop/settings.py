@@ -196,8 +196,15 @@ class RunSettings:
         return replace(self, options=replace(self.options, **changes))
 
     def what_ran(self) -> dict[str, Any]:
-        """``{"physics": mode, "trainer": preset or None}`` as ``summary.json`` reports them."""
-        return {"physics": self.config.physics, "trainer": self.trainer}
+        """``{"physics": mode, "trainer": preset or None}`` as ``summary.json`` reports them (``custom`` for a
+        trainer of one's own), and ``combiner`` for a combiner of one's own (the name the summary gives it)."""
+        from tabletop.plugins import OWN_COMBINER, OWN_TRAINER, combiner_name
+
+        ran: dict[str, Any] = {"physics": self.config.physics,
+                               "trainer": "custom" if self.origins.get("trainer") == OWN_TRAINER else self.trainer}
+        if self.origins.get("combiner") == OWN_COMBINER:
+            ran["combiner"] = combiner_name(self.combiner_spec)
+        return ran
 
     def recording_id(self) -> str:
         """Fixed by the scene, the seed and everything that decides what runs, as resolved, so a seed

@@ -41,7 +41,7 @@ _SCALARS: dict[str, tuple[type, ...]] = {"trainer": (str,), "combiner": (str,), 
                                          "learn": (str,), "learner": (str,), "rule_source": (str,),
                                          "probe_trials": (int,), "physics_budget": (int,)}
 _TABLES = ("learning", "trainer_params", "combiner_params")
-_CONDITION_KEYS = {"name", *_SCALARS, *_TABLES}
+_CONDITION_KEYS = {"name", "plugins", *_SCALARS, *_TABLES}  # plugins: [[condition]] and [defaults], not [grid]
 _CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "rule_source": RULE_SOURCES}
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.,=+-]*")
 DEFAULT_SEEDS = 3
@@ -63,6 +63,9 @@ class Condition(Choices):
     """One learning condition of a suite: its name and the choices its runs make (``Choices``)."""
 
     name: str
+    plugins: tuple[tuple[str, str], ...] = ()
+    """A researcher's own trainer, combiner or learner, as ``(key, "module:attribute")`` pairs
+    (``tabletop.plugins.load_plugins``), imported in the sweep and in each worker."""
 
     @property
     def learning(self) -> tuple[tuple[str, Any], ...]:
@@ -77,7 +80,15 @@ class Condition(Choices):
         for key in ("learner", "rule_source", "physics_budget"):  # only when chosen: the run ids of older sweeps stay as they were
             if getattr(self, key) is not None:
                 out[key] = getattr(self, key)
+        if self.plugins:
+            out["plugins"] = dict(self.plugins)
         return out
+
+    def plugin_objects(self) -> Any:
+        """The condition's plug-ins, imported (``tabletop.plugins.Plugins``; none: ``NO_PLUGINS``)."""
+        from tabletop.plugins import NO_PLUGINS, load_plugins
+
+        return load_plugins(self.plugins) if self.plugins else NO_PLUGINS
 
     def digest(self) -> str:
         """Six hex digits of the settings (not the name): a changed condition gets new run ids."""
@@ -244,7 +255,7 @@ def _check_keys(table: Mapping[str, Any], known: set[str], where: str, fail: Cal
 def _merge(defaults: Mapping[str, Any], entry: Mapping[str, Any]) -> dict[str, Any]:
     """A condition over the defaults; parameter tables merge key by key."""
     merged = {**defaults, **entry}
-    for table in _TABLES:
+    for table in (*_TABLES, "plugins"):
         if isinstance(defaults.get(table), dict) and isinstance(entry.get(table), dict):
             merged[table] = {**defaults[table], **entry[table]}
     return merged
@@ -300,7 +311,7 @@ def _grid(raw: Any, defaults: Mapping[str, Any], fail: Callable[[str, str], Inpu
     """The cartesian product of the ``[grid]`` lists, each combination one condition over the defaults."""
     if not isinstance(raw, dict) or not raw:
         raise fail("grid", "must be a non-empty table of lists")
-    _check_keys(raw, _CONDITION_KEYS - {"name"}, "grid", fail)
+    _check_keys(raw, _CONDITION_KEYS - {"name", "plugins"}, "grid", fail)
     axes: list[tuple[str, str | None, list[Any]]] = []  # (key, sub-key of a parameter table, values)
     for key, value in raw.items():
         if key in _TABLES:
@@ -381,6 +392,7 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
     check("combiner_params", lambda: make_combiner(combiner, tables["combiner_params"]))
     check("trainer_params", lambda: make_trainer_params(trainer, tables["trainer_params"]))
     check("learning", lambda: learning_config(tables["learning"]))
+    plugins = _plugins(raw, tables, where, fail)
     name = raw.get("name")  # last: a grid's name is made of its values, so a bad value is the real fault
     if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
         raise fail(f"{where}.name", f"{toml_value(name)}: letters, digits and _ . , = + - only "
@@ -392,7 +404,41 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
                      learn=raw.get("learn"), learner=raw.get("learner"), rule_source=raw.get("rule_source"),
                      physics_budget=raw.get("physics_budget"),
                      probe_trials=probe_trials, learning_params=tables["learning"],
-                     trainer_params=tables["trainer_params"], combiner_params=tables["combiner_params"])
+                     trainer_params=tables["trainer_params"], combiner_params=tables["combiner_params"],
+                     plugins=plugins)
+
+
+def _plugins(raw: Mapping[str, Any], tables: Mapping[str, dict[str, Any]], where: str,
+             fail: Callable[[str, str], InputError]) -> tuple[tuple[str, str], ...]:
+    """A condition's ``plugins`` table, checked: known keys, ``"module:attribute"`` texts that import as a
+    trainer function, a combiner or a learning function (``tabletop.plugins``), none of them beside the
+    named choice or the parameters it replaces, and a trainer only with a combiner that hears it."""
+    from feedback import make_combiner
+    from tabletop.plugins import PLUGIN_KEYS, check, load_plugins
+
+    table = raw.get("plugins", {})
+    if not isinstance(table, dict):
+        raise fail(f"{where}.plugins", "must be a table")
+    replaced = {"trainer": ("trainer", "trainer_params"), "combiner": ("combiner", "combiner_params"),
+                "learner": ("learner",)}
+    for key, spec in table.items():
+        if key not in PLUGIN_KEYS:
+            raise fail(f"{where}.plugins.{key}", f"not a plug-in (known: {', '.join(PLUGIN_KEYS)})")
+        if not isinstance(spec, str):
+            raise fail(f"{where}.plugins.{key}", 'must be a "package.module:attribute" text')
+        named = [k for k in replaced[key] if raw.get(k) is not None and raw.get(k) != {}]
+        if named:
+            raise fail(f"{where}.plugins.{key}", f"not with {named[0]} (a plug-in of your own is used as it is)")
+    try:
+        loaded = load_plugins(sorted(table.items()))
+    except (ValueError, TypeError) as exc:
+        raise fail(f"{where}.plugins", str(exc)) from None
+    if loaded.trainer is not None:
+        try:
+            check(loaded, loaded.combiner or make_combiner(raw.get("combiner", "env-only"), {}))
+        except InputError as exc:
+            raise fail(f"{where}.plugins.trainer", exc.message) from None
+    return tuple(sorted(table.items()))
 
 
 __all__ = [
