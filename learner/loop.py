@@ -197,6 +197,7 @@ class ClosedLoop(RuleTrials):
         self._survey_physics = 0  # physics trials of the survey's tabletops, which are not kept
         self._replans = 0
         self._envs: dict[Signature, Environment] = {}
+        self._plan_step = 0  # the observer's ``step``: puts of plan executions, counted over the whole run
         self._feedback: dict[Signature, FeedbackHooks] = {}
         self._episode = 0
         self._rewards: list[float] = []
@@ -596,11 +597,10 @@ class ClosedLoop(RuleTrials):
         state = env.reset(self.scene.initial)
         todo = list(plan)
         replans = self.config.replans if self.rates_on else 0
-        step = 0
         while todo:
             action = todo.pop(0)
-            self.observer.set_time(step=step)
-            step += 1
+            self.observer.set_time(step=self._plan_step)  # numbered through the run: first plan, then later ones
+            self._plan_step += 1
             if getattr(self.observer, "enabled", False):  # a solver call only when someone records it
                 self.observer.log_legal_actions(state.atoms(), [str(a) for a in kb.legal_actions(state)])
             reason = put_error(state, action)
@@ -620,8 +620,7 @@ class ClosedLoop(RuleTrials):
                 result.failures.append(failure)
                 if not outcome.fault:
                     self._plan_failures.append((self.scene.blocks, state, action))
-                self.observer.log_failure(str(action), outcome.expected.atoms(), outcome.state_after.atoms(),
-                                          action.block)
+                # the environment told the observer of the failure (``CheckedEnvironment``), as of every one
                 self.observer.capture(env, f"failure of {action}")
                 rest = self._replan(kb, state, action, outcome) if replans > 0 and not outcome.fault else None
                 if rest is None:
@@ -705,8 +704,9 @@ class ClosedLoop(RuleTrials):
 
     def _env(self, blocks: tuple[Block, ...]) -> Environment:
         sig = signature(blocks)
-        if sig not in self._envs:
-            self._envs[sig] = CheckedEnvironment(self.make_env(blocks))
+        if sig not in self._envs:  # the scenario's own scene tells the observer of every failed put
+            own = blocks == tuple(self.scene.blocks)
+            self._envs[sig] = CheckedEnvironment(self.make_env(blocks), self.observer if own else None)
         return self._envs[sig]
 
     def _hooks(self, blocks: tuple[Block, ...]) -> FeedbackHooks | None:

@@ -123,10 +123,15 @@ class CheckedEnvironment:
     """An environment as the loop uses it (``learner.loop.ClosedLoop`` wraps what ``make_env`` returns):
     checked when made (``reset``, ``execute``, ``physics_trials`` a count) and at each step, cheaply (what
     ``reset`` and ``execute`` return), so an environment of one's own that breaks the protocol is named
-    where it does, not deep in the learner. Everything else is the environment's own."""
+    where it does, not deep in the learner. Everything else is the environment's own.
 
-    def __init__(self, environment: Any) -> None:
+    ``observer``: told of every put of this environment that fails (``log_failure``), whatever ran
+    it (a plan, a learning trial, a rule's trial); the loop passes its observer for the scenario's
+    own scene, the one a recording shows."""
+
+    def __init__(self, environment: Any, observer: Any = None) -> None:
         self.environment = environment
+        self.observer = observer
         self.name = type(environment).__name__
         missing = [m for m in ("reset", "execute") if not callable(getattr(environment, m, None))]
         if not hasattr(environment, "physics_trials"):
@@ -146,6 +151,9 @@ class CheckedEnvironment:
         outcome = self.environment.execute(action)
         if (error := outcome_error(outcome)) is not None:
             raise TypeError(f"environment {self.name}: execute({action}) returned {error}")
+        if self.observer is not None and not outcome.succeeded:
+            self.observer.log_failure(str(action), outcome.expected.atoms(), outcome.state_after.atoms(),
+                                      action.block)
         return outcome
 
     @property
@@ -153,7 +161,7 @@ class CheckedEnvironment:
         return count_of(self.environment, "physics_trials", "environment")
 
     def __getattr__(self, name: str) -> Any:
-        if name == "environment":  # not set yet (a failed __init__, a copy): no recursion
+        if name in ("environment", "observer"):  # not set yet (a failed __init__, a copy): no recursion
             raise AttributeError(name)
         return getattr(self.environment, name)
 

@@ -292,6 +292,11 @@ def _feedback(scene: Scene, settings: RunSettings, truth: dict, seed: np.random.
     return make_feedback
 
 
+RESET_GAP_S = 0.04
+"""Simulated time between a put's settled end and the layout after the next reset in a recording: more
+than one pose frame (``tabletop.telemetry.POSE_RATE_HZ``), in whole milliseconds as MuJoCo's steps are."""
+
+
 class _Recorder:
     """The loop's observer during a recorded run: the telemetry, plus what needs the simulator.
 
@@ -316,6 +321,14 @@ class _Recorder:
         self.telemetry.set_time(sim_time=self.sim_time)
         self.telemetry.log_poses(poses, force=force)
 
+    def reset_frame(self, poses: dict[str, list[float]]) -> None:
+        """The layout after a simulator reset, one pose frame after the last put's end: at the same time
+        it hid the put's settled pose (a failure's highlight framed an empty table)."""
+        self._offset, self._last_raw = self.sim_time + RESET_GAP_S, 0.0  # the physics clock restarts
+        self.sim_time = self._offset
+        self.telemetry.set_time(sim_time=self.sim_time)
+        self.telemetry.log_poses(poses, force=True)
+
     def capture(self, env, label: str) -> None:
         render = getattr(env, "render", None)
         rgb = render() if render is not None else None
@@ -337,8 +350,7 @@ class _RecordedEnv:
 
     def reset(self, state=None):
         result = self._sim.reset(state)
-        self._recorder.frame(self._recorder._last_raw, {**self._sim.poses(), "gripper": self._sim.gripper_pose()},
-                             force=True)
+        self._recorder.reset_frame({**self._sim.poses(), "gripper": self._sim.gripper_pose()})
         return result
 
     def execute(self, action):

@@ -193,6 +193,17 @@ def test_real_run_and_execute_recordings_open_with_every_panel_filled(tmp_path: 
             "learning curves"} <= names
     assert "feedback" not in names  # no trainer in this run: no feedback to plot
     assert {v.name for v in views(read_blueprint(executed / "run.rrd"))} <= {"scene", "camera", "failures"}
+    rec = read_recording(run / "run.rrd")
+    failures = rec.rows_of("failures")  # the first plan's failure and the learning trials' on the scene's blocks
+    assert len(failures) >= 2 and any(dict(r.times)["episode"] > 0 for r in failures)
+    for shown in (r for r in rec.rows_of("world/highlight") if "Boxes3D:half_sizes" in dict(r.components)):
+        (label,) = dict(shown.components)["Boxes3D:labels"]
+        block, at = label.split("(")[1].split(",")[0], dict(shown.times)["sim_time"]
+        poses = [r for r in rec.rows_of(f"world/blocks/{block}") if not r.static and dict(r.times)["sim_time"] == at]
+        # the scene at the failure is where the put left the block, not the next reset's layout (it hid it)
+        assert dict(poses[-1].components)["Transform3D:translation"] == dict(shown.components)["Transform3D:translation"]
+    steps = [dict(r.times)["step"] for r in rec.rows_of("kb/legal_actions")]
+    assert steps == sorted(set(steps))  # a plan's puts are numbered after the earlier plans', never again from 0
 
 
 def test_entities_have_the_right_archetypes(recording: Recording) -> None:
