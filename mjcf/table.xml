@@ -37,6 +37,8 @@
     <camera name="overview" pos="0 -0.78 0.62" xyaxes="1 0 0 0 0.62 0.78" fovy="45"/>
     <camera name="top" pos="0 0 1.2" xyaxes="1 0 0 0 1 0" fovy="40"/>
     <camera name="closeup" pos="0 -0.12 0.28" xyaxes="1 0 0 0 0.632 0.775" fovy="50"/>
+    <!-- every slot and a tower of seven on any of them: what a recording's camera panel shows -->
+    <camera name="workspace" pos="0 -0.45 0.45" xyaxes="1 0 0 0 0.551 0.835" fovy="50"/>
     <geom name="floor" type="plane" size="2 2 0.1" pos="0 0 -0.75" material="floor"/>
     <geom name="table" type="box" size="0.38 0.30 0.02" pos="0 0 -0.02" material="wood"/>
     <geom name="rim_east" class="rim" size="0.01 0.31 0.03" pos="0.39 0 0.01"/>

@@ -118,6 +118,7 @@ PANEL_SOURCES: dict[str, tuple[str, ...]] = {
     "utility bars": (UTILITY_PATH,),
     "learning curves": (CURVES_PATH,),
     "feedback": (FEEDBACK_SIGNAL_PATH,),
+    "feedback log": (FEEDBACK_EVENTS_PATH,),
 }
 PANELS: tuple[str, ...] = tuple(PANEL_SOURCES)
 EYE_OFFSET = (0.3, -0.6, 0.35)
@@ -163,6 +164,7 @@ def default_blueprint(camera_path: str = CAMERA_PATH, *, timeline: str | None = 
         "learning curves": rrb.TimeSeriesView(name="learning curves", origin=CURVES_PATH,
                                               axis_x=_WHOLE_TIMELINE),
         "feedback": rrb.TimeSeriesView(name="feedback", origin="feedback", axis_x=_WHOLE_TIMELINE),
+        "feedback log": rrb.TextLogView(name="feedback log", origin=FEEDBACK_EVENTS_PATH, columns=_TEXT_LOG_COLUMNS),
     }
 
     def view(name: str) -> rrb.View | None:
@@ -175,14 +177,17 @@ def default_blueprint(camera_path: str = CAMERA_PATH, *, timeline: str | None = 
             return kept[0][0] if kept else None
         return container(*(part for part, _ in kept), **{shares_kw: [share for _, share in kept]})
 
-    utility = [v for v in (view("utility table"), view("utility bars")) if v is not None]
+    def tabs(*names: str) -> rrb.Container | rrb.View | None:
+        kept = [v for v in map(view, names) if v is not None]
+        return rrb.Tabs(*kept) if len(kept) > 1 else kept[0] if kept else None
+
     scene = split(rrb.Vertical, "row_shares", (view("scene"), 2), (view("camera"), 1))
     text = split(rrb.Vertical, "row_shares", (view("failures"), 2), (view("plans and legal actions"), 3),
                  (view("rules"), 4))
     learning = split(rrb.Vertical, "row_shares",
-                     (rrb.Tabs(*utility) if len(utility) > 1 else utility[0] if utility else None, 1),
-                     (view("learning curves"), 1), (view("feedback"), 1))
-    root = split(rrb.Horizontal, "column_shares", (scene, 2), (text, 1), (learning, 1))
+                     (tabs("utility table", "utility bars"), 1), (view("learning curves"), 1),
+                     (tabs("feedback", "feedback log"), 1))
+    root = split(rrb.Horizontal, "column_shares", (scene, 2), (text, 1.5), (learning, 1))  # text needs the width
     root = root if root is not None else rrb.Horizontal()
     return rrb.Blueprint(
         root,
@@ -190,6 +195,17 @@ def default_blueprint(camera_path: str = CAMERA_PATH, *, timeline: str | None = 
         rrb.BlueprintPanel(state="collapsed"),  # the views get the width; the toolbar's toggles open them
         rrb.SelectionPanel(state="collapsed"),
     )
+
+
+def rules_first(text: str) -> str:
+    """The rules panel's text: the rules alone first, then the KB's text with each rule's comments
+    (where it came from, what it covers), which ran to 21 of 34 lines and hid every rule but the first.
+    A text without both rules and comments stays as it is."""
+    lines = [line for line in text.splitlines() if line.strip()]
+    rules = [line for line in lines if not line.lstrip().startswith("%")]
+    if not rules or len(rules) == len(lines):
+        return text
+    return "\n".join(rules) + "\n\n% --- each rule with where it came from ---\n" + text
 
 
 def _rgba8(rgba: Sequence[float]) -> list[int]:
@@ -620,7 +636,10 @@ class Telemetry:
         if rec is None:
             return
         listed = "; ".join(actions) if actions else "(none)"
-        text = f"in {' '.join(state)}: {len(actions)} legal: {listed}"
+        stacked = [atom for atom in state if not atom.endswith(",table)")]  # the table's atoms took the row
+        where = " ".join(stacked) + (", the rest on the table" if len(stacked) < len(state) else "") \
+            if stacked else "every block on the table"
+        text = f"in {where}: {len(actions)} legal: {listed}"
         self._logged.add(LEGAL_PATH)
         rec.log(LEGAL_PATH, rr.TextLog(text, level=rr.TextLogLevel.INFO))
 
@@ -630,7 +649,7 @@ class Telemetry:
         if rec is None:
             return
         self._logged.add(RULES_PATH)
-        rec.log(RULES_PATH, rr.TextDocument(rules_text, media_type=rr.MediaType.TEXT))
+        rec.log(RULES_PATH, rr.TextDocument(rules_first(rules_text), media_type=rr.MediaType.TEXT))
 
     def log_failure(self, action: str, expected: Sequence[str], observed: Sequence[str], block: str) -> None:
         """A failed action: a WARN text log of expected vs observed and ``block`` outlined in 3-D."""
@@ -639,11 +658,11 @@ class Telemetry:
             return
         missing = [a for a in expected if a not in set(observed)]
         extra = [a for a in observed if a not in set(expected)]
-        text = (
-            f"{action} failed (block {block})\n"
+        text = (  # the first line says what went wrong: a text log's row shows it without a click
+            f"{action} failed (block {block}): missing: {' '.join(missing) or '-'}; "
+            f"unexpected: {' '.join(extra) or '-'}\n"
             f"expected: {' '.join(expected)}\n"
-            f"observed: {' '.join(observed)}\n"
-            f"missing: {' '.join(missing) or '-'}; unexpected: {' '.join(extra) or '-'}"
+            f"observed: {' '.join(observed)}"
         )
         self._logged.update((FAILURES_PATH, HIGHLIGHT_PATH))
         rec.log(FAILURES_PATH, rr.TextLog(text, level=rr.TextLogLevel.WARN))
@@ -665,8 +684,8 @@ class Telemetry:
         if rec is None:
             return
         values = np.asarray([float(v) for _, v in rows], dtype=np.float64)
-        lines = ["| # | candidate | relative utility |", "| ---: | --- | ---: |"]
-        lines += [f"| {i} | {_markdown_cell(label)} | {value:.4g} |" for i, (label, value) in enumerate(rows)]
+        lines = ["| # | relative utility | candidate |", "| ---: | ---: | --- |"]  # the value before the long text
+        lines += [f"| {i} | {value:.4g} | {_markdown_cell(label)} |" for i, (label, value) in enumerate(rows)]
         self._logged.add(UTILITY_PATH)
         rec.log(
             UTILITY_PATH,

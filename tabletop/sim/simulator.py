@@ -207,8 +207,10 @@ class Simulator:
         """The gripper's ``[x, y, z, qw, qx, qy, qz]`` (its origin is the grasp point)."""
         return self._task.gripper_pose(self._physics)
 
-    def render(self, width: int = 320, height: int = 240, camera: str = "closeup") -> np.ndarray | None:
-        """An offscreen RGB image ``(height, width, 3)`` uint8, or ``None`` without working GL."""
+    def render(self, width: int = 320, height: int = 240, camera: str = "workspace") -> np.ndarray | None:
+        """An offscreen RGB image ``(height, width, 3)`` uint8, or ``None`` without working GL. ``camera``:
+        one of ``mjcf/table.xml``'s; ``workspace`` sees every slot and a tower of seven on any of them
+        (``closeup``, the default until 2026-12-25, cut off the left slots and towers above three)."""
         if self._renderer_failed:
             return None
         try:

@@ -94,7 +94,7 @@ def test_default_blueprint_is_sent_once(run_file: Path) -> None:
         "scene": "world", "camera": "world/camera", "failures": "failures",
         "plans and legal actions": "kb", "rules": "kb/rules",
         "utility table": "learning/utility_table", "utility bars": "learning/utility_table",
-        "learning curves": "learning/curves", "feedback": "feedback",
+        "learning curves": "learning/curves", "feedback": "feedback", "feedback log": "feedback/events",
     }
     assert time_panel(blueprint)["timeline"] == "episode"
 
@@ -278,7 +278,20 @@ def test_failure_is_a_warning_with_expected_and_observed(recording: Recording) -
     assert "expected: " + " ".join(EXPECTED) in text
     assert "observed: " + " ".join(OBSERVED) in text
     assert "missing: on(b3,b2); unexpected: on(b3,table)" in text
+    # the row's first line, all the panel shows unclicked, says what went wrong
+    assert text.splitlines()[0] == "put(b3,b2) failed (block b3): missing: on(b3,b2); unexpected: on(b3,table)"
     assert not has_failure(recording, "put(b1,b3)")
+
+
+def test_the_rules_panel_shows_the_rules_before_their_comments() -> None:
+    from tabletop.telemetry import rules_first
+
+    text = ("% learned in round 1: target shape triangle\n% covers: a long list\n"
+            "-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I).\n")
+    shown = rules_first(text)
+    assert shown.splitlines()[0] == "-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I)."
+    assert shown.endswith(text)  # each rule with its comments, below
+    assert rules_first("% known rules\n") == "% known rules\n"  # nothing to put first
 
 
 def test_failing_block_is_highlighted_at_that_moment_then_cleared(recording: Recording) -> None:
@@ -306,7 +319,8 @@ def test_rules_plans_and_legal_actions_are_text(recording: Recording) -> None:
     levels = recording.values("kb/plan", "TextLog:level")
     assert [lv[0] for lv in levels] == ["INFO", "INFO", "WARN"]
     legal = recording.texts("kb/legal_actions")
-    assert legal[0] == "in on(b1,table) on(b2,table) on(b3,table): 2 legal: put(b3,b2); put(b1,b3)"
+    assert legal[0] == "in every block on the table: 2 legal: put(b3,b2); put(b1,b3)"
+    assert legal[1].startswith("in on(b3,b2), the rest on the table: ")  # the stacks only: the actions fit
 
 
 def test_utility_table_is_bars_and_markdown(recording: Recording) -> None:
@@ -314,8 +328,9 @@ def test_utility_table_is_bars_and_markdown(recording: Recording) -> None:
     tensor = dict(bars[0])  # TensorData: the values in rows' order
     assert tensor["buffer"] == (1.0, 0.25, -0.5) and tensor["shape"] == (3,)
     (table,) = recording.texts("learning/utility_table")
-    assert "| 0 | block_shape(Y,triangle) | 1 |" in table
-    assert "| 2 | a\\|b | -0.5 |" in table
+    assert table.startswith("| # | relative utility | candidate |")  # the value first: the panel cuts the text
+    assert "| 0 | 1 | block_shape(Y,triangle) |" in table
+    assert "| 2 | -0.5 | a\\|b |" in table
 
 
 def test_scalars_and_feedback_are_time_series(recording: Recording) -> None:
