@@ -185,8 +185,8 @@ def _resolve_runs(specs: list[RunSpec], rerun: str) -> tuple[dict[str, RunSettin
             if spec.scenario_path not in scenes:
                 scenes[spec.scenario_path] = load_scene(spec.scenario_path)
             own = spec.condition.plugin_objects()  # a plug-in combiner and trainer are resolved as tabletop.run's
-            resolved[key] = resolve(scenes[spec.scenario_path], spec.options(rerun), combiner=own.combiner,
-                                    trainer=own.trainer)
+            scene = spec.condition.scene(spec.scenario_path) if spec.condition.kb else scenes[spec.scenario_path]
+            resolved[key] = resolve(scene, spec.options(rerun), combiner=own.combiner, trainer=own.trainer)
             if resolved[key].unheard is not None:
                 condition = spec.condition
                 unheard.setdefault(condition.name, f"trainer {condition.trainer}" if condition.trainer

@@ -41,7 +41,7 @@ _SCALARS: dict[str, tuple[type, ...]] = {"trainer": (str,), "combiner": (str,), 
                                          "learn": (str,), "learner": (str,), "rule_source": (str,),
                                          "probe_trials": (int,), "physics_budget": (int,)}
 _TABLES = ("learning", "trainer_params", "combiner_params")
-_CONDITION_KEYS = {"name", "plugins", *_SCALARS, *_TABLES}  # plugins: [[condition]] and [defaults], not [grid]
+_CONDITION_KEYS = {"name", "plugins", "kb", *_SCALARS, *_TABLES}  # plugins, kb: [[condition]], [defaults]
 _CHOICES = {"physics": PHYSICS_MODES, "learn": LEARN_MODES, "learner": LEARNERS, "rule_source": RULE_SOURCES}
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.,=+-]*")
 DEFAULT_SEEDS = 3
@@ -66,6 +66,11 @@ class Condition(Choices):
     plugins: tuple[tuple[str, str], ...] = ()
     """A researcher's own trainer, combiner or learner, as ``(key, "module:attribute")`` pairs
     (``tabletop.plugins.load_plugins``), imported in the sweep and in each worker."""
+    kb: tuple[tuple[str, str], ...] = ()
+    """Rule files known from the start, after the scenario's known rules (``tabletop run --kb``): pairs of
+    the path as the suite gives it and the file it names (resolved against the suite's folder)."""
+    kb_digest: str = ""
+    """sha256 of those files' texts (12 hex digits): a changed file gets new run ids."""
 
     @property
     def learning(self) -> tuple[tuple[str, Any], ...]:
@@ -82,7 +87,24 @@ class Condition(Choices):
                 out[key] = getattr(self, key)
         if self.plugins:
             out["plugins"] = dict(self.plugins)
+        if self.kb:
+            out["kb"] = {"files": [given for given, _ in self.kb], "sha256": self.kb_digest}
         return out
+
+    def scene(self, scenario_path: str) -> Any:
+        """The scenario's scene with the condition's ``kb`` files' rules known too, the known rules a
+        ``learned.lp`` says its run revised left out (as ``tabletop run --kb`` does)."""
+        from kb.rules import read_kb_file
+        from tabletop.scenario import load_scene
+
+        rules: list = []
+        revised: list[str] = []
+        for _, path in self.kb:
+            more, less = read_kb_file(path)
+            rules += more
+            revised += less
+        scene = load_scene(scenario_path)
+        return scene.with_known_rules(rules, revised) if self.kb else scene
 
     def plugin_objects(self) -> Any:
         """The condition's plug-ins, imported (``tabletop.plugins.Plugins``; none: ``NO_PLUGINS``)."""
@@ -219,7 +241,7 @@ def suite_from_dict(data: Mapping[str, Any], source: str, *, base_dir: Path) -> 
     built: list[Condition] = []
     seen: dict[str, str] = {}
     for where, raw in conditions:
-        condition = _condition(raw, where, fail)
+        condition = _condition(raw, where, fail, base_dir)
         if condition.name in seen:
             raise fail(f"{where}.name", f"duplicate condition name {toml_value(condition.name)} (also {seen[condition.name]})")
         seen[condition.name] = where
@@ -311,7 +333,7 @@ def _grid(raw: Any, defaults: Mapping[str, Any], fail: Callable[[str, str], Inpu
     """The cartesian product of the ``[grid]`` lists, each combination one condition over the defaults."""
     if not isinstance(raw, dict) or not raw:
         raise fail("grid", "must be a non-empty table of lists")
-    _check_keys(raw, _CONDITION_KEYS - {"name", "plugins"}, "grid", fail)
+    _check_keys(raw, _CONDITION_KEYS - {"name", "plugins", "kb"}, "grid", fail)
     axes: list[tuple[str, str | None, list[Any]]] = []  # (key, sub-key of a parameter table, values)
     for key, value in raw.items():
         if key in _TABLES:
@@ -350,7 +372,8 @@ def _grid(raw: Any, defaults: Mapping[str, Any], fail: Callable[[str, str], Inpu
     return out
 
 
-def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], InputError]) -> Condition:
+def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], InputError],
+               base_dir: Path = Path(".")) -> Condition:
     from feedback import PRESETS, make_combiner, make_trainer_params
     from learner.config import learning_config
 
@@ -393,6 +416,7 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
     check("trainer_params", lambda: make_trainer_params(trainer, tables["trainer_params"]))
     check("learning", lambda: learning_config(tables["learning"]))
     plugins = _plugins(raw, tables, where, fail)
+    kb, kb_digest = _kb_files(raw.get("kb"), base_dir, where, fail)
     name = raw.get("name")  # last: a grid's name is made of its values, so a bad value is the real fault
     if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
         raise fail(f"{where}.name", f"{toml_value(name)}: letters, digits and _ . , = + - only "
@@ -405,7 +429,27 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
                      physics_budget=raw.get("physics_budget"),
                      probe_trials=probe_trials, learning_params=tables["learning"],
                      trainer_params=tables["trainer_params"], combiner_params=tables["combiner_params"],
-                     plugins=plugins)
+                     plugins=plugins, kb=kb, kb_digest=kb_digest)
+
+
+def _kb_files(raw: Any, base_dir: Path, where: str, fail: Callable[[str, str], InputError]
+              ) -> tuple[tuple[tuple[str, str], ...], str]:
+    """A condition's ``kb``: a list of rule files, relative to the suite's folder, each read and checked now
+    (an error names its file and line, as ``tabletop run --kb`` does), and the digest of their texts."""
+    if raw is None:
+        return (), ""
+    if not isinstance(raw, list) or not raw or not all(isinstance(p, str) and p for p in raw):
+        raise fail(f"{where}.kb", "must be a non-empty list of rule files")
+    from kb.rules import read_kb_file, read_rule_text
+
+    digest = hashlib.sha256()
+    files = []
+    for given in raw:
+        path = str((Path(given) if Path(given).is_absolute() else base_dir / given).resolve())
+        read_kb_file(path)  # InputError naming the file and its line
+        digest.update(read_rule_text(path).encode())
+        files.append((given, path))
+    return tuple(files), digest.hexdigest()[:12]
 
 
 def _plugins(raw: Mapping[str, Any], tables: Mapping[str, dict[str, Any]], where: str,
