@@ -19,7 +19,13 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m compileall -q kb tabletop learner feedback
 	touch $(STAMP)
 
+# a second `make bench` starts afresh: the runner refuses a folder that holds results without --resume,
+# so the previous sweep is kept as $(OUT).prev (an older .prev removed)
 bench: $(STAMP)
+	@if [ -e '$(OUT)/results.jsonl' ]; then \
+	  rm -rf '$(OUT).prev' && mv '$(OUT)' '$(OUT).prev' && \
+	  echo "make bench: moved the previous $(OUT) to $(OUT).prev"; \
+	fi
 	$(BIN)/tabletop bench --suite quick --jobs $(JOBS) --out $(OUT)
 
 demo: $(STAMP)
