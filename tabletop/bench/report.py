@@ -429,8 +429,10 @@ class _Sheet:
             self.plt.close(fig)
             return None
         ax.set_xlabel("episode (the scenario's own scene, first learning phase)")
-        ax.set_ylabel("reward per episode (means of at most 50 chunks a run)")
-        ax.set_title(f"learning curves: {scenario} (mean and 95% band over seeds)")
+        ax.set_ylabel("env reward per episode")  # short: a longer label was cut off at the top
+        ax.set_title(f"learning curves: {scenario}, mean and 95% band over seeds\n"
+                     "the environment's reward (without the trainer's H), at most 50 chunk means a run",
+                     fontsize=9)
         ax.legend(fontsize=7, loc="lower right")
         return self._done(fig, path)
 
