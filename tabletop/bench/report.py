@@ -272,17 +272,22 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
         by_condition.setdefault(record["condition"]["name"], []).append(record)
     lines += ["## Conditions", ""] + [f"- `{name}`: {describe_condition(rs)}" for name, rs in by_condition.items()]
     shown = [m for m in METRICS if any(r.get(m[0]) is not None for r in records if r.get("status") == "ok")]
+    same = identical_metrics(records, shown)
+    columns = [m for m in shown if m[0] not in same]
     lines += ["", "## Per scenario and condition", ""]
-    header = ["scenario", "condition", "runs ok"] + [title for _, title, _ in shown]
-    lines += _table(header, [[scenario, condition, f"{_ok(rs)}/{len(rs)}", *_cells(rs, shown)]
+    if same:
+        lines += [f"Identical in every one of the {ok} ok runs, so no column below: {', '.join(same.values())}.", ""]
+    header = ["scenario", "condition", "runs ok"] + [title for _, title, _ in columns]
+    lines += _table(header, [[scenario, condition, f"{_ok(rs)}/{len(rs)}", *_cells(rs, columns)]
                              for (scenario, condition), rs in groups(records).items()])
     lines += paired_section(records)
     lines += ["", "## Per condition, over all scenarios", "",
               ("Every ok run of every scenario pooled as one sample: the intervals hold the spread between "
                "scenarios too, and a value over fewer runs (\"k of n\") may come from other scenarios in each "
-               "condition. Compare conditions within a scenario, above."), ""]
-    lines += _table(["condition", "runs ok"] + [title for _, title, _ in shown],
-                    [[name, f"{_ok(rs)}/{len(rs)}", *_cells(rs, shown)] for name, rs in by_condition.items()])
+               "condition. Compare conditions within a scenario, above."
+               + (" The metrics identical in every run are listed above." if same else "")), ""]
+    lines += _table(["condition", "runs ok"] + [title for _, title, _ in columns],
+                    [[name, f"{_ok(rs)}/{len(rs)}", *_cells(rs, columns)] for name, rs in by_condition.items()])
     failed = [r for r in records if r["status"] != "ok"]
     if failed:
         lines += ["", "## Failed runs", ""]
@@ -292,6 +297,27 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
                    f"`{out / 'runs'}/<run id>/`; every record is in `{out / 'results.jsonl'}` and "
                    f"`{out / 'results.parquet'}`."), ""]
     return "\n".join(lines)
+
+
+def identical_metrics(records: Sequence[dict[str, Any]],
+                      metrics: Sequence[tuple[str, str, str]] = METRICS) -> dict[str, str]:
+    """The metrics with one and the same value in every ok run of the sweep (two runs at least), each as
+    ``summary.md``'s line of them prints it ("rule F1 1.00"): a column of them repeats that value on every
+    row and tells no scenario or condition apart, so the report states it once. A metric stays a column
+    when it differs anywhere: a run without a value (None: "never") differs from one with a value, and a
+    metric some run is not counted for (``_counted``: "unreachable") keeps its column to say so."""
+    ok = [r for r in records if r.get("status") == "ok"]
+    if len(ok) < 2:
+        return {}
+    same: dict[str, str] = {}
+    for field, title, kind in metrics:
+        first = ok[0].get(field)
+        if first is None or any(r.get(field) != first for r in ok) or len(_counted(ok, field)) < len(ok):
+            continue
+        digits = DIGITS.get(field, 1)
+        same[field] = (f"{title} {float(first):.{digits}f} ({len(ok) if first else 0} of {len(ok)})" if kind == "rate"
+                       else f"{title} {float(first):.{digits}f}")
+    return same
 
 
 PAIRED = (("physics_trials", "physics trials"), ("physics_failures", "physics failures"),

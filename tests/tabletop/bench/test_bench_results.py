@@ -263,8 +263,10 @@ def test_summary_and_plots_from_records(tmp_path: Path, specs):
                                                                      f"{specs[0].condition.name} |"))
     assert "| 2/2 | 0.55 [" in row  # F1 mean of 0.5 and 0.6 with its interval
     # no run learned a causal law, so no outcome accuracy: a column without a value anywhere is left out
-    assert "| runs ok | rule F1 | transition F1 | first plan ok |" in text and "outcome accuracy |" not in text
-    assert "| 2/2 | 0.55 [0.00, 1.00] | 0.55 [0.00, 1.00] | 0.00 [" in row
+    assert "| runs ok | rule F1 | transition F1 | final plan ok |" in text and "outcome accuracy |" not in text
+    assert "| 2/2 | 0.55 [0.00, 1.00] | 0.55 [0.00, 1.00] | 0.50 [" in row
+    # every ok run made 12 trials and no first plan succeeded: said once, not in a column
+    assert "Identical in every one of the 4 ok runs, so no column below: first plan ok 0.00 (0 of 4), " in text
     assert "RuntimeError: boom \\| bang" in text
     # each condition against the suite's first, seed by seed: every run here made 12 trials, 3 failures
     assert f"## Against `{specs[0].condition.name}`, seed by seed" in text
@@ -277,6 +279,28 @@ def test_summary_and_plots_from_records(tmp_path: Path, specs):
     assert {"rule_f1.png", "transition_f1.png", "physics_trials.png", "final_plan_succeeded.png"} <= names
     assert any(n.startswith("learning_curve_") for n in names)
     assert all(p.stat().st_size > 1000 for p in written)
+
+
+def test_metrics_identical_in_every_ok_run_are_stated_once_not_as_columns(tmp_path: Path, specs):
+    runs = [ok_record(s, summary(s, 1.0, True, [0.0, 1.0]), "r") for s in specs[:4]]
+    runs[3]["physics_failures"] = 4  # differs in one run of one condition: it stays a column everywhere
+    runs[2]["trials_to_rules"] = None  # one run never got there: "never" differs from 8
+    runs.append(failed_record(specs[4], "RuntimeError: boom", "r"))  # a failed run's nulls do not count
+    text = summary_markdown(runs, suite="unit", planned=len(runs), out=tmp_path)
+    line = next(line for line in text.splitlines() if line.startswith("Identical in every one of the 4 ok runs"))
+    assert line == ("Identical in every one of the 4 ok runs, so no column below: rule F1 1.00, transition F1 1.00, "
+                    "first plan ok 0.00 (0 of 4), final plan ok 1.00 (4 of 4), physics trials 12.0, "
+                    "episodes to goal 12.0, episodes (every scene) 60.0, feedback signals 0.0, wall time s 1.5.")
+    headers = [line for line in text.splitlines() if line.startswith(("| scenario | condition |", "| condition |"))]
+    assert len(headers) == 3  # per scenario, paired by seed, pooled
+    for header in headers[0], headers[2]:
+        assert header.endswith("| runs ok | physics failures | trials to rules |")
+    assert "| physics trials | physics failures | trials to rules |" in headers[1]  # the paired table keeps its costs
+    row = next(line for line in text.splitlines() if line.startswith(f"| {specs[2].scenario} | {specs[2].condition.name} |"))
+    assert row.endswith("| 2/2 | 3.5 [0.0, 9.9] | 8.0 (1 of 2) |")
+    # one ok run: nothing to compare it with, every column stays
+    single = summary_markdown(runs[:1], suite="unit", planned=1, out=tmp_path)
+    assert "Identical in every" not in single and "| rule F1 |" in single
 
 
 def test_the_report_says_what_a_missing_value_means(tmp_path: Path, specs):
