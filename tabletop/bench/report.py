@@ -204,9 +204,9 @@ _RANGE = {name: (0.0, 1.0) for name in ("rule_precision", "rule_recall", "rule_f
 
 
 def estimate(records: Sequence[dict[str, Any]], field: str, kind: str) -> Estimate:
-    """The metric over the ok runs (the final plan's success over those whose goal is reachable: an
-    unreachable goal has no plan to succeed); a mean's interval is clipped to the metric's range (F1 in
-    [0, 1], else >= 0)."""
+    """The metric over the runs it counts (``_counted``: the ok ones, and for the final plan's success and
+    episodes to goal those whose goal is reachable); a mean's interval is clipped to the metric's range
+    (F1 in [0, 1], else >= 0)."""
     values = [r.get(field) for r in _counted(records, field)]
     if kind == "rate":
         return rate_interval(values)
@@ -221,16 +221,26 @@ def clipped(est: Estimate, field: str) -> Estimate:
     return Estimate(est.value, max(low, est.low), min(high, est.high), est.n)
 
 
+REACHABLE_ONLY = ("final_plan_succeeded", "episodes_to_goal")
+"""Metrics about reaching the goal: a run whose goal is unreachable (``goal_reachable`` false) has no plan
+to succeed and no goal to reach, so it is no failure of them; its cells read "unreachable"."""
+
+
 def _counted(records: Sequence[dict[str, Any]], field: str) -> list[dict[str, Any]]:
-    """The runs a metric is taken over: the ok ones, and for the final plan those whose goal is reachable."""
+    """The runs a metric is taken over: the ok ones, less those whose goal is unreachable for a metric of
+    ``REACHABLE_ONLY`` (a run that reached the goal in training all the same keeps its episodes to goal:
+    a value is never hidden)."""
     ok = [r for r in records if r.get("status") == "ok"]
-    return [r for r in ok if r.get("goal_reachable") is not False] if field == "final_plan_succeeded" else ok
+    if field not in REACHABLE_ONLY:
+        return ok
+    return [r for r in ok if r.get("goal_reachable") is not False
+            or (field != "final_plan_succeeded" and r.get(field) is not None)]
 
 
 def cell_text(records: Sequence[dict[str, Any]], field: str, kind: str, digits: int) -> str:
     """A report cell: the estimate, with how many runs it is over when some ok runs have no value
     ("149.0 (1 of 3)": trials to rules and episodes to goal count the runs that got there), and
-    "unreachable" for the final plan where no run's goal could be reached."""
+    "unreachable" for the final plan and episodes to goal where no run's goal could be reached."""
     ok = [r for r in records if r.get("status") == "ok"]
     counted = _counted(records, field)
     if ok and not counted:
@@ -265,7 +275,8 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
               "Wilson for rates; over the runs with status ok. \"(k of n)\": only k of the n runs have a value "
               "(trials to rules and episodes to goal: those that got there; outcome accuracy: those that "
               "learned a causal law). The first plan runs before any learning, on the scenario's incomplete "
-              "KB, so it is expected to fail; the final plan is counted over the runs whose goal is reachable. "
+              "KB, so it is expected to fail; the final plan and episodes to goal are counted over the runs whose goal "
+              "is reachable (\"unreachable\" where none is). "
               "Columns without a value in any run are left out."), ""]
     by_condition: dict[str, list[dict[str, Any]]] = {}
     for record in records:

@@ -12,6 +12,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from tabletop.bench.report import (
+    cell_text,
     change_estimate,
     change_text,
     fieller_ratio,
@@ -319,8 +320,33 @@ def test_the_report_says_what_a_missing_value_means(tmp_path: Path, specs):
     env, shaping = (next(line for line in text.splitlines() if line.startswith(f"| seed-triangle | {name} |"))
                     for name in ("env-only", "policy-shaping"))
     assert "| 12.0 (1 of 2) |" in env  # episodes to goal: one of the two runs got there
-    assert "| never (0 of 2) |" in shaping and "| unreachable |" in shaping  # no plan to succeed: no failure
+    # its goal unreachable: no plan to succeed and no goal to reach, so neither reads as a failure
+    assert shaping.endswith("| unreachable | unreachable |")
     assert "calibration error" not in text  # no run had an uncertain outcome
+
+
+def test_episodes_to_goal_leave_out_the_runs_whose_goal_is_unreachable(tmp_path: Path, specs):
+    runs = []
+    for spec in specs[:4]:  # seed-triangle: env-only reachable, one seed never got there; policy-shaping unreachable
+        values = summary(spec, 1.0, True, [0.0, 1.0])
+        if spec.condition.combiner == "env-only":
+            values.update(episodes_to_goal=40 if spec.seed == 0 else None)
+        else:
+            values.update(goal_reachable=False, final_plan=None, final_plan_succeeded=False, episodes_to_goal=None)
+        runs.append(ok_record(spec, values, "r"))
+    text = summary_markdown(runs, suite="unit", planned=len(runs), out=tmp_path)
+    header = next(line for line in text.splitlines() if line.startswith("| scenario | condition | runs ok |"))
+    assert header.endswith("| final plan ok | episodes to goal |")
+    env, shaping = (next(line for line in text.splitlines() if line.startswith(f"| seed-triangle | {name} |"))
+                    for name in ("env-only", "policy-shaping"))
+    assert env.endswith("| 1.00 [0.34, 1.00] | 40.0 (1 of 2) |")  # reachable and never: a failure, counted
+    assert shaping.endswith("| unreachable | unreachable |")  # was "never (0 of 2)", like a learner's failure
+    pooled = next(line for line in text.splitlines() if line.startswith("| policy-shaping | 2/2 |"))
+    assert pooled.endswith("| unreachable | unreachable |")
+    # a run that reached the goal in training although its final KB proves it unreachable keeps its value
+    runs[2]["episodes_to_goal"] = 30
+    assert "| unreachable | 30.0 |" in summary_markdown(runs, suite="unit", planned=len(runs), out=tmp_path)
+    assert cell_text([runs[0], runs[1], runs[3]], "episodes_to_goal", "mean", 1) == "40.0 (1 of 2)"  # 2, not 3
 
 
 def _square(x: int) -> tuple[int, int]:
