@@ -272,7 +272,10 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
     lines = [f"# Benchmark `{suite}`", "",
              (f"{len(records)} of {planned} planned runs recorded: {ok} ok, {len(records) - ok} failed. "
               "Values are means (rates for plan success) with 95% intervals in brackets: Student-t for means, "
-              "Wilson for rates; over the runs with status ok. \"(k of n)\": only k of the n runs have a value "
+              "Wilson for rates; over the runs with status ok. Intervals are clipped to the metric's range (shares "
+              "and rates within [0, 1], counts and times >= 0, a change against the baseline >= -100%), so a bound "
+              "of exactly 0, 1 or -100% may be a clipped one. \"(all n alike)\": all n runs have the same value, "
+              "so there is no spread to give an interval. \"(k of n)\": only k of the n runs have a value "
               "(trials to rules and episodes to goal: those that got there; outcome accuracy: those that "
               "learned a causal law). The first plan runs before any learning, on the scenario's incomplete "
               "KB, so it is expected to fail; the final plan and episodes to goal are counted over the runs whose goal "
@@ -355,8 +358,9 @@ def paired_section(records: Sequence[dict[str, Any]]) -> list[str]:
     return ["", f"## Against `{first}`, seed by seed", "",
             (f"Per scenario, the change of each condition's mean against `{first}`'s (the suite's first condition) "
              "over the seeds both ran: the ratio of the means less one, with Fieller's 95% interval for a ratio of "
-             "paired means; \"unbounded\" where the baseline's mean is not clear of 0, \"-\" with fewer than "
-             "two seeds to pair or a baseline mean of 0."), "",
+             "paired means, its lower bound clipped at -100%; \"(all n alike)\": the ratio is the same on all n "
+             "seeds; \"unbounded\" where the baseline's mean is not clear of 0, \"-\" with fewer than two seeds "
+             "to pair or a baseline mean of 0. Each is a cost: lower is better."), "",
             *_table(["scenario", "condition", *(title for _, title in PAIRED)], rows)]
 
 

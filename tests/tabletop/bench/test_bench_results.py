@@ -269,6 +269,9 @@ def test_summary_and_plots_from_records(tmp_path: Path, specs):
     # every ok run made 12 trials and no first plan succeeded: said once, not in a column
     assert "Identical in every one of the 4 ok runs, so no column below: first plan ok 0.00 (0 of 4), " in text
     assert "RuntimeError: boom \\| bang" in text
+    # "[0.00, 1.00]" above is clipped, and the report says so, for the paired changes too
+    assert ("Intervals are clipped to the metric's range (shares and rates within [0, 1], counts and times >= 0, "
+            "a change against the baseline >= -100%)") in text and "its lower bound clipped at -100%" in text
     # each condition against the suite's first, seed by seed: every run here made 12 trials, 3 failures
     assert f"## Against `{specs[0].condition.name}`, seed by seed" in text
     assert f"| {specs[0].scenario} | {specs[2].condition.name} | +0% (all 2 alike) | +0% (all 2 alike) |" in text
