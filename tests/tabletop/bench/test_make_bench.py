@@ -31,7 +31,8 @@ def test_a_second_make_bench_keeps_the_previous_sweep_as_prev(tmp_path: Path):
 
     def make() -> subprocess.CompletedProcess:
         return subprocess.run(["make", "-s", "-C", str(ROOT), "bench", f"VENV={venv}", f"OUT={out}"],
-                              capture_output=True, text=True, env={**os.environ, "MAKEFLAGS": ""}, timeout=60)
+                              check=False, capture_output=True, text=True, env={**os.environ, "MAKEFLAGS": ""},
+                              timeout=60)
 
     first = make()
     assert first.returncode == 0, first.stderr
