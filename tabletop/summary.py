@@ -121,7 +121,7 @@ class RunSummary:
                  "puts of the scene's blocks and their variations, each in its state, against the run's "
                  "probe (2 trials by default and a third on a tie: one hold in two reads 1/3 or 2/3); "
                  "null: none uncertain",
-        metric=(11, "calibration over transitions", "mean"))
+        metric=(11, "calibration error (transitions)", "mean"))
     truly_forbidden_cells: int = _field("int", "attribute cells the probe found forbidden")
     cells: int = _field("int", "attribute cells the probe tried")
     truly_forbidden_transitions: int = _field("int", "transitions the transition probe found forbidden")

@@ -30,20 +30,21 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from kb.files import atomic_path
-from tabletop.summary import METRICS
+from tabletop.summary import METRICS, RunSummary
 
 # Two-sided 95% quantiles of Student's t for 1..30 degrees of freedom.
 _T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
         2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
 _Z95 = 1.959964
 CURVE_POINTS = 50
+_MEANINGS = {f.name: f.metadata["meaning"] for f in fields(RunSummary)}
 
 @dataclass(frozen=True)
 class Estimate:
@@ -302,6 +303,7 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
                + (" The metrics identical in every run are listed above." if same else "")), ""]
     lines += _table(["condition", "runs ok"] + [title for _, title, _ in columns],
                     [[name, f"{_ok(rs)}/{len(rs)}", *_cells(rs, columns)] for name, rs in by_condition.items()])
+    lines += glossary(shown)
     failed = [r for r in records if r["status"] != "ok"]
     if failed:
         lines += ["", "## Failed runs", ""]
@@ -311,6 +313,47 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
                    f"`{out / 'runs'}/<run id>/`; every record is in `{out / 'results.jsonl'}` and "
                    f"`{out / 'results.parquet'}`."), ""]
     return "\n".join(lines)
+
+
+GLOSSARY = {
+    "rule_f1": "the final KB's rules against the probed truth: F1 over the attribute cells they forbid "
+               "(higher is better)",
+    "transition_f1": "the final KB's rules against the probed transitions, each put in its state (CONTRACT 6b): "
+                     "F1 (higher is better)",
+    "outcome_accuracy": "share of the probed transitions whose outcome the learned causal laws predict "
+                        "(CONTRACT 6c), over the runs that learned one (higher is better)",
+    "first_plan_succeeded": "the ASP planner's first plan, made before any learning on the scenario's incomplete "
+                            "KB, succeeded in MuJoCo (a baseline: expected to fail)",
+    "final_plan_succeeded": "the ASP planner's last plan, from the final KB, succeeded in MuJoCo; over the runs "
+                            "whose goal is reachable (higher is better)",
+    "physics_trials": "puts executed in MuJoCo during the run, by learning and by the plans executed (the "
+                      "scoring probe's apart; lower is better)",
+    "physics_failures": "of the physics trials, the puts that failed in MuJoCo (blocks dropped; lower is better)",
+    "trials_to_rules": "physics trials until the learned rules first reached the run's final rule F1; over the "
+                       "runs that got there (lower is better)",
+    "episodes_to_goal": "Q-learning episodes on the scenario's own scene (first learning phase) until the goal "
+                        "was reached 10 episodes in a row; over the runs that got there, of those whose goal is "
+                        "reachable (lower is better)",
+    "calibration_error": "trial-weighted mean |KB's success rate - probed rate| over the probe's uncertain cells "
+                         "(CONTRACT 6d; lower is better)",
+    "transition_calibration_error": "trial-weighted mean |KB's success rate - probed rate| over the probed "
+                                    "transitions neither always nor never succeeding (CONTRACT 6b); with the "
+                                    "default 2 probe trials (a third on a tie) such a transition reads 1/3 or "
+                                    "2/3, so it is coarse (lower is better)",
+    "episodes": "Q-learning episodes over every scene (the scenario's and its variations) and every "
+                "learn-revise-replan round (a cost: lower is cheaper)",
+    "feedback_signals": "trainer feedback events the learner used (a cost to the trainer: lower is cheaper)",
+    "wall_time_s": "seconds of the closed loop, the scoring probe apart (lower is better)",
+}
+"""Per report column: what it counts and which direction is better, for ``summary.md``'s glossary."""
+
+
+def glossary(metrics: Sequence[tuple[str, str, str]]) -> list[str]:
+    """The glossary under the tables, one line per metric the report shows (in its columns or its line of
+    identical ones): a column's title alone does not say what it counts nor whether lower is better. A
+    metric without an entry in ``GLOSSARY`` gets its field's meaning from ``RunSummary``."""
+    lines = ["", "## What the columns count", ""]
+    return lines + [f"- {title}: {GLOSSARY.get(field) or _MEANINGS[field]}" for field, title, _ in metrics]
 
 
 def identical_metrics(records: Sequence[dict[str, Any]],

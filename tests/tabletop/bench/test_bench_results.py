@@ -12,6 +12,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from tabletop.bench.report import (
+    GLOSSARY,
+    METRICS,
     cell_text,
     change_estimate,
     change_text,
@@ -366,3 +368,16 @@ def test_logged_map_appends_each_result_as_it_comes_back(tmp_path: Path):
     assert got == [(3, 9), (1, 1), (2, 4)]  # in the tasks' order
     lines = [json.loads(line) for line in records.read_text().splitlines()]
     assert lines == [{"x": -1, "square": 1}, {"x": 3, "square": 9}, {"x": 1, "square": 1}, {"x": 2, "square": 4}]
+
+
+def test_a_glossary_says_what_each_metric_shown_counts_and_which_way_is_better(tmp_path: Path, specs):
+    runs = [ok_record(s, summary(s, 0.5 + 0.1 * s.seed, s.seed == 0, [0.0, 1.0]), "r") for s in specs[:4]]
+    runs[0]["transition_calibration_error"] = 0.25
+    text = summary_markdown(runs, suite="unit", planned=len(runs), out=tmp_path)
+    glossary = text.split("## What the columns count\n\n", 1)[1].split("\n\n", 1)[0].splitlines()
+    shown = [m for m in METRICS if any(r.get(m[0]) is not None for r in runs)]  # columns and identical ones alike
+    assert [line.split(":", 1)[0] for line in glossary] == [f"- {title}" for _, title, _ in shown]
+    assert "- physics failures: of the physics trials, the puts that failed in MuJoCo (blocks dropped; lower is better)" in glossary
+    assert "calibration error (transitions) |" in text  # an error: lower is better, as its name now says
+    assert "calibration over transitions" not in text
+    assert all(field in GLOSSARY for field, _, _ in METRICS)  # a new metric needs its line (else its field's meaning)
