@@ -521,47 +521,97 @@ class _Sheet:
         return self._done(fig, path)
 
     def bars(self, field: str, title: str, kind: str, path: Path) -> Path:
-        """Bars per scenario and condition with 95% intervals; a bar that is missing or over fewer runs
-        than its group's says so at its foot."""
+        """Bars per scenario and condition with 95% intervals as error bars, none where there is no interval
+        (one run, or all alike: a zero-length bar with caps reads as a very tight interval). A bar over fewer
+        runs than its group's is marked k/n above its interval, a missing bar says why at its foot
+        (``_Mark``); a metric with one value in every run says so in the title, as its bars compare nothing."""
         scenarios, conditions = self.scenarios, self.conditions
         fig, ax = self.plt.subplots(figsize=(max(6.0, 1.2 * len(scenarios) * max(1, len(conditions)) / 3) + 1.6, 4),
                                     dpi=100)
         width = 0.8 / max(1, len(conditions))
-        notes: list[tuple[float, str]] = []  # (x, text) under bars that are missing or over fewer runs
+        marks: list[_Mark] = []
         for j, condition in enumerate(conditions):
-            xs, heights, errors = [], [], [[], []]
+            bars, errors = [], []  # (x, height); (x, value, below, above)
             for i, scenario in enumerate(scenarios):
-                records_here = self.grouped.get((scenario, condition), [])
                 x = i - 0.4 + width * (j + 0.5)
-                counted = len(_counted(records_here, field))
-                est = estimate(records_here, field, kind)
-                if est.n < counted or (not counted and _ok(records_here)):
-                    notes.append((x, "unreachable" if not counted else f"{est.n}/{counted}"))
+                records_here = self.grouped.get((scenario, condition), [])
+                est, mark = self._bar(records_here, field, kind, x)
+                if mark is not None:
+                    marks.append(mark)
                 if est.n == 0:
                     continue
-                xs.append(x)
-                heights.append(est.value)
-                errors[0].append(max(0.0, est.value - est.low) if est.low is not None else 0.0)
-                errors[1].append(max(0.0, est.high - est.value) if est.high is not None else 0.0)
-            if xs:
-                ax.bar(xs, heights, width=width, yerr=errors, capsize=2, color=self.colors[condition], label=condition)
-        for x, text in notes:  # a missing bar is no zero: say why it is missing, or how few runs a bar is over
-            ax.annotate(text, (x, 0), xytext=(0, 3), textcoords="offset points", rotation=90, ha="center",
-                        va="bottom", fontsize=6, color="dimgrey")
+                bars.append((x, est.value))
+                if est.low is not None and est.high is not None and est.high > est.low:
+                    errors.append((x, est.value, max(0.0, est.value - est.low), max(0.0, est.high - est.value)))
+            if bars:
+                xs, heights = zip(*bars)
+                ax.bar(xs, heights, width=width, color=self.colors[condition], label=condition)
+            if errors:
+                xs, ys, below, above = zip(*errors)
+                ax.errorbar(xs, ys, yerr=[below, above], fmt="none", ecolor="black", elinewidth=1, capsize=2)
+        _draw_marks(ax, marks)
         ax.set_xticks(range(len(scenarios)), scenarios, rotation=20, ha="right", fontsize=8)
-        ax.set_xlim(-0.5, len(scenarios) - 0.5)  # every slot, so a note beside the last bar is drawn too
+        ax.set_xlim(-0.5, len(scenarios) - 0.5)  # every slot, so a mark beside the last bar is drawn too
         ax.set_ylabel(title)
-        ax.set_title(f"{title} per condition (95% intervals)" + ("; k/n: over k of n runs" if notes else ""),
-                     fontsize=10)
+        ax.set_title(f"{title} per condition " + self._caption(field, kind, marks), fontsize=10)
         if ax.get_legend_handles_labels()[0]:  # no bar at all (every run failed): no legend, and no warning
             ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         return self._done(fig, path)
+
+    @staticmethod
+    def _bar(records: Sequence[dict[str, Any]], field: str, kind: str, x: float) -> tuple[Estimate, _Mark | None]:
+        """A bar's estimate, and the mark it needs: "unreachable" or "0/n" at the foot of a missing bar (a
+        missing bar is no zero), "k/n" above one over fewer runs than its group counts."""
+        counted = len(_counted(records, field))
+        est = estimate(records, field, kind)
+        if not counted:
+            return est, _Mark(x, 0.0, "unreachable", foot=True) if _ok(records) else None
+        if est.n == counted:
+            return est, None
+        top = est.high if est.high is not None else est.value
+        return est, _Mark(x, 0.0 if est.n == 0 else top, f"{est.n}/{counted}", foot=est.n == 0)
+
+    def _caption(self, field: str, kind: str, marks: Sequence[_Mark]) -> str:
+        """The title's parenthesis: the intervals and marks drawn, or the one value every run has (its
+        bars all alike, with no interval to draw)."""
+        counted = [r for runs in self.grouped.values() for r in _counted(runs, field)]
+        values = [r.get(field) for r in counted]
+        if len(values) >= 2 and values[0] is not None and all(v == values[0] for v in values):
+            some_unreachable = len(counted) < sum(_ok(runs) for runs in self.grouped.values())
+            where = "wherever the goal is reachable" if some_unreachable else "in every run"
+            digits = DIGITS.get(field, 1) if kind == "mean" else 2
+            wilson = "; Wilson 95% intervals" if kind == "rate" else ""  # a rate's interval has width all the same
+            return f"({float(values[0]):.{digits}f} {where}{wilson})"
+        return "(95% intervals)" + ("; k/n: over k of n runs" if any("/" in m.text for m in marks) else "")
 
     def _done(self, fig: Any, path: Path) -> Path:
         fig.tight_layout()
         _save(fig, path)
         self.plt.close(fig)
         return path
+
+
+@dataclass(frozen=True)
+class _Mark:
+    """Text on a bar plot: at ``(x, y)`` in data units, above a bar's interval, or at its foot (``foot``) for
+    a missing bar, where "unreachable" runs upwards."""
+
+    x: float
+    y: float
+    text: str
+    foot: bool = False
+
+
+def _draw_marks(ax: Any, marks: Sequence[_Mark]) -> None:
+    """The marks, 8 pt and black so they read on any bar: above a bar's interval (not on the bar, where an
+    error bar covers them) with head room made for them, or at a missing bar's foot."""
+    for mark in marks:
+        ax.annotate(mark.text, (mark.x, mark.y), xytext=(0, 3), textcoords="offset points", ha="center",
+                    va="bottom", fontsize=8, color="black", rotation=90 if len(mark.text) > 5 else 0)
+    above = [m.y for m in marks if not m.foot]
+    if above:
+        low, high = ax.get_ylim()
+        ax.set_ylim(low, max(high, max(above) + 0.12 * (high - low)))
 
 
 RELIABILITY_BINS = 10
