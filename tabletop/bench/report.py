@@ -8,18 +8,22 @@ Per scenario and condition, over the seeds whose run finished (status ``ok``):
   single run), clipped to the metric's range (F1 and accuracy in [0, 1], counts and times >= 0);
 * success of the first plan (before learning) and of the final plan (after it, over the runs whose
   goal is reachable): the rate and a Wilson 95% score interval, which stays inside [0, 1] for small
-  counts.
+  counts; episodes to goal too is over the runs whose goal is reachable (``_counted``), "unreachable"
+  where none is.
 
 Per scenario, each condition's physics trials, physics failures and trials to the rules against the
 suite's first condition, paired by seed (``paired_section``).
 
-A value over fewer runs than its group's ok runs says so (``cell_text``: "(k of n)"), and a column
-no run has a value for is left out; ``summary.md`` opens with what each condition ran.
+A value over fewer runs than its group's ok runs says so (``cell_text``: "(k of n)"), a column no run
+has a value for is left out, and a metric with one value in every ok run is stated once above the
+tables instead of as a column (``identical_metrics``); ``summary.md`` opens with what each condition ran
+and what its intervals are (clipped to the metric's range), and closes with a glossary (``GLOSSARY``).
 
 The plots: a learning curve per scenario (the mean over seeds of each condition's
 ``learning_curve``, with its 95% band), and bars per condition and scenario of rule
 F1, transition F1, physics trials and final-plan success (and the costs below), with 95%
-intervals as error bars. When any run has ``calibration_cells`` (CONTRACT 6d), a reliability diagram
+intervals as error bars (none where there is none), k/n and "unreachable" marks, and a title that says
+when every run has one value. When any run has ``calibration_cells`` (CONTRACT 6d), a reliability diagram
 (``reliability.png``): per condition, over its ok runs of every scenario, the probed cells binned into
 ``RELIABILITY_BINS`` bins of the KB's predicted success rate, each bin drawn at the trial-weighted
 means of its predicted and of its probed rates, sized by and annotated with its trials.
