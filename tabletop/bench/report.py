@@ -8,18 +8,22 @@ Per scenario and condition, over the seeds whose run finished (status ``ok``):
   single run), clipped to the metric's range (F1 and accuracy in [0, 1], counts and times >= 0);
 * success of the first plan (before learning) and of the final plan (after it, over the runs whose
   goal is reachable): the rate and a Wilson 95% score interval, which stays inside [0, 1] for small
-  counts.
+  counts; episodes to goal too is over the runs whose goal is reachable (``_counted``), "unreachable"
+  where none is.
 
 Per scenario, each condition's physics trials, physics failures and trials to the rules against the
 suite's first condition, paired by seed (``paired_section``).
 
-A value over fewer runs than its group's ok runs says so (``cell_text``: "(k of n)"), and a column
-no run has a value for is left out; ``summary.md`` opens with what each condition ran.
+A value over fewer runs than its group's ok runs says so (``cell_text``: "(k of n)"), a column no run
+has a value for is left out, and a metric with one value in every ok run is stated once above the
+tables instead of as a column (``identical_metrics``); ``summary.md`` opens with what each condition ran
+and what its intervals are (clipped to the metric's range), and closes with a glossary (``GLOSSARY``).
 
 The plots: a learning curve per scenario (the mean over seeds of each condition's
 ``learning_curve``, with its 95% band), and bars per condition and scenario of rule
 F1, transition F1, physics trials and final-plan success (and the costs below), with 95%
-intervals as error bars. When any run has ``calibration_cells`` (CONTRACT 6d), a reliability diagram
+intervals as error bars (none where there is none), k/n and "unreachable" marks, and a title that says
+when every run has one value. When any run has ``calibration_cells`` (CONTRACT 6d), a reliability diagram
 (``reliability.png``): per condition, over its ok runs of every scenario, the probed cells binned into
 ``RELIABILITY_BINS`` bins of the KB's predicted success rate, each bin drawn at the trial-weighted
 means of its predicted and of its probed rates, sized by and annotated with its trials.
@@ -30,20 +34,21 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from kb.files import atomic_path
-from tabletop.summary import METRICS
+from tabletop.summary import METRICS, RunSummary
 
 # Two-sided 95% quantiles of Student's t for 1..30 degrees of freedom.
 _T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
         2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
 _Z95 = 1.959964
 CURVE_POINTS = 50
+_MEANINGS = {f.name: f.metadata["meaning"] for f in fields(RunSummary)}
 
 @dataclass(frozen=True)
 class Estimate:
@@ -204,9 +209,9 @@ _RANGE = {name: (0.0, 1.0) for name in ("rule_precision", "rule_recall", "rule_f
 
 
 def estimate(records: Sequence[dict[str, Any]], field: str, kind: str) -> Estimate:
-    """The metric over the ok runs (the final plan's success over those whose goal is reachable: an
-    unreachable goal has no plan to succeed); a mean's interval is clipped to the metric's range (F1 in
-    [0, 1], else >= 0)."""
+    """The metric over the runs it counts (``_counted``: the ok ones, and for the final plan's success and
+    episodes to goal those whose goal is reachable); a mean's interval is clipped to the metric's range
+    (F1 in [0, 1], else >= 0)."""
     values = [r.get(field) for r in _counted(records, field)]
     if kind == "rate":
         return rate_interval(values)
@@ -221,16 +226,26 @@ def clipped(est: Estimate, field: str) -> Estimate:
     return Estimate(est.value, max(low, est.low), min(high, est.high), est.n)
 
 
+REACHABLE_ONLY = ("final_plan_succeeded", "episodes_to_goal")
+"""Metrics about reaching the goal: a run whose goal is unreachable (``goal_reachable`` false) has no plan
+to succeed and no goal to reach, so it is no failure of them; its cells read "unreachable"."""
+
+
 def _counted(records: Sequence[dict[str, Any]], field: str) -> list[dict[str, Any]]:
-    """The runs a metric is taken over: the ok ones, and for the final plan those whose goal is reachable."""
+    """The runs a metric is taken over: the ok ones, less those whose goal is unreachable for a metric of
+    ``REACHABLE_ONLY`` (a run that reached the goal in training all the same keeps its episodes to goal:
+    a value is never hidden)."""
     ok = [r for r in records if r.get("status") == "ok"]
-    return [r for r in ok if r.get("goal_reachable") is not False] if field == "final_plan_succeeded" else ok
+    if field not in REACHABLE_ONLY:
+        return ok
+    return [r for r in ok if r.get("goal_reachable") is not False
+            or (field != "final_plan_succeeded" and r.get(field) is not None)]
 
 
 def cell_text(records: Sequence[dict[str, Any]], field: str, kind: str, digits: int) -> str:
     """A report cell: the estimate, with how many runs it is over when some ok runs have no value
     ("149.0 (1 of 3)": trials to rules and episodes to goal count the runs that got there), and
-    "unreachable" for the final plan where no run's goal could be reached."""
+    "unreachable" for the final plan and episodes to goal where no run's goal could be reached."""
     ok = [r for r in records if r.get("status") == "ok"]
     counted = _counted(records, field)
     if ok and not counted:
@@ -262,27 +277,37 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
     lines = [f"# Benchmark `{suite}`", "",
              (f"{len(records)} of {planned} planned runs recorded: {ok} ok, {len(records) - ok} failed. "
               "Values are means (rates for plan success) with 95% intervals in brackets: Student-t for means, "
-              "Wilson for rates; over the runs with status ok. \"(k of n)\": only k of the n runs have a value "
+              "Wilson for rates; over the runs with status ok. Intervals are clipped to the metric's range (shares "
+              "and rates within [0, 1], counts and times >= 0, a change against the baseline >= -100%), so a bound "
+              "of exactly 0, 1 or -100% may be a clipped one. \"(all n alike)\": all n runs have the same value, "
+              "so there is no spread to give an interval. \"(k of n)\": only k of the n runs have a value "
               "(trials to rules and episodes to goal: those that got there; outcome accuracy: those that "
               "learned a causal law). The first plan runs before any learning, on the scenario's incomplete "
-              "KB, so it is expected to fail; the final plan is counted over the runs whose goal is reachable. "
+              "KB, so it is expected to fail; the final plan and episodes to goal are counted over the runs whose goal "
+              "is reachable (\"unreachable\" where none is). "
               "Columns without a value in any run are left out."), ""]
     by_condition: dict[str, list[dict[str, Any]]] = {}
     for record in records:
         by_condition.setdefault(record["condition"]["name"], []).append(record)
     lines += ["## Conditions", ""] + [f"- `{name}`: {describe_condition(rs)}" for name, rs in by_condition.items()]
     shown = [m for m in METRICS if any(r.get(m[0]) is not None for r in records if r.get("status") == "ok")]
+    same = identical_metrics(records, shown)
+    columns = [m for m in shown if m[0] not in same]
     lines += ["", "## Per scenario and condition", ""]
-    header = ["scenario", "condition", "runs ok"] + [title for _, title, _ in shown]
-    lines += _table(header, [[scenario, condition, f"{_ok(rs)}/{len(rs)}", *_cells(rs, shown)]
+    if same:
+        lines += [f"Identical in every one of the {ok} ok runs, so no column below: {', '.join(same.values())}.", ""]
+    header = ["scenario", "condition", "runs ok"] + [title for _, title, _ in columns]
+    lines += _table(header, [[scenario, condition, f"{_ok(rs)}/{len(rs)}", *_cells(rs, columns)]
                              for (scenario, condition), rs in groups(records).items()])
     lines += paired_section(records)
     lines += ["", "## Per condition, over all scenarios", "",
               ("Every ok run of every scenario pooled as one sample: the intervals hold the spread between "
                "scenarios too, and a value over fewer runs (\"k of n\") may come from other scenarios in each "
-               "condition. Compare conditions within a scenario, above."), ""]
-    lines += _table(["condition", "runs ok"] + [title for _, title, _ in shown],
-                    [[name, f"{_ok(rs)}/{len(rs)}", *_cells(rs, shown)] for name, rs in by_condition.items()])
+               "condition. Compare conditions within a scenario, above."
+               + (" The metrics identical in every run are listed above." if same else "")), ""]
+    lines += _table(["condition", "runs ok"] + [title for _, title, _ in columns],
+                    [[name, f"{_ok(rs)}/{len(rs)}", *_cells(rs, columns)] for name, rs in by_condition.items()])
+    lines += glossary(shown)
     failed = [r for r in records if r["status"] != "ok"]
     if failed:
         lines += ["", "## Failed runs", ""]
@@ -292,6 +317,68 @@ def summary_markdown(records: Sequence[dict[str, Any]], *, suite: str, planned: 
                    f"`{out / 'runs'}/<run id>/`; every record is in `{out / 'results.jsonl'}` and "
                    f"`{out / 'results.parquet'}`."), ""]
     return "\n".join(lines)
+
+
+GLOSSARY = {
+    "rule_f1": "the final KB's rules against the probed truth: F1 over the attribute cells they forbid "
+               "(higher is better)",
+    "transition_f1": "the final KB's rules against the probed transitions, each put in its state (CONTRACT 6b): "
+                     "F1 (higher is better)",
+    "outcome_accuracy": "share of the probed transitions whose outcome the learned causal laws predict "
+                        "(CONTRACT 6c), over the runs that learned one (higher is better)",
+    "first_plan_succeeded": "the ASP planner's first plan, made before any learning on the scenario's incomplete "
+                            "KB, succeeded in MuJoCo (a baseline: expected to fail)",
+    "final_plan_succeeded": "the ASP planner's last plan, from the final KB, succeeded in MuJoCo; over the runs "
+                            "whose goal is reachable (higher is better)",
+    "physics_trials": "puts executed in MuJoCo during the run, by learning and by the plans executed (the "
+                      "scoring probe's apart; lower is better)",
+    "physics_failures": "of the physics trials, the puts that failed in MuJoCo (blocks dropped; lower is better)",
+    "trials_to_rules": "physics trials until the learned rules first reached the run's final rule F1; over the "
+                       "runs that got there (lower is better)",
+    "episodes_to_goal": "Q-learning episodes on the scenario's own scene (first learning phase) until the goal "
+                        "was reached 10 episodes in a row; over the runs that got there, of those whose goal is "
+                        "reachable (lower is better)",
+    "calibration_error": "trial-weighted mean |KB's success rate - probed rate| over the probe's uncertain cells "
+                         "(CONTRACT 6d; lower is better)",
+    "transition_calibration_error": "trial-weighted mean |KB's success rate - probed rate| over the probed "
+                                    "transitions neither always nor never succeeding (CONTRACT 6b); with the "
+                                    "default 2 probe trials (a third on a tie) such a transition reads 1/3 or "
+                                    "2/3, so it is coarse (lower is better)",
+    "episodes": "Q-learning episodes over every scene (the scenario's and its variations) and every "
+                "learn-revise-replan round (a cost: lower is cheaper)",
+    "feedback_signals": "trainer feedback events the learner used (a cost to the trainer: lower is cheaper)",
+    "wall_time_s": "seconds of the closed loop, the scoring probe apart (lower is better)",
+}
+"""Per report column: what it counts and which direction is better, for ``summary.md``'s glossary."""
+
+
+def glossary(metrics: Sequence[tuple[str, str, str]]) -> list[str]:
+    """The glossary under the tables, one line per metric the report shows (in its columns or its line of
+    identical ones): a column's title alone does not say what it counts nor whether lower is better. A
+    metric without an entry in ``GLOSSARY`` gets its field's meaning from ``RunSummary``."""
+    lines = ["", "## What the columns count", ""]
+    return lines + [f"- {title}: {GLOSSARY.get(field) or _MEANINGS[field]}" for field, title, _ in metrics]
+
+
+def identical_metrics(records: Sequence[dict[str, Any]],
+                      metrics: Sequence[tuple[str, str, str]] = METRICS) -> dict[str, str]:
+    """The metrics with one and the same value in every ok run of the sweep (two runs at least), each as
+    ``summary.md``'s line of them prints it ("rule F1 1.00"): a column of them repeats that value on every
+    row and tells no scenario or condition apart, so the report states it once. A metric stays a column
+    when it differs anywhere: a run without a value (None: "never") differs from one with a value, and a
+    metric some run is not counted for (``_counted``: "unreachable") keeps its column to say so."""
+    ok = [r for r in records if r.get("status") == "ok"]
+    if len(ok) < 2:
+        return {}
+    same: dict[str, str] = {}
+    for field, title, kind in metrics:
+        first = ok[0].get(field)
+        if first is None or any(r.get(field) != first for r in ok) or len(_counted(ok, field)) < len(ok):
+            continue
+        digits = DIGITS.get(field, 1)
+        same[field] = (f"{title} {float(first):.{digits}f} ({len(ok) if first else 0} of {len(ok)})" if kind == "rate"
+                       else f"{title} {float(first):.{digits}f}")
+    return same
 
 
 PAIRED = (("physics_trials", "physics trials"), ("physics_failures", "physics failures"),
@@ -318,8 +405,9 @@ def paired_section(records: Sequence[dict[str, Any]]) -> list[str]:
     return ["", f"## Against `{first}`, seed by seed", "",
             (f"Per scenario, the change of each condition's mean against `{first}`'s (the suite's first condition) "
              "over the seeds both ran: the ratio of the means less one, with Fieller's 95% interval for a ratio of "
-             "paired means; \"unbounded\" where the baseline's mean is not clear of 0, \"-\" with fewer than "
-             "two seeds to pair or a baseline mean of 0."), "",
+             "paired means, its lower bound clipped at -100%; \"(all n alike)\": the ratio is the same on all n "
+             "seeds; \"unbounded\" where the baseline's mean is not clear of 0, \"-\" with fewer than two seeds "
+             "to pair or a baseline mean of 0. Each is a cost: lower is better."), "",
             *_table(["scenario", "condition", *(title for _, title in PAIRED)], rows)]
 
 
@@ -429,53 +517,105 @@ class _Sheet:
             self.plt.close(fig)
             return None
         ax.set_xlabel("episode (the scenario's own scene, first learning phase)")
-        ax.set_ylabel("reward per episode (means of at most 50 chunks a run)")
-        ax.set_title(f"learning curves: {scenario} (mean and 95% band over seeds)")
+        ax.set_ylabel("env reward per episode")  # short: a longer label was cut off at the top
+        ax.set_title(f"learning curves: {scenario}, mean and 95% band over seeds\n"
+                     "the environment's reward (without the trainer's H), at most 50 chunk means a run",
+                     fontsize=9)
         ax.legend(fontsize=7, loc="lower right")
         return self._done(fig, path)
 
     def bars(self, field: str, title: str, kind: str, path: Path) -> Path:
-        """Bars per scenario and condition with 95% intervals; a bar that is missing or over fewer runs
-        than its group's says so at its foot."""
+        """Bars per scenario and condition with 95% intervals as error bars, none where there is no interval
+        (one run, or all alike: a zero-length bar with caps reads as a very tight interval). A bar over fewer
+        runs than its group's is marked k/n above its interval, a missing bar says why at its foot
+        (``_Mark``); a metric with one value in every run says so in the title, as its bars compare nothing."""
         scenarios, conditions = self.scenarios, self.conditions
         fig, ax = self.plt.subplots(figsize=(max(6.0, 1.2 * len(scenarios) * max(1, len(conditions)) / 3) + 1.6, 4),
                                     dpi=100)
         width = 0.8 / max(1, len(conditions))
-        notes: list[tuple[float, str]] = []  # (x, text) under bars that are missing or over fewer runs
+        marks: list[_Mark] = []
         for j, condition in enumerate(conditions):
-            xs, heights, errors = [], [], [[], []]
+            bars, errors = [], []  # (x, height); (x, value, below, above)
             for i, scenario in enumerate(scenarios):
-                records_here = self.grouped.get((scenario, condition), [])
                 x = i - 0.4 + width * (j + 0.5)
-                counted = len(_counted(records_here, field))
-                est = estimate(records_here, field, kind)
-                if est.n < counted or (not counted and _ok(records_here)):
-                    notes.append((x, "unreachable" if not counted else f"{est.n}/{counted}"))
+                records_here = self.grouped.get((scenario, condition), [])
+                est, mark = self._bar(records_here, field, kind, x)
+                if mark is not None:
+                    marks.append(mark)
                 if est.n == 0:
                     continue
-                xs.append(x)
-                heights.append(est.value)
-                errors[0].append(max(0.0, est.value - est.low) if est.low is not None else 0.0)
-                errors[1].append(max(0.0, est.high - est.value) if est.high is not None else 0.0)
-            if xs:
-                ax.bar(xs, heights, width=width, yerr=errors, capsize=2, color=self.colors[condition], label=condition)
-        for x, text in notes:  # a missing bar is no zero: say why it is missing, or how few runs a bar is over
-            ax.annotate(text, (x, 0), xytext=(0, 3), textcoords="offset points", rotation=90, ha="center",
-                        va="bottom", fontsize=6, color="dimgrey")
+                bars.append((x, est.value))
+                if est.low is not None and est.high is not None and est.high > est.low:
+                    errors.append((x, est.value, max(0.0, est.value - est.low), max(0.0, est.high - est.value)))
+            if bars:
+                xs, heights = zip(*bars)
+                ax.bar(xs, heights, width=width, color=self.colors[condition], label=condition)
+            if errors:
+                xs, ys, below, above = zip(*errors)
+                ax.errorbar(xs, ys, yerr=[below, above], fmt="none", ecolor="black", elinewidth=1, capsize=2)
+        _draw_marks(ax, marks)
         ax.set_xticks(range(len(scenarios)), scenarios, rotation=20, ha="right", fontsize=8)
-        ax.set_xlim(-0.5, len(scenarios) - 0.5)  # every slot, so a note beside the last bar is drawn too
+        ax.set_xlim(-0.5, len(scenarios) - 0.5)  # every slot, so a mark beside the last bar is drawn too
         ax.set_ylabel(title)
-        ax.set_title(f"{title} per condition (95% intervals)" + ("; k/n: over k of n runs" if notes else ""),
-                     fontsize=10)
+        ax.set_title(f"{title} per condition " + self._caption(field, kind, marks), fontsize=10)
         if ax.get_legend_handles_labels()[0]:  # no bar at all (every run failed): no legend, and no warning
             ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         return self._done(fig, path)
+
+    @staticmethod
+    def _bar(records: Sequence[dict[str, Any]], field: str, kind: str, x: float) -> tuple[Estimate, _Mark | None]:
+        """A bar's estimate, and the mark it needs: "unreachable" or "0/n" at the foot of a missing bar (a
+        missing bar is no zero), "k/n" above one over fewer runs than its group counts."""
+        counted = len(_counted(records, field))
+        est = estimate(records, field, kind)
+        if not counted:
+            return est, _Mark(x, 0.0, "unreachable", foot=True) if _ok(records) else None
+        if est.n == counted:
+            return est, None
+        top = est.high if est.high is not None else est.value
+        return est, _Mark(x, 0.0 if est.n == 0 else top, f"{est.n}/{counted}", foot=est.n == 0)
+
+    def _caption(self, field: str, kind: str, marks: Sequence[_Mark]) -> str:
+        """The title's parenthesis: the intervals and marks drawn, or the one value every run has (its
+        bars all alike, with no interval to draw)."""
+        counted = [r for runs in self.grouped.values() for r in _counted(runs, field)]
+        values = [r.get(field) for r in counted]
+        if len(values) >= 2 and values[0] is not None and all(v == values[0] for v in values):
+            some_unreachable = len(counted) < sum(_ok(runs) for runs in self.grouped.values())
+            where = "wherever the goal is reachable" if some_unreachable else "in every run"
+            digits = DIGITS.get(field, 1) if kind == "mean" else 2
+            wilson = "; Wilson 95% intervals" if kind == "rate" else ""  # a rate's interval has width all the same
+            return f"({float(values[0]):.{digits}f} {where}{wilson})"
+        return "(95% intervals)" + ("; k/n: over k of n runs" if any("/" in m.text for m in marks) else "")
 
     def _done(self, fig: Any, path: Path) -> Path:
         fig.tight_layout()
         _save(fig, path)
         self.plt.close(fig)
         return path
+
+
+@dataclass(frozen=True)
+class _Mark:
+    """Text on a bar plot: at ``(x, y)`` in data units, above a bar's interval, or at its foot (``foot``) for
+    a missing bar, where "unreachable" runs upwards."""
+
+    x: float
+    y: float
+    text: str
+    foot: bool = False
+
+
+def _draw_marks(ax: Any, marks: Sequence[_Mark]) -> None:
+    """The marks, 8 pt and black so they read on any bar: above a bar's interval (not on the bar, where an
+    error bar covers them) with head room made for them, or at a missing bar's foot."""
+    for mark in marks:
+        ax.annotate(mark.text, (mark.x, mark.y), xytext=(0, 3), textcoords="offset points", ha="center",
+                    va="bottom", fontsize=8, color="black", rotation=90 if len(mark.text) > 5 else 0)
+    above = [m.y for m in marks if not m.foot]
+    if above:
+        low, high = ax.get_ylim()
+        ax.set_ylim(low, max(high, max(above) + 0.12 * (high - low)))
 
 
 RELIABILITY_BINS = 10

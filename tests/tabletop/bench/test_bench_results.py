@@ -12,6 +12,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from tabletop.bench.report import (
+    GLOSSARY,
+    METRICS,
+    cell_text,
     change_estimate,
     change_text,
     fieller_ratio,
@@ -263,9 +266,14 @@ def test_summary_and_plots_from_records(tmp_path: Path, specs):
                                                                      f"{specs[0].condition.name} |"))
     assert "| 2/2 | 0.55 [" in row  # F1 mean of 0.5 and 0.6 with its interval
     # no run learned a causal law, so no outcome accuracy: a column without a value anywhere is left out
-    assert "| runs ok | rule F1 | transition F1 | first plan ok |" in text and "outcome accuracy |" not in text
-    assert "| 2/2 | 0.55 [0.00, 1.00] | 0.55 [0.00, 1.00] | 0.00 [" in row
+    assert "| runs ok | rule F1 | transition F1 | final plan ok |" in text and "outcome accuracy |" not in text
+    assert "| 2/2 | 0.55 [0.00, 1.00] | 0.55 [0.00, 1.00] | 0.50 [" in row
+    # every ok run made 12 trials and no first plan succeeded: said once, not in a column
+    assert "Identical in every one of the 4 ok runs, so no column below: first plan ok 0.00 (0 of 4), " in text
     assert "RuntimeError: boom \\| bang" in text
+    # "[0.00, 1.00]" above is clipped, and the report says so, for the paired changes too
+    assert ("Intervals are clipped to the metric's range (shares and rates within [0, 1], counts and times >= 0, "
+            "a change against the baseline >= -100%)") in text and "its lower bound clipped at -100%" in text
     # each condition against the suite's first, seed by seed: every run here made 12 trials, 3 failures
     assert f"## Against `{specs[0].condition.name}`, seed by seed" in text
     assert f"| {specs[0].scenario} | {specs[2].condition.name} | +0% (all 2 alike) | +0% (all 2 alike) |" in text
@@ -277,6 +285,28 @@ def test_summary_and_plots_from_records(tmp_path: Path, specs):
     assert {"rule_f1.png", "transition_f1.png", "physics_trials.png", "final_plan_succeeded.png"} <= names
     assert any(n.startswith("learning_curve_") for n in names)
     assert all(p.stat().st_size > 1000 for p in written)
+
+
+def test_metrics_identical_in_every_ok_run_are_stated_once_not_as_columns(tmp_path: Path, specs):
+    runs = [ok_record(s, summary(s, 1.0, True, [0.0, 1.0]), "r") for s in specs[:4]]
+    runs[3]["physics_failures"] = 4  # differs in one run of one condition: it stays a column everywhere
+    runs[2]["trials_to_rules"] = None  # one run never got there: "never" differs from 8
+    runs.append(failed_record(specs[4], "RuntimeError: boom", "r"))  # a failed run's nulls do not count
+    text = summary_markdown(runs, suite="unit", planned=len(runs), out=tmp_path)
+    line = next(line for line in text.splitlines() if line.startswith("Identical in every one of the 4 ok runs"))
+    assert line == ("Identical in every one of the 4 ok runs, so no column below: rule F1 1.00, transition F1 1.00, "
+                    "first plan ok 0.00 (0 of 4), final plan ok 1.00 (4 of 4), physics trials 12.0, "
+                    "episodes to goal 12.0, episodes (every scene) 60.0, feedback signals 0.0, wall time s 1.5.")
+    headers = [line for line in text.splitlines() if line.startswith(("| scenario | condition |", "| condition |"))]
+    assert len(headers) == 3  # per scenario, paired by seed, pooled
+    for header in headers[0], headers[2]:
+        assert header.endswith("| runs ok | physics failures | trials to rules |")
+    assert "| physics trials | physics failures | trials to rules |" in headers[1]  # the paired table keeps its costs
+    row = next(line for line in text.splitlines() if line.startswith(f"| {specs[2].scenario} | {specs[2].condition.name} |"))
+    assert row.endswith("| 2/2 | 3.5 [0.0, 9.9] | 8.0 (1 of 2) |")
+    # one ok run: nothing to compare it with, every column stays
+    single = summary_markdown(runs[:1], suite="unit", planned=1, out=tmp_path)
+    assert "Identical in every" not in single and "| rule F1 |" in single
 
 
 def test_the_report_says_what_a_missing_value_means(tmp_path: Path, specs):
@@ -295,8 +325,33 @@ def test_the_report_says_what_a_missing_value_means(tmp_path: Path, specs):
     env, shaping = (next(line for line in text.splitlines() if line.startswith(f"| seed-triangle | {name} |"))
                     for name in ("env-only", "policy-shaping"))
     assert "| 12.0 (1 of 2) |" in env  # episodes to goal: one of the two runs got there
-    assert "| never (0 of 2) |" in shaping and "| unreachable |" in shaping  # no plan to succeed: no failure
+    # its goal unreachable: no plan to succeed and no goal to reach, so neither reads as a failure
+    assert shaping.endswith("| unreachable | unreachable |")
     assert "calibration error" not in text  # no run had an uncertain outcome
+
+
+def test_episodes_to_goal_leave_out_the_runs_whose_goal_is_unreachable(tmp_path: Path, specs):
+    runs = []
+    for spec in specs[:4]:  # seed-triangle: env-only reachable, one seed never got there; policy-shaping unreachable
+        values = summary(spec, 1.0, True, [0.0, 1.0])
+        if spec.condition.combiner == "env-only":
+            values.update(episodes_to_goal=40 if spec.seed == 0 else None)
+        else:
+            values.update(goal_reachable=False, final_plan=None, final_plan_succeeded=False, episodes_to_goal=None)
+        runs.append(ok_record(spec, values, "r"))
+    text = summary_markdown(runs, suite="unit", planned=len(runs), out=tmp_path)
+    header = next(line for line in text.splitlines() if line.startswith("| scenario | condition | runs ok |"))
+    assert header.endswith("| final plan ok | episodes to goal |")
+    env, shaping = (next(line for line in text.splitlines() if line.startswith(f"| seed-triangle | {name} |"))
+                    for name in ("env-only", "policy-shaping"))
+    assert env.endswith("| 1.00 [0.34, 1.00] | 40.0 (1 of 2) |")  # reachable and never: a failure, counted
+    assert shaping.endswith("| unreachable | unreachable |")  # was "never (0 of 2)", like a learner's failure
+    pooled = next(line for line in text.splitlines() if line.startswith("| policy-shaping | 2/2 |"))
+    assert pooled.endswith("| unreachable | unreachable |")
+    # a run that reached the goal in training although its final KB proves it unreachable keeps its value
+    runs[2]["episodes_to_goal"] = 30
+    assert "| unreachable | 30.0 |" in summary_markdown(runs, suite="unit", planned=len(runs), out=tmp_path)
+    assert cell_text([runs[0], runs[1], runs[3]], "episodes_to_goal", "mean", 1) == "40.0 (1 of 2)"  # 2, not 3
 
 
 def _square(x: int) -> tuple[int, int]:
@@ -313,3 +368,16 @@ def test_logged_map_appends_each_result_as_it_comes_back(tmp_path: Path):
     assert got == [(3, 9), (1, 1), (2, 4)]  # in the tasks' order
     lines = [json.loads(line) for line in records.read_text().splitlines()]
     assert lines == [{"x": -1, "square": 1}, {"x": 3, "square": 9}, {"x": 1, "square": 1}, {"x": 2, "square": 4}]
+
+
+def test_a_glossary_says_what_each_metric_shown_counts_and_which_way_is_better(tmp_path: Path, specs):
+    runs = [ok_record(s, summary(s, 0.5 + 0.1 * s.seed, s.seed == 0, [0.0, 1.0]), "r") for s in specs[:4]]
+    runs[0]["transition_calibration_error"] = 0.25
+    text = summary_markdown(runs, suite="unit", planned=len(runs), out=tmp_path)
+    glossary = text.split("## What the columns count\n\n", 1)[1].split("\n\n", 1)[0].splitlines()
+    shown = [m for m in METRICS if any(r.get(m[0]) is not None for r in runs)]  # columns and identical ones alike
+    assert [line.split(":", 1)[0] for line in glossary] == [f"- {title}" for _, title, _ in shown]
+    assert "- physics failures: of the physics trials, the puts that failed in MuJoCo (blocks dropped; lower is better)" in glossary
+    assert "calibration error (transitions) |" in text  # an error: lower is better, as its name now says
+    assert "calibration over transitions" not in text
+    assert all(field in GLOSSARY for field, _, _ in METRICS)  # a new metric needs its line (else its field's meaning)
