@@ -20,12 +20,10 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # a second `make bench` starts afresh: the runner refuses a folder that holds results without --resume,
-# so the previous sweep is kept as $(OUT).prev (an older .prev removed)
+# so the previous sweep is kept as $(OUT).prev (an older .prev removed), under the sweep's lock
+# (tabletop/bench/aside.py: a sweep still writing there is refused, never moved)
 bench: $(STAMP)
-	@if [ -e '$(OUT)/results.jsonl' ]; then \
-	  rm -rf '$(OUT).prev' && mv '$(OUT)' '$(OUT).prev' && \
-	  echo "make bench: moved the previous $(OUT) to $(OUT).prev"; \
-	fi
+	@$(BIN)/python -m tabletop.bench.aside '$(OUT)'
 	$(BIN)/tabletop bench --suite quick --jobs $(JOBS) --out $(OUT)
 
 demo: $(STAMP)

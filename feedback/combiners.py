@@ -53,13 +53,13 @@ from feedback.policies import boltzmann, epsilon_greedy, feedback_optimality, gr
 from kb.errors import InputError
 
 Array = NDArray[np.float64]
+"""Values aligned with the legal actions of one state."""
 
 MAX_BETA = 10_000
 """Largest ``beta``: relative, a "no" weighed as 10,000 failures, far beyond any decision it can move;
 ``beta * 100 * H`` stays finite (``beta = 1e308`` overflowed to nan in the first update)."""
 MAX_PRIOR = 10**6
 """Largest ``adaptive`` ``prior`` (pseudo-counts of agreement): a million would outweigh any run's comparisons."""
-"""Values aligned with the legal actions of one state."""
 
 COMBINERS: tuple[str, ...] = ("env-only", "human-only", "reward-shaping", "q-augmentation", "action-biasing",
                               "control-sharing", "policy-shaping", "adaptive")

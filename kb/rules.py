@@ -82,10 +82,12 @@ __all__ = [
     "RuleShape",
     "format_rules",
     "ground_estimate",
+    "kb_of_text",
     "load_rule_file",
     "names_apart",
     "parse_rules",
     "read_kb_file",
+    "read_kb_files",
     "read_rule_text",
     "revised_header",
     "revised_known",
@@ -303,8 +305,24 @@ def read_kb_file(path: str | Path) -> tuple[list[Rule], list[str]]:
     """A rule file's rules (:func:`load_rule_file`) and the known rules its header declares revised
     (:func:`revised_known`: a run's ``learned.lp``), which whoever loads it leaves out of the KB, as
     the run did (``tabletop plan --kb``, ``tabletop run --kb``, ``kb=``)."""
-    text = read_rule_text(path)
+    return kb_of_text(read_rule_text(path), path)
+
+
+def kb_of_text(text: str, path: str | Path) -> tuple[list[Rule], list[str]]:
+    """:func:`read_kb_file` of a file's text already read (a suite keeps the texts it checked)."""
     return parse_rules(text, source=str(path), origin=str(path)), revised_known(text)
+
+
+def read_kb_files(paths: Iterable[str | Path]) -> tuple[list[Rule], list[str]]:
+    """:func:`read_kb_file` of each file in turn: all their rules, and all the known rules they declare
+    revised (``--kb FILE ...``)."""
+    rules: list[Rule] = []
+    revised: list[str] = []
+    for path in paths:
+        more, less = read_kb_file(path)
+        rules += more
+        revised += less
+    return rules, revised
 
 
 def ground_estimate(rule: Rule, blocks: int, steps: int) -> int:

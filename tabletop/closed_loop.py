@@ -33,7 +33,7 @@ from tabletop.plugins import check as check_plugins
 from tabletop.recording import Recording
 from tabletop.scenario import Scene
 from tabletop.seeding import next_seed
-from tabletop.settings import RunOptions, RunSettings, blame, resolve
+from tabletop.settings import RunOptions, RunSettings, blame, resolve, with_learner
 from tabletop.summary import RunSummary
 from tabletop.trainer_world import TrainerWorld
 from tabletop.transition_probe import score_transitions
@@ -56,6 +56,8 @@ def _settings(scene: Scene, run: RunOptions | RunSettings, plugins: Plugins = NO
         settings = run
     else:
         settings = resolve(scene, run, combiner=plugins.combiner, trainer=plugins.trainer)
+        if plugins.learner is not None:
+            settings = with_learner(settings, plugins.learner)
     check_plugins(plugins, settings.combiner_spec)
     return settings
 

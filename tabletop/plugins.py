@@ -96,8 +96,10 @@ def import_named(spec: str) -> Any:
         raise ValueError(f"{spec!r}: expected \"package.module:attribute\"")
     try:
         found: Any = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise ValueError(f"{spec!r}: cannot import {module_name}: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - a module that does not import, however it fails: one line
+        detail = str(exc).splitlines()[0] if str(exc) else ""
+        raise ValueError(f"{spec!r}: cannot import {module_name}: {type(exc).__name__}"
+                         + (f": {detail}" if detail else "")) from None
     for part in attribute.split("."):
         if not hasattr(found, part):
             raise ValueError(f"{spec!r}: {module_name} has no {attribute}")

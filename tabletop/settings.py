@@ -164,6 +164,7 @@ class RunSettings:
     origins: Mapping[str, str] = field(default_factory=dict)
     unheard: str | None = None        # who named a trainer that takes no part ("--trainer noisy", ...)
     condition: str = ""               # everything that decides what runs besides scene and seed, as text
+    learner_plugin: str = ""          # a learning function of one's own, by name (``with_learner``)
 
     def combiner(self) -> Any:
         """A fresh copy of the resolved combiner for one run."""
@@ -197,13 +198,16 @@ class RunSettings:
 
     def what_ran(self) -> dict[str, Any]:
         """``{"physics": mode, "trainer": preset or None}`` as ``summary.json`` reports them (``custom`` for a
-        trainer of one's own), and ``combiner`` for a combiner of one's own (the name the summary gives it)."""
+        trainer of one's own), ``combiner`` for a combiner of one's own (the name the summary gives it) and
+        ``learner: custom`` for a learning function of one's own."""
         from tabletop.plugins import OWN_COMBINER, OWN_TRAINER, combiner_name
 
         ran: dict[str, Any] = {"physics": self.config.physics,
                                "trainer": "custom" if self.origins.get("trainer") == OWN_TRAINER else self.trainer}
         if self.origins.get("combiner") == OWN_COMBINER:
             ran["combiner"] = combiner_name(self.combiner_spec)
+        if self.learner_plugin:
+            ran["learner"] = "custom"
         return ran
 
     def recording_id(self) -> str:
@@ -245,14 +249,35 @@ def resolve(scene: Scene, options: RunOptions, *, combiner: Any = None, trainer:
             unheard = f"{origins['trainer']} {preset}"
         elif given:
             unheard = f"{blame(options, 'trainer_params')} {', '.join(k.split('.', 1)[1] for k in given)}"
-    who = repr(trainer_params) if heard else origins["trainer"] if trainer is not None else None  # one's own: marked
+    who = repr(trainer_params) if heard else named(trainer) if trainer is not None else None  # one's own: by name
+    told = {"known": _digest(sorted(r.text for r in scene.known_rules))} if scene.known_rules else {}
     condition = json.dumps({"learning": asdict(config), "physics": dict(physics), "combiner": repr(combiner),
-                            "trainer": who,
+                            "trainer": who, **told,  # a run told other rules (--kb) records apart
                             "probe_trials": options.probe_trials}, sort_keys=True, default=str)
     return RunSettings(scenario=scene.name, options=options, config=config, physics=physics,
                        combiner_spec=combiner, trainer=preset if heard else None,
                        trainer_params=trainer_params if heard else None, trainer_knows=knows if heard else (),
                        origins=origins, unheard=unheard, condition=condition)
+
+
+def named(obj: Any) -> str:
+    """A plug-in as ``module.qualname`` (its class's for an object that is not a function or a class),
+    which tells apart the recordings of runs that differ only by it."""
+    kind = obj if callable(obj) and hasattr(obj, "__qualname__") else type(obj)
+    return f"{getattr(kind, '__module__', '?')}.{getattr(kind, '__qualname__', type(obj).__name__)}"
+
+
+def with_learner(settings: RunSettings, learner: Any) -> RunSettings:
+    """``settings`` of a run whose learning function is ``learner`` (``tabletop.plugins``): its condition, and
+    so its recording id, names it (``resolve`` does not see the learner)."""
+    name = named(learner)
+    return replace(settings, learner_plugin=name, condition=f"{settings.condition}/learner={name}")
+
+
+def _digest(texts: list[str]) -> str:
+    import hashlib
+
+    return hashlib.sha256("\n".join(texts).encode()).hexdigest()[:12]
 
 
 def _check_choice(value: Any, allowed: tuple[str, ...], where: str) -> None:
@@ -309,10 +334,11 @@ def _learning(scene: Scene, options: RunOptions, origins: dict[str, str]) -> Lea
     given = plain_params(options.learning_params)
     try:
         config = learning_config({**given, **chosen}, source=blame(options, "learning_params"), base=config)
-    except InputError as exc:
-        if exc.where not in chosen or exc.where in given:
+    except InputError as exc:  # name the flag given ("--physics: ..."), or one that clashes with the file's
+        flag = exc.where if exc.where in chosen else next(iter(chosen), None)
+        if flag is None or exc.where in given:
             raise
-        raise InputError(blame(options, exc.where), "", exc.message) from None  # "--physics: ...", the flag given
+        raise InputError(blame(options, flag), "" if flag == exc.where else exc.where, exc.message) from None
     origins.update({f"learning.{k}": blame(options, "learning_params") for k in given})
     origins.update({f"learning.{k}": blame(options, k) for k in chosen})
     return config

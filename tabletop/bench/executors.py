@@ -72,9 +72,9 @@ HANG_NATIVE_ENV = "TABLETOP_BENCH_HANG_NATIVE"
 TEST_HOOKS = (CRASH_ENV, HANG_ENV, HANG_NATIVE_ENV)
 EXECUTORS: tuple[str, ...] = ("local", "ray")
 WORKER_DIED = "worker process died during the run (killed, crashed in native code, or exited)"
-WORKER_DIED_AT_START = ("worker process died before the run began (killed, or it failed as it started: a Python "
-                        "script that calls tabletop.bench.runner.bench needs `if __name__ == \"__main__\":`, "
-                        "since each worker imports it; docs/bench.md)")
+WORKER_DIED_AT_START = ("worker process died before the run began (killed, or it failed as it started; with the "
+                        "local executor, a Python script that calls tabletop.bench.runner.bench needs "
+                        "`if __name__ == \"__main__\":`, since each worker imports it; docs/bench.md)")
 HUNG = "the run hung past its time limit and did not return to Python; its worker was ended (stacks in hang.txt)"
 HANG_GRACE_S = 10.0
 REARM_S = 1.0  # after the limit, the alarm fires again this often until the run is stopped: long enough

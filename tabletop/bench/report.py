@@ -438,6 +438,10 @@ def describe_condition(records: Sequence[dict[str, Any]]) -> str:
     for key in ("learning", "trainer_params", "combiner_params"):
         if condition.get(key):
             parts.append(f"{key} " + ", ".join(f"{k}={v}" for k, v in sorted(condition[key].items())))
+    if condition.get("plugins"):  # a researcher's own pieces, by the names the suite gives them
+        parts.append("plugins " + ", ".join(f"{k}={v}" for k, v in sorted(condition["plugins"].items())))
+    if isinstance(condition.get("kb"), dict):
+        parts.append("kb " + ", ".join(condition["kb"].get("files", [])))
     return "; ".join(parts)
 
 

@@ -109,7 +109,7 @@ def bench(options: BenchOptions) -> BenchOutcome:
     # a cluster that cannot be reached fails the sweep before DIR is written
     with executor.session() if pending else contextlib.nullcontext():
         out.mkdir(parents=True, exist_ok=True)
-        with _folder_lock(out):
+        with folder_lock(out):
             return _sweep(suite, specs, settings, sizes, executor, log, out, options)
 
 
@@ -173,7 +173,7 @@ def _resolve_runs(specs: list[RunSpec], rerun: str) -> tuple[dict[str, RunSettin
     tables merged with the condition's) before any folder is written: a bad merge fails the sweep now;
     and the blocks of each scenario, by path."""
     from tabletop.scenario import load_scene
-    from tabletop.settings import resolve
+    from tabletop.settings import resolve, with_learner
 
     scenes: dict[str, Any] = {}
     resolved: dict[tuple[str, str], RunSettings] = {}
@@ -187,6 +187,8 @@ def _resolve_runs(specs: list[RunSpec], rerun: str) -> tuple[dict[str, RunSettin
             own = spec.condition.plugin_objects()  # a plug-in combiner and trainer are resolved as tabletop.run's
             scene = spec.condition.scene(spec.scenario_path) if spec.condition.kb else scenes[spec.scenario_path]
             resolved[key] = resolve(scene, spec.options(rerun), combiner=own.combiner, trainer=own.trainer)
+            if own.learner is not None:
+                resolved[key] = with_learner(resolved[key], own.learner)
             if resolved[key].unheard is not None:
                 condition = spec.condition
                 unheard.setdefault(condition.name, f"trainer {condition.trainer}" if condition.trainer
@@ -226,7 +228,7 @@ def check_in_the_way(out: Path) -> None:
 
 
 @contextmanager
-def _folder_lock(out: Path) -> Iterator[None]:
+def folder_lock(out: Path) -> Iterator[None]:
     """Hold ``DIR/.bench.lock`` for the whole sweep: a second sweep into the same folder would duplicate runs.
 
     The lock is ``flock`` on the file, which the kernel drops when the process ends, however it

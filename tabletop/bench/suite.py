@@ -66,9 +66,10 @@ class Condition(Choices):
     plugins: tuple[tuple[str, str], ...] = ()
     """A researcher's own trainer, combiner or learner, as ``(key, "module:attribute")`` pairs
     (``tabletop.plugins.load_plugins``), imported in the sweep and in each worker."""
-    kb: tuple[tuple[str, str], ...] = ()
-    """Rule files known from the start, after the scenario's known rules (``tabletop run --kb``): pairs of
-    the path as the suite gives it and the file it names (resolved against the suite's folder)."""
+    kb: tuple[tuple[str, str, str], ...] = ()
+    """Rule files known from the start, after the scenario's known rules (``tabletop run --kb``): the path
+    as the suite gives it, the file it names (resolved against the suite's folder) and the text read and
+    checked at load, which every worker parses (a file edited during the sweep changes no run)."""
     kb_digest: str = ""
     """sha256 of those files' texts (12 hex digits): a changed file gets new run ids."""
 
@@ -88,19 +89,19 @@ class Condition(Choices):
         if self.plugins:
             out["plugins"] = dict(self.plugins)
         if self.kb:
-            out["kb"] = {"files": [given for given, _ in self.kb], "sha256": self.kb_digest}
+            out["kb"] = {"files": [given for given, _, _ in self.kb], "sha256": self.kb_digest}
         return out
 
     def scene(self, scenario_path: str) -> Any:
         """The scenario's scene with the condition's ``kb`` files' rules known too, the known rules a
         ``learned.lp`` says its run revised left out (as ``tabletop run --kb`` does)."""
-        from kb.rules import read_kb_file
+        from kb.rules import kb_of_text
         from tabletop.scenario import load_scene
 
         rules: list = []
         revised: list[str] = []
-        for _, path in self.kb:
-            more, less = read_kb_file(path)
+        for _, path, text in self.kb:
+            more, less = kb_of_text(text, path)
             rules += more
             revised += less
         scene = load_scene(scenario_path)
@@ -433,22 +434,23 @@ def _condition(raw: Mapping[str, Any], where: str, fail: Callable[[str, str], In
 
 
 def _kb_files(raw: Any, base_dir: Path, where: str, fail: Callable[[str, str], InputError]
-              ) -> tuple[tuple[tuple[str, str], ...], str]:
+              ) -> tuple[tuple[tuple[str, str, str], ...], str]:
     """A condition's ``kb``: a list of rule files, relative to the suite's folder, each read and checked now
-    (an error names its file and line, as ``tabletop run --kb`` does), and the digest of their texts."""
+    (an error names its file and line, as ``tabletop run --kb`` does), with their texts and their digest."""
     if raw is None:
         return (), ""
-    if not isinstance(raw, list) or not raw or not all(isinstance(p, str) and p for p in raw):
+    if not isinstance(raw, list) or not raw or not all(isinstance(p, str) and p and "\0" not in p for p in raw):
         raise fail(f"{where}.kb", "must be a non-empty list of rule files")
-    from kb.rules import read_kb_file, read_rule_text
+    from kb.rules import kb_of_text, read_rule_text
 
     digest = hashlib.sha256()
     files = []
     for given in raw:
         path = str((Path(given) if Path(given).is_absolute() else base_dir / given).resolve())
-        read_kb_file(path)  # InputError naming the file and its line
-        digest.update(read_rule_text(path).encode())
-        files.append((given, path))
+        text = read_rule_text(path)
+        kb_of_text(text, path)  # InputError naming the file and its line
+        digest.update(text.encode())
+        files.append((given, path, text))
     return tuple(files), digest.hexdigest()[:12]
 
 

@@ -101,15 +101,11 @@ def run(
                                              "[rules] known (repeatable; a learned.lp will do)."),
 ) -> None:
     """Run the closed loop on one scenario; write summary.json, learned.lp, run.rrd."""
-    from kb.rules import read_kb_file
+    from kb.rules import read_kb_files
     from tabletop.closed_loop import run_to_dir
     from tabletop.settings import NO_TRAINER, RunOptions, resolve
 
-    rules, revised = [], []
-    for path in kb or ():
-        more, less = read_kb_file(path)
-        rules += more
-        revised += less
+    rules, revised = read_kb_files(kb or ())
     # a learned.lp's revised known rules are left out of the scenario's, as its run left them out
     scene = _scene(scenario).with_known_rules(rules, revised)
     if trainer is not None and trainer.lower() == NO_TRAINER:

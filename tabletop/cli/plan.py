@@ -150,14 +150,9 @@ def plan_payload(scenario: str, kb_files: Sequence[str | os.PathLike[str]] = (),
     scene = load_scene(scene_path)
     dropped: list[str] = []
     if kb_files:
-        from kb.rules import read_kb_file  # only with rule files (docs/performance.md)
+        from kb.rules import read_kb_files  # only with rule files (docs/performance.md)
 
-        learned: list = []
-        revised: list[str] = []
-        for path in kb_files:
-            more, less = read_kb_file(path)  # a run's learned.lp: the known rules physics contradicted
-            learned.extend(more)
-            revised.extend(less)
+        learned, revised = read_kb_files(kb_files)  # a run's learned.lp: the known rules physics contradicted
         dropped = [r.text for r in scene.known_rules if r.text in set(revised)]
         scene = scene.with_known_rules(learned, revised)
     try:

@@ -81,3 +81,15 @@ def test_a_condition_told_the_rule_starts_with_it_known_and_need_not_learn_it(tm
     assert told["known_rules"] == [TRIANGLE.strip()] and untold["known_rules"] == []
     assert TRIANGLE.strip() in untold["learned_rules"] and TRIANGLE.strip() not in told["learned_rules"]
     assert told["condition"]["kb"]["files"] == ["rules/triangle.lp"]
+
+
+def test_told_and_untold_runs_record_apart_and_the_report_says_what_was_told(tmp_path: Path):
+    from tabletop.bench.report import describe_condition
+    from tabletop.bench.runner import _resolve_runs
+
+    suite = load_suite(str(write(tmp_path)))
+    settings, _ = _resolve_runs(suite.runs(), "off")
+    told, untold = (settings[spec.run_id] for spec in suite.runs())
+    assert told.recording_id() != untold.recording_id()  # Rerun merged the two recordings into one
+    record = {"condition": suite.conditions[0].as_dict(), "combiner": "env-only", "trainer": None, "status": "ok"}
+    assert describe_condition([record]).endswith("; kb rules/triangle.lp")

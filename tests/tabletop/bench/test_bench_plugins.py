@@ -123,3 +123,33 @@ def test_a_plug_in_beside_the_choice_it_replaces_is_refused(importable: Path):
         load_suite(str(suite))
     assert (caught.value.where, caught.value.message) == (
         "condition[1].plugins.combiner", "not with combiner (a plug-in of your own is used as it is)")
+
+
+def test_each_plug_in_records_apart_and_the_report_names_it(importable: Path):
+    from tabletop.bench.report import describe_condition
+    from tabletop.bench.runner import _resolve_runs
+
+    suite = load_suite(str(write(importable)))
+    settings, _ = _resolve_runs(suite.runs(), "off")
+    baseline, mine = (settings[spec.run_id] for spec in suite.runs())
+    assert baseline.recording_id() != mine.recording_id()
+    assert mine.what_ran() == {"physics": "cached", "trainer": "custom", "combiner": "mine", "learner": "custom"}
+    record = {"condition": suite.conditions[1].as_dict(), "combiner": "mine", "trainer": "custom", "status": "ok"}
+    assert "plugins combiner=my_pieces:Mine, learner=my_pieces:learn, trainer=my_pieces:Echo" in \
+        describe_condition([record])
+    learner_only = load_suite(str(write(importable, SUITE.replace(
+        'plugins = { combiner = "my_pieces:Mine", trainer = "my_pieces:Echo", learner = "my_pieces:learn" }',
+        'plugins = { learner = "my_pieces:learn" }'))))
+    settings, _ = _resolve_runs(learner_only.runs(), "off")
+    assert len({s.recording_id() for s in settings.values()}) == 2  # the learner alone tells them apart
+
+
+def test_a_plug_in_module_that_raises_or_does_not_parse_is_one_error(importable: Path):
+    (importable / "broken_pieces.py").write_text("raise RuntimeError('no GPU here')\n", encoding="utf-8")
+    (importable / "garbled_pieces.py").write_text("def f(:\n", encoding="utf-8")
+    for module, fragment in (("broken_pieces", "RuntimeError: no GPU here"), ("garbled_pieces", "SyntaxError")):
+        suite = write(importable, SUITE.replace(SUITE.split("plugins = ")[1].splitlines()[0],
+                                                f'{{ combiner = "{module}:X" }}'))
+        with pytest.raises(InputError) as caught:  # a traceback, exit 1, before
+            load_suite(str(suite))
+        assert caught.value.where == "condition[1].plugins" and fragment in caught.value.message

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -26,6 +27,7 @@ def test_a_second_make_bench_keeps_the_previous_sweep_as_prev(tmp_path: Path):
     fake = venv / "bin" / "tabletop"
     fake.write_text(FAKE_TABLETOP)
     fake.chmod(0o755)
+    (venv / "bin" / "python").symlink_to(sys.executable)  # runs tabletop.bench.aside from the checkout
     (venv / ".installed").touch()  # newer than pyproject.toml: make builds no venv
     out = tmp_path / "runs" / "quick"
 
@@ -46,3 +48,21 @@ def test_a_second_make_bench_keeps_the_previous_sweep_as_prev(tmp_path: Path):
     third = make()  # an older .prev gives way
     assert third.returncode == 0, third.stderr
     assert (prev / "results.jsonl").read_text() != before and sorted(p.name for p in prev.iterdir()) == ["results.jsonl"]
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="no make")
+def test_make_bench_never_moves_a_sweep_that_is_still_writing_and_takes_a_trailing_slash(tmp_path: Path):
+    import fcntl
+
+    from tabletop.bench.aside import main
+
+    out = tmp_path / "quick"
+    out.mkdir()
+    (out / "results.jsonl").write_text("{}\n")
+    with open(out / ".bench.lock", "a+") as lock:  # a sweep holds it
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        assert main([str(out)]) == 2
+        assert (out / "results.jsonl").exists() and not (tmp_path / "quick.prev").exists()
+    assert main([f"{out}/"]) == 0  # "runs/quick/": mv into itself failed
+    assert (tmp_path / "quick.prev" / "results.jsonl").exists() and not out.exists()
+    assert not (tmp_path / "quick.prev" / ".bench.lock").exists()
