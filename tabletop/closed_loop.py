@@ -86,7 +86,7 @@ def run_scene(scene: Scene, run: RunOptions | RunSettings, *, telemetry=None,
 
     settings = _settings(scene, run, plugins)
     config, physics = settings.config, settings.physics
-    loop_seed, trainer_seed, sim_seeds = np.random.SeedSequence(settings.seed).spawn(3)
+    loop_seed, trainer_seed, sim_seeds = seed_streams(settings.seed)
 
     probe_start = time.perf_counter()
     truth = probe_truth(scene, settings.probe_trials, settings.seed)
@@ -270,28 +270,47 @@ def transition_truth(scene: Scene, trials: int, seed: int, refine: int = 0) -> d
     return json.loads(_transitions_cached(scene, trials, seed, refine))
 
 
+def seed_streams(seed: int) -> list[np.random.SeedSequence]:
+    """A run's three independent streams of ``seed``: the loop's, the trainers', the simulators'."""
+    return np.random.SeedSequence(seed).spawn(3)
+
+
 def _feedback(scene: Scene, settings: RunSettings, truth: dict, seed: np.random.SeedSequence
               ) -> Callable[[tuple[Block, ...]], FeedbackHooks] | None:
     """A factory of trainers per scene variation, when a trainer takes part."""
-    from feedback import HumanModel, Trainer, Transition
+    from feedback import HumanModel, Transition
+
+    if settings.trainer_params is None:  # nobody, or nobody listens: the trainer would only cost effort
+        return None
+    make_trainer = trainers(scene, settings, truth, seed)
+
+    def make_feedback(blocks: tuple[Block, ...]) -> FeedbackHooks:
+        return FeedbackHooks(trainer=make_trainer(blocks), human=HumanModel(), transition_type=Transition)
+
+    return make_feedback
+
+
+def trainers(scene: Scene, settings: RunSettings, truth: dict | None, seed: np.random.SeedSequence
+             ) -> Callable[[tuple[Block, ...]], Any]:
+    """The bundled ``feedback.Trainer`` of ``settings`` for each scene variation's blocks, each with its own
+    stream of ``seed`` (in creation order). ``truth``: the scene's probe, reused when it has no hidden
+    rules (None: probed here)."""
+    from feedback import Trainer
 
     params = settings.trainer_params
-    if params is None:  # nobody, or nobody listens: the trainer would only cost effort
-        return None
     # What physics alone does (the hidden rules switched off): a person's commonsense
     # knows that, but not the hidden rules it was not told.
-    physical = truth if not scene.hidden_rules else probe_truth(
+    physical = truth if truth is not None and not scene.hidden_rules else probe_truth(
         replace(scene, hidden_rules=()), settings.probe_trials, settings.seed)
     world = TrainerWorld(scene, physical, settings.trainer_knows)
 
-    def make_feedback(blocks: tuple[Block, ...]) -> FeedbackHooks:
+    def make_trainer(blocks: tuple[Block, ...]) -> Trainer:
         view = world.for_blocks(blocks)
         rng = np.random.default_rng(seed.spawn(1)[0])  # one stream per scene, in creation order
-        trainer = Trainer(params, scene.goal, rng, distance=view.distance, forbidden=view.forbidden,
-                          foresee=view.foresee)
-        return FeedbackHooks(trainer=trainer, human=HumanModel(), transition_type=Transition)
+        return Trainer(params, scene.goal, rng, distance=view.distance, forbidden=view.forbidden,
+                       foresee=view.foresee)
 
-    return make_feedback
+    return make_trainer
 
 
 RESET_GAP_S = 0.04

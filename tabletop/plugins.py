@@ -14,16 +14,23 @@ the same simulator, scoring probes and ``summary.json``, so a plug-in is scored 
   keep state across episodes. The summary names it by the ``name`` its class defines, else by its class.
 * ``learner``: a function called as ``learner.qlearning.learn_policy`` is (``ClosedLoop``'s ``learn``);
   the summary's ``learner`` reads ``custom``.
+
+``bundled_trainer(scene, preset, seed=...)`` is a ``trainer`` function that makes the bundled trainer,
+to wrap or extend (its judgments need the physics probe a run makes). In a sweep, a condition's
+``plugins`` table names each piece as ``"module:attribute"`` (``load_plugins``, docs/bench.md).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from kb.errors import InputError
 from kb.types import Block
+
+if TYPE_CHECKING:
+    from tabletop.scenario import Scene
 
 
 @dataclass(frozen=True)
@@ -127,6 +134,23 @@ OWN_COMBINER = "combiner object"
 """What ``RunSettings.origins["combiner"]`` says of a combiner of one's own."""
 OWN_TRAINER = "trainer function"
 """What ``RunSettings.origins["trainer"]`` says of a trainer of one's own."""
+
+
+def bundled_trainer(scene: Scene, preset: str = "non-expert", *, seed: int = 0, probe_trials: int = 2,
+                    **params: Any) -> Callable[[tuple[Block, ...]], Any]:
+    """A ``trainer=`` function (``tabletop.plugins``) that makes the bundled trainer of ``preset`` with
+    ``params`` for a scene variation's blocks, to wrap or extend: the trainer a run of ``seed`` with that
+    preset would have, stream for stream (wrapped as it is, a run reproduces the bundled one). Its
+    parameters are checked as ``--trainer-param``'s; the scenario's own ``[trainer]`` table does not apply."""
+    from dataclasses import replace
+
+    from tabletop.closed_loop import seed_streams, trainers
+    from tabletop.settings import RunOptions, resolve
+
+    scene = replace(scene, params={k: v for k, v in scene.params.items() if k != "trainer"})
+    settings = resolve(scene, RunOptions(seed=seed, trainer=preset, trainer_params=params,
+                                         combiner="policy-shaping", probe_trials=probe_trials))
+    return trainers(scene, settings, None, seed_streams(seed)[1])  # the stream a run of that seed gives its trainers
 
 
 def split(options: dict[str, Any]) -> tuple[dict[str, Any], Plugins]:

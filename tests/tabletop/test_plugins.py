@@ -333,3 +333,47 @@ def test_a_closed_loop_given_rule_text_says_to_parse_it_and_a_spent_budget_says_
         ClosedLoop(scene, make_env=lambda blocks: None,
                    known_rules=["-occurs(put(X,Y),I) :- block(X), block_shape(Y,triangle), step(I)."])
     assert "a learner catches learner.transitions.BudgetSpent and returns what it has learned" in str(BudgetSpent())
+
+
+class Counting:
+    """A wrapper of the bundled trainer that counts what it passes on, changing nothing."""
+
+    def __init__(self, inner) -> None:
+        self.inner, self.seen = inner, 0
+
+    @property
+    def signals_given(self) -> int:
+        return self.inner.signals_given
+
+    def observe(self, transition):
+        self.seen += 1
+        return self.inner.observe(transition)
+
+    def end_episode(self):
+        return self.inner.end_episode()
+
+    def advise(self, step, state, action):
+        return self.inner.advise(step, state, action)
+
+
+@pytest.mark.physics
+def test_the_bundled_trainer_wrapped_as_it_is_reproduces_the_bundled_run():
+    from tabletop.plugins import bundled_trainer
+
+    scene = tabletop.load("seed-triangle")
+    make = bundled_trainer(scene, "non-expert", seed=3)
+    made: list[Counting] = []
+
+    def wrapped(blocks):
+        made.append(Counting(make(blocks)))
+        return made[-1]
+
+    own = tabletop.run(scene, seed=3, learning_params=FAST, combiner="adaptive", trainer=wrapped).summary
+    bundled = tabletop.run(scene, seed=3, learning_params=FAST, combiner="adaptive").summary
+    assert own["trainer"] == "custom" and bundled["trainer"] == "non-expert"
+    same = ("physics_trials", "physics_failures", "feedback_signals", "advice_vetoes", "learned_rules", "learning_curve",
+            "utility_table")
+    assert {k: own.get(k) for k in same} == {k: bundled.get(k) for k in same}
+    assert bundled["feedback_signals"] > 0 and sum(t.seen for t in made) > 0
+    with pytest.raises(InputError, match="consistency"):
+        bundled_trainer(scene, "non-expert", consistency=2)  # checked as --trainer-param's
