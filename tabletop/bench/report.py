@@ -66,6 +66,8 @@ class Estimate:
             return f"{self.value:.{digits}f}"
         if self.low == self.high:  # no spread at all: a bracket [3.0, 3.0] would read as certainty
             return f"{self.value:.{digits}f} (all {self.n} alike)"
+        while digits < 4 and len({f"{v:.{digits}f}" for v in (self.low, self.value, self.high)}) == 1:
+            digits += 1  # a spread that rounds away ("1.00 [1.00, 1.00]" of 0.998) gets the digits to show it
         return f"{self.value:.{digits}f} [{self.low:.{digits}f}, {self.high:.{digits}f}]"
 
 

@@ -239,6 +239,11 @@ def test_fieller_bounds_are_where_the_paired_t_statistic_reaches_its_quantile():
     assert change_text(change_estimate({s: {"m": v} for s, v in enumerate([5, 6, 7])},
                                        {s: {"m": v} for s, v in enumerate([0, 1, 0])}, "m"), 3) == "+1700% [+202, unbounded]"
     assert mean_interval([0.1] * 3).text(2) == "0.10 (all 3 alike)"  # equal values whose float mean is not 0.1
+    # a spread that two digits round away gets a third: "1.00 [1.00, 1.00]" read as certainty
+    from tabletop.bench.report import Estimate
+
+    assert Estimate(0.998, 0.996, 1.0, 18).text(2) == "0.998 [0.996, 1.000]"
+    assert Estimate(0.5, 0.25, 0.75, 18).text(2) == "0.50 [0.25, 0.75]"  # spread shown: two digits, as ever
 
 
 def t_at_of(new: list[float], old: list[float], r: float) -> float:
