@@ -190,13 +190,21 @@ def _problem(config: LearningConfig) -> tuple[str, str] | None:
         if isinstance(value, bool) != isinstance(default, bool) or not (
                 isinstance(value, kind) or (kind is float and isinstance(value, int))):
             return f.name, f"{_spell(value)} is not a valid {kind.__name__}"
-        if f.name in _CHOICES and value not in _CHOICES[f.name] and not (f.name == "learner" and value == ""):
-            return f.name, f"{_spell(value)} is not one of {', '.join(_CHOICES[f.name])}"
-        if f.name in RANGES and not in_range(f.name, value):  # nan is in no range
-            return f.name, f"{_spell(value)} is outside {range_text(f.name)}"
+        if (problem := _value_problem(f.name, value, _spell(value))) and not (f.name == "learner" and value == ""):
+            return f.name, problem  # learner "" is the default: chosen by the physics mode
     if config.learner == "relational" and config.physics == "every-step":
         return "physics", ("every-step physics is the tabular learner's mode (the relational learner keeps "
                            "outcomes by features): use learner = tabular")
+    return None
+
+
+def _value_problem(key: str, value: Any, shown: str) -> str | None:
+    """What is wrong with ``value`` of ``key`` (``shown`` as the user wrote it): not one of the choices, or
+    outside the range; None when nothing is. One check for a table (``learning_config``) and a config."""
+    if key in _CHOICES and value not in _CHOICES[key]:
+        return f"{shown} is not one of {', '.join(_CHOICES[key])}"
+    if key in RANGES and not in_range(key, value):  # nan is in no range
+        return f"{shown} is outside {range_text(key)}"
     return None
 
 
@@ -255,10 +263,8 @@ def learning_config(params: Mapping[str, Any], *, source: str = "[learning]", ba
             value = kind(raw)
         except (TypeError, ValueError, OverflowError):
             raise InputError(source, key, f"{_spell(raw)} is not a valid {kind.__name__}") from None
-        if key in _CHOICES and value not in _CHOICES[key]:
-            raise InputError(source, key, f"{_spell(value)} is not one of {', '.join(_CHOICES[key])}")
-        if key in RANGES and not in_range(key, value):  # nan is in no range
-            raise InputError(source, key, f"{_spell(raw)} is outside {range_text(key)}")
+        if (problem := _value_problem(key, value, _spell(raw))) is not None:
+            raise InputError(source, key, problem)
         changes[key] = value
     try:
         return replace(base, **changes)  # the checks across fields (``_problem``)

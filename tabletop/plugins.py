@@ -138,16 +138,18 @@ OWN_TRAINER = "trainer function"
 
 def bundled_trainer(scene: Scene, preset: str = "non-expert", *, seed: int = 0, probe_trials: int = 2,
                     **params: Any) -> Callable[[tuple[Block, ...]], Any]:
-    """A ``trainer=`` function (``tabletop.plugins``) that makes the bundled trainer of ``preset`` with
-    ``params`` for a scene variation's blocks, to wrap or extend: the trainer a run of ``seed`` with that
-    preset would have, stream for stream (wrapped as it is, a run reproduces the bundled one). Its
-    parameters are checked as ``--trainer-param``'s; the scenario's own ``[trainer]`` table does not apply."""
+    """A ``trainer=`` function (above) that makes the bundled trainer of ``preset`` with ``params`` for a
+    scene variation's blocks, to wrap or extend: the trainer a run of ``seed`` with that preset would have,
+    stream for stream (wrapped as it is, a run reproduces the bundled one). Its parameters are checked as
+    ``--trainer-param``'s; the scenario's own ``[trainer]`` (and ``[combiner]``) tables do not apply."""
     from dataclasses import replace
 
     from tabletop.closed_loop import seed_streams, trainers
     from tabletop.settings import RunOptions, resolve
 
-    scene = replace(scene, params={k: v for k, v in scene.params.items() if k != "trainer"})
+    scene = replace(scene, params={k: v for k, v in scene.params.items() if k not in ("trainer", "combiner")})
+    # resolved with a combiner that hears a trainer (any would do; its own parameters play no part), so
+    # that the trainer's settings are made as a run's are: preset, parameters, the hidden rules it knows
     settings = resolve(scene, RunOptions(seed=seed, trainer=preset, trainer_params=params,
                                          combiner="policy-shaping", probe_trials=probe_trials))
     return trainers(scene, settings, None, seed_streams(seed)[1])  # the stream a run of that seed gives its trainers

@@ -151,6 +151,7 @@ def execute_run(task: RunTask) -> dict[str, Any]:
     out = Path(task.out) / task.run_dir
     try:
         from tabletop.closed_loop import run_to_dir
+        from tabletop.scenario import load_scene
 
         if out.exists():
             shutil.rmtree(out)  # leftovers of an interrupted attempt
@@ -159,7 +160,7 @@ def execute_run(task: RunTask) -> dict[str, Any]:
             os._exit(1)  # the documented test hook: a real worker crash, its run's folder made
         with _time_limit(task.timeout_s, out / HANG_FILE):
             _test_hangs(task)
-            summary = run_to_dir(task.spec.condition.scene(task.spec.scenario_path), out, task.settings,
+            summary = run_to_dir(task.spec.condition.with_kb(load_scene(task.spec.scenario_path)), out, task.settings,
                                  plugins=task.spec.condition.plugin_objects())
         return ok_record(task.spec, summary, task.run_dir)
     except (Exception, RunTimeout) as exc:  # noqa: BLE001 - every failure of a run is data for the sweep

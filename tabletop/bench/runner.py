@@ -185,7 +185,7 @@ def _resolve_runs(specs: list[RunSpec], rerun: str) -> tuple[dict[str, RunSettin
             if spec.scenario_path not in scenes:
                 scenes[spec.scenario_path] = load_scene(spec.scenario_path)
             own = spec.condition.plugin_objects()  # a plug-in combiner and trainer are resolved as tabletop.run's
-            scene = spec.condition.scene(spec.scenario_path) if spec.condition.kb else scenes[spec.scenario_path]
+            scene = spec.condition.with_kb(scenes[spec.scenario_path])
             resolved[key] = resolve(scene, spec.options(rerun), combiner=own.combiner, trainer=own.trainer)
             if own.learner is not None:
                 resolved[key] = with_learner(resolved[key], own.learner)

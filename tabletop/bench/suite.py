@@ -92,11 +92,12 @@ class Condition(Choices):
             out["kb"] = {"files": [given for given, _, _ in self.kb], "sha256": self.kb_digest}
         return out
 
-    def scene(self, scenario_path: str) -> Any:
-        """The scenario's scene with the condition's ``kb`` files' rules known too, the known rules a
-        ``learned.lp`` says its run revised left out (as ``tabletop run --kb`` does)."""
+    def with_kb(self, scene: Any) -> Any:
+        """``scene`` with the condition's ``kb`` files' rules known too, the known rules a ``learned.lp``
+        says its run revised left out (as ``tabletop run --kb`` does); ``scene`` itself without ``kb``."""
+        if not self.kb:
+            return scene
         from kb.rules import kb_of_text
-        from tabletop.scenario import load_scene
 
         rules: list = []
         revised: list[str] = []
@@ -104,8 +105,7 @@ class Condition(Choices):
             more, less = kb_of_text(text, path)
             rules += more
             revised += less
-        scene = load_scene(scenario_path)
-        return scene.with_known_rules(rules, revised) if self.kb else scene
+        return scene.with_known_rules(rules, revised)
 
     def plugin_objects(self) -> Any:
         """The condition's plug-ins, imported (``tabletop.plugins.Plugins``; none: ``NO_PLUGINS``)."""

@@ -42,7 +42,9 @@ def write(tmp_path: Path, suite: str = SUITE, rule: str = TRIANGLE) -> Path:
 def test_kb_files_are_read_relative_to_the_suite_and_change_the_run_ids(tmp_path: Path):
     told, untold = load_suite(str(write(tmp_path))).conditions
     assert told.as_dict()["kb"]["files"] == ["rules/triangle.lp"] and "kb" not in untold.as_dict()
-    scene = told.scene(load_suite(str(write(tmp_path))).scenarios[0][1])
+    from tabletop.scenario import load_scene
+
+    scene = told.with_kb(load_scene(load_suite(str(write(tmp_path))).scenarios[0][1]))
     assert TRIANGLE.strip() in [rule.text for rule in scene.known_rules]
     before = told.digest()
     changed = load_suite(str(write(tmp_path, rule=TRIANGLE.replace("triangle", "ball")))).conditions[0]
